@@ -1,0 +1,31 @@
+# State of a tether system at one lock-step of the simulator (REP 103: SI units).
+# Published by the simulator on /tether/state; one message per control step.
+
+std_msgs/Header header          # stamp = simulation time of this state
+uint64 step                     # lock-step counter, 0 for the initial state
+string model                    # model name, e.g. "dumbbell3d"
+
+# Generalized coordinates and their rates, in the model's order.
+string[] coordinate_names       # e.g. ["theta", "phi", "r"]
+float64[] q                     # rad or m, per coordinate
+float64[] q_dot                 # rad/s or m/s, per coordinate
+
+# One entry per tether segment.
+string[] tether_names
+float64[] tension               # N, >= 0 (0 when slack)
+float64[] length                # m, stretched length (end-to-end distance)
+float64[] unstretched_length    # m, reeled-out natural length
+float64[] length_rate           # m/s, rate of the stretched length
+
+# Orbit of the system's reference point (the base satellite or the mass centre).
+float64 orbit_radius            # m
+float64 true_anomaly            # rad
+float64 semi_major_axis         # m
+float64 eccentricity            # 1
+
+float64 energy                  # J, the model's energy-like integral (see the model's docs)
+float64 angular_momentum        # kg m^2/s, the model's angular-momentum-like quantity
+
+# Model-specific extras, names carry their units (e.g. "orbit_rate_rad_s").
+string[] output_names
+float64[] outputs
