@@ -1,0 +1,206 @@
+"""Lyapunov tension and out-of-plane thrust law for the dumbbell tether (Abel 2006, eqs. 4.22-4.31).
+
+Derivation (done here because the OCR'd signs of eqs. 4.24-4.27 are not reliable).
+Nondimensional circular-orbit dynamics, tau = n t, lambda = r/L, T and F scaled by m n^2 L
+(Abel eq. 4.1). Their Jacobi integral (Abel eq. 4.16) is
+    H = 1/2 lambda'^2 + 1/2 lambda^2 (V1 - 3),
+    V1 = theta'^2 cos^2 phi + phi'^2 + 3 cos^2 phi sin^2 theta + 4 sin^2 phi  (>= 0, 0 at rest),
+and, the frame being uniformly rotating, H changes only by the power of the non-conservative
+generalized forces, Q_lambda = -T and Q_phi = F lambda:   H' = -T lambda' + F lambda phi'.
+With lambda frozen the angular motion conserves V1, so along the dynamics
+    V1' = -(4 lambda'/lambda) [theta'(1 + theta') cos^2 phi + phi'^2] + 2 F phi'/lambda
+(Abel eq. 4.21). The candidate (Abel eq. 4.23)
+    V = 1/2 [lambda'^2 + K1 (lambda - lambda_f)^2 + (K2 + lambda^2) V1]  = H + 3/2 lambda^2
+        + 1/2 K1 (lambda - lambda_f)^2 + 1/2 K2 V1
+is positive definite for K1, K2 > 0, and
+    V' = lambda' [-T + 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda)(theta'(1+theta')cos^2 phi + phi'^2)]
+         + F phi' (lambda^2 + K2)/lambda.
+Choosing
+    T = 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda) [theta'(1 + theta') cos^2 phi + phi'^2] + K3 lambda'
+    F = -K4 lambda phi'
+gives V' = -K3 lambda'^2 - K4 (lambda^2 + K2) phi'^2 <= 0 (Abel eq. 4.27). Note the minus sign
+on the K2 term: the OCR of eq. (4.25) shows a plus, the dimensional eq. (4.30) a minus; the
+derivation above settles it. F = -K4 lambda phi' is the form consistent with eqs. (4.27) and
+(4.31) (F_phi = -K4 r m omega phi_dot).
+Dimensional form (Abel eq. 4.30-4.31), with the orbit rate omega (= n on a circular orbit; the
+current f_dot on an elliptic one, where the law is no longer a Lyapunov design):
+    T = m omega^2 [3 r + K1 (r - r_f)] - (2 K2 m L^2 / r)[theta_dot (omega + theta_dot) cos^2 phi
+        + phi_dot^2] + K3 m omega r_dot,
+    F_phi = -K4 m omega r phi_dot.
+The tension is clipped at >= 0 (a tether cannot push) and at the reel's maximum; the thrust at
++/- the thruster limit. Where a clip is active V' <= 0 is no longer guaranteed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from tether_control.base import Command
+from tether_sim.errors import ParameterError
+
+__all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "PHASE_GAINS",
+           "lyapunov_function", "lyapunov_rate_closed_form"]
+
+
+@dataclass(frozen=True)
+class LyapunovGains:
+    k1: float
+    k2: float
+    k3: float
+    k4: float
+
+    def __post_init__(self):
+        for name in ("k1", "k2", "k3", "k4"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"controller.params.gains.{name}", v, "a finite number >= 0")
+
+
+# Abel 2006, sec. 4.1.2, Table 1 (the retrieval set is also used for stationkeeping).
+PHASE_GAINS = {
+    "retrieve": LyapunovGains(k1=0.93, k2=0.0002, k3=2.85, k4=1.8659),
+    "deploy": LyapunovGains(k1=1.0941, k2=0.0077, k3=3.0035, k4=1.8659),
+    "stationkeep": LyapunovGains(k1=0.93, k2=0.0002, k3=2.85, k4=1.8659),
+}
+
+CHANNELS = ("tension_N", "thrust_out_of_plane_N")
+
+# packed controller parameters
+C_K1, C_K2, C_K3, C_K4, C_L, C_RF, C_M, C_TMAX, C_FMAX, C_NONDIM, C_N = range(11)
+
+
+@dataclass(frozen=True)
+class LyapunovParams:
+    phase: str
+    target_length_m: float
+    reference_length_m: float  # L of the nondimensionalisation (Abel: 100 km, the full length)
+    subsatellite_mass_kg: float
+    gains: LyapunovGains | None = None  # None: the phase's set from Abel's Table 1
+    tension_max_N: float = math.inf
+    thrust_max_N: float = math.inf
+    form: str = "dimensional"  # or "nondimensional" (circular orbits, uses mean_motion_rad_s)
+    mean_motion_rad_s: float = 0.0
+    target_tolerance_m: float = 10.0  # |r - r_f| that counts as "target reached" (event only)
+
+    def __post_init__(self):
+        if self.phase not in PHASE_GAINS:
+            raise ParameterError("controller.params.phase", self.phase, f"one of {sorted(PHASE_GAINS)}")
+        for name in ("target_length_m", "reference_length_m", "subsatellite_mass_kg",
+                     "tension_max_N", "thrust_max_N", "target_tolerance_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0 and not math.isnan(v)):
+                raise ParameterError(f"controller.params.{name}", v, "a number > 0")
+        if self.form not in ("dimensional", "nondimensional"):
+            raise ParameterError("controller.params.form", self.form, "'dimensional' or 'nondimensional'")
+        if self.form == "nondimensional" and not self.mean_motion_rad_s > 0:
+            raise ParameterError("controller.params.mean_motion_rad_s", self.mean_motion_rad_s,
+                                 "> 0 for the nondimensional form")
+
+    @property
+    def effective_gains(self) -> LyapunovGains:
+        return self.gains or PHASE_GAINS[self.phase]
+
+    def packed(self) -> np.ndarray:
+        g = self.effective_gains
+        c = np.zeros(11)
+        c[C_K1], c[C_K2], c[C_K3], c[C_K4] = g.k1, g.k2, g.k3, g.k4
+        c[C_L] = self.reference_length_m
+        c[C_RF] = self.target_length_m
+        c[C_M] = self.subsatellite_mass_kg
+        c[C_TMAX] = self.tension_max_N
+        c[C_FMAX] = self.thrust_max_N
+        c[C_NONDIM] = 1.0 if self.form == "nondimensional" else 0.0
+        c[C_N] = self.mean_motion_rad_s
+        return c
+
+
+@numba.njit(cache=True)
+def lyapunov_law(q, q_dot, orbit_rate, c):
+    """(u, saturated, tension_unclipped_N) for q = [theta, phi, r], q_dot, orbit rate (rad/s)."""
+    th, ph, r = q[0], q[1], q[2]
+    thd, phd, rd = q_dot[0], q_dot[1], q_dot[2]
+    k1, k2, k3, k4 = c[C_K1], c[C_K2], c[C_K3], c[C_K4]
+    big_l, rf, m = c[C_L], c[C_RF], c[C_M]
+    cph2 = math.cos(ph) ** 2
+    if c[C_NONDIM] > 0.5:
+        n = c[C_N]
+        lam, lam_f = r / big_l, rf / big_l
+        lam_p, th_p, ph_p = rd / (n * big_l), thd / n, phd / n
+        t_nd = (3.0 * lam + k1 * (lam - lam_f)
+                - (2.0 * k2 / lam) * (th_p * (1.0 + th_p) * cph2 + ph_p * ph_p) + k3 * lam_p)
+        f_nd = -k4 * lam * ph_p
+        scale = m * n * n * big_l
+        tension, thrust = t_nd * scale, f_nd * scale
+    else:
+        w = orbit_rate
+        tension = (m * w * w * (3.0 * r + k1 * (r - rf))
+                   - (2.0 * k2 * m * big_l * big_l / r) * (thd * (w + thd) * cph2 + phd * phd)
+                   + k3 * m * w * rd)
+        thrust = -k4 * m * w * r * phd
+    u = np.empty(2)
+    sat = np.zeros(2, dtype=np.bool_)
+    u[0] = tension
+    if tension < 0.0:
+        u[0] = 0.0
+        sat[0] = True
+    elif tension > c[C_TMAX]:
+        u[0] = c[C_TMAX]
+        sat[0] = True
+    u[1] = thrust
+    if thrust > c[C_FMAX]:
+        u[1] = c[C_FMAX]
+        sat[1] = True
+    elif thrust < -c[C_FMAX]:
+        u[1] = -c[C_FMAX]
+        sat[1] = True
+    return u, sat, tension
+
+
+def lyapunov_function(q, q_dot, mean_motion_rad_s, params: LyapunovParams) -> float:
+    """V of eq. (4.23) in nondimensional units (circular orbit of mean motion n)."""
+    g = params.effective_gains
+    n, big_l = mean_motion_rad_s, params.reference_length_m
+    th, ph, r = q
+    thd, phd, rd = q_dot
+    lam, lam_f = r / big_l, params.target_length_m / big_l
+    lam_p, th_p, ph_p = rd / (n * big_l), thd / n, phd / n
+    v1 = (th_p**2 * math.cos(ph) ** 2 + ph_p**2 + 3 * math.cos(ph) ** 2 * math.sin(th) ** 2
+          + 4 * math.sin(ph) ** 2)
+    return 0.5 * (lam_p**2 + g.k1 * (lam - lam_f) ** 2 + (g.k2 + lam**2) * v1)
+
+
+def lyapunov_rate_closed_form(q, q_dot, mean_motion_rad_s, params: LyapunovParams) -> float:
+    """dV/dtau = -K3 lambda'^2 - K4 (lambda^2 + K2) phi'^2 for the unclipped law (eq. 4.27)."""
+    g = params.effective_gains
+    n, big_l = mean_motion_rad_s, params.reference_length_m
+    lam = q[2] / big_l
+    lam_p, ph_p = q_dot[2] / (n * big_l), q_dot[1] / n
+    return -g.k3 * lam_p**2 - g.k4 * (lam**2 + g.k2) * ph_p**2
+
+
+class LyapunovController:
+    """Stateless apart from the one-shot 'target reached' event."""
+
+    name = "lyapunov"
+    channel_names = CHANNELS
+
+    def __init__(self, params: LyapunovParams):
+        self.params = params
+        self.packed = params.packed()
+        self.law_kernel = lyapunov_law
+        self._target_reported = False
+
+    def command(self, q, q_dot, orbit_rate_rad_s: float) -> Command:
+        u, sat, _ = lyapunov_law(np.asarray(q, float), np.asarray(q_dot, float),
+                                 float(orbit_rate_rad_s), self.packed)
+        events = ()
+        if not self._target_reported and abs(q[2] - self.params.target_length_m) <= self.params.target_tolerance_m:
+            self._target_reported = True
+            events = (("manoeuvre_complete",
+                       f"{self.params.phase}: separation within {self.params.target_tolerance_m} m "
+                       f"of the target {self.params.target_length_m} m"),)
+        return Command(CHANNELS, u, sat, self.params.phase, events)
