@@ -1,0 +1,40 @@
+name: deployment
+description: >
+  Lyapunov-controlled deployment from 1 km to 100 km on a circular 220 km orbit, 5 deg initial
+  angles, out-of-plane thrusters on. Abel 2006, sec. 4.1.2, fig. 4.2 (deployment gains of Table 1).
+model:
+  name: dumbbell3d
+  params:
+    subsatellite_mass_kg: 500.0
+    tether_axial_stiffness_N: 628318.5
+    reel_mode: tension
+    orbit:
+      semi_major_axis_m: 6590000.0
+      eccentricity: 0.0
+initial_state:
+  theta_deg: 5.0
+  phi_deg: 5.0
+  r_m: 1000.0
+controller:
+  name: lyapunov
+  params:
+    phase: deploy
+    target_length_m: 100000.0
+    reference_length_m: 100000.0
+run:
+  duration_orbits: 4.0
+  control_period_s: 1.0
+expect:
+  - metric: time_to_target_orbits
+    value: 1.4
+    tolerance: 0.35
+    source: "Abel 2006, sec. 4.1.2: 'approximately 1.4 orbits are required to complete the deployment' (fig. 4.2); target band 2 % of the length change"
+  - metric: final_tension_nondim
+    value: 3.0
+    tolerance: 0.01
+    source: "closed form: at rest at the target T = 3 lambda_f = 3 (Abel: 'final requirement of 3 (216N)')"
+  - metric: min_tension_N
+    value: 0.0
+    tolerance: 0.0
+    comparison: min
+    source: "a tether cannot push: tension >= 0 throughout"

@@ -1,0 +1,31 @@
+"""Topic names and their message types (DESIGN.md, 'Topics')."""
+
+from __future__ import annotations
+
+__all__ = ["CLOCK_TOPIC", "STATE_TOPIC", "COMMAND_TOPIC", "EVENTS_TOPIC", "TOPIC_TYPES",
+           "controller_command_topic", "STATE_TYPE", "COMMAND_TYPE", "EVENT_TYPE", "CLOCK_TYPE"]
+
+CLOCK_TOPIC = "/clock"
+STATE_TOPIC = "/tether/state"
+COMMAND_TOPIC = "/tether/command"
+EVENTS_TOPIC = "/tether/events"
+
+STATE_TYPE = "tether_msgs/msg/TetherState"
+COMMAND_TYPE = "tether_msgs/msg/ActuatorCommand"
+EVENT_TYPE = "tether_msgs/msg/Event"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+
+
+def controller_command_topic(controller: str) -> str:
+    """/tether/command/<controller>: where a controller publishes when a switch sits downstream."""
+    if not controller or not controller.replace("_", "").isalnum():
+        raise ValueError(f"controller name {controller!r} must be non-empty [A-Za-z0-9_]")
+    return f"{COMMAND_TOPIC}/{controller}"
+
+
+TOPIC_TYPES = {
+    CLOCK_TOPIC: CLOCK_TYPE,
+    STATE_TOPIC: STATE_TYPE,
+    COMMAND_TOPIC: COMMAND_TYPE,
+    EVENTS_TOPIC: EVENT_TYPE,
+}

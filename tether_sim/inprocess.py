@@ -1,0 +1,86 @@
+"""The lock-step loop in one process, without ROS: the batch path.
+
+It runs exactly the sequence the ROS nodes run (state k -> controller -> command k -> gate ->
+integrate one period), with the same pure components, so both paths give the same numbers.
+The messages it would have published are kept as dicts with the .msg field names, ready for
+the MCAP writer and for analysis.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from tether_sim.core.command_gate import CommandGate
+from tether_sim.scenario import Scenario
+from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict
+
+__all__ = ["RunRecord", "run_inprocess", "SIM_SOURCE"]
+
+SIM_SOURCE = "sim"
+
+
+@dataclass
+class RunRecord:
+    """What a run published, per topic, in publication order (dicts of .msg fields)."""
+
+    states: list[dict] = field(default_factory=list)
+    commands: list[dict] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)
+    aborted: bool = False
+    wall_time_s: float = 0.0
+    integrator_steps: int = 0
+
+
+def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
+                  n_steps: int | None = None) -> RunRecord:
+    """Run a scenario's lock-step loop in this process; `n_steps` overrides the duration."""
+    model = scenario.build_model()
+    plant = scenario.build_plant(model)
+    controller = scenario.build_controller(model)
+    gate = CommandGate(model.input_names, scenario.run.fallback)
+    total = scenario.run.n_steps if n_steps is None else n_steps
+    record = RunRecord()
+    started = time.perf_counter()
+
+    def sim_event(step, t, kind, detail, names=(), values=()):
+        record.events.append(event_to_dict(step, t, kind, SIM_SOURCE, detail, names, values))
+
+    for ev in plant.initial_events:
+        sim_event(0, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+    for k in range(total + 1):
+        snap = plant.snapshot()
+        record.states.append(state_to_dict(snap))
+        if controller is None:
+            decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
+        else:
+            cmd = controller.command(snap.q, snap.q_dot, snap.output("orbit_rate_rad_s"))
+            record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd))
+            for kind, detail in cmd.events:
+                record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name, detail))
+            decision = gate.accept(cmd.channel_names, cmd.values)
+        for ev in decision.events:
+            sim_event(snap.step, snap.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+        if k == total:
+            break  # the final state's command is recorded but never integrated
+        if decision.u is None:
+            record.aborted = True
+            break
+        for ev in plant.advance(decision.u):
+            sim_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+        if progress is not None and (k % 2000 == 0):
+            progress(k, total)
+    record.wall_time_s = time.perf_counter() - started
+    record.integrator_steps = plant.total_steps
+    sim_event(plant.step, plant.t, "run_complete" if not record.aborted else "run_aborted",
+              f"{plant.step} control steps, {record.integrator_steps} integrator steps, "
+              f"{record.wall_time_s:.3f} s wall", ("steps", "wall_time_s"),
+              (float(plant.step), record.wall_time_s))
+    return record
+
+
+def print_progress(k: int, total: int) -> None:
+    sys.stderr.write(f"\r  step {k}/{total} ({100.0 * k / max(total, 1):5.1f} %)")
+    sys.stderr.flush()

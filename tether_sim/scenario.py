@@ -1,0 +1,275 @@
+"""Scenario files (config/scenarios/*.yaml): one file per run, validated on load.
+
+Layout (every key is checked; unknown keys are errors, so a typo never passes silently):
+
+    name: retrieval                 # [A-Za-z0-9_-]
+    description: free text
+    model:
+      name: dumbbell3d
+      params: {...}                 # the model's parameter dataclass fields (SI names)
+    initial_state: {theta_deg: 5, phi_deg: 5, r_m: 100000, ...}   # see `initial_state_kwargs`
+    impulses: [{time_s: 25000, deltas: {theta_dot: 1e-4}}]         # optional
+    controller:
+      name: lyapunov
+      params: {...}                 # the controller's parameters
+    run:
+      duration_orbits: 4            # or duration_s
+      control_period_s: 1.0
+      mode: lockstep                # or free_run (paced by real_time_factor)
+      real_time_factor: 0           # free_run only; 0 = as fast as possible
+      command_timeout_s: 2.0        # wall time the sim waits for a command in lock-step
+      fallback: hold_last           # hold_last | zero | abort
+      startup_timeout_s: 30         # wall time to wait for the controller and recorder
+      integrator: {rtol: 1e-10, atol: 1e-10, max_step_s: 10}
+    record: {topics: [/clock, /tether/state, /tether/command, /tether/events]}
+    expect:                         # metrics checked by the test suite, each with its source
+      - {metric: time_to_target_orbits, value: 1.5, tolerance: 0.3, source: "Abel 2006, fig. 4.1"}
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from tether_sim.core.integrator import IntegratorSettings
+from tether_sim.core.plant import Impulse, Plant
+from tether_sim.errors import ScenarioError
+from tether_sim.models.registry import build_model
+
+__all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario"]
+
+_TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
+             "record", "expect"}
+_RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
+             "command_timeout_s", "fallback", "startup_timeout_s", "integrator"}
+_DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events"]
+
+
+@dataclass(frozen=True)
+class Expectation:
+    metric: str
+    value: float
+    tolerance: float
+    source: str
+    comparison: str = "abs"  # abs: |m - v| <= tol; max: m <= v + tol; min: m >= v - tol
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    duration_s: float
+    control_period_s: float
+    mode: str = "lockstep"
+    real_time_factor: float = 0.0
+    command_timeout_s: float = 2.0
+    fallback: str = "hold_last"
+    startup_timeout_s: float = 30.0
+    integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods integrated (states 0..n_steps are published)."""
+        return int(math.ceil(self.duration_s / self.control_period_s - 1e-9))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    model_name: str
+    model_params: dict[str, Any]
+    initial_state: dict[str, float]
+    impulses: tuple[Impulse, ...]
+    controller_name: str | None
+    controller_params: dict[str, Any]
+    run: RunSettings
+    record_topics: tuple[str, ...]
+    expect: tuple[Expectation, ...]
+    source_yaml: str
+    path: str | None = None
+
+    def build_model(self):
+        return build_model(self.model_name, self.model_params)
+
+    def build_plant(self, model=None) -> Plant:
+        model = model or self.build_model()
+        x0 = model.initial_state(**initial_state_kwargs(self.initial_state))
+        return Plant(model, x0, self.run.control_period_s, self.run.integrator,
+                     impulses=self.impulses)
+
+    def build_controller(self, model=None):
+        if self.controller_name is None:
+            return None
+        from tether_control.registry import build_controller
+
+        return build_controller(self.controller_name, self.controller_params,
+                                model or self.build_model())
+
+
+def initial_state_kwargs(spec: dict[str, Any]) -> dict[str, float]:
+    """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad."""
+    out = {}
+    for key, value in spec.items():
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+            raise ScenarioError(f"initial_state.{key} = {value!r}: must be a finite number")
+        if key.endswith("_deg"):
+            out[key[:-4] + "_rad"] = math.radians(value)
+        elif key.endswith("_deg_s"):
+            out[key[:-6] + "_rad_s"] = math.radians(value)
+        else:
+            out[key] = float(value)
+    return out
+
+
+def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
+            exclusive=True) -> float:
+    value = section.get(key, default)
+    if value is None:
+        raise ScenarioError(f"{where}.{key} is required")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f"{where}.{key} = {value!r}: must be a finite number")
+    if minimum is not None and (value <= minimum if exclusive else value < minimum):
+        raise ScenarioError(f"{where}.{key} = {value!r}: must be {'>' if exclusive else '>='} {minimum}")
+    return float(value)
+
+
+def _mapping(value, where: str) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} must be a mapping, got {type(value).__name__}")
+    return value
+
+
+def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
+    unknown = sorted(set(raw) - _RUN_KEYS)
+    if unknown:
+        raise ScenarioError(f"run: unknown field(s) {unknown}; known: {sorted(_RUN_KEYS)}")
+    period = _number(raw, "control_period_s", "run", minimum=0.0)
+    if "duration_s" in raw and "duration_orbits" in raw:
+        raise ScenarioError("run: give duration_s or duration_orbits, not both")
+    if "duration_orbits" in raw:
+        duration = _number(raw, "duration_orbits", "run", minimum=0.0) * orbit_period_s
+    else:
+        duration = _number(raw, "duration_s", "run", minimum=0.0)
+    mode = raw.get("mode", "lockstep")
+    if mode not in ("lockstep", "free_run"):
+        raise ScenarioError(f"run.mode = {mode!r}: must be 'lockstep' or 'free_run'")
+    fallback = raw.get("fallback", "hold_last")
+    if fallback not in ("hold_last", "zero", "abort"):
+        raise ScenarioError(f"run.fallback = {fallback!r}: must be one of hold_last, zero, abort")
+    integ = _mapping(raw.get("integrator"), "run.integrator")
+    try:
+        integrator = IntegratorSettings(**integ)
+    except TypeError as exc:
+        raise ScenarioError(f"run.integrator: {exc}") from None
+    return RunSettings(
+        duration_s=duration,
+        control_period_s=period,
+        mode=mode,
+        real_time_factor=_number(raw, "real_time_factor", "run", default=0.0, minimum=0.0,
+                                 exclusive=False),
+        command_timeout_s=_number(raw, "command_timeout_s", "run", default=2.0, minimum=0.0),
+        fallback=fallback,
+        startup_timeout_s=_number(raw, "startup_timeout_s", "run", default=30.0, minimum=0.0),
+        integrator=integrator,
+    )
+
+
+def _parse_expect(raw) -> tuple[Expectation, ...]:
+    if raw is None:
+        return ()
+    if not isinstance(raw, list):
+        raise ScenarioError("expect must be a list of {metric, value, tolerance, source}")
+    out = []
+    for i, item in enumerate(raw):
+        where = f"expect[{i}]"
+        item = _mapping(item, where)
+        unknown = sorted(set(item) - {"metric", "value", "tolerance", "source", "comparison"})
+        if unknown:
+            raise ScenarioError(f"{where}: unknown field(s) {unknown}")
+        if not item.get("source"):
+            raise ScenarioError(f"{where}.source is required: say where the number comes from")
+        comparison = item.get("comparison", "abs")
+        if comparison not in ("abs", "max", "min"):
+            raise ScenarioError(f"{where}.comparison = {comparison!r}: must be abs, max or min")
+        out.append(Expectation(
+            metric=str(item.get("metric") or ""),
+            value=_number(item, "value", where),
+            tolerance=_number(item, "tolerance", where, minimum=0.0, exclusive=False),
+            source=str(item["source"]),
+            comparison=comparison,
+        ))
+    return tuple(out)
+
+
+def parse_scenario(text: str, path: str | None = None) -> Scenario:
+    """Validate scenario YAML text; ScenarioError / ParameterError name the offending field."""
+    where = path or "<scenario>"
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{where}: malformed YAML: {exc}") from None
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: a scenario must be a YAML mapping")
+    unknown = sorted(set(raw) - _TOP_KEYS)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; known: {sorted(_TOP_KEYS)}")
+    name = raw.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
+    model_raw = _mapping(raw.get("model"), "model")
+    if "name" not in model_raw:
+        raise ScenarioError("model.name is required")
+    model_params = _mapping(model_raw.get("params"), "model.params")
+    model = build_model(model_raw["name"], model_params)  # validates the parameters
+    initial = _mapping(raw.get("initial_state"), "initial_state")
+    try:
+        model.initial_state(**initial_state_kwargs(initial))
+    except TypeError as exc:
+        raise ScenarioError(f"initial_state: {exc}") from None
+    impulses = []
+    for i, imp in enumerate(raw.get("impulses") or []):
+        imp = _mapping(imp, f"impulses[{i}]")
+        deltas = _mapping(imp.get("deltas"), f"impulses[{i}].deltas")
+        impulses.append(Impulse(_number(imp, "time_s", f"impulses[{i}]", minimum=0.0, exclusive=False),
+                                {str(k): float(v) for k, v in deltas.items()}))
+    controller_raw = _mapping(raw.get("controller"), "controller")
+    controller_name = controller_raw.get("name")
+    controller_params = _mapping(controller_raw.get("params"), "controller.params")
+    period = model.params.orbit.period_s if hasattr(model.params, "orbit") else 1.0
+    run = _parse_run(_mapping(raw.get("run"), "run"), period)
+    record = _mapping(raw.get("record"), "record")
+    topics = tuple(record.get("topics") or _DEFAULT_TOPICS)
+    scenario = Scenario(
+        name=name,
+        description=str(raw.get("description") or ""),
+        model_name=model_raw["name"],
+        model_params=model_params,
+        initial_state=initial,
+        impulses=tuple(impulses),
+        controller_name=controller_name,
+        controller_params=controller_params,
+        run=run,
+        record_topics=topics,
+        expect=_parse_expect(raw.get("expect")),
+        source_yaml=text,
+        path=path,
+    )
+    # build once so every error shows at load time, not in the middle of a run
+    scenario.build_plant(model)
+    scenario.build_controller(model)
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
+    return parse_scenario(text, str(path))
