@@ -198,7 +198,8 @@ class LyapunovController:
         u, sat, _ = lyapunov_law(np.asarray(q, float), np.asarray(q_dot, float),
                                  float(orbit_rate_rad_s), self.packed)
         events = ()
-        if (self.params.phase != "stationkeep" and not self._target_reported and abs(q[2] - self.params.target_length_m) <= self.params.target_tolerance_m:
+        near = abs(q[2] - self.params.target_length_m) <= self.params.target_tolerance_m
+        if self.params.phase != "stationkeep" and near and not self._target_reported:
             self._target_reported = True
             events = (("manoeuvre_complete",
                        f"{self.params.phase}: separation within {self.params.target_tolerance_m} m "
