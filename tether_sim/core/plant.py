@@ -93,7 +93,8 @@ class Plant:
                                   f"{list(self.model.input_names)}: never integrated")
         # the event function may depend on the input (tension mode), so compare the state and
         # input held before this period with those at its end
-        g_before = self.model.slack_margin(self.x, self.u)
+        u_before = self.u if self.step > 0 else u  # no input was held before step 0
+        g_before = self.model.slack_margin(self.x, u_before)
         t0 = self.t
         x1, h_next, n_steps, status = integrate_interval(
             self.model.rhs_kernel, t0, t0 + self.dt, self.x, u, self.model.packed,
