@@ -1,0 +1,179 @@
+#!/usr/bin/env bash
+# TetherSim bootstrap: one command from a fresh clone to a working venv.
+#
+#   bash scripts/setup.sh          (from any directory; `make setup` runs it)
+#
+# Needs Python 3.11, cmake (>= 3.20) and a C/C++ compiler; no ROS install.
+# Steps, each skipped when its inputs have not changed since it last succeeded
+# (hashes kept in .venv/.setup-stamp.<step>; .venv/.setup-stamp holds the hash
+# of everything, for the "all up to date" fast path):
+#   1. .venv     create it with python3.11 (or python3 if that is 3.11); upgrade pip
+#   2. requirements   pip install -r requirements.txt        (requirements.txt)
+#   3. tether_msgs    build the ROS 2 interface package with rosidl and install it
+#                     (tether_msgs/*)
+#   4. project        pip install --no-deps . (not editable: the ROS data files
+#                     must be installed)  (pyproject.toml, tether_sim, tether_control,
+#                     tether_msgs_py)
+# Environment knobs: PYTHON=/path/to/python3.11 to choose the interpreter;
+# SETUP_FORCE=1 to redo every step. Nothing is exported beyond this script.
+set -Eeuo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+
+VENV="$ROOT/.venv"
+VPY="$VENV/bin/python"
+STAMP="$VENV/.setup-stamp"
+CURRENT_STEP="start"
+
+log() { printf '[setup] %s\n' "$*"; }
+die() {
+    printf '[setup] ERROR: %s\n' "$*" >&2
+    exit 1
+}
+on_error() {
+    local rc=$?
+    printf '[setup] ERROR: step "%s" failed (exit %s); see the output above.\n' \
+        "$CURRENT_STEP" "$rc" >&2
+    exit "$rc"
+}
+trap on_error ERR
+
+# Quieter, non-interactive pip for this script only.
+export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
+
+# ---------------------------------------------------------------- hashing
+# Files of the given paths: tracked and untracked-but-not-ignored files when
+# this is a git work tree (so a new module not yet committed still counts),
+# else every file below them except build products.
+list_files() {
+    if git -C "$ROOT" rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+        git -C "$ROOT" ls-files -z --cached --others --exclude-standard -- "$@"
+    else
+        find "$@" -type f ! -path '*/__pycache__/*' ! -path '*/build/*' \
+            ! -path '*.egg-info/*' -print0 2>/dev/null
+    fi
+}
+
+# sha256 over (path, content) of the files of the given paths, in a stable order.
+hash_paths() {
+    list_files "$@" | sort -z | while IFS= read -r -d '' f; do
+        if [[ -f "$f" ]]; then
+            printf '%s  %s\n' "$(sha256sum <"$f" | cut -d' ' -f1)" "$f"
+        fi
+    done | sha256sum | cut -d' ' -f1
+}
+
+py_sources() {
+    # The Python packages of the project (every file: .py and package data).
+    local d
+    for d in tether_sim tether_control tether_msgs_py; do
+        [[ -d "$d" ]] && printf '%s\n' "$d"
+    done
+    return 0
+}
+
+stamp_ok() { [[ -f "$STAMP.$1" && "$(cat "$STAMP.$1")" == "$2" && -z "${SETUP_FORCE:-}" ]]; }
+stamp_write() { printf '%s\n' "$2" >"$STAMP.$1"; }
+
+# ---------------------------------------------------------------- 1. venv
+CURRENT_STEP="venv"
+pick_python() {
+    local cand
+    for cand in "${PYTHON:-}" python3.11 python3; do
+        [[ -n "$cand" ]] || continue
+        command -v "$cand" >/dev/null 2>&1 || continue
+        if "$cand" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' 2>/dev/null; then
+            command -v "$cand"
+            return 0
+        fi
+    done
+    return 1
+}
+
+if [[ ! -x "$VPY" ]]; then
+    if [[ -e "$VENV" ]]; then
+        die "$VENV exists but has no bin/python; remove it (rm -rf .venv) and run again"
+    fi
+    BASE_PY="$(pick_python)" || die "Python 3.11 not found (tried \$PYTHON, python3.11, python3); install it or set PYTHON=/path/to/python3.11"
+    log "creating $VENV with $BASE_PY ($("$BASE_PY" --version 2>&1))"
+    "$BASE_PY" -m venv "$VENV"
+    log "upgrading pip"
+    "$VPY" -m pip install --upgrade pip
+else
+    "$VPY" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' \
+        || die "$VENV is not a Python 3.11 venv ($("$VPY" --version 2>&1)); remove it (rm -rf .venv) and run again"
+fi
+
+# ---------------------------------------------------------------- hashes
+[[ -f requirements.txt ]] || die "requirements.txt missing in $ROOT"
+[[ -f tether_msgs/package.xml && -f tether_msgs/pyproject.toml ]] || die "tether_msgs/ is incomplete (package.xml, pyproject.toml)"
+[[ -f pyproject.toml ]] || die "pyproject.toml missing in $ROOT"
+
+H_REQ="$(hash_paths requirements.txt)"
+H_MSGS="$(hash_paths tether_msgs)"
+mapfile -t PY_DIRS < <(py_sources)
+H_PROJ="$(hash_paths pyproject.toml "${PY_DIRS[@]}")"
+H_ALL="$(printf '%s %s %s\n' "$H_REQ" "$H_MSGS" "$H_PROJ" | sha256sum | cut -d' ' -f1)"
+
+# What is installed, without importing rclpy (one cheap interpreter start).
+installed() {
+    "$VPY" -c '
+import sys
+from importlib import metadata
+for dist in sys.argv[1:]:
+    try:
+        metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        sys.exit(1)
+' "$@"
+}
+
+if [[ -z "${SETUP_FORCE:-}" && -f "$STAMP" && "$(cat "$STAMP")" == "$H_ALL" ]] \
+    && installed ros-rclpy ros-tether-msgs tethersim \
+    && [[ -f "$VENV/share/ament_index/resource_index/packages/tether_msgs" ]]; then
+    log "everything up to date ($VENV)"
+    exit 0
+fi
+rm -f "$STAMP"
+
+# ---------------------------------------------------------------- 2. requirements
+CURRENT_STEP="requirements"
+if stamp_ok requirements "$H_REQ" && installed ros-rclpy ros-rmw-fastrtps-cpp numpy; then
+    log "requirements: up to date"
+else
+    log "upgrading pip"
+    "$VPY" -m pip install --upgrade pip
+    log "installing requirements.txt"
+    "$VPY" -m pip install -r requirements.txt
+    stamp_write requirements "$H_REQ"
+fi
+
+# ---------------------------------------------------------------- 3. tether_msgs
+CURRENT_STEP="tether_msgs"
+if stamp_ok tether_msgs "$H_MSGS" && installed ros-tether-msgs \
+    && [[ -f "$VENV/share/ament_index/resource_index/packages/tether_msgs" ]]; then
+    log "tether_msgs: up to date"
+else
+    command -v cmake >/dev/null 2>&1 || die "cmake not found: it is needed to build tether_msgs (apt-get install cmake)"
+    command -v c++ >/dev/null 2>&1 || command -v g++ >/dev/null 2>&1 \
+        || die "no C++ compiler found: it is needed to build tether_msgs (apt-get install g++)"
+    log "building and installing tether_msgs (rosidl via pip, about half a minute)"
+    t0=$SECONDS
+    "$VPY" -m pip install --no-deps --force-reinstall ./tether_msgs
+    log "tether_msgs: built and installed in $((SECONDS - t0)) s"
+    stamp_write tether_msgs "$H_MSGS"
+fi
+
+# ---------------------------------------------------------------- 4. project
+CURRENT_STEP="project"
+if stamp_ok project "$H_PROJ" && installed tethersim; then
+    log "project: up to date"
+else
+    log "installing the project (pip install --no-deps .)"
+    "$VPY" -m pip install --no-deps --force-reinstall .
+    stamp_write project "$H_PROJ"
+fi
+
+printf '%s\n' "$H_ALL" >"$STAMP"
+log "done: $VENV is ready (python: $VPY)"
