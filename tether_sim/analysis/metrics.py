@@ -1,0 +1,113 @@
+"""Metrics of a run, named with units, and the check of a scenario's `expect:` block.
+
+Definitions (so a number in a report means one thing):
+  time_to_target_orbits   first time after which the separation stays within 1 % of the
+                          commanded length change |r0 - r_f| of the target r_f.
+  settling_time_orbits    first time after which |theta| and |phi| stay below 10 % of their
+                          largest initial value.
+  *_nondim                tension scaled by m n^2 L (Abel 2006, eq. 4.1), L the controller's
+                          reference length, n the mean motion.
+  energy_relative_drift   max |H - H0| / |H0| of the model's energy integral over the run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from tether_sim.analysis.run_data import RunData
+
+__all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "TARGET_BAND"]
+
+TARGET_BAND = 0.01  # fraction of the length change
+SETTLE_FRACTION = 0.10
+
+
+def time_inside_band_from(time_s: np.ndarray, inside: np.ndarray) -> float:
+    """First time after which `inside` holds to the end (nan if it never settles)."""
+    if inside.size == 0 or not inside[-1]:
+        return math.nan
+    outside = np.nonzero(~inside)[0]
+    return float(time_s[0] if outside.size == 0 else time_s[outside[-1] + 1])
+
+
+def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
+    t = data.time_s
+    period = None
+    metrics: dict[str, Any] = {
+        "n_states": int(data.step.size),
+        "n_commands": int(data.command_step.size),
+        "duration_s": float(t[-1] - t[0]),
+        "events": {},
+    }
+    for ev in data.events:
+        metrics["events"][ev["kind"]] = metrics["events"].get(ev["kind"], 0) + 1
+    tension = data.tension_N[:, 0]
+    metrics.update(min_tension_N=float(tension.min()), max_tension_N=float(tension.max()),
+                   final_tension_N=float(tension[-1]))
+    if "theta" in data.coordinate_names:
+        th, ph = data.coordinate("theta"), data.coordinate("phi")
+        r = data.coordinate("r")
+        metrics.update(max_abs_theta_deg=float(np.degrees(np.abs(th)).max()),
+                       max_abs_phi_deg=float(np.degrees(np.abs(ph)).max()),
+                       final_theta_deg=float(np.degrees(th[-1])), final_phi_deg=float(np.degrees(ph[-1])),
+                       initial_length_m=float(r[0]), final_length_m=float(r[-1]))
+        initial = max(abs(th[0]), abs(ph[0]))
+        if initial > 0:
+            settled = (np.abs(th) < SETTLE_FRACTION * initial) & (np.abs(ph) < SETTLE_FRACTION * initial)
+            metrics["settling_time_s"] = time_inside_band_from(t, settled)
+    h0 = data.energy_J[0]
+    if h0 != 0:
+        metrics["energy_relative_drift"] = float(np.max(np.abs(data.energy_J - h0)) / abs(h0))
+    if data.command_values.size:
+        for i, name in enumerate(data.command_channels):
+            metrics[f"max_abs_{name}"] = float(np.abs(data.command_values[:, i]).max())
+            metrics[f"saturated_fraction_{name}"] = float(data.command_saturated[:, i].mean())
+    if scenario is not None:
+        model = scenario.build_model()
+        orbit = getattr(model.params, "orbit", None)
+        if orbit is not None:
+            period = orbit.period_s
+            n = orbit.mean_motion_rad_s
+        cp = scenario.controller_params
+        target = cp.get("target_length_m")
+        if target is not None and "r" in data.coordinate_names:
+            r = data.coordinate("r")
+            change = abs(r[0] - target)
+            if change > 0:
+                inside = np.abs(r - target) <= TARGET_BAND * change
+                metrics["time_to_target_s"] = time_inside_band_from(t, inside)
+        ref = cp.get("reference_length_m")
+        if ref is not None and period is not None:
+            scale = model.params.subsatellite_mass_kg * n * n * ref
+            metrics.update(initial_tension_nondim=float(tension[0] if data.command_values.size == 0
+                                                        else data.command_values[0, 0]) / scale,
+                           final_tension_nondim=float(tension[-1]) / scale,
+                           max_tension_nondim=float(tension.max()) / scale)
+    if period is not None:
+        for key in [k for k in metrics if k.endswith("_s") and k != "duration_s"]:
+            metrics[key[:-2] + "_orbits"] = metrics[key] / period
+        metrics["duration_orbits"] = metrics["duration_s"] / period
+        metrics["orbit_period_s"] = period
+    return metrics
+
+
+def check_expectations(metrics: dict[str, Any], expectations) -> list[dict[str, Any]]:
+    """One row per expectation: metric, measured, expected, tolerance, ok, source."""
+    rows = []
+    for e in expectations:
+        measured = metrics.get(e.metric)
+        if measured is None or (isinstance(measured, float) and math.isnan(measured)):
+            ok = False
+        elif e.comparison == "max":
+            ok = measured <= e.value + e.tolerance
+        elif e.comparison == "min":
+            ok = measured >= e.value - e.tolerance
+        else:
+            ok = abs(measured - e.value) <= e.tolerance
+        rows.append({"metric": e.metric, "measured": measured, "expected": e.value,
+                     "tolerance": e.tolerance, "comparison": e.comparison, "ok": bool(ok),
+                     "source": e.source})
+    return rows

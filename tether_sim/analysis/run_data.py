@@ -1,0 +1,106 @@
+"""Per-step arrays of a run, built from published messages (dicts or decoded MCAP messages)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["RunData"]
+
+
+def _get(msg: Any, name: str):
+    return msg[name] if isinstance(msg, dict) else getattr(msg, name)
+
+
+def _stamp_s(msg: Any) -> float:
+    stamp = _get(_get(msg, "header"), "stamp")
+    return _get(stamp, "sec") + 1e-9 * _get(stamp, "nanosec")
+
+
+@dataclass
+class RunData:
+    scenario_yaml: str | None
+    coordinate_names: tuple[str, ...]
+    step: np.ndarray  # per state
+    time_s: np.ndarray
+    q: np.ndarray  # (n, n_coords)
+    q_dot: np.ndarray
+    tension_N: np.ndarray  # (n, n_tethers)
+    length_m: np.ndarray
+    unstretched_length_m: np.ndarray
+    energy_J: np.ndarray
+    angular_momentum: np.ndarray
+    output_names: tuple[str, ...]
+    outputs: np.ndarray
+    command_step: np.ndarray
+    command_channels: tuple[str, ...]
+    command_values: np.ndarray  # (n_commands, n_channels)
+    command_saturated: np.ndarray
+    command_modes: list[str]
+    events: list[dict] = field(default_factory=list)  # kind, source, detail, step, time_s
+
+    @classmethod
+    def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
+                      scenario_yaml: str | None = None) -> "RunData":
+        states, commands = list(states), list(commands)
+        if not states:
+            raise ValueError("the run holds no /tether/state message")
+
+        def stack(msgs, name, dtype=float):
+            return np.array([list(_get(m, name)) for m in msgs], dtype=dtype)
+
+        first = states[0]
+        channels = tuple(_get(commands[0], "channel_names")) if commands else ()
+        return cls(
+            scenario_yaml=scenario_yaml,
+            coordinate_names=tuple(_get(first, "coordinate_names")),
+            step=np.array([_get(m, "step") for m in states], dtype=np.int64),
+            time_s=np.array([_stamp_s(m) for m in states]),
+            q=stack(states, "q"),
+            q_dot=stack(states, "q_dot"),
+            tension_N=stack(states, "tension"),
+            length_m=stack(states, "length"),
+            unstretched_length_m=stack(states, "unstretched_length"),
+            energy_J=np.array([_get(m, "energy") for m in states]),
+            angular_momentum=np.array([_get(m, "angular_momentum") for m in states]),
+            output_names=tuple(_get(first, "output_names")),
+            outputs=stack(states, "outputs"),
+            command_step=np.array([_get(m, "step") for m in commands], dtype=np.int64),
+            command_channels=channels,
+            command_values=stack(commands, "values") if commands else np.zeros((0, 0)),
+            command_saturated=stack(commands, "saturated", bool) if commands else np.zeros((0, 0), bool),
+            command_modes=[_get(m, "mode") for m in commands],
+            events=[{"kind": _get(e, "kind"), "source": _get(e, "source"), "detail": _get(e, "detail"),
+                     "step": int(_get(e, "step")), "time_s": _stamp_s(e)} for e in events],
+        )
+
+    @classmethod
+    def from_record(cls, record, scenario_yaml: str | None = None) -> "RunData":
+        return cls.from_messages(record.states, record.commands, record.events, scenario_yaml)
+
+    @classmethod
+    def from_log(cls, path) -> "RunData":
+        from tether_sim.logs import open_log
+
+        log = open_log(path)
+        states, commands, events = [], [], []
+        sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events}
+        for topic, _, msg in log.messages(topics=list(sink)):
+            sink[topic].append(msg)
+        return cls.from_messages(states, commands, events, log.scenario_yaml())
+
+    def coordinate(self, name: str) -> np.ndarray:
+        return self.q[:, self.coordinate_names.index(name)]
+
+    def rate(self, name: str) -> np.ndarray:
+        return self.q_dot[:, self.coordinate_names.index(name)]
+
+    def channel(self, name: str) -> np.ndarray:
+        return self.command_values[:, self.command_channels.index(name)]
+
+    def output(self, name: str) -> np.ndarray:
+        return self.outputs[:, self.output_names.index(name)]
