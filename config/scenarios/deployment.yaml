@@ -27,8 +27,8 @@ run:
 expect:
   - metric: time_to_target_orbits
     value: 1.4
-    tolerance: 0.35
-    source: "Abel 2006, sec. 4.1.2: 'approximately 1.4 orbits are required to complete the deployment' (fig. 4.2); target band 2 % of the length change"
+    tolerance: 0.25
+    source: "Abel 2006, sec. 4.1.2: 'approximately 1.4 orbits are required to complete the deployment' (fig. 4.2); read off the figure; here: within 1 % of the length change (tether_sim/analysis/metrics.py)"
   - metric: final_tension_nondim
     value: 3.0
     tolerance: 0.01

@@ -31,8 +31,8 @@ run:
 expect:
   - metric: time_to_target_orbits
     value: 1.5
-    tolerance: 0.35
-    source: "Abel 2006, sec. 4.1.2: 'retrieved around 1.5 orbits' (fig. 4.1); target band 2 % of the length change"
+    tolerance: 0.25
+    source: "Abel 2006, sec. 4.1.2: 'retrieved around 1.5 orbits' (fig. 4.1); read off the figure; here: within 1 % of the length change (tether_sim/analysis/metrics.py)"
   - metric: initial_tension_nondim
     value: 3.92
     tolerance: 0.01

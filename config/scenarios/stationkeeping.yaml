@@ -27,7 +27,8 @@ run:
 expect:
   - metric: settling_time_orbits
     value: 1.5
-    tolerance: 0.5
+    tolerance: 0.0
+    comparison: max
     source: "Abel 2006, sec. 4.1.2: 'converges back towards the stability point within 1.5 orbits' (fig. 4.3); settled = |theta|, |phi| below 1.5 deg (10 % of the perturbation) for good"
   - metric: min_tension_N
     value: 0.0
