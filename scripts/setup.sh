@@ -25,6 +25,7 @@ VENV="$ROOT/.venv"
 VPY="$VENV/bin/python"
 STAMP="$VENV/.setup-stamp"
 CURRENT_STEP="start"
+PIP_UPGRADED=""
 
 log() { printf '[setup] %s\n' "$*"; }
 die() {
@@ -100,6 +101,7 @@ if [[ ! -x "$VPY" ]]; then
     "$BASE_PY" -m venv "$VENV"
     log "upgrading pip"
     "$VPY" -m pip install --upgrade pip
+    PIP_UPGRADED=1
 else
     "$VPY" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' \
         || die "$VENV is not a Python 3.11 venv ($("$VPY" --version 2>&1)); remove it (rm -rf .venv) and run again"
@@ -142,8 +144,10 @@ CURRENT_STEP="requirements"
 if stamp_ok requirements "$H_REQ" && installed ros-rclpy ros-rmw-fastrtps-cpp numpy; then
     log "requirements: up to date"
 else
-    log "upgrading pip"
-    "$VPY" -m pip install --upgrade pip
+    if [[ -z "${PIP_UPGRADED:-}" ]]; then
+        log "upgrading pip"
+        "$VPY" -m pip install --upgrade pip
+    fi
     log "installing requirements.txt"
     "$VPY" -m pip install -r requirements.txt
     stamp_write requirements "$H_REQ"
