@@ -119,8 +119,9 @@ class LyapunovParams:
 
 
 @numba.njit(cache=True)
-def lyapunov_law(q, q_dot, orbit_rate, c):
-    """(u, saturated, tension_unclipped_N) for q = [theta, phi, r], q_dot, orbit rate (rad/s)."""
+def lyapunov_law(q, q_dot, orbit_rate, c, u, sat):
+    """Fill u = [tension_N, thrust_out_of_plane_N] and the saturated flags; return the unclipped
+    tension (N). q = [theta, phi, r], q_dot their rates, orbit rate in rad/s."""
     th, ph, r = q[0], q[1], q[2]
     thd, phd, rd = q_dot[0], q_dot[1], q_dot[2]
     k1, k2, k3, k4 = c[C_K1], c[C_K2], c[C_K3], c[C_K4]
@@ -141,8 +142,8 @@ def lyapunov_law(q, q_dot, orbit_rate, c):
                    - (2.0 * k2 * m * big_l * big_l / r) * (thd * (w + thd) * cph2 + phd * phd)
                    + k3 * m * w * rd)
         thrust = -k4 * m * w * r * phd
-    u = np.empty(2)
-    sat = np.zeros(2, dtype=np.bool_)
+    sat[0] = False
+    sat[1] = False
     u[0] = tension
     if tension < 0.0:
         u[0] = 0.0
@@ -157,7 +158,7 @@ def lyapunov_law(q, q_dot, orbit_rate, c):
     elif thrust < -c[C_FMAX]:
         u[1] = -c[C_FMAX]
         sat[1] = True
-    return u, sat, tension
+    return tension
 
 
 def lyapunov_function(q, q_dot, mean_motion_rad_s, params: LyapunovParams) -> float:
@@ -195,8 +196,9 @@ class LyapunovController:
         self._target_reported = False
 
     def command(self, q, q_dot, orbit_rate_rad_s: float) -> Command:
-        u, sat, _ = lyapunov_law(np.asarray(q, float), np.asarray(q_dot, float),
-                                 float(orbit_rate_rad_s), self.packed)
+        u, sat = np.empty(2), np.zeros(2, dtype=bool)
+        lyapunov_law(np.asarray(q, float), np.asarray(q_dot, float), float(orbit_rate_rad_s),
+                     self.packed, u, sat)
         events = ()
         near = abs(q[2] - self.params.target_length_m) <= self.params.target_tolerance_m
         if self.params.phase != "stationkeep" and near and not self._target_reported:

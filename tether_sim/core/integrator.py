@@ -20,7 +20,7 @@ import numpy as np
 
 from tether_sim.errors import ParameterError
 
-__all__ = ["IntegratorSettings", "integrate_interval", "dopri5_interval"]
+__all__ = ["IntegratorSettings", "integrate_interval", "dopri5_interval", "N_WORK_ROWS"]
 
 # Dormand-Prince 5(4) tableau
 _C2, _C3, _C4, _C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
@@ -53,26 +53,32 @@ class IntegratorSettings:
                                  "an integer > 0")
 
 
-@numba.njit(cache=True)
-def dopri5_interval(rhs, t0, t1, x0, u, p, rtol, atol, h_max, h_guess, max_steps):
-    """Integrate from t0 to t1 with input u held. Returns (x1, h_next, n_accepted, status).
+N_WORK_ROWS = 9  # xs, x_new, k1..k7
 
-    status: 0 ok, 1 too many steps, 2 step size underflow, 3 non-finite state.
+
+@numba.njit(cache=True)
+def dopri5_interval(rhs, t0, t1, x, u, p, rtol, atol, h_max, h_guess, max_steps, work):
+    """Integrate x in place from t0 to t1 with input u held. Returns (h_next, n_accepted, status).
+
+    `work` is a (N_WORK_ROWS, x.size) scratch array owned by the caller, so a loop over many
+    periods allocates nothing. status: 0 ok, 1 too many steps, 2 step size underflow,
+    3 non-finite state.
     """
-    n = x0.size
-    x = x0.copy()
+    n = x.size
+    xs, x_new = work[0], work[1]
+    k1, k2, k3, k4, k5, k6, k7 = work[2], work[3], work[4], work[5], work[6], work[7], work[8]
     t = t0
     span = t1 - t0
     h = min(h_guess, h_max, span)
     if h <= 0.0:
         h = min(h_max, span)
-    k1 = rhs(t, x, u, p)
+    rhs(t, x, u, p, k1)
     accepted = 0
     steps = 0
     h_next = h
     while t < t1:
         if steps >= max_steps:
-            return x, h_next, accepted, 1
+            return h_next, accepted, 1
         steps += 1
         last = False
         if t + h >= t1 - 1e-12 * span:
@@ -80,13 +86,26 @@ def dopri5_interval(rhs, t0, t1, x0, u, p, rtol, atol, h_max, h_guess, max_steps
             last = True
         else:
             h_try = h
-        k2 = rhs(t + _C2 * h_try, x + h_try * (_A21 * k1), u, p)
-        k3 = rhs(t + _C3 * h_try, x + h_try * (_A31 * k1 + _A32 * k2), u, p)
-        k4 = rhs(t + _C4 * h_try, x + h_try * (_A41 * k1 + _A42 * k2 + _A43 * k3), u, p)
-        k5 = rhs(t + _C5 * h_try, x + h_try * (_A51 * k1 + _A52 * k2 + _A53 * k3 + _A54 * k4), u, p)
-        k6 = rhs(t + h_try, x + h_try * (_A61 * k1 + _A62 * k2 + _A63 * k3 + _A64 * k4 + _A65 * k5), u, p)
-        x_new = x + h_try * (_B1 * k1 + _B3 * k3 + _B4 * k4 + _B5 * k5 + _B6 * k6)
-        k7 = rhs(t + h_try, x_new, u, p)
+        for i in range(n):
+            xs[i] = x[i] + h_try * (_A21 * k1[i])
+        rhs(t + _C2 * h_try, xs, u, p, k2)
+        for i in range(n):
+            xs[i] = x[i] + h_try * (_A31 * k1[i] + _A32 * k2[i])
+        rhs(t + _C3 * h_try, xs, u, p, k3)
+        for i in range(n):
+            xs[i] = x[i] + h_try * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+        rhs(t + _C4 * h_try, xs, u, p, k4)
+        for i in range(n):
+            xs[i] = x[i] + h_try * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+        rhs(t + _C5 * h_try, xs, u, p, k5)
+        for i in range(n):
+            xs[i] = x[i] + h_try * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
+                                    + _A65 * k5[i])
+        rhs(t + h_try, xs, u, p, k6)
+        for i in range(n):
+            x_new[i] = x[i] + h_try * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i]
+                                       + _B6 * k6[i])
+        rhs(t + h_try, x_new, u, p, k7)
         err = 0.0
         for i in range(n):
             e_i = h_try * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
@@ -96,13 +115,14 @@ def dopri5_interval(rhs, t0, t1, x0, u, p, rtol, atol, h_max, h_guess, max_steps
         err = np.sqrt(err / n)
         if not np.isfinite(err):
             if h_try < 1e-14 * max(1.0, abs(t)):
-                return x, h_next, accepted, 3
+                return h_next, accepted, 3
             h = 0.2 * h_try
             continue
         if err <= 1.0:
             t = t1 if last else t + h_try
-            x = x_new
-            k1 = k7
+            for i in range(n):
+                x[i] = x_new[i]
+                k1[i] = k7[i]  # first same as last
             accepted += 1
             factor = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
             h_new = min(h_max, h_try * factor)
@@ -115,16 +135,19 @@ def dopri5_interval(rhs, t0, t1, x0, u, p, rtol, atol, h_max, h_guess, max_steps
         else:
             h = h_try * max(0.2, 0.9 * err ** -0.2)
             if h < 1e-14 * max(1.0, abs(t)):
-                return x, h_next, accepted, 2
+                return h_next, accepted, 2
     for i in range(n):
         if not np.isfinite(x[i]):
-            return x, h_next, accepted, 3
-    return x, h_next, accepted, 0
+            return h_next, accepted, 3
+    return h_next, accepted, 0
 
 
 def integrate_interval(rhs, t0: float, t1: float, x0: np.ndarray, u: np.ndarray, p: np.ndarray,
                        settings: IntegratorSettings, h_guess: float):
-    """Python entry point around `dopri5_interval` (same arguments, settings unpacked)."""
-    return dopri5_interval(rhs, float(t0), float(t1), np.asarray(x0, float), np.asarray(u, float),
-                           p, settings.rtol, settings.atol, settings.max_step_s, float(h_guess),
-                           settings.max_steps_per_period)
+    """Python entry point: returns (x1, h_next, n_accepted, status); x0 is not modified."""
+    x = np.array(x0, dtype=float)
+    work = np.empty((N_WORK_ROWS, x.size))
+    h_next, accepted, status = dopri5_interval(
+        rhs, float(t0), float(t1), x, np.asarray(u, float), p, settings.rtol, settings.atol,
+        settings.max_step_s, float(h_guess), settings.max_steps_per_period, work)
+    return x, h_next, accepted, status

@@ -154,8 +154,13 @@ I_TH, I_PH, I_R, I_THD, I_PHD, I_RD, I_F, I_L = range(8)
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 
+# Floating-point freedoms the kernels may take: fused multiply-add and reassociation, but no
+# "no NaN / no inf" assumptions, so a non-finite state is still detected. The same compiled
+# kernel serves every path (sim node, in-process loop, compiled loop), so results agree exactly.
+FASTMATH = {"contract", "reassoc", "arcp", "nsz", "afn"}
 
-@numba.njit(cache=True)
+
+@numba.njit(cache=True, fastmath=FASTMATH)
 def orbit_terms(f, p):
     """(R, R_dot, f_dot, f_ddot, mu/R^3) of the base satellite's Keplerian orbit at true anomaly f."""
     mu = p[P_MU]
@@ -170,7 +175,7 @@ def orbit_terms(f, p):
     return radius, radius_dot, f_dot, f_ddot, k2 * eta**3
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FASTMATH)
 def tether_tension(x, u, p):
     """Tension (N) and unstretched length (m) for the state and reel input."""
     r = x[I_R]
@@ -228,9 +233,13 @@ def drag_force_on_subsatellite(x, p, gl_nodes, gl_weights):
     return force
 
 
-@numba.njit(cache=True)
-def rhs_kernel(t, x, u, p):
-    """State derivative; u = [tension_N or reel_rate_m_s, thrust_out_of_plane_N]."""
+@numba.njit(cache=True, fastmath=FASTMATH)
+def rhs_kernel(t, x, u, p, xdot):
+    """Write the state derivative into xdot; u = [tension_N or reel_rate_m_s, thrust_out_of_plane_N].
+
+    In place because an allocation costs about as much as the arithmetic here (measured: 84 ns
+    for a 7-vector against ~80 ns for the whole right-hand side).
+    """
     th, ph, r = x[I_TH], x[I_PH], x[I_R]
     thd, phd, rd = x[I_THD], x[I_PHD], x[I_RD]
     m = p[P_MASS]
@@ -246,7 +255,6 @@ def rhs_kernel(t, x, u, p):
         q_r += -(fd[0] * c_th * c_ph + fd[1] * s_th * c_ph + fd[2] * s_ph)
         q_th += r * c_ph * (fd[0] * s_th - fd[1] * c_th)
         q_ph += r * (fd[0] * c_th * s_ph + fd[1] * s_th * s_ph - fd[2] * c_ph)
-    xdot = np.empty_like(x)
     xdot[I_TH] = thd
     xdot[I_PH] = phd
     xdot[I_R] = rd
@@ -259,16 +267,15 @@ def rhs_kernel(t, x, u, p):
     xdot[I_F] = f_dot
     if p[P_RATE_MODE] > 0.5:
         xdot[I_L] = u[0]
-    return xdot
 
 
 @numba.njit(cache=True)
-def observe_kernel(x, p):
-    """What a controller sees: q = [theta, phi, r], q_dot, and the orbit rate f_dot (rad/s)."""
-    q = np.array([x[I_TH], x[I_PH], x[I_R]])
-    q_dot = np.array([x[I_THD], x[I_PHD], x[I_RD]])
+def observe_kernel(x, p, q, q_dot):
+    """What a controller sees: fills q = [theta, phi, r] and q_dot; returns the orbit rate (rad/s)."""
+    q[0], q[1], q[2] = x[I_TH], x[I_PH], x[I_R]
+    q_dot[0], q_dot[1], q_dot[2] = x[I_THD], x[I_PHD], x[I_RD]
     _, _, f_dot, _, _ = orbit_terms(x[I_F], p)
-    return q, q_dot, f_dot
+    return f_dot
 
 
 @numba.njit(cache=True)
@@ -353,7 +360,15 @@ class Dumbbell3D:
 
     # ---- evaluation --------------------------------------------------------------------
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed)
+        xdot = np.empty(len(self.state_names))
+        self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed, xdot)
+        return xdot
+
+    def observe(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """(q, q_dot, orbit_rate_rad_s) as a controller sees them."""
+        q, q_dot = np.empty(3), np.empty(3)
+        f_dot = self.observe_kernel(np.asarray(x, float), self.packed, q, q_dot)
+        return q, q_dot, f_dot
 
     def tension(self, x, u) -> tuple[float, float]:
         return tether_tension(np.asarray(x, float), np.asarray(u, float), self.packed)
@@ -370,7 +385,7 @@ class Dumbbell3D:
     def snapshot(self, step: int, t: float, x: np.ndarray, u: np.ndarray) -> StateSnapshot:
         x = np.asarray(x, float)
         u = np.asarray(u, float)
-        q, q_dot, f_dot = self.observe_kernel(x, self.packed)
+        q, q_dot, f_dot = self.observe(x)
         tension, l = self.tension(x, u)
         radius, _, _, _, _ = orbit_terms(x[I_F], self.packed)
         energy, h_z = self.energy(x, u)

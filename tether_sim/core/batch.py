@@ -1,0 +1,72 @@
+"""The whole lock-step loop compiled: for batch runs and campaigns where speed matters.
+
+Same sequence and the same kernels as the Python loop (`tether_sim.inprocess`): observe the
+state, evaluate the control law, integrate one period with the command held. It has no
+command gate beyond `hold_last` for non-finite commands and records only the state and command
+arrays; `tests/test_batch.py` checks it reproduces the Python loop.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from tether_sim.core.integrator import N_WORK_ROWS, IntegratorSettings, dopri5_interval
+from tether_sim.errors import SimulationError
+
+__all__ = ["run_compiled", "BatchResult"]
+
+
+@numba.njit(cache=True)
+def _loop(rhs, observe, law, p, c, x0, t0, dt, n_steps, rtol, atol, h_max, max_steps, n_inputs):
+    nx = x0.size
+    states = np.empty((n_steps + 1, nx))
+    commands = np.empty((n_steps + 1, n_inputs))
+    saturated = np.zeros((n_steps + 1, n_inputs), dtype=np.bool_)
+    work = np.empty((N_WORK_ROWS, nx))
+    q, q_dot = np.empty(3), np.empty(3)
+    u, sat = np.empty(n_inputs), np.zeros(n_inputs, dtype=np.bool_)
+    u_held = np.zeros(n_inputs)
+    x = x0.copy()
+    h = min(dt, h_max)
+    for k in range(n_steps + 1):
+        w = observe(x, p, q, q_dot)
+        law(q, q_dot, w, c, u, sat)
+        states[k] = x
+        commands[k] = u
+        saturated[k] = sat
+        if k == n_steps:
+            break
+        finite = True
+        for i in range(n_inputs):
+            if not np.isfinite(u[i]):
+                finite = False
+        if finite:  # hold_last for a non-finite command, as the command gate does
+            u_held[:] = u
+        h, _, status = dopri5_interval(rhs, t0 + k * dt, t0 + (k + 1) * dt, x, u_held, p,
+                                       rtol, atol, h_max, h, max_steps, work)
+        if status != 0:
+            return states[: k + 1], commands[: k + 1], saturated[: k + 1], status
+    return states, commands, saturated, 0
+
+
+class BatchResult:
+    def __init__(self, time_s, states, commands, saturated):
+        self.time_s = time_s
+        self.states = states
+        self.commands = commands
+        self.saturated = saturated
+
+
+def run_compiled(model, controller, x0, control_period_s: float, n_steps: int,
+                 settings: IntegratorSettings | None = None, t0: float = 0.0) -> BatchResult:
+    """Run n_steps control periods fully compiled; raises SimulationError if integration fails."""
+    s = settings or IntegratorSettings()
+    states, commands, saturated, status = _loop(
+        model.rhs_kernel, model.observe_kernel, controller.law_kernel, model.packed,
+        controller.packed, np.asarray(x0, float), float(t0), float(control_period_s), int(n_steps),
+        s.rtol, s.atol, s.max_step_s, s.max_steps_per_period, len(model.input_names))
+    if status != 0:
+        raise SimulationError(f"compiled run stopped at step {states.shape[0] - 1}: status {status}")
+    time_s = t0 + control_period_s * np.arange(states.shape[0])
+    return BatchResult(time_s, states, commands, saturated)
