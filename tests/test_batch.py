@@ -1,0 +1,27 @@
+"""The compiled lock-step loop reproduces the Python loop (the reference sequence) exactly."""
+
+import numpy as np
+
+from tether_sim.core.batch import run_compiled
+from tether_sim.inprocess import run_inprocess
+from tether_sim.scenario import load_scenario
+
+
+def test_compiled_loop_equals_python_loop():
+    scenario = load_scenario("config/scenarios/retrieval.yaml")
+    model = scenario.build_model()
+    controller = scenario.build_controller(model)
+    x0 = scenario.build_plant(model).x
+    steps = 3000
+    record = run_inprocess(scenario, n_steps=steps)
+    batch = run_compiled(model, controller, x0, scenario.run.control_period_s, steps,
+                         scenario.run.integrator)
+    q = np.array([s["q"] for s in record.states])
+    q_dot = np.array([s["q_dot"] for s in record.states])
+    values = np.array([c["values"] for c in record.commands])
+    assert batch.states.shape == (steps + 1, len(model.state_names))
+    np.testing.assert_array_equal(batch.states[:, :3], q)
+    np.testing.assert_array_equal(batch.states[:, 3:6], q_dot)
+    np.testing.assert_array_equal(batch.commands, values)
+    # and the run moved: the separation shrank by more than a kilometre in 3000 s
+    assert q[0, 2] - q[-1, 2] > 1e3
