@@ -1,0 +1,207 @@
+"""`tethersim`: run a scenario, analyze or replay a log.
+
+    tethersim run config/scenarios/retrieval.yaml            # nodes over ROS 2, lock-step
+    tethersim run config/scenarios/retrieval.yaml --inprocess # one process, no ROS
+    tethersim analyze runs/retrieval-.../run.mcap            # metrics + figures from a log
+    tethersim replay runs/retrieval-.../run.mcap --rate 10    # republish a log on its topics
+    tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
+
+A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, run.mcap, metrics.json,
+figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
+<name>.partial and renamed when complete; a failed run is renamed <name>.failed with whatever
+it produced, so nothing is lost and nothing half-written looks finished.
+Exit codes: 0 ok, 1 run failed or an expectation was not met (with --check), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from tether_sim.errors import ParameterError, ScenarioError
+
+__all__ = ["main"]
+
+
+def _json_safe(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
+    """Metrics and figures from a log alone (the scenario is read from the log's metadata)."""
+    from tether_sim.analysis import RunData, check_expectations, compute_metrics
+    from tether_sim.analysis.plots import write_figures
+    from tether_sim.scenario import parse_scenario
+
+    data = RunData.from_log(mcap_path)
+    if scenario is None and data.scenario_yaml:
+        scenario = parse_scenario(data.scenario_yaml, f"{mcap_path} (embedded scenario)")
+    metrics = compute_metrics(data, scenario)
+    result = {"log": str(mcap_path), "metrics": metrics,
+              "expectations": check_expectations(metrics, scenario.expect) if scenario else []}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "metrics.json").write_text(json.dumps(_json_safe(result), indent=2) + "\n")
+    title = f"{scenario.name}: {scenario.description[:90]}" if scenario else str(mcap_path)
+    write_figures(data, out_dir / "figures", scenario, title=scenario.name if scenario else title)
+    return result
+
+
+def _print_summary(result: dict) -> bool:
+    m = result["metrics"]
+    keys = [k for k in ("n_states", "n_commands", "duration_orbits", "time_to_target_orbits",
+                        "settling_time_orbits", "min_tension_N", "max_tension_N",
+                        "max_abs_theta_deg", "max_abs_phi_deg", "final_length_m") if k in m]
+    for k in keys:
+        v = m[k]
+        print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    if m.get("events"):
+        print("  events                   " + ", ".join(f"{k}×{v}" for k, v in sorted(m["events"].items())))
+    ok = True
+    for row in result["expectations"]:
+        ok &= row["ok"]
+        rel = {"abs": "±", "max": "≤ +", "min": "≥ -"}[row["comparison"]]
+        measured = row["measured"]
+        shown = f"{measured:.4g}" if isinstance(measured, (int, float)) else str(measured)
+        print(f"  expect {row['metric']}: {shown} vs {row['expected']:g} {rel}{row['tolerance']:g} "
+              f"{'ok' if row['ok'] else 'NOT MET'}  ({row['source']})")
+    return ok
+
+
+def _new_run_dir(out_root: Path, name: str) -> tuple[Path, Path]:
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    final = out_root / f"{name}-{stamp}"
+    i = 1
+    while final.exists() or final.with_name(final.name + ".partial").exists():
+        final = out_root / f"{name}-{stamp}-{i}"
+        i += 1
+    partial = final.with_name(final.name + ".partial")
+    partial.mkdir(parents=True)
+    return partial, final
+
+
+def cmd_run(args) -> int:
+    from tether_sim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)  # bad input fails here, before any folder exists
+    partial, final = _new_run_dir(Path(args.out), scenario.name)
+    (partial / "scenario.yaml").write_text(scenario.source_yaml)
+    mcap_path = partial / "run.mcap"
+    try:
+        if args.inprocess:
+            from tether_sim.inprocess import print_progress, run_inprocess
+            from tether_sim.recording import write_record_log
+
+            print(f"running {scenario.name} in one process: {scenario.run.n_steps} steps")
+            record = run_inprocess(scenario, progress=None if args.quiet else print_progress)
+            sys.stderr.write("\n")
+            write_record_log(record, scenario, mcap_path)
+            print(f"  {scenario.run.n_steps / record.wall_time_s:,.0f} steps per wall second")
+        else:
+            from tether_sim.ros_runner import run_ros
+
+            print(f"running {scenario.name} over ROS 2 (sim, {scenario.controller_name}, recorder "
+                  f"as separate processes): {scenario.run.n_steps} steps")
+            outcome = run_ros(partial / "scenario.yaml", partial, domain_id=args.domain_id,
+                              timeout_s=args.timeout, progress=not args.quiet)
+            if not outcome.ok:
+                raise RuntimeError(f"ROS run failed: {outcome.summary()}")
+            print(f"  {outcome.summary()}")
+        result = analyze_log(mcap_path, partial, scenario)
+    except BaseException:
+        failed = final.with_name(final.name + ".failed")
+        partial.rename(failed)
+        print(f"run failed; what it produced is in {failed}", file=sys.stderr)
+        raise
+    partial.rename(final)
+    print(f"run folder: {final}")
+    ok = _print_summary(result)
+    return 0 if ok or not args.check else 1
+
+
+def cmd_analyze(args) -> int:
+    path = Path(args.log)
+    out = Path(args.out) if args.out else path.parent / f"{path.stem}-analysis"
+    result = analyze_log(path, out)
+    print(f"metrics and figures in {out}")
+    ok = _print_summary(result)
+    return 0 if ok or not args.check else 1
+
+
+def cmd_replay(args) -> int:
+    from tether_sim.replay import replay
+
+    count = replay(args.log, rate=args.rate, topics=args.topics, domain_id=args.domain_id)
+    print(f"replayed {count} messages")
+    return 0
+
+
+def cmd_check(args) -> int:
+    from tether_sim.scenario import load_scenario
+
+    s = load_scenario(args.scenario)
+    print(f"{s.name}: model {s.model_name}, controller {s.controller_name}, "
+          f"{s.run.n_steps} steps of {s.run.control_period_s} s, {len(s.expect)} expectations")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scenario (over ROS 2 unless --inprocess)")
+    run.add_argument("scenario")
+    run.add_argument("--out", default="runs", help="folder that receives the run folder (default runs/)")
+    run.add_argument("--inprocess", action="store_true", help="one process, no ROS")
+    run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a private one)")
+    run.add_argument("--timeout", type=float, default=None, help="wall-time limit of the run, s")
+    run.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
+    run.add_argument("--quiet", action="store_true")
+    run.set_defaults(func=cmd_run)
+    ana = sub.add_parser("analyze", help="metrics and figures from an MCAP log")
+    ana.add_argument("log")
+    ana.add_argument("--out", default=None)
+    ana.add_argument("--check", action="store_true")
+    ana.set_defaults(func=cmd_analyze)
+    rep = sub.add_parser("replay", help="republish an MCAP log on its topics")
+    rep.add_argument("log")
+    rep.add_argument("--rate", type=float, default=0.0, help="real-time factor on the log clock; 0 = as fast as possible")
+    rep.add_argument("--topics", nargs="*", default=None)
+    rep.add_argument("--domain-id", type=int, default=None)
+    rep.set_defaults(func=cmd_replay)
+    chk = sub.add_parser("check", help="validate a scenario file")
+    chk.add_argument("scenario")
+    chk.set_defaults(func=cmd_check)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ScenarioError, ParameterError) as exc:
+        print(f"tethersim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("tethersim: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a failed run: say what, keep the traceback out of the way
+        from tether_sim.logs import LogError
+
+        if isinstance(exc, LogError):
+            print(f"tethersim: error: {exc}", file=sys.stderr)
+            return 2
+        print(f"tethersim: run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
