@@ -21,8 +21,8 @@ if(SKBUILD)
   # their site-packages (a venv, or pip's isolated build "overlay", which is NOT
   # sys.prefix of the interpreter running the build). Find every such prefix on
   # the interpreter's sys.path, put them on CMAKE_PREFIX_PATH for find_package,
-  # and on AMENT_PREFIX_PATH, which the rosidl generators and ament_cmake use to
-  # resolve dependencies through the ament index during configure and build.
+  # and on AMENT_PREFIX_PATH, through which ament_cmake and rosidl look up the
+  # generators, type supports and interfaces in the ament index at configure time.
   execute_process(
     COMMAND "${Python3_EXECUTABLE}" -c [=[
 import os, sys
@@ -44,11 +44,10 @@ print(";".join(seen), end="")
   endif()
   message(STATUS "tether_msgs: ROS 2 prefixes from the build environment: ${_tether_ros_prefixes}")
   list(PREPEND CMAKE_PREFIX_PATH ${_tether_ros_prefixes})
+  # Only the build environment's prefixes: an inherited AMENT_PREFIX_PATH (the
+  # target venv, a sourced ROS install) must not leak other builds into this one.
   set(_tether_saved_ament_prefix_path "$ENV{AMENT_PREFIX_PATH}")
   string(REPLACE ";" ":" _tether_ament_prefix_path "${_tether_ros_prefixes}")
-  if(NOT "${_tether_saved_ament_prefix_path}" STREQUAL "")
-    set(_tether_ament_prefix_path "${_tether_ament_prefix_path}:${_tether_saved_ament_prefix_path}")
-  endif()
   set(ENV{AMENT_PREFIX_PATH} "${_tether_ament_prefix_path}")
 endif()
 
