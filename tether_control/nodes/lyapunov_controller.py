@@ -1,0 +1,188 @@
+"""The `lyapunov_controller` node: Abel's Lyapunov tension/thrust law on /tether/state.
+
+Run:  python -m tether_control.nodes.lyapunov_controller --ros-args --params-file lyapunov_controller.yaml
+
+It reacts to state messages only (no timers): for each TetherState it computes the command
+from msg.q, msg.q_dot and the output "orbit_rate_rad_s" with `LyapunovController.command` and
+publishes an ActuatorCommand with step = state.step and header.stamp = the state's stamp, so
+its output depends on the state alone. Events of the law (manoeuvre_complete) go to
+/tether/events.
+
+Parameters (flat; the node has no model, so the mass and the mean motion are required):
+    phase (retrieve | deploy | stationkeep), target_length_m, reference_length_m,
+    subsatellite_mass_kg (> 0), mean_motion_rad_s (> 0),
+    k1..k4 (negative: the phase's Abel Table 1 value; give all four or none),
+    tension_max_N, thrust_max_N (0: unlimited), form (dimensional | nondimensional),
+    target_tolerance_m, command_topic (/tether/command; /tether/command/lyapunov behind a switch).
+
+use_sim_time is rclpy's own parameter: the node's clock then follows /clock (updated between
+states, see tether_sim.nodes.common.HotLoop); command stamps never come from this clock.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from types import SimpleNamespace
+
+from tether_sim.nodes.common import (HotLoop, NodeParameterError, declare, install_sigterm_exit,
+                                     run_main)
+from tether_msgs_py.convert import event_to_dict, dict_to_msg
+from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["LyapunovControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
+
+NODE_NAME = "lyapunov_controller"
+CONTROLLER_NAME = "lyapunov"
+ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
+
+
+def _declare_parameters(node) -> dict:
+    p = {}
+    p["phase"] = declare(node, "phase", "retrieve", "retrieve, deploy or stationkeep")
+    p["target_length_m"] = declare(node, "target_length_m", 0.0, "m, target separation r_f (> 0)",
+                                   low=0.0)
+    p["reference_length_m"] = declare(node, "reference_length_m", 0.0,
+                                      "m, L of the nondimensionalisation (> 0)", low=0.0)
+    p["subsatellite_mass_kg"] = declare(node, "subsatellite_mass_kg", 0.0,
+                                        "kg, subsatellite mass m (> 0, required)", low=0.0)
+    p["mean_motion_rad_s"] = declare(node, "mean_motion_rad_s", 0.0,
+                                     "rad/s, mean motion n of the orbit (> 0, required)", low=0.0)
+    for k in ("k1", "k2", "k3", "k4"):
+        p[k] = declare(node, k, -1.0, f"gain {k.upper()} (1); negative = Abel Table 1 value "
+                       "of the phase", low=-1.0)
+    p["tension_max_N"] = declare(node, "tension_max_N", 0.0, "N, reel tension limit; 0 = unlimited",
+                                 low=0.0)
+    p["thrust_max_N"] = declare(node, "thrust_max_N", 0.0, "N, out-of-plane thrust limit; "
+                                "0 = unlimited", low=0.0)
+    p["form"] = declare(node, "form", "dimensional", "dimensional or nondimensional")
+    p["target_tolerance_m"] = declare(node, "target_tolerance_m", 10.0,
+                                      "m, |r - r_f| that counts as target reached (> 0)", low=0.0)
+    p["command_topic"] = declare(node, "command_topic", COMMAND_TOPIC,
+                                 "topic of the commands (/tether/command/lyapunov behind a switch)")
+    return p
+
+
+# lyapunov_params_from falls back to a model's mass and mean motion; the node has no model and
+# always passes both, so this stand-in only satisfies the (eagerly evaluated) defaults.
+_NO_MODEL = SimpleNamespace(params=SimpleNamespace(
+    subsatellite_mass_kg=math.nan, orbit=SimpleNamespace(mean_motion_rad_s=math.nan)))
+
+
+def controller_from_parameters(node_name: str, p: dict):
+    """LyapunovController from the flat node parameters (errors name the parameter)."""
+    from tether_control.lyapunov import LyapunovController
+    from tether_control.registry import lyapunov_params_from
+    from tether_sim.errors import ParameterError, ScenarioError
+
+    for name in ("target_length_m", "reference_length_m", "subsatellite_mass_kg",
+                 "mean_motion_rad_s", "target_tolerance_m"):
+        value = p[name]
+        if not (math.isfinite(value) and value > 0):
+            raise NodeParameterError(node_name, name, value, "required, a finite number > 0")
+    gains = {k: p[k] for k in ("k1", "k2", "k3", "k4")}
+    given = [k for k, v in gains.items() if v >= 0]
+    if given and len(given) != 4:
+        missing = sorted(set(gains) - set(given))
+        raise NodeParameterError(node_name, missing[0], gains[missing[0]],
+                                 f"give all of k1..k4 or none (given: {given})")
+    flat = {
+        "phase": p["phase"],
+        "target_length_m": float(p["target_length_m"]),
+        "reference_length_m": float(p["reference_length_m"]),
+        "subsatellite_mass_kg": float(p["subsatellite_mass_kg"]),
+        "mean_motion_rad_s": float(p["mean_motion_rad_s"]),
+        "tension_max_N": float(p["tension_max_N"]) if p["tension_max_N"] > 0 else math.inf,
+        "thrust_max_N": float(p["thrust_max_N"]) if p["thrust_max_N"] > 0 else math.inf,
+        "form": p["form"],
+        "target_tolerance_m": float(p["target_tolerance_m"]),
+    }
+    if given:
+        flat.update({k: float(v) for k, v in gains.items()})
+    try:
+        params = lyapunov_params_from(flat, _NO_MODEL)  # mass and mean motion given: no model
+    except (ParameterError, ScenarioError) as exc:
+        field = getattr(exc, "field", "")
+        name = field.rsplit(".", 1)[-1] if field else "phase"
+        raise NodeParameterError(node_name, name, getattr(exc, "value", None), str(exc)) from None
+    return LyapunovController(params)
+
+
+class LyapunovControllerNode:
+    def __init__(self, node, executor):
+        from tether_msgs.msg import ActuatorCommand, Event, TetherState
+
+        self.node = node
+        p = _declare_parameters(node)
+        self.controller = controller_from_parameters(node.get_name(), p)
+        self._Event = Event
+        self.command_pub = node.create_publisher(ActuatorCommand, p["command_topic"],
+                                                 to_rclpy(COMMAND_QOS))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
+                                                  to_rclpy(STATE_QOS))
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.cmd_msg = ActuatorCommand(check_fields=False)
+        self.cmd_msg.controller = CONTROLLER_NAME
+        self.cmd_msg.channel_names = list(self.controller.channel_names)
+        self._rate_index = None
+        self.states_handled = 0
+
+    def on_state(self, state) -> None:
+        if self._rate_index is None:
+            try:
+                self._rate_index = list(state.output_names).index(ORBIT_RATE_OUTPUT)
+            except ValueError:
+                self.node.get_logger().error(
+                    f"state step {state.step} has no output {ORBIT_RATE_OUTPUT!r} "
+                    f"(outputs {list(state.output_names)}): no command")
+                return
+        cmd = self.controller.command(state.q, state.q_dot, state.outputs[self._rate_index])
+        m = self.cmd_msg
+        m.header.stamp = state.header.stamp
+        m.step = state.step
+        m.mode = cmd.mode
+        m.values = cmd.values
+        m.saturated = [bool(s) for s in cmd.saturated]
+        self.command_pub.publish(m)
+        self.states_handled += 1
+        for kind, detail in cmd.events:
+            event = dict_to_msg(self._Event(), event_to_dict(state.step, 0.0, kind, CONTROLLER_NAME,
+                                                             detail))
+            event.header.stamp = state.header.stamp  # the state's sim time, exactly
+            self.events_pub.publish(event)
+
+    def spin(self) -> int:
+        loop = self.loop
+        while True:
+            loop.wait(0.05)
+
+
+def _main() -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    install_sigterm_exit()
+    rclpy.init(args=sys.argv)
+    node = ctl = None
+    try:
+        node = rclpy.create_node(NODE_NAME)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        ctl = LyapunovControllerNode(node, executor)
+        return ctl.spin()
+    finally:
+        if ctl is not None:
+            ctl.loop.destroy()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main() -> None:
+    run_main(NODE_NAME, _main, signal_is_normal_stop=True)
+
+
+if __name__ == "__main__":
+    main()

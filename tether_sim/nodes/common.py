@@ -1,0 +1,235 @@
+"""What the TetherSim nodes share: exit codes, parameter declaration, signals, a fast wait loop.
+
+Exit codes (the runner and the tests rely on them):
+    0 run complete / clean stop, 1 bad parameter or scenario, 2 start-up timeout,
+    3 run aborted by the fallback policy, 4 simulation or internal error,
+    130 SIGINT, 143 SIGTERM.
+
+Why a wait loop of our own (`HotLoop`): the per-step cost of rclpy's SingleThreadedExecutor
+(it rebuilds a wait set of every entity of the node and goes through tasks and futures on each
+spin_once) is about 180 us here; a wait set holding only the hot subscriptions, built once and
+re-armed each wait, answers in a few us. Measured on this machine with two processes playing
+ping-pong with 13 doubles: 3,050 round trips/s with the executor, 4,570 with rclpy's
+EventsExecutor, 6,890 with the wait set. The rest of the node (parameter services, the /clock
+subscription of use_sim_time) is still served, by the node's executor, between hot messages at
+most every `service_period_s` and whenever the loop is idle.
+"""
+
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+__all__ = [
+    "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
+    "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
+    "HotLoop", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main",
+]
+
+EXIT_OK = 0
+EXIT_BAD_PARAMETER = 1
+EXIT_STARTUP_TIMEOUT = 2
+EXIT_ABORTED = 3
+EXIT_ERROR = 4
+EXIT_SIGINT = 130
+EXIT_SIGTERM = 143
+
+_BIG = 1.0e12  # upper bound of the numeric parameter ranges ("no practical limit")
+
+
+class NodeParameterError(ValueError):
+    """A node parameter is missing or outside its allowed range (names the parameter)."""
+
+    def __init__(self, node_name: str, name: str, value: object, allowed: str):
+        self.parameter = name
+        super().__init__(f"{node_name}: parameter '{name}' = {value!r} is not allowed: {allowed}")
+
+
+class StartupTimeout(RuntimeError):
+    """Something a node waits for before its first step did not appear in time."""
+
+
+def declare(node, name: str, default: Any, description: str, *, low: float | int | None = None,
+            high: float | int | None = None, ptype=None) -> Any:
+    """Declare a read-only parameter with a descriptor (and a numeric range) and return its value.
+
+    `ptype` (rclpy Parameter.Type) declares a parameter without a default; its value is then
+    None when not set. rclpy's own errors (wrong type, out of range) are re-raised as
+    NodeParameterError naming the parameter and what is allowed.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                                  ParameterUninitializedException)
+
+    descriptor = ParameterDescriptor(description=description, read_only=True)
+    allowed = description
+    if low is not None or high is not None:
+        if isinstance(default, bool):
+            raise TypeError("no range for a bool parameter")
+        if isinstance(default, int):
+            lo, hi = int(low if low is not None else -2**62), int(high if high is not None else 2**62)
+            descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+        else:
+            lo, hi = float(low if low is not None else -_BIG), float(high if high is not None else _BIG)
+            descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+        allowed = f"must be in [{lo}, {hi}] ({description})"
+    try:
+        param = node.declare_parameter(name, ptype if ptype is not None else default, descriptor)
+        return param.value
+    except ParameterUninitializedException:
+        return None
+    except InvalidParameterTypeException as exc:
+        raise NodeParameterError(node.get_name(), name, getattr(exc, "args", [""])[0],
+                                 f"must be of the type of {default!r} ({description})") from None
+    except InvalidParameterValueException as exc:
+        raise NodeParameterError(node.get_name(), name, str(exc), allowed) from None
+
+
+def message_class(type_name: str):
+    """The generated class of 'pkg/msg/Name' (or 'pkg/Name')."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ValueError(f"message type {type_name!r} must be 'pkg/msg/Name'")
+    module = importlib.import_module(f"{parts[0]}.{parts[1]}")
+    try:
+        return getattr(module, parts[2])
+    except AttributeError:
+        raise ValueError(f"message type {type_name!r}: no {parts[2]} in {parts[0]}.{parts[1]}") from None
+
+
+def header_stamp_ns(cdr: bytes) -> int | None:
+    """Stamp (ns) of a CDR message whose first field is a builtin_interfaces/Time.
+
+    True for std_msgs/Header first (TetherState, ActuatorCommand, Event) and for
+    rosgraph_msgs/Clock. Reads 8 bytes after the 4-byte encapsulation header, so recording
+    and replay need no deserialization. None when the bytes are too short or big-endian
+    data would be needed and is not plausible.
+    """
+    if len(cdr) < 12:
+        return None
+    little = cdr[1] & 1  # encapsulation id 0x0001 CDR_LE / 0x0000 CDR_BE
+    order = "little" if little else "big"
+    sec = int.from_bytes(cdr[4:8], order, signed=True)
+    nanosec = int.from_bytes(cdr[8:12], order, signed=False)
+    if sec < 0 or nanosec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nanosec
+
+
+def install_sigterm_exit() -> None:
+    """SIGTERM raises SystemExit(143) so `finally` blocks run (rclpy alone only shuts down).
+
+    Call before rclpy.init(): rclpy's handler then wakes the wait sets and chains to this one.
+    """
+    def on_sigterm(signum, frame):
+        raise SystemExit(EXIT_SIGTERM)
+
+    signal.signal(signal.SIGTERM, on_sigterm)
+
+
+class HotLoop:
+    """Take messages of a few subscriptions through a private wait set (see module docstring).
+
+    handlers: (subscription, handler, with_info); handler(msg) or handler(msg, message_info).
+    The subscription's own callback should be the same handler, so a message the executor
+    takes (while serving the rest of the node) is handled the same way.
+    """
+
+    def __init__(self, node, handlers: Sequence[tuple[Any, Callable, bool]], executor=None,
+                 service_period_s: float = 0.02):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.signals import SignalHandlerGuardCondition
+
+        self._node = node
+        self._entries = [(sub.handle, sub.msg_type, sub.raw, handler, with_info)
+                         for sub, handler, with_info in handlers]
+        self._handles = [e[0] for e in self._entries]
+        self._wait_set = _rclpy.WaitSet(len(self._entries), 1, 0, 0, 0, 0, node.context.handle)
+        self._sigint = SignalHandlerGuardCondition(node.context)
+        self._executor = executor
+        self._service_period_s = service_period_s
+        self._next_service = time.monotonic() + service_period_s
+        self._context = node.context
+
+    def take_all(self) -> int:
+        """Handle every message already queued on the hot subscriptions; return how many."""
+        n = 0
+        for handle, msg_type, raw, handler, with_info in self._entries:
+            while True:
+                taken = handle.take_message(msg_type, raw)
+                if taken is None:
+                    break
+                n += 1
+                if with_info:
+                    handler(taken[0], taken[1])
+                else:
+                    handler(taken[0])
+        return n
+
+    def wait(self, timeout_s: float) -> int:
+        """Wait up to timeout_s for hot messages, handle them, return how many were handled.
+
+        Raises:
+            KeyboardInterrupt / SystemExit: from the signal handlers (rclpy wakes the wait set).
+            RuntimeError: the context was shut down.
+        """
+        n = self.take_all()
+        if n == 0:
+            ws = self._wait_set
+            ws.clear_entities()
+            for handle in self._handles:
+                ws.add_subscription(handle)
+            ws.add_guard_condition(self._sigint.handle)
+            ws.wait(max(int(timeout_s * 1e9), 0))
+            n = self.take_all()
+            if n == 0 and not self._context.ok():
+                raise RuntimeError("ROS context shut down")
+        if self._executor is not None:
+            now = time.monotonic()
+            if n == 0 or now >= self._next_service:
+                self._next_service = now + self._service_period_s
+                self._executor.spin_once(timeout_sec=0.0)
+        return n
+
+    def destroy(self) -> None:
+        try:
+            self._sigint.destroy()
+        except Exception:  # already gone with the context
+            pass
+
+
+def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False) -> None:
+    """Run a node body, map errors to exit codes, print errors as one line naming the node.
+
+    signal_is_normal_stop: SIGINT/SIGTERM end the node with 0 (a controller or recorder is
+    stopped that way); otherwise with 130/143 (a sim stopped mid-run did not complete).
+    """
+    from tether_sim.errors import ParameterError, ScenarioError
+
+    try:
+        code = body()
+    except KeyboardInterrupt:
+        code = EXIT_OK if signal_is_normal_stop else EXIT_SIGINT
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else EXIT_ERROR
+        if signal_is_normal_stop and code in (EXIT_SIGINT, EXIT_SIGTERM):
+            code = EXIT_OK
+    except (NodeParameterError, ParameterError, ScenarioError) as exc:
+        sys.stderr.write(f"{name}: error: {exc}\n")
+        code = EXIT_BAD_PARAMETER
+    except StartupTimeout as exc:
+        sys.stderr.write(f"{name}: error: {exc}\n")
+        code = EXIT_STARTUP_TIMEOUT
+    except Exception as exc:  # anything else: one line, then the traceback for the log
+        import traceback
+
+        sys.stderr.write(f"{name}: error: {type(exc).__name__}: {exc}\n")
+        traceback.print_exc()
+        code = EXIT_ERROR
+    sys.stderr.flush()
+    sys.exit(code)

@@ -1,0 +1,209 @@
+"""The `recorder` node: streams the run's topics to an MCAP log, without deserializing them.
+
+Run:  python -m tether_sim.nodes.recorder_node --ros-args --params-file recorder.yaml
+
+Subscriptions are raw (CDR bytes straight from the middleware) and taken through a private
+wait set (tether_sim.nodes.common.HotLoop); each message goes to `McapLogWriter.write` as is.
+
+Times (rosbag2's meaning, so other tools read the log as they expect):
+    log_time     = receive time, ns of the system clock (the middleware's received_timestamp;
+                   time.time_ns() where the rmw gives none);
+    publish_time = the message's header stamp = sim time (/clock for rosgraph_msgs/Clock),
+                   read from the first 8 CDR bytes; a replay paced on it is deterministic.
+Sequence numbers count per topic from 0.
+
+No loss at full lock-step speed: reliable subscriptions with a deep reader history
+(`queue_depth`, default 10,000 messages per topic, about 3 MB for TetherState), so a
+scheduling hiccup of the recorder is absorbed by the middleware instead of dropping samples;
+events also transient-local, like their publishers (tether_msgs_py.qos).
+
+Stops by itself once it has seen the sim's run_complete or run_aborted Event and no message
+arrived for `quiet_s` (at most `linger_s` after the event); on SIGINT/SIGTERM it closes the
+file (tether_sim.logs.install_signal_close), which is then valid, and exits 0.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from tether_sim.nodes.common import (EXIT_OK, HotLoop, NodeParameterError, declare,
+                                     header_stamp_ns, message_class, run_main)
+from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, QosSpec
+from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,
+                                   EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
+
+__all__ = ["RecorderNode", "main", "NODE_NAME", "topic_type", "END_EVENT_KINDS"]
+
+NODE_NAME = "recorder"
+END_EVENT_KINDS = ("run_complete", "run_aborted")
+DEFAULT_TOPICS = [CLOCK_TOPIC, STATE_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC]
+_OFFERED_QOS = {CLOCK_TOPIC: CLOCK_QOS, STATE_TOPIC: STATE_QOS, COMMAND_TOPIC: COMMAND_QOS,
+                EVENTS_TOPIC: EVENTS_QOS}
+
+
+def topic_type(topic: str) -> str:
+    """Message type of a TetherSim topic ('pkg/msg/Name'); ValueError for an unknown topic."""
+    if topic in TOPIC_TYPES:
+        return TOPIC_TYPES[topic]
+    if topic.startswith(COMMAND_TOPIC + "/"):
+        return COMMAND_TYPE  # /tether/command/<controller>
+    raise ValueError(f"unknown topic {topic!r}: known {sorted(TOPIC_TYPES)} and "
+                     f"{COMMAND_TOPIC}/<controller>")
+
+
+def _offered(topic: str) -> QosSpec:
+    return _OFFERED_QOS.get(topic, COMMAND_QOS)
+
+
+class RecorderNode:
+    def __init__(self, node, executor):
+        from rclpy.parameter import Parameter
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+        from tether_sim.logs import McapLogWriter, install_signal_close, qos_profile_yaml
+
+        self.node = node
+        name = node.get_name()
+        output_path = declare(node, "output_path", "", "MCAP file to write (required)")
+        topics = declare(node, "topics", None, "topics to record (default: all four)",
+                         ptype=Parameter.Type.STRING_ARRAY)
+        scenario_file = declare(node, "scenario_file", "", "scenario YAML embedded as metadata")
+        overwrite = declare(node, "overwrite", False, "replace an existing output file")
+        depth = declare(node, "queue_depth", 10000, "reader history per topic (messages)",
+                        low=1, high=10_000_000)
+        self.quiet_s = declare(node, "quiet_s", 0.3, "s without messages after the run's end "
+                               "event before stopping", low=0.0, high=60.0)
+        self.linger_s = declare(node, "linger_s", 3.0, "s at most after the run's end event",
+                                low=0.0, high=600.0)
+        if not output_path:
+            raise NodeParameterError(name, "output_path", output_path, "required: the MCAP file to write")
+        self.topics = [t for t in (topics if topics is not None else DEFAULT_TOPICS) if t]
+        if not self.topics:
+            raise NodeParameterError(name, "topics", topics, "at least one topic")
+        types = {}
+        for topic in self.topics:
+            try:
+                types[topic] = topic_type(topic)
+            except ValueError as exc:
+                raise NodeParameterError(name, "topics", topic, str(exc)) from None
+        scenario_yaml = None
+        if scenario_file:
+            try:
+                with open(scenario_file, encoding="utf-8") as f:
+                    scenario_yaml = f.read()
+            except OSError as exc:
+                raise NodeParameterError(name, "scenario_file", scenario_file,
+                                         f"a readable file ({exc.strerror})") from None
+        from tether_sim.logs import LogExistsError
+
+        try:
+            self.writer = McapLogWriter(output_path, overwrite=overwrite, metadata={
+                "tethersim_recorder": {
+                    "log_time": "receive time (system clock, ns)",
+                    "publish_time": "header stamp (sim time, ns)",
+                    "scenario_file": os.path.abspath(scenario_file) if scenario_file else "",
+                }})
+        except LogExistsError as exc:
+            raise NodeParameterError(name, "output_path", output_path,
+                                     f"a file that does not exist yet, or set overwrite ({exc})") from None
+        self._restore_signals = install_signal_close(self.writer)
+        if scenario_yaml is not None:
+            self.writer.add_scenario(scenario_yaml)
+        self.counts = dict.fromkeys(self.topics, 0)
+        self.end_seen_at = None
+        self.end_kind = None
+        entries = []
+        for topic in self.topics:
+            spec = _offered(topic)
+            self.writer.add_topic(topic, types[topic], qos_profile_yaml(
+                reliability="reliable" if spec.reliable else "best_effort",
+                durability="transient_local" if spec.transient_local else "volatile",
+                depth=spec.depth))
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
+                                         else DurabilityPolicy.VOLATILE))
+            handler = self._handler(topic, types[topic] == EVENT_TYPE)
+            sub = node.create_subscription(message_class(types[topic]), topic, handler, qos, raw=True)
+            entries.append((sub, handler, True))
+        self.loop = HotLoop(node, entries, executor)
+
+    def _handler(self, topic: str, is_events: bool):
+        write = self.writer.write
+        counts = self.counts
+        now_ns = time.time_ns
+
+        def on_message(data: bytes, info) -> None:
+            log_ns = info.get("received_timestamp", 0) if isinstance(info, dict) else 0
+            if not log_ns:
+                log_ns = now_ns()
+            stamp = header_stamp_ns(data)
+            write(topic, data, log_ns, log_ns if stamp is None else stamp)
+            counts[topic] += 1
+            if is_events:
+                self._check_end(data)
+
+        return on_message
+
+    def _check_end(self, data: bytes) -> None:
+        from rclpy.serialization import deserialize_message
+        from tether_msgs.msg import Event
+
+        event = deserialize_message(data, Event)  # events are rare: decoding them is cheap
+        if event.kind in END_EVENT_KINDS and self.end_seen_at is None:
+            self.end_seen_at = time.monotonic()
+            self.end_kind = event.kind
+
+    def spin(self) -> int:
+        loop = self.loop
+        last_message = time.monotonic()
+        while True:
+            n = loop.wait(0.05)
+            now = time.monotonic()
+            if n:
+                last_message = now
+            if self.end_seen_at is not None and (now - last_message >= self.quiet_s
+                                                 or now - self.end_seen_at >= self.linger_s):
+                return EXIT_OK
+
+    def close(self) -> None:
+        self.writer.close()
+        self._restore_signals()
+        total = sum(self.counts.values())
+        sys.stderr.write(f"{self.node.get_name()}: wrote {total} messages to {self.writer.path} "
+                         f"({', '.join(f'{t}: {n}' for t, n in self.counts.items())})"
+                         f"{', run ended: ' + self.end_kind if self.end_kind else ''}\n")
+        sys.stderr.flush()
+
+
+def _main() -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    # no rclpy signal handlers: install_signal_close owns SIGINT/SIGTERM once the file is open
+    # (the wait loop wakes at least every 50 ms, so the Python handler runs promptly)
+    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = rec = None
+    try:
+        node = rclpy.create_node(NODE_NAME)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        rec = RecorderNode(node, executor)
+        return rec.spin()
+    finally:
+        if rec is not None:
+            rec.close()
+            rec.loop.destroy()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main() -> None:
+    run_main(NODE_NAME, _main, signal_is_normal_stop=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,509 @@
+"""The `sim` node: owns time, integrates the plant, publishes /clock and /tether/state.
+
+Run:  python -m tether_sim.nodes.sim_node --ros-args --params-file sim.yaml
+      (or `ros2 run tether_sim sim_node --ros-args ...` from an install with the data files).
+
+It runs exactly the sequence of `tether_sim.inprocess.run_inprocess` (same Plant, same
+CommandGate, same step and stamp conventions), so a lock-step run over ROS 2 reproduces the
+in-process run bit for bit:
+    for k = 0..N: publish /clock and state k; get command k; gate it; if k < N advance.
+
+Lock-step: after state k the node waits (wall clock, `command_timeout_s`) for the
+ActuatorCommand whose `step` is k; commands for other steps are ignored and counted
+(`stale_commands`). On a timeout the gate's fallback is applied (`command_timeout` and
+`fallback` Events); while the timeouts continue the events are not repeated, and once no
+publisher is left on /tether/command (the controller died) the node stops waiting at every
+step, so a run with a dead controller finishes at full speed under its fallback. A command
+arriving again raises `command_resumed`. The `abort` policy ends the run (`run_aborted`,
+exit 3).
+
+Free-run: steps are paced to `real_time_factor` sim seconds per wall second (0 = as fast as
+possible). Right after state k is published, the latest command received so far (whatever
+step it answers) is held over period k (zero-order hold, no waiting, so a controller's
+answer usually acts one period later, as on a real bus). No command for `command_timeout_s`
+wall time applies the fallback once (events) until commands come back.
+
+Start-up: step 0 is published only once every node named in `wait_for_subscribers` has a
+subscription on /tether/state that the state publisher has matched, and (lock-step, with a
+controller) a publisher on /tether/command from `controller_node` is matched; then the node
+waits `startup_settle_s` more so the peers finish matching each other (the controller's
+command publisher and the recorder). Not in `startup_timeout_s`: exit 2 with an error naming
+what did not appear.
+
+End: Event run_complete (values steps, wall_time_s, fallback_steps, stale_commands) or
+run_aborted, then the node waits (bounded) until every subscriber acknowledged what it
+published, so the recorder gets the last messages, and exits 0 (3 aborted, 4 simulation error).
+Exit codes: see tether_sim.nodes.common. Progress goes to stderr every `progress_period_s`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import numpy as np
+
+from tether_sim.core.command_gate import CommandGate
+from tether_sim.errors import SimulationError
+from tether_sim.inprocess import SIM_SOURCE
+from tether_sim.nodes.common import (EXIT_ABORTED, EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError,
+                                     StartupTimeout, declare, install_sigterm_exit, run_main)
+from tether_sim.scenario import Scenario, load_scenario
+from tether_msgs_py.convert import time_to_ns
+from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["SimNode", "main", "NODE_NAME", "default_controller_node", "default_subscribers"]
+
+NODE_NAME = "sim"
+RECORDER_NODE = "recorder"
+_MODES = ("lockstep", "free_run")
+_FALLBACKS = ("hold_last", "zero", "abort")
+
+
+def default_controller_node(scenario: Scenario) -> str:
+    """Node expected on /tether/command: '<controller>_controller' ('' without a controller)."""
+    return f"{scenario.controller_name}_controller" if scenario.controller_name else ""
+
+
+def default_subscribers(scenario: Scenario) -> list[str]:
+    names = [default_controller_node(scenario)] if scenario.controller_name else []
+    return names + [RECORDER_NODE]
+
+
+def _declare_parameters(node):
+    """All parameters of the node; returns a dict of their values (None = not set)."""
+    from rclpy.parameter import Parameter
+
+    p = {}
+    p["scenario_file"] = declare(node, "scenario_file", "", "scenario YAML file (required)")
+    p["mode"] = declare(node, "mode", "", "'' = the scenario's, 'lockstep' or 'free_run'")
+    p["control_period_s"] = declare(node, "control_period_s", 0.0,
+                                    "s, control period; 0 = the scenario's", low=0.0)
+    p["duration_s"] = declare(node, "duration_s", 0.0, "s of sim time; 0 = the scenario's", low=0.0)
+    p["command_timeout_s"] = declare(node, "command_timeout_s", 0.0,
+                                     "s wall time to wait for a command; 0 = the scenario's", low=0.0)
+    p["real_time_factor"] = declare(node, "real_time_factor", -1.0,
+                                    "free-run pace, sim s per wall s; 0 = as fast as possible, "
+                                    "negative = the scenario's", low=-1.0)
+    p["startup_timeout_s"] = declare(node, "startup_timeout_s", 0.0,
+                                     "s wall time to wait for the peers; 0 = the scenario's", low=0.0)
+    p["startup_settle_s"] = declare(node, "startup_settle_s", 0.25,
+                                    "s wall time after the peers matched, before step 0", low=0.0, high=60.0)
+    p["fallback"] = declare(node, "fallback", "", "'' = the scenario's, hold_last, zero or abort")
+    p["wait_for_subscribers"] = declare(
+        node, "wait_for_subscribers", None, "node names that must subscribe to /tether/state "
+        "before step 0 (default: the scenario's controller node and 'recorder')",
+        ptype=Parameter.Type.STRING_ARRAY)
+    p["controller_node"] = declare(
+        node, "controller_node", None, "node expected to publish /tether/command "
+        "(default '<controller>_controller'; '' = any node)", ptype=Parameter.Type.STRING)
+    p["progress_period_s"] = declare(node, "progress_period_s", 1.0,
+                                     "s wall time between progress lines on stderr; 0 = none",
+                                     low=0.0)
+    p["linger_s"] = declare(node, "linger_s", 3.0, "s wall time to wait at the end for the "
+                            "subscribers to acknowledge the last messages", low=0.0, high=600.0)
+    return p
+
+
+def _effective_scenario(node_name: str, p: dict) -> Scenario:
+    """The scenario with the node's overrides applied (errors name the node parameter)."""
+    path = p["scenario_file"]
+    if not path:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 "required: the path of a scenario YAML file")
+    try:
+        scenario = load_scenario(path)
+    except (ValueError, OSError) as exc:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 f"must name a valid scenario file ({exc})") from None
+    run = scenario.run
+    changes = {}
+    if p["mode"]:
+        if p["mode"] not in _MODES:
+            raise NodeParameterError(node_name, "mode", p["mode"], f"one of '', {', '.join(_MODES)}")
+        changes["mode"] = p["mode"]
+    if p["fallback"]:
+        if p["fallback"] not in _FALLBACKS:
+            raise NodeParameterError(node_name, "fallback", p["fallback"],
+                                     f"one of '', {', '.join(_FALLBACKS)}")
+        changes["fallback"] = p["fallback"]
+    for key in ("control_period_s", "duration_s", "command_timeout_s", "startup_timeout_s"):
+        value = p[key]
+        if not math.isfinite(value):
+            raise NodeParameterError(node_name, key, value, "a finite number")
+        if value > 0:
+            changes[key] = float(value)
+    if p["real_time_factor"] >= 0:
+        changes["real_time_factor"] = float(p["real_time_factor"])
+    if changes:
+        scenario = dataclasses.replace(scenario, run=dataclasses.replace(run, **changes))
+    if scenario.run.n_steps < 0:
+        raise NodeParameterError(node_name, "duration_s", scenario.run.duration_s, ">= 0")
+    return scenario
+
+
+class SimNode:
+    """The simulator node around a Plant and a CommandGate (see the module docstring)."""
+
+    def __init__(self, node, executor):
+        from rosgraph_msgs.msg import Clock
+        from tether_msgs.msg import ActuatorCommand, Event, TetherState
+
+        self.node = node
+        self.executor = executor
+        p = _declare_parameters(node)
+        self.params = p
+        if node.get_parameter("use_sim_time").value:
+            node.get_logger().warning("use_sim_time is ignored by the sim: it owns time")
+        self.scenario = scenario = _effective_scenario(node.get_name(), p)
+        run = scenario.run
+        self.model = scenario.build_model()
+        self.plant = scenario.build_plant(self.model)
+        self.gate = CommandGate(self.model.input_names, run.fallback)
+        self.n_steps = run.n_steps
+        self.lockstep = run.mode == "lockstep"
+        self.controlled = scenario.controller_name is not None
+        self.controller_node = (p["controller_node"] if p["controller_node"] is not None
+                                else default_controller_node(scenario))
+        subs = p["wait_for_subscribers"]
+        self.required_subscribers = [n for n in (subs if subs is not None else default_subscribers(scenario)) if n]
+        self._Event = Event
+        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, to_rclpy(STATE_QOS))
+        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, to_rclpy(CLOCK_QOS))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
+                                                to_rclpy(COMMAND_QOS))
+        self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
+        # reused messages: no per-step allocation of message objects
+        self.state_msg = TetherState(check_fields=False)
+        self.clock_msg = Clock(check_fields=False)
+        self._state_constants_set = False
+        # command bookkeeping
+        self._want_step = -1
+        self._command = None  # lock-step: the command answering _want_step
+        self._latest = None  # free-run: latest command received
+        self._latest_new = False
+        self.stale_commands = 0
+        self.fallback_steps = 0
+        self._missing_streak = 0
+        self.events_published = 0
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Compile the integrator now, while the peers are still being discovered.
+
+        The numba kernels take the model's rhs as an argument, and that specialization is not
+        found in numba's on-disk cache by a new process: the first advance() compiles for
+        seconds, which would otherwise stall step 0 (and count as run time).
+        """
+        try:
+            scratch = self.scenario.build_plant(self.model)
+            scratch.snapshot()
+            scratch.advance(np.zeros(len(self.model.input_names)))
+        except Exception:  # a scenario the zero input does not suit: compile on the first step
+            pass
+
+    # ---- commands ------------------------------------------------------------------------
+    def _on_command(self, msg) -> None:
+        if self.lockstep:
+            if msg.step == self._want_step and self._command is None:
+                self._command = msg
+            else:
+                self.stale_commands += 1
+        else:
+            self._latest = msg
+            self._latest_new = True
+
+    def _await_command(self, k: int, timeout_s: float):
+        """Lock-step: the command answering step k, or None after timeout_s wall time."""
+        self._want_step = k
+        self._command = None
+        loop = self.loop
+        loop.take_all()
+        if self._command is not None:
+            return self._command
+        if self._missing_streak and self.cmd_sub.get_publisher_count() == 0:
+            return None  # the controller is gone: do not wait at every step
+        deadline = time.monotonic() + timeout_s
+        while self._command is None:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                break
+            loop.wait(remaining if remaining < 0.05 else 0.05)
+        return self._command
+
+    # ---- publishing ----------------------------------------------------------------------
+    def _fill_state(self, s) -> None:
+        m = self.state_msg
+        if not self._state_constants_set:
+            m.header.frame_id = "lvlh"
+            m.model = s.model
+            m.coordinate_names = list(s.coordinate_names)
+            m.tether_names = list(s.tether_names)
+            m.output_names = list(s.output_names)
+            self._state_constants_set = True
+        ns = time_to_ns(s.time_s)
+        stamp = m.header.stamp
+        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
+        m.step = int(s.step)
+        m.q = s.q
+        m.q_dot = s.q_dot
+        m.tension = s.tension
+        m.length = s.length
+        m.unstretched_length = s.unstretched_length
+        m.length_rate = s.length_rate
+        m.orbit_radius = float(s.orbit_radius)
+        m.true_anomaly = float(s.true_anomaly)
+        m.semi_major_axis = float(s.semi_major_axis)
+        m.eccentricity = float(s.eccentricity)
+        m.energy = float(s.energy)
+        m.angular_momentum = float(s.angular_momentum)
+        m.outputs = s.outputs
+        c = self.clock_msg.clock
+        c.sec, c.nanosec = stamp.sec, stamp.nanosec
+
+    def publish_event(self, step: int, time_s: float, kind: str, detail: str,
+                      names=(), values=()) -> None:
+        from tether_msgs_py.convert import dict_to_msg, event_to_dict
+
+        msg = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, SIM_SOURCE, detail,
+                                                       names, values))
+        self.events_pub.publish(msg)
+        self.events_published += 1
+
+    def _publish_gate_events(self, step: int, time_s: float, events) -> None:
+        for ev in events:
+            self.publish_event(step, time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+
+    # ---- start-up ------------------------------------------------------------------------
+    def _startup_missing(self) -> list[str]:
+        node = self.node
+        missing = []
+        subscribers = {i.node_name for i in node.get_subscriptions_info_by_topic(STATE_TOPIC)}
+        for name in self.required_subscribers:
+            if name not in subscribers:
+                missing.append(f"no subscriber on {STATE_TOPIC} from node '{name}'")
+        matched = self.state_pub.get_subscription_count()
+        if not missing and matched < len(self.required_subscribers):
+            missing.append(f"{STATE_TOPIC}: {matched} of {len(self.required_subscribers)} "
+                           "subscriptions matched")
+        if self.lockstep and self.controlled:
+            publishers = {i.node_name for i in node.get_publishers_info_by_topic(COMMAND_TOPIC)}
+            if self.controller_node and self.controller_node not in publishers:
+                missing.append(f"no publisher on {COMMAND_TOPIC} from node '{self.controller_node}'")
+            elif self.cmd_sub.get_publisher_count() < 1:
+                missing.append(f"no publisher on {COMMAND_TOPIC} matched")
+        return missing
+
+    def wait_for_peers(self) -> None:
+        """Block until the peers are matched; StartupTimeout names what did not appear."""
+        timeout_s = self.scenario.run.startup_timeout_s
+        deadline = time.monotonic() + timeout_s
+        while True:
+            missing = self._startup_missing()
+            if not missing:
+                break
+            if time.monotonic() > deadline:
+                seen = sorted(set(self.node.get_node_names()) - {self.node.get_name()})
+                raise StartupTimeout(
+                    f"start-up timeout after {timeout_s:g} s (startup_timeout_s): "
+                    + "; ".join(missing) + f". Nodes seen: {seen}")
+            self.executor.spin_once(timeout_sec=0.05)
+        settle_end = time.monotonic() + self.params["startup_settle_s"]
+        while time.monotonic() < settle_end:
+            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, settle_end - time.monotonic())))
+        self.loop.take_all()  # nothing is expected yet; anything here is stale
+        self.stale_commands = 0
+
+    # ---- the run -------------------------------------------------------------------------
+    def run(self) -> int:
+        plant, gate, model = self.plant, self.gate, self.model
+        run = self.scenario.run
+        total = self.n_steps
+        timeout_s = run.command_timeout_s
+        zeros = [0.0] * len(model.input_names)
+        input_names = list(model.input_names)
+        pace_s = (run.control_period_s / run.real_time_factor
+                  if (not self.lockstep and run.real_time_factor > 0) else 0.0)
+        progress_s = self.params["progress_period_s"]
+        state_pub, clock_pub = self.state_pub, self.clock_pub
+        aborted = False
+        sim_error = None
+        decision_u = None  # free-run: the input held
+        last_command_wall = None
+        self._log(f"start: {total} steps of {run.control_period_s:g} s, {run.mode}, "
+                  f"fallback {run.fallback}, waiting for {self.required_subscribers}")
+        for ev in plant.initial_events:
+            self.publish_event(0, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+        started = time.monotonic()
+        next_progress = started + progress_s if progress_s > 0 else math.inf
+        for k in range(total + 1):
+            snap = plant.snapshot()
+            self._fill_state(snap)
+            if pace_s:
+                self._sleep_until(started + k * pace_s)
+            clock_pub.publish(self.clock_msg)
+            state_pub.publish(self.state_msg)
+            if not self.controlled:
+                decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
+            elif self.lockstep:
+                decision = self._lockstep_decision(k, snap, timeout_s)
+            else:
+                decision, decision_u, last_command_wall = self._free_run_decision(
+                    snap, timeout_s, decision_u, last_command_wall, started)
+            if decision.events:
+                self._publish_gate_events(snap.step, snap.time_s, decision.events)
+            if k == total:
+                break  # the final state's command is recorded but never integrated
+            if decision.u is None:
+                aborted = True
+                break
+            try:
+                events = plant.advance(decision.u)
+            except SimulationError as exc:
+                sim_error = exc
+                break
+            for ev in events:
+                self.publish_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+            if (k & 255) == 0 and time.monotonic() >= next_progress:
+                next_progress = time.monotonic() + progress_s
+                self._progress(k, total, started)
+        wall_s = time.monotonic() - started
+        return self._finish(aborted, sim_error, wall_s)
+
+    def _lockstep_decision(self, k, snap, timeout_s):
+        gate = self.gate
+        cmd = self._await_command(k, timeout_s)
+        if cmd is None:
+            self.fallback_steps += 1
+            decision = gate.missing(timeout_s)
+            self._missing_streak += 1
+            if self._missing_streak > 1 and decision.u is not None:
+                decision = dataclasses.replace(decision, events=())  # reported at the start
+            return decision
+        if self._missing_streak:
+            self.publish_event(snap.step, snap.time_s, "command_resumed",
+                               f"commands again after {self._missing_streak} step(s) of fallback",
+                               ("fallback_steps",), (float(self._missing_streak),))
+            self._missing_streak = 0
+        decision = gate.accept(cmd.channel_names, cmd.values)
+        if not decision.from_command:
+            self.fallback_steps += 1
+        return decision
+
+    def _free_run_decision(self, snap, timeout_s, u_held, last_command_wall, started):
+        gate = self.gate
+        self.loop.take_all()
+        now = time.monotonic()
+        if self._latest_new:
+            self._latest_new = False
+            if self._missing_streak:
+                self.publish_event(snap.step, snap.time_s, "command_resumed",
+                                   f"commands again after {self._missing_streak} step(s) of fallback",
+                                   ("fallback_steps",), (float(self._missing_streak),))
+                self._missing_streak = 0
+            decision = gate.accept(self._latest.channel_names, self._latest.values)
+            if not decision.from_command:
+                self.fallback_steps += 1
+            return decision, decision.u, now
+        waited = now - (last_command_wall if last_command_wall is not None else started)
+        if waited > timeout_s:
+            self.fallback_steps += 1
+            self._missing_streak += 1
+            if self._missing_streak == 1 or u_held is None:
+                decision = gate.missing(waited)
+                return decision, decision.u, last_command_wall
+            from tether_sim.core.command_gate import GateDecision
+
+            return GateDecision(u_held, False), u_held, last_command_wall
+        from tether_sim.core.command_gate import GateDecision
+
+        u = u_held if u_held is not None else gate.u_last.copy()  # before the first command: zero
+        return GateDecision(u, False), u, last_command_wall
+
+    def _sleep_until(self, wall_target: float) -> None:
+        while True:
+            remaining = wall_target - time.monotonic()
+            if remaining <= 0:
+                return
+            self.loop.wait(min(remaining, 0.05))
+
+    def _finish(self, aborted: bool, sim_error, wall_s: float) -> int:
+        plant = self.plant
+        steps = plant.step
+        values = (float(steps), wall_s, float(self.fallback_steps), float(self.stale_commands))
+        names = ("steps", "wall_time_s", "fallback_steps", "stale_commands")
+        rate = steps / wall_s if wall_s > 0 else 0.0
+        if sim_error is not None:
+            kind, detail, code = "run_aborted", f"simulation error: {sim_error}", EXIT_ERROR
+        elif aborted:
+            kind, detail, code = "run_aborted", (f"fallback policy abort at step {steps}: "
+                                                  "no usable command"), EXIT_ABORTED
+        else:
+            kind, code = "run_complete", EXIT_OK
+            detail = (f"{steps} control steps, {plant.total_steps} integrator steps, "
+                      f"{wall_s:.3f} s wall ({rate:.0f} steps/s), {self.fallback_steps} fallback "
+                      f"step(s), {self.stale_commands} stale command(s)")
+        self.publish_event(steps, plant.t, kind, detail, names, values)
+        self._log(f"{kind}: {detail}")
+        self._linger()
+        if sim_error is not None:
+            sys.stderr.write(f"{self.node.get_name()}: error: {sim_error}\n")
+        return code
+
+    def _linger(self) -> None:
+        """Bounded wait until every subscriber acknowledged what was published."""
+        from rclpy.duration import Duration
+
+        deadline = time.monotonic() + self.params["linger_s"]
+        for pub in (self.events_pub, self.state_pub, self.clock_pub):
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+                self._log(f"linger: not every subscriber of {pub.topic_name} acknowledged")
+
+    def _progress(self, k: int, total: int, started: float) -> None:
+        elapsed = time.monotonic() - started
+        rate = k / elapsed if elapsed > 0 else 0.0
+        sys.stderr.write(f"{self.node.get_name()}: step {k}/{total} ({100.0 * k / max(total, 1):.1f} %) "
+                         f"{rate:.0f} steps/s, {self.fallback_steps} fallback\n")
+        sys.stderr.flush()
+
+    def _log(self, text: str) -> None:
+        sys.stderr.write(f"{self.node.get_name()}: {text}\n")
+        sys.stderr.flush()
+
+    def destroy(self) -> None:
+        self.loop.destroy()
+
+
+def _main() -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    install_sigterm_exit()
+    rclpy.init(args=sys.argv)
+    node = sim = None
+    try:
+        node = rclpy.create_node(NODE_NAME)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        sim = SimNode(node, executor)
+        sim.wait_for_peers()
+        return sim.run()
+    finally:
+        if sim is not None:
+            sim.destroy()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main() -> None:
+    run_main(NODE_NAME, _main)
+
+
+if __name__ == "__main__":
+    main()
