@@ -86,7 +86,7 @@ def test_inprocess_run_leaves_a_complete_folder(tmp_path):
     (folder,) = list(out.iterdir())
     assert not folder.name.endswith((".partial", ".failed"))
     names = {p.name for p in folder.iterdir()}
-    assert {"scenario.yaml", "run.mcap", "metrics.json", "figures"} <= names
+    assert {"scenario.yaml", "retrieval.mcap", "metrics.json", "figures"} <= names
     assert {p.name for p in (folder / "figures").iterdir()} >= {"overview.png", "time_histories.png"}
     import json
 

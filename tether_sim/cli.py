@@ -2,11 +2,11 @@
 
     tethersim run config/scenarios/retrieval.yaml            # nodes over ROS 2, lock-step
     tethersim run config/scenarios/retrieval.yaml --inprocess # one process, no ROS
-    tethersim analyze runs/retrieval-.../run.mcap            # metrics + figures from a log
-    tethersim replay runs/retrieval-.../run.mcap --rate 10    # republish a log on its topics
+    tethersim analyze runs/retrieval-.../retrieval.mcap            # metrics + figures from a log
+    tethersim replay runs/retrieval-.../retrieval.mcap --rate 10    # republish a log on its topics
     tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
 
-A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, run.mcap, metrics.json,
+A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>.mcap, metrics.json,
 figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
 <name>.partial and renamed when complete; a failed run is renamed <name>.failed with whatever
 it produced, so nothing is lost and nothing half-written looks finished.
@@ -95,7 +95,7 @@ def cmd_run(args) -> int:
     scenario = load_scenario(args.scenario)  # bad input fails here, before any folder exists
     partial, final = _new_run_dir(Path(args.out), scenario.name)
     (partial / "scenario.yaml").write_text(scenario.source_yaml)
-    mcap_path = partial / "run.mcap"
+    mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
         if args.inprocess:
             from tether_sim.inprocess import print_progress, run_inprocess
@@ -114,8 +114,12 @@ def cmd_run(args) -> int:
             outcome = run_ros(partial / "scenario.yaml", partial, domain_id=args.domain_id,
                               timeout_s=args.timeout, progress=not args.quiet)
             if not outcome.ok:
-                raise RuntimeError(f"ROS run failed: {outcome.summary()}")
-            print(f"  {outcome.summary()}")
+                raise RuntimeError(f"ROS run failed: exit codes {outcome.exit_codes}"
+                                   f"{', timed out' if outcome.timed_out else ''}; node logs in "
+                                   f"{partial / 'logs'}")
+            mcap_path = outcome.mcap_path
+            print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} lock-step steps per wall "
+                  f"second (ROS_DOMAIN_ID {outcome.domain_id})")
         result = analyze_log(mcap_path, partial, scenario)
     except BaseException:
         failed = final.with_name(final.name + ".failed")
