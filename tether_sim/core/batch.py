@@ -17,7 +17,9 @@ from tether_sim.errors import SimulationError
 __all__ = ["run_compiled", "BatchResult"]
 
 
-@numba.njit(cache=True)
+# not cached on disk: numba cannot reliably cache functions that take other compiled
+# functions as arguments (the cache index fails to pickle the dispatcher type)
+@numba.njit
 def _loop(rhs, observe, law, p, c, x0, t0, dt, n_steps, rtol, atol, h_max, max_steps, n_inputs):
     nx = x0.size
     states = np.empty((n_steps + 1, nx))

@@ -56,7 +56,9 @@ class IntegratorSettings:
 N_WORK_ROWS = 9  # xs, x_new, k1..k7
 
 
-@numba.njit(cache=True)
+# not cached on disk: numba cannot reliably cache functions that take other compiled
+# functions as arguments (the cache index fails to pickle the dispatcher type)
+@numba.njit
 def dopri5_interval(rhs, t0, t1, x, u, p, rtol, atol, h_max, h_guess, max_steps, work):
     """Integrate x in place from t0 to t1 with input u held. Returns (h_next, n_accepted, status).
 

@@ -1,0 +1,76 @@
+"""All benchmarks in one run, so every ratio compares numbers measured together.
+
+    make bench            (or .venv/bin/python -m bench.run_all [--quick])
+
+Writes bench/results.json and prints a table. Nothing here is a pass/fail test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from bench import inprocess_loop, rclpy_pingpong
+
+RESULTS = Path(__file__).with_name("results.json")
+
+
+def ros_lockstep(duration_s: float | None) -> dict:
+    """Retrieval scenario over ROS 2: sim + lyapunov_controller + recorder, separate processes."""
+    import yaml
+
+    from tether_sim.logs import open_log
+    from tether_sim.ros_runner import run_ros
+
+    text = Path(inprocess_loop.SCENARIO).read_text()
+    if duration_s is not None:
+        data = yaml.safe_load(text)
+        data["run"].pop("duration_orbits", None)
+        data["run"]["duration_s"] = duration_s
+        text = yaml.safe_dump(data, sort_keys=False)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "retrieval.yaml"
+        path.write_text(text)
+        result = run_ros(path, Path(tmp) / "run", progress=False)
+        if not result.ok:
+            raise RuntimeError(f"ROS run failed: {result.exit_codes}")
+        counts = {t: info.message_count for t, info in open_log(result.mcap_path).topics().items()}
+    return {"ros_lockstep_steps": result.steps, "ros_lockstep_steps_per_s": result.steps_per_s,
+            "recorded_messages": counts,
+            "lost_states": result.steps + 1 - counts.get("/tether/state", 0),
+            "lost_commands": result.steps + 1 - counts.get("/tether/command", 0)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the benchmarks)")
+    args = parser.parse_args(argv)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+    out = {"date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), "cpus": os.cpu_count()}
+    out["bare_rclpy_round_trips_per_s_before"] = rclpy_pingpong.measure(1000 if args.quick else 3000)
+    out.update(ros_lockstep(2000.0 if args.quick else None))
+    out["bare_rclpy_round_trips_per_s_after"] = rclpy_pingpong.measure(1000 if args.quick else 3000)
+    out.update(inprocess_loop.run(steps_compiled=20000 if args.quick else None,
+                                  steps_python=2000 if args.quick else 5000,
+                                  steps_scipy=300 if args.quick else 1000))
+    bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"] + out["bare_rclpy_round_trips_per_s_after"])
+    out["bare_rclpy_round_trips_per_s"] = bare
+    # per-step time of the lock-step loop over the bare round trip (target <= 1.3)
+    out["lockstep_step_time_over_bare_round_trip"] = bare / out["ros_lockstep_steps_per_s"]
+    out["python_loop_over_ros_lockstep"] = out["python_loop_steps_per_s"] / out["ros_lockstep_steps_per_s"]
+    out["ros_lockstep_orbits_per_s"] = out["ros_lockstep_steps_per_s"] * out["control_period_s"] / out["orbit_period_s"]
+    RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+    for k, v in out.items():
+        print(f"{k:42s} {v:,.4g}" if isinstance(v, float) else f"{k:42s} {v}")
+    print(f"written to {RESULTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
