@@ -25,7 +25,9 @@ import math
 import sys
 from types import SimpleNamespace
 
-from tether_sim.nodes.common import (HotLoop, NodeParameterError, declare, install_sigterm_exit,
+from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
+from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+                                     NodeParameterError, declare, hot_qos, install_sigterm_exit,
                                      run_main)
 from tether_msgs_py.convert import event_to_dict, dict_to_msg
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
@@ -59,6 +61,8 @@ def _declare_parameters(node) -> dict:
     p["form"] = declare(node, "form", "dimensional", "dimensional or nondimensional")
     p["target_tolerance_m"] = declare(node, "target_tolerance_m", 10.0,
                                       "m, |r - r_f| that counts as target reached (> 0)", low=0.0)
+    p["history_depth"] = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH,
+                                 HISTORY_DEPTH_DESCRIPTION, low=1, high=10_000_000)
     p["command_topic"] = declare(node, "command_topic", COMMAND_TOPIC,
                                  "topic of the commands (/tether/command/lyapunov behind a switch)")
     return p
@@ -118,39 +122,38 @@ class LyapunovControllerNode:
         self.controller = controller_from_parameters(node.get_name(), p)
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, p["command_topic"],
-                                                 to_rclpy(COMMAND_QOS))
+                                                 hot_qos(COMMAND_QOS, p["history_depth"]))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        # states in and commands out as CDR bytes (tether_sim.nodes.cdr: no message objects)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(STATE_QOS))
+                                                  to_rclpy(STATE_QOS), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
-        self.cmd_msg = ActuatorCommand(check_fields=False)
-        self.cmd_msg.controller = CONTROLLER_NAME
-        self.cmd_msg.channel_names = list(self.controller.channel_names)
-        self._rate_index = None
+        self.encoder = CommandEncoder(CONTROLLER_NAME, self.controller.channel_names)
+        self._output_names = None
+        self._rate_index = -1
         self.states_handled = 0
 
-    def on_state(self, state) -> None:
-        if self._rate_index is None:
-            try:
-                self._rate_index = list(state.output_names).index(ORBIT_RATE_OUTPUT)
-            except ValueError:
-                self.node.get_logger().error(
-                    f"state step {state.step} has no output {ORBIT_RATE_OUTPUT!r} "
-                    f"(outputs {list(state.output_names)}): no command")
-                return
-        cmd = self.controller.command(state.q, state.q_dot, state.outputs[self._rate_index])
-        m = self.cmd_msg
-        m.header.stamp = state.header.stamp
-        m.step = state.step
-        m.mode = cmd.mode
-        m.values = cmd.values
-        m.saturated = [bool(s) for s in cmd.saturated]
-        self.command_pub.publish(m)
+    def on_state(self, data: bytes) -> None:
+        try:
+            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
+        except CdrError as exc:
+            self.node.get_logger().error(f"state not decodable, no command: {exc}")
+            return
+        if output_names != self._output_names:
+            self._output_names = output_names
+            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
+                                if ORBIT_RATE_OUTPUT in output_names else -1)
+        if self._rate_index < 0:
+            self.node.get_logger().error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
+                                         f"(outputs {output_names}): no command")
+            return
+        cmd = self.controller.command(q, q_dot, outputs[self._rate_index])
+        self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
+                                                     cmd.saturated))
         self.states_handled += 1
         for kind, detail in cmd.events:
-            event = dict_to_msg(self._Event(), event_to_dict(state.step, 0.0, kind, CONTROLLER_NAME,
-                                                             detail))
-            event.header.stamp = state.header.stamp  # the state's sim time, exactly
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, CONTROLLER_NAME, detail))
+            event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             self.events_pub.publish(event)
 
     def spin(self) -> int:

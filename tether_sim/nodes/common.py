@@ -26,7 +26,8 @@ from typing import Any, Callable, Sequence
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main",
+    "HotLoop", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
+    "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
 EXIT_OK = 0
@@ -86,6 +87,24 @@ def declare(node, name: str, default: Any, description: str, *, low: float | int
                                  f"must be of the type of {default!r} ({description})") from None
     except InvalidParameterValueException as exc:
         raise NodeParameterError(node.get_name(), name, str(exc), allowed) from None
+
+
+HISTORY_DEPTH_DESCRIPTION = (
+    "messages kept by the hot publishers for reliable re-sends; a sample lost on the way (a "
+    "busy subscriber's transport queue overflowing) is repaired only while it is still in "
+    "the writer's history, and Fast DDS asks again on its heartbeat (3 s by default): "
+    "10,000 covers 5 s at 2,000 steps/s")
+DEFAULT_HISTORY_DEPTH = 10000
+
+
+def hot_qos(spec, depth: int):
+    """rclpy QoS of a contract QosSpec with a deeper keep-last history (depth is not part of
+    QoS compatibility, so subscribers with the contract's depth still match)."""
+    import dataclasses
+
+    from tether_msgs_py.qos import to_rclpy
+
+    return to_rclpy(dataclasses.replace(spec, depth=max(int(depth), spec.depth)))
 
 
 def message_class(type_name: str):

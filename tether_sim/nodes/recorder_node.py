@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+import warnings
 
 from tether_sim.nodes.common import (EXIT_OK, HotLoop, NodeParameterError, declare,
                                      header_stamp_ns, message_class, run_main)
@@ -76,6 +77,9 @@ class RecorderNode:
                                "event before stopping", low=0.0, high=60.0)
         self.linger_s = declare(node, "linger_s", 3.0, "s at most after the run's end event",
                                 low=0.0, high=600.0)
+        self.batch_s = declare(node, "batch_s", 0.0, "s to let messages queue up between "
+                               "takes (fewer wake-ups, less CPU taken from the lock-step loop)",
+                               low=0.0, high=1.0)
         if not output_path:
             raise NodeParameterError(name, "output_path", output_path, "required: the MCAP file to write")
         self.topics = [t for t in (topics if topics is not None else DEFAULT_TOPICS) if t]
@@ -107,7 +111,11 @@ class RecorderNode:
         except LogExistsError as exc:
             raise NodeParameterError(name, "output_path", output_path,
                                      f"a file that does not exist yet, or set overwrite ({exc})") from None
-        self._restore_signals = install_signal_close(self.writer)
+        with warnings.catch_warnings():
+            # it warns when rclpy is initialized: here rclpy installed no handlers of its own
+            # (SignalHandlerOptions.NO) and the loop wakes every 50 ms, so the handler runs
+            warnings.simplefilter("ignore", RuntimeWarning)
+            self._restore_signals = install_signal_close(self.writer)
         if scenario_yaml is not None:
             self.writer.add_scenario(scenario_yaml)
         self.counts = dict.fromkeys(self.topics, 0)
@@ -157,12 +165,15 @@ class RecorderNode:
 
     def spin(self) -> int:
         loop = self.loop
+        batch_s = self.batch_s
         last_message = time.monotonic()
         while True:
             n = loop.wait(0.05)
             now = time.monotonic()
             if n:
                 last_message = now
+                if batch_s:
+                    time.sleep(batch_s)  # the reader history (queue_depth) holds what arrives
             if self.end_seen_at is not None and (now - last_message >= self.quiet_s
                                                  or now - self.end_seen_at >= self.linger_s):
                 return EXIT_OK

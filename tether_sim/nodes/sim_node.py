@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 import sys
 import time
 
@@ -48,8 +49,11 @@ import numpy as np
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.errors import SimulationError
 from tether_sim.inprocess import SIM_SOURCE
-from tether_sim.nodes.common import (EXIT_ABORTED, EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError,
-                                     StartupTimeout, declare, install_sigterm_exit, run_main)
+from tether_sim.nodes.cdr import CdrError, StateEncoder, decode_command, encode_clock
+from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
+                                     HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
+                                     StartupTimeout, declare, hot_qos, install_sigterm_exit,
+                                     run_main)
 from tether_sim.scenario import Scenario, load_scenario
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
@@ -103,6 +107,8 @@ def _declare_parameters(node):
     p["progress_period_s"] = declare(node, "progress_period_s", 1.0,
                                      "s wall time between progress lines on stderr; 0 = none",
                                      low=0.0)
+    p["history_depth"] = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH,
+                                 HISTORY_DEPTH_DESCRIPTION, low=1, high=10_000_000)
     p["linger_s"] = declare(node, "linger_s", 3.0, "s wall time to wait at the end for the "
                             "subscribers to acknowledge the last messages", low=0.0, high=600.0)
     return p
@@ -171,16 +177,17 @@ class SimNode:
         subs = p["wait_for_subscribers"]
         self.required_subscribers = [n for n in (subs if subs is not None else default_subscribers(scenario)) if n]
         self._Event = Event
-        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, to_rclpy(STATE_QOS))
-        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, to_rclpy(CLOCK_QOS))
+        depth = p["history_depth"]
+        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(STATE_QOS, depth))
+        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(CLOCK_QOS, depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
-                                                to_rclpy(COMMAND_QOS))
+                                                to_rclpy(COMMAND_QOS), raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
-        # reused messages: no per-step allocation of message objects
-        self.state_msg = TetherState(check_fields=False)
-        self.clock_msg = Clock(check_fields=False)
-        self._state_constants_set = False
+        self.bad_commands = 0
+        # states and clock go out as CDR bytes (see tether_sim.nodes.cdr: no message objects)
+        self._state_encoder = None
+        self.clock_bytes = b""
         # command bookkeeping
         self._want_step = -1
         self._command = None  # lock-step: the command answering _want_step
@@ -207,14 +214,20 @@ class SimNode:
             pass
 
     # ---- commands ------------------------------------------------------------------------
-    def _on_command(self, msg) -> None:
+    def _on_command(self, data: bytes) -> None:
+        try:
+            cmd = decode_command(data)  # (step, channel_names, values)
+        except CdrError:
+            self.bad_commands += 1  # counted as stale: it answers no step we can tell
+            self.stale_commands += 1
+            return
         if self.lockstep:
-            if msg.step == self._want_step and self._command is None:
-                self._command = msg
+            if cmd[0] == self._want_step and self._command is None:
+                self._command = cmd
             else:
                 self.stale_commands += 1
         else:
-            self._latest = msg
+            self._latest = cmd
             self._latest_new = True
 
     def _await_command(self, k: int, timeout_s: float):
@@ -236,34 +249,18 @@ class SimNode:
         return self._command
 
     # ---- publishing ----------------------------------------------------------------------
-    def _fill_state(self, s) -> None:
-        m = self.state_msg
-        if not self._state_constants_set:
-            m.header.frame_id = "lvlh"
-            m.model = s.model
-            m.coordinate_names = list(s.coordinate_names)
-            m.tether_names = list(s.tether_names)
-            m.output_names = list(s.output_names)
-            self._state_constants_set = True
-        ns = time_to_ns(s.time_s)
-        stamp = m.header.stamp
-        stamp.sec, stamp.nanosec = divmod(ns, 1_000_000_000)
-        m.step = int(s.step)
-        m.q = s.q
-        m.q_dot = s.q_dot
-        m.tension = s.tension
-        m.length = s.length
-        m.unstretched_length = s.unstretched_length
-        m.length_rate = s.length_rate
-        m.orbit_radius = float(s.orbit_radius)
-        m.true_anomaly = float(s.true_anomaly)
-        m.semi_major_axis = float(s.semi_major_axis)
-        m.eccentricity = float(s.eccentricity)
-        m.energy = float(s.energy)
-        m.angular_momentum = float(s.angular_momentum)
-        m.outputs = s.outputs
-        c = self.clock_msg.clock
-        c.sec, c.nanosec = stamp.sec, stamp.nanosec
+    def _encode_state(self, s) -> bytes:
+        """TetherState bytes of a snapshot (and the /clock bytes of its stamp)."""
+        sec, nanosec = divmod(time_to_ns(s.time_s), 1_000_000_000)
+        self.clock_bytes = encode_clock(sec, nanosec)
+        enc = self._state_encoder
+        if enc is None:
+            enc = self._state_encoder = StateEncoder(s)
+        try:
+            return enc.encode(s, sec, nanosec)
+        except struct.error:  # the model changed its array sizes: new layout
+            self._state_encoder = None
+            return self._encode_state(s)
 
     def publish_event(self, step: int, time_s: float, kind: str, detail: str,
                       names=(), values=()) -> None:
@@ -329,7 +326,7 @@ class SimNode:
         pace_s = (run.control_period_s / run.real_time_factor
                   if (not self.lockstep and run.real_time_factor > 0) else 0.0)
         progress_s = self.params["progress_period_s"]
-        state_pub, clock_pub = self.state_pub, self.clock_pub
+        state_pub, clock_pub = self.state_pub, self.clock_pub  # both publish raw CDR bytes
         aborted = False
         sim_error = None
         decision_u = None  # free-run: the input held
@@ -342,11 +339,11 @@ class SimNode:
         next_progress = started + progress_s if progress_s > 0 else math.inf
         for k in range(total + 1):
             snap = plant.snapshot()
-            self._fill_state(snap)
+            state_bytes = self._encode_state(snap)
             if pace_s:
                 self._sleep_until(started + k * pace_s)
-            clock_pub.publish(self.clock_msg)
-            state_pub.publish(self.state_msg)
+            clock_pub.publish(self.clock_bytes)
+            state_pub.publish(state_bytes)
             if not self.controlled:
                 decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
             elif self.lockstep:
@@ -389,7 +386,7 @@ class SimNode:
                                f"commands again after {self._missing_streak} step(s) of fallback",
                                ("fallback_steps",), (float(self._missing_streak),))
             self._missing_streak = 0
-        decision = gate.accept(cmd.channel_names, cmd.values)
+        decision = gate.accept(cmd[1], cmd[2])
         if not decision.from_command:
             self.fallback_steps += 1
         return decision
@@ -405,7 +402,7 @@ class SimNode:
                                    f"commands again after {self._missing_streak} step(s) of fallback",
                                    ("fallback_steps",), (float(self._missing_streak),))
                 self._missing_streak = 0
-            decision = gate.accept(self._latest.channel_names, self._latest.values)
+            decision = gate.accept(self._latest[1], self._latest[2])
             if not decision.from_command:
                 self.fallback_steps += 1
             return decision, decision.u, now
