@@ -1,0 +1,8 @@
+# ROS 2 parameters of the `recorder` node for the retrieval scenario.
+#   python -m tether_sim.nodes.recorder_node --ros-args --params-file config/params/recorder.yaml
+recorder:
+  ros__parameters:
+    output_path: retrieval.mcap
+    overwrite: false
+    topics: [/clock, /tether/state, /tether/command, /tether/events]
+    scenario_file: config/scenarios/retrieval.yaml   # embedded in the log as metadata
