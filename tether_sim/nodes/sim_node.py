@@ -11,11 +11,12 @@ in-process run bit for bit:
 Lock-step: after state k the node waits (wall clock, `command_timeout_s`) for the
 ActuatorCommand whose `step` is k; commands for other steps are ignored and counted
 (`stale_commands`). On a timeout the gate's fallback is applied (`command_timeout` and
-`fallback` Events); while the timeouts continue the events are not repeated, and once no
-publisher is left on /tether/command (the controller died) the node stops waiting at every
-step, so a run with a dead controller finishes at full speed under its fallback. A command
-arriving again raises `command_resumed`. The `abort` policy ends the run (`run_aborted`,
-exit 3).
+`fallback` Events, not repeated while the timeouts go on). After a timeout the node waits
+again only once some command (even a stale one) has arrived: a live but late controller soon
+sends one, a dead one never does (SIGKILL leaves its publisher in the graph until the DDS
+lease ends), so a run with a dead controller finishes at full speed under its fallback. A
+command for the current step arriving again raises `command_resumed`. The `abort` policy
+ends the run (`run_aborted`, exit 3).
 
 Free-run: steps are paced to `real_time_factor` sim seconds per wall second (0 = as fast as
 possible). Right after state k is published, the latest command received so far (whatever
@@ -196,6 +197,7 @@ class SimNode:
         self.stale_commands = 0
         self.fallback_steps = 0
         self._missing_streak = 0
+        self._heard_since_timeout = True
         self.events_published = 0
         self._warm_up()
 
@@ -215,6 +217,7 @@ class SimNode:
 
     # ---- commands ------------------------------------------------------------------------
     def _on_command(self, data: bytes) -> None:
+        self._heard_since_timeout = True
         try:
             cmd = decode_command(data)  # (step, channel_names, values)
         except CdrError:
@@ -231,19 +234,25 @@ class SimNode:
             self._latest_new = True
 
     def _await_command(self, k: int, timeout_s: float):
-        """Lock-step: the command answering step k, or None after timeout_s wall time."""
+        """Lock-step: the command answering step k, or None after timeout_s wall time.
+
+        After a timeout the node waits again only once some command (even a stale one) has
+        arrived since: a controller that died (SIGKILL leaves its publisher in the graph
+        until the DDS lease expires) would otherwise cost timeout_s at every step.
+        """
         self._want_step = k
         self._command = None
         loop = self.loop
         loop.take_all()
         if self._command is not None:
             return self._command
-        if self._missing_streak and self.cmd_sub.get_publisher_count() == 0:
-            return None  # the controller is gone: do not wait at every step
+        if self._missing_streak and not self._heard_since_timeout:
+            return None
         deadline = time.monotonic() + timeout_s
         while self._command is None:
             remaining = deadline - time.monotonic()
             if remaining <= 0.0:
+                self._heard_since_timeout = False
                 break
             loop.wait(remaining if remaining < 0.05 else 0.05)
         return self._command

@@ -1,0 +1,136 @@
+"""Process helpers for the ROS 2 tests: private domains, node processes, guaranteed clean-up.
+
+Every process a test starts goes through `NodeProcesses`, which starts it in a session of its
+own (process group = its pid) and, on leaving the `with` block (also on failure), stops what
+is still running with SIGINT -> SIGTERM -> SIGKILL on its group and then checks that no
+process of any group it started is left.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import zlib
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+RETRIEVAL = REPO / "config" / "scenarios" / "retrieval.yaml"
+SIM_MODULE = "tether_sim.nodes.sim_node"
+CONTROLLER_MODULE = "tether_control.nodes.lyapunov_controller"
+RECORDER_MODULE = "tether_sim.nodes.recorder_node"
+
+
+def domain_for(name: str) -> int:
+    """A private ROS_DOMAIN_ID in 100..199 for one test (name and pid mixed, so parallel
+    sessions of the suite rarely meet)."""
+    return 100 + (zlib.crc32(name.encode()) + os.getpid()) % 100
+
+
+def ros_env(domain_id: int) -> dict:
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def write_scenario(path: Path, duration_s: float, **run) -> Path:
+    """The retrieval scenario, shortened to duration_s, with run: overrides."""
+    data = yaml.safe_load(RETRIEVAL.read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = float(duration_s)
+    data["run"].update(run)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class NodeProcesses:
+    """Start node processes; stop and check them all on exit (see the module docstring)."""
+
+    def __init__(self, env: dict, log_dir: Path):
+        self.env, self.log_dir = env, log_dir
+        self.procs: dict[str, subprocess.Popen] = {}
+        log_dir.mkdir(parents=True, exist_ok=True)
+
+    def start(self, name: str, module: str, *ros_args: str) -> subprocess.Popen:
+        log = (self.log_dir / f"{name}.log").open("wb")
+        try:
+            proc = subprocess.Popen([sys.executable, "-m", module, "--ros-args", *ros_args],
+                                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                    env=self.env, start_new_session=True, cwd=str(self.log_dir))
+        finally:
+            log.close()
+        self.procs[name] = proc
+        return proc
+
+    def log(self, name: str) -> str:
+        path = self.log_dir / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def wait_for_log(self, name: str, needle: str, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if needle in self.log(name):
+                return True
+            if self.procs[name].poll() is not None:
+                return needle in self.log(name)
+            time.sleep(0.02)
+        return False
+
+    def wait(self, name: str, timeout_s: float) -> int:
+        return self.procs[name].wait(timeout_s)
+
+    def signal(self, name: str, sig: int) -> None:
+        proc = self.procs[name]
+        if proc.poll() is None:
+            os.killpg(proc.pid, sig)
+
+    def stop(self, name: str) -> int | None:
+        proc = self.procs[name]
+        for sig, wait_s in ((signal.SIGINT, 5.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+            if proc.poll() is not None:
+                break
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                proc.wait(wait_s)
+            except subprocess.TimeoutExpired:
+                pass
+        return proc.poll()
+
+    def __enter__(self) -> "NodeProcesses":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for name in reversed(list(self.procs)):
+            self.stop(name)
+        left = [n for n, p in self.procs.items() if p.poll() is None or group_alive(p.pid)]
+        assert not left, f"processes still alive after the test: {left}"
+
+
+def read_log(mcap_path: Path) -> dict[str, list]:
+    """{topic: [decoded messages]} of a log, in log order."""
+    from tether_sim.logs import open_log
+
+    out: dict[str, list] = {}
+    for m in open_log(mcap_path).messages():
+        out.setdefault(m.topic, []).append(m.message)
+    return out

@@ -1,0 +1,250 @@
+"""The ROS 2 nodes one at a time: the hot-path CDR codec, parameter errors, start-up timeout,
+replay. Every process a test starts is stopped and checked gone (tests/ros_helpers.py).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+try:
+    from tether_msgs.msg import ActuatorCommand, Event, TetherState
+except ImportError:
+    pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
+
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, REPO, RETRIEVAL, SIM_MODULE,  # noqa: E402
+                         NodeProcesses, domain_for, ros_env, write_scenario)
+
+from tether_sim.nodes import cdr  # noqa: E402
+from tether_sim.nodes.common import header_stamp_ns  # noqa: E402
+from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def snapshot():
+    scenario = load_scenario(RETRIEVAL)
+    plant = scenario.build_plant()
+    plant.advance(np.array([3000.0, 0.25]))
+    return plant.snapshot()
+
+
+# ---- the CDR codec against rclpy's own serialization (decoded fields, not bytes: the padding
+# bytes rclpy leaves are not zeroed) ---------------------------------------------------------
+
+def test_state_encoder_matches_rclpy(snapshot):
+    sec, nsec = divmod(time_to_ns(snapshot.time_s), 1_000_000_000)
+    mine = deserialize_message(cdr.StateEncoder(snapshot).encode(snapshot, sec, nsec), TetherState)
+    ref = state_to_msg(snapshot)
+    for name in TetherState.get_fields_and_field_types():
+        a, b = getattr(mine, name), getattr(ref, name)
+        if name == "header":
+            assert (a.stamp.sec, a.stamp.nanosec, a.frame_id) == (b.stamp.sec, b.stamp.nanosec, b.frame_id)
+        else:
+            assert list(a) == list(b) if not isinstance(a, (str, int, float)) else a == b, name
+
+
+def test_state_decoder_matches_rclpy(snapshot):
+    data = serialize_message(state_to_msg(snapshot))
+    sec, nsec, step, q, q_dot, names, outputs = cdr.decode_state_inputs(data)
+    ns = time_to_ns(snapshot.time_s)
+    assert (sec, nsec, step) == (ns // 10**9, ns % 10**9, snapshot.step)
+    assert list(q) == snapshot.q.tolist() and list(q_dot) == snapshot.q_dot.tolist()
+    assert names == list(snapshot.output_names) and list(outputs) == snapshot.outputs.tolist()
+    assert header_stamp_ns(data) == ns
+
+
+def test_command_codec_matches_rclpy():
+    from tether_control.base import Command
+
+    cmd = Command(("tension_N", "thrust_out_of_plane_N"), np.array([12.5, -0.03125]),
+                  np.array([False, True]), "retrieve")
+    ref = command_to_msg(42, 42.5, "lyapunov", cmd)
+    mine = deserialize_message(cdr.CommandEncoder("lyapunov", cmd.channel_names).encode(
+        42, 500_000_000, 42, "retrieve", cmd.values, cmd.saturated), ActuatorCommand)
+    for name in ("step", "controller", "mode"):
+        assert getattr(mine, name) == getattr(ref, name)
+    assert (mine.header.stamp.sec, mine.header.stamp.nanosec) == (42, 500_000_000)
+    assert list(mine.channel_names) == list(ref.channel_names)
+    assert list(mine.values) == list(ref.values) and list(mine.saturated) == list(ref.saturated)
+    assert cdr.decode_command(serialize_message(ref)) == (42, list(ref.channel_names), tuple(ref.values))
+
+
+def test_clock_encoding_matches_rclpy():
+    from rosgraph_msgs.msg import Clock
+
+    msg = deserialize_message(cdr.encode_clock(7, 123), Clock)
+    assert (msg.clock.sec, msg.clock.nanosec) == (7, 123)
+
+
+def test_decoders_reject_foreign_bytes():
+    with pytest.raises(cdr.CdrError, match="little-endian"):
+        cdr.decode_command(b"\x00\x00\x00\x00" + bytes(40))
+    with pytest.raises(cdr.CdrError, match="truncated"):
+        cdr.decode_state_inputs(serialize_message(TetherState())[:20])
+
+
+# ---- parameter errors and start-up ---------------------------------------------------------
+
+def _run_node(tmp_path, request, module: str, *ros_args: str, timeout_s: float = 60.0):
+    env = ros_env(domain_for(request.node.nodeid))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
+        procs.start("node", module, *ros_args)
+        code = procs.wait("node", timeout_s)
+        return code, procs.log("node")
+
+
+def test_sim_without_scenario_file_names_the_parameter(tmp_path, request):
+    code, out = _run_node(tmp_path, request, SIM_MODULE)
+    assert code == 1
+    assert "parameter 'scenario_file'" in out and "required" in out
+
+
+@pytest.mark.parametrize("content", [None, "name: [unclosed\n", "name: x\nmodel: {name: nope}\n"],
+                         ids=["missing", "malformed", "invalid"])
+def test_sim_with_bad_scenario_file_names_the_parameter(tmp_path, request, content):
+    path = tmp_path / "bad.yaml"
+    if content is not None:
+        path.write_text(content)
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={path}")
+    assert code == 1
+    assert "parameter 'scenario_file'" in out and str(path) in out
+
+
+def test_sim_rejects_a_bad_mode(tmp_path, request):
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
+                          "-p", "mode:=fast")
+    assert code == 1 and "parameter 'mode'" in out and "lockstep" in out
+
+
+def test_sim_rejects_an_out_of_range_number(tmp_path, request):
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
+                          "-p", "command_timeout_s:=-3.0")
+    assert code == 1 and "parameter 'command_timeout_s'" in out
+
+
+def test_startup_timeout_names_the_missing_nodes(tmp_path, request):
+    scenario = write_scenario(tmp_path / "s.yaml", 10.0)
+    t0 = time.monotonic()
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={scenario}",
+                          "-p", "startup_timeout_s:=1.0")
+    assert code == 2
+    assert "start-up timeout" in out
+    assert "'recorder'" in out and "'lyapunov_controller'" in out
+    assert time.monotonic() - t0 < 30
+
+
+def test_controller_without_mass_names_the_parameter(tmp_path, request):
+    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p", "target_length_m:=1000.0",
+                          "-p", "reference_length_m:=100000.0", "-p", "mean_motion_rad_s:=0.00118")
+    assert code == 1 and "parameter 'subsatellite_mass_kg'" in out
+
+
+def test_controller_with_some_gains_names_the_missing_one(tmp_path, request):
+    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "--params-file",
+                          str(REPO / "config" / "params" / "lyapunov_controller.yaml"),
+                          "-p", "k1:=0.5", "-p", "k2:=0.001")
+    assert code == 1 and "parameter 'k3'" in out
+
+
+def test_recorder_without_output_path_names_the_parameter(tmp_path, request):
+    code, out = _run_node(tmp_path, request, RECORDER_MODULE)
+    assert code == 1 and "parameter 'output_path'" in out
+
+
+def test_shipped_params_files_load(tmp_path, request):
+    """config/params/*.yaml parse and pass validation (the sim then waits for its peers)."""
+    params = REPO / "config" / "params"
+    scenario = write_scenario(tmp_path / "s.yaml", 10.0)
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "--params-file", str(params / "sim.yaml"),
+                          "-p", f"scenario_file:={scenario}", "-p", "startup_timeout_s:=0.5")
+    assert code == 2 and "start-up timeout" in out
+    controller = __import__("tether_control.nodes.lyapunov_controller", fromlist=["x"])
+    import yaml
+
+    flat = yaml.safe_load((params / "lyapunov_controller.yaml").read_text())
+    p = dict(flat["lyapunov_controller"]["ros__parameters"])
+    p.pop("use_sim_time")
+    ctl = controller.controller_from_parameters("lyapunov_controller", p)
+    assert ctl.params.phase == "retrieve" and ctl.params.tension_max_N == math.inf
+
+
+# ---- replay --------------------------------------------------------------------------------
+
+def _small_log(path: Path) -> dict:
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.logs import McapLogWriter
+    from tether_msgs_py.convert import clock_to_dict
+    from tether_msgs_py.topics import TOPIC_TYPES
+
+    scenario = load_scenario(RETRIEVAL)
+    record = run_inprocess(scenario, n_steps=20)
+    with McapLogWriter(path) as w:
+        for topic, type_name in TOPIC_TYPES.items():
+            w.add_topic(topic, type_name)
+        for i, (s, c) in enumerate(zip(record.states, record.commands)):
+            t_ns = s["header"]["stamp"]["sec"] * 10**9 + s["header"]["stamp"]["nanosec"]
+            w.write_message("/clock", clock_to_dict(t_ns * 1e-9), 1000 + 3 * i)
+            w.write_message("/tether/state", s, 1001 + 3 * i, t_ns)
+            w.write_message("/tether/command", c, 1002 + 3 * i, t_ns)
+    return {"states": record.states}
+
+
+def test_replay_republishes_every_message_in_order(tmp_path, request):
+    import rclpy
+
+    from tether_sim.replay import replay
+
+    log_path = tmp_path / "small.mcap"
+    expected = _small_log(log_path)["states"]
+    domain = domain_for(request.node.nodeid)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    got, result = [], {}
+    try:
+        node = rclpy.create_node("replay_listener", context=context)
+        from tether_msgs_py.qos import STATE_QOS, to_rclpy
+
+        node.create_subscription(TetherState, "/tether/state", got.append, to_rclpy(STATE_QOS))
+        from rclpy.executors import SingleThreadedExecutor
+
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+
+        def run():
+            result["stats"] = replay(log_path, rate=0.0, topics=["/clock", "/tether/state"],
+                                     domain_id=domain, wait_for_subscribers_s=10.0)
+
+        thread = threading.Thread(target=run)
+        thread.start()
+        deadline = time.monotonic() + 30
+        while (thread.is_alive() or len(got) < len(expected)) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        thread.join(10)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    stats = result["stats"]
+    assert stats.per_topic == {"/clock": 21, "/tether/state": 21}
+    assert [m.step for m in got] == [s["step"] for s in expected]
+    assert [list(m.q) for m in got] == [s["q"] for s in expected]
+
+
+def test_replay_rejects_unknown_topics_and_bad_rate(tmp_path):
+    from tether_sim.replay import replay
+
+    log_path = tmp_path / "small.mcap"
+    _small_log(log_path)
+    with pytest.raises(ValueError, match="/nope"):
+        replay(log_path, topics=["/nope"])
+    with pytest.raises(ValueError, match="rate"):
+        replay(log_path, rate=-1.0)

@@ -1,0 +1,165 @@
+"""Runs over ROS 2 with sim, controller and recorder as separate processes.
+
+(a) a lock-step run reproduces the in-process run (DESIGN.md, "Time and lock-step") and the
+log holds exactly one state and one command per step; (b) a controller killed mid-run: the sim
+applies its fallback and finishes, the log is valid; (c) the recorder stopped by SIGTERM or
+SIGINT mid-run leaves a readable log; (e) no process started by a test outlives it.
+Each test uses its own ROS_DOMAIN_ID and DDS on loopback.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+try:
+    from tether_msgs.msg import TetherState  # noqa: F401
+except ImportError:  # the interface package is built by scripts/setup.sh
+    pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
+
+from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, SIM_MODULE, NodeProcesses,  # noqa: E402
+                         domain_for, group_alive, read_log, ros_env, write_scenario)
+
+from tether_sim.inprocess import run_inprocess  # noqa: E402
+from tether_sim.ros_runner import node_parameters, run_ros, write_params_files  # noqa: E402
+from tether_sim.scenario import load_scenario  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def _by_step(messages) -> dict[int, object]:
+    return {int(m.step): m for m in messages}
+
+
+def test_lockstep_run_reproduces_inprocess_run(tmp_path, request):
+    scenario_path = write_scenario(tmp_path / "short.yaml", 400.0)
+    scenario = load_scenario(scenario_path)
+    n = scenario.run.n_steps
+    result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=120, progress=False)
+    try:
+        assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:])
+        assert result.end_kind == "run_complete" and result.steps == n
+        log = read_log(result.mcap_path)
+        states, commands = log["/tether/state"], log["/tether/command"]
+        # exactly one state and one command per step 0..N
+        assert sorted(int(m.step) for m in states) == list(range(n + 1))
+        assert sorted(int(m.step) for m in commands) == list(range(n + 1))
+        assert len(log["/clock"]) == n + 1
+        reference = run_inprocess(scenario)
+        assert len(reference.states) == n + 1
+        got = _by_step(states)
+        for ref in reference.states:
+            msg = got[ref["step"]]
+            for name in ("q", "q_dot", "tension"):
+                np.testing.assert_allclose(np.asarray(getattr(msg, name)), ref[name], rtol=0,
+                                           atol=1e-9, err_msg=f"{name} at step {ref['step']}")
+            assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (
+                ref["header"]["stamp"]["sec"], ref["header"]["stamp"]["nanosec"])
+        got_cmd = _by_step(commands)
+        for ref in reference.commands:
+            np.testing.assert_allclose(np.asarray(got_cmd[ref["step"]].values), ref["values"],
+                                       rtol=0, atol=1e-9)
+        kinds = [e.kind for e in log["/tether/events"]]
+        assert kinds.count("run_complete") == 1
+        assert "command_timeout" not in kinds and "fallback" not in kinds
+        # the scenario is embedded, the run folder holds params files for every node
+        from tether_sim.logs import open_log
+
+        assert open_log(result.mcap_path).scenario_yaml() == scenario_path.read_text()
+        assert {p.name for p in (result.run_dir / "params").iterdir()} == {
+            "sim.yaml", "lyapunov_controller.yaml", "recorder.yaml"}
+    finally:
+        # (e) nothing the runner started is left
+        assert not [n for n, pid in result.pids.items() if group_alive(pid)]
+
+
+def _start_run(procs: NodeProcesses, tmp_path, scenario_path, **sim_overrides):
+    scenario = load_scenario(scenario_path)
+    mcap = tmp_path / "run.mcap"
+    params = node_parameters(scenario, str(scenario_path), str(mcap))
+    params["sim"].update(progress_period_s=0.0001, **sim_overrides)
+    files = write_params_files(params, tmp_path / "params")
+    procs.start("recorder", RECORDER_MODULE, "--params-file", str(files["recorder"]))
+    procs.start("lyapunov_controller", CONTROLLER_MODULE, "--params-file",
+                str(files["lyapunov_controller"]))
+    procs.start("sim", SIM_MODULE, "--params-file", str(files["sim"]))
+    return scenario, mcap
+
+
+def _wait_for_step(procs: NodeProcesses, step: int, timeout_s: float = 60.0) -> None:
+    """Until the sim's progress lines pass `step` (they come every 256 steps)."""
+    import re
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        found = re.findall(r"step (\d+)/", procs.log("sim"))
+        if found and int(found[-1]) >= step:
+            return
+        assert procs.procs["sim"].poll() is None, procs.log("sim")
+        time.sleep(0.01)
+    raise AssertionError(f"sim did not reach step {step}: {procs.log('sim')[-1000:]}")
+
+
+def test_killed_controller_triggers_fallback_and_the_run_ends(tmp_path, request):
+    scenario_path = write_scenario(tmp_path / "kill.yaml", 8000.0, command_timeout_s=0.3,
+                                   fallback="hold_last")
+    env = ros_env(domain_for(request.node.nodeid))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
+        scenario, mcap = _start_run(procs, tmp_path, scenario_path)
+        _wait_for_step(procs, 512)
+        procs.signal("lyapunov_controller", signal.SIGKILL)
+        assert procs.wait("sim", 120) == 0, procs.log("sim")
+        assert procs.wait("recorder", 30) == 0, procs.log("recorder")
+    log = read_log(mcap)
+    events = log["/tether/events"]
+    kinds = [e.kind for e in events]
+    assert "command_timeout" in kinds and "fallback" in kinds
+    assert kinds[-1] == "run_complete" or "run_complete" in kinds
+    fallback = next(e for e in events if e.kind == "fallback")
+    assert fallback.source == "sim" and "hold_last" in fallback.detail
+    n = scenario.run.n_steps
+    assert sorted(int(m.step) for m in log["/tether/state"]) == list(range(n + 1))
+    complete = next(e for e in events if e.kind == "run_complete")
+    values = dict(zip(complete.value_names, complete.values))
+    assert values["steps"] == n and values["fallback_steps"] > 0
+    # readable by an independent reader (rosbags), not only by ours
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([mcap]) as reader:
+        count = sum(1 for _ in reader.messages())
+        assert count == sum(len(v) for v in log.values())
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_recorder_stopped_mid_run_leaves_a_valid_log(tmp_path, request, sig):
+    scenario_path = write_scenario(tmp_path / "stop.yaml", 8000.0)
+    env = ros_env(domain_for(request.node.nodeid))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
+        scenario, mcap = _start_run(procs, tmp_path, scenario_path)
+        _wait_for_step(procs, 512)
+        procs.signal("recorder", sig)
+        assert procs.wait("recorder", 30) == 0, procs.log("recorder")
+        assert procs.procs["sim"].poll() is None  # stopped mid-run
+        assert procs.wait("sim", 120) == 0, procs.log("sim")
+    from tether_sim.logs import open_log
+
+    assert mcap.exists() and not mcap.with_name(mcap.name + ".part").exists()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a truncated log would warn
+        log = open_log(mcap)
+        assert log.complete
+        topics = log.topics()
+    n_states = topics["/tether/state"].message_count
+    assert 0 < n_states < scenario.run.n_steps + 1
+    steps = [int(m.message.step) for m in log.messages("/tether/state")]
+    assert steps == list(range(len(steps)))  # no gap before the stop
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([mcap]) as reader:
+        assert sum(1 for _ in reader.messages()) == sum(t.message_count for t in topics.values())
