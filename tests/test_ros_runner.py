@@ -163,3 +163,42 @@ def test_recorder_stopped_mid_run_leaves_a_valid_log(tmp_path, request, sig):
 
     with AnyReader([mcap]) as reader:
         assert sum(1 for _ in reader.messages()) == sum(t.message_count for t in topics.values())
+
+
+def test_abort_policy_ends_the_run_with_exit_3(tmp_path, request):
+    scenario_path = write_scenario(tmp_path / "abort.yaml", 8000.0, command_timeout_s=0.3,
+                                   fallback="abort")
+    env = ros_env(domain_for(request.node.nodeid))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
+        scenario, mcap = _start_run(procs, tmp_path, scenario_path)
+        _wait_for_step(procs, 256)
+        procs.signal("lyapunov_controller", signal.SIGKILL)
+        assert procs.wait("sim", 60) == 3, procs.log("sim")
+        assert procs.wait("recorder", 30) == 0, procs.log("recorder")
+    events = read_log(mcap)["/tether/events"]
+    kinds = [e.kind for e in events]
+    assert "command_timeout" in kinds and "run_aborted" in kinds and "run_complete" not in kinds
+    assert len(read_log(mcap)["/tether/state"]) < scenario.run.n_steps + 1
+
+
+def test_free_run_as_fast_as_possible_completes(tmp_path, request):
+    scenario_path = write_scenario(tmp_path / "free.yaml", 300.0, mode="free_run",
+                                   real_time_factor=0.0)
+    result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=120, progress=False)
+    assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:])
+    assert result.end_kind == "run_complete" and result.steps == 300
+    log = read_log(result.mcap_path)
+    assert [int(m.step) for m in log["/tether/state"]] == list(range(301))
+    assert len(log["/tether/command"]) > 0  # the controller answered, one period or more late
+    assert not [n for n, pid in result.pids.items() if group_alive(pid)]
+
+
+def test_free_run_paced_to_the_real_time_factor(tmp_path, request):
+    # 50 steps of 1 s at 100x real time: 0.5 s wall for the stepping loop
+    scenario_path = write_scenario(tmp_path / "paced.yaml", 50.0, mode="free_run",
+                                   real_time_factor=100.0)
+    result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=120, progress=False)
+    assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:])
+    assert 0.45 <= result.wall_time_s < 3.0

@@ -120,6 +120,7 @@ class LyapunovControllerNode:
         self.node = node
         p = _declare_parameters(node)
         self.controller = controller_from_parameters(node.get_name(), p)
+        self._warm_up(p)
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, p["command_topic"],
                                                  hot_qos(COMMAND_QOS, p["history_depth"]))
@@ -132,6 +133,13 @@ class LyapunovControllerNode:
         self._output_names = None
         self._rate_index = -1
         self.states_handled = 0
+
+    def _warm_up(self, p: dict) -> None:
+        """Compile (or load) the numba law now, not on state 0, whose answer the sim awaits
+        within its command timeout. A throwaway controller, so no one-shot event is used up."""
+        scratch = controller_from_parameters(self.node.get_name(), p)
+        scratch.command((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
+                        scratch.params.mean_motion_rad_s)
 
     def on_state(self, data: bytes) -> None:
         try:
