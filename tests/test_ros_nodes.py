@@ -248,3 +248,36 @@ def test_replay_rejects_unknown_topics_and_bad_rate(tmp_path):
         replay(log_path, topics=["/nope"])
     with pytest.raises(ValueError, match="rate"):
         replay(log_path, rate=-1.0)
+
+
+# ---- the ROS-native launchers (ros/bin/<pkg>/<exe>, installed to lib/<pkg>/) ----------------
+
+@pytest.mark.parametrize("exe, needle", [
+    ("tether_sim/sim_node", "parameter 'scenario_file'"),
+    ("tether_sim/recorder", "parameter 'output_path'"),
+    ("tether_sim/replay", "parameter 'mcap_path'"),
+    ("tether_control/lyapunov_controller", "parameter 'target_length_m'"),
+])
+def test_launchers_run_their_node(tmp_path, request, exe, needle):
+    import os
+    import subprocess
+    import sys
+
+    path = REPO / "ros" / "bin" / exe
+    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
+    env = ros_env(domain_for(request.node.nodeid))
+    proc = subprocess.run([sys.executable, str(path)], env=env, capture_output=True, text=True,
+                          timeout=60, start_new_session=True)
+    assert proc.returncode == 1 and needle in proc.stderr, proc.stderr
+
+
+def test_package_manifests_and_index_markers():
+    import xml.etree.ElementTree as ET
+
+    for pkg in ("tether_sim", "tether_control"):
+        root = ET.parse(REPO / "ros" / pkg / "package.xml").getroot()
+        assert root.get("format") == "3" and root.findtext("name") == pkg
+        assert root.find("export/build_type").text == "ament_python"
+        marker = REPO / "ros" / "ament_index" / pkg
+        assert marker.exists() and marker.stat().st_size == 0
+    compile((REPO / "launch" / "retrieval.launch.py").read_text(), "retrieval.launch.py", "exec")
