@@ -14,7 +14,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 try:
-    from tether_msgs.msg import ActuatorCommand, Event, TetherState
+    from tether_msgs.msg import ActuatorCommand, TetherState
 except ImportError:
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 

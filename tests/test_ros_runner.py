@@ -217,3 +217,23 @@ def test_runner_timeout_stops_every_process_and_keeps_the_log(tmp_path, request)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert open_log(result.mcap_path).complete
+
+
+def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, request):
+    import yaml
+
+    path = write_scenario(tmp_path / "free_tether.yaml", 100.0)
+    data = yaml.safe_load(path.read_text())
+    del data["controller"]
+    del data["expect"]  # its metrics are about the controlled retrieval
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    result = run_ros(path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=120, progress=False)
+    assert result.ok and set(result.exit_codes) == {"sim", "recorder"}, result.exit_codes
+    log = read_log(result.mcap_path)
+    assert "/tether/command" not in log or not log["/tether/command"]
+    reference = run_inprocess(load_scenario(path))
+    got = _by_step(log["/tether/state"])
+    assert len(got) == len(reference.states) == 101
+    for ref in reference.states:
+        assert list(got[ref["step"]].q) == ref["q"]

@@ -47,7 +47,7 @@ import time
 
 import numpy as np
 
-from tether_sim.core.command_gate import CommandGate
+from tether_sim.core.command_gate import CommandGate, GateDecision
 from tether_sim.errors import SimulationError
 from tether_sim.inprocess import SIM_SOURCE
 from tether_sim.nodes.cdr import CdrError, StateEncoder, decode_command, encode_clock
@@ -422,11 +422,7 @@ class SimNode:
             if self._missing_streak == 1 or u_held is None:
                 decision = gate.missing(waited)
                 return decision, decision.u, last_command_wall
-            from tether_sim.core.command_gate import GateDecision
-
             return GateDecision(u_held, False), u_held, last_command_wall
-        from tether_sim.core.command_gate import GateDecision
-
         u = u_held if u_held is not None else gate.u_last.copy()  # before the first command: zero
         return GateDecision(u, False), u, last_command_wall
 
