@@ -28,8 +28,11 @@ def lyapunov_params_from(params: dict[str, Any], model) -> LyapunovParams:
         if missing:
             raise ScenarioError(f"controller.params.gains: missing {missing}")
         gains = LyapunovGains(**{k: float(v) for k, v in gains.items()})
-    params.setdefault("subsatellite_mass_kg", model.params.subsatellite_mass_kg)
-    params.setdefault("mean_motion_rad_s", model.params.orbit.mean_motion_rad_s)
+    # the model supplies what the scenario leaves out; a node without a model gives both
+    if "subsatellite_mass_kg" not in params:
+        params["subsatellite_mass_kg"] = model.params.subsatellite_mass_kg
+    if "mean_motion_rad_s" not in params:
+        params["mean_motion_rad_s"] = model.params.orbit.mean_motion_rad_s
     return LyapunovParams(gains=gains, **params)
 
 

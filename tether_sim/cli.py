@@ -144,8 +144,9 @@ def cmd_analyze(args) -> int:
 def cmd_replay(args) -> int:
     from tether_sim.replay import replay
 
-    count = replay(args.log, rate=args.rate, topics=args.topics, domain_id=args.domain_id)
-    print(f"replayed {count} messages")
+    stats = replay(args.log, rate=args.rate, topics=args.topics, domain_id=args.domain_id)
+    print(f"replayed {stats.messages} messages in {stats.wall_time_s:.2f} s: "
+          + ", ".join(f"{t} {n}" for t, n in sorted(stats.per_topic.items())))
     return 0
 
 

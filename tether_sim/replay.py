@@ -38,12 +38,6 @@ class ReplayStats:
     per_topic: dict[str, int] = field(default_factory=dict)
     wall_time_s: float = 0.0
 
-    def __int__(self) -> int:
-        return self.messages
-
-    def __str__(self) -> str:  # f"replayed {stats} messages" reads as a count
-        return str(self.messages)
-
 
 def _publisher_qos(topic: str):
     from tether_sim.nodes.common import DEFAULT_HISTORY_DEPTH, hot_qos

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>TetherSim controller nodes (Lyapunov tension and thrust law of Abel 2006) for space tethers (installed from the tethersim Python distribution).</description>
   <maintainer email="tethersim@example.org">TetherSim developers</maintainer>
-  <license>TODO</license>
+  <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tether_msgs</exec_depend>

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>TetherSim simulator, recorder and replay nodes for space tether dynamics (installed from the tethersim Python distribution).</description>
   <maintainer email="tethersim@example.org">TetherSim developers</maintainer>
-  <license>TODO</license>
+  <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
