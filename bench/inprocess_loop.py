@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from scipy.integrate import solve_ivp
 
 from tether_sim.core.batch import run_compiled

@@ -1,6 +1,5 @@
 """Lyapunov law (Abel 2006, eqs. 4.22-4.31): derivation checks and the thesis's runs."""
 
-import math
 
 import numpy as np
 import pytest

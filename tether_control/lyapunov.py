@@ -122,7 +122,7 @@ class LyapunovParams:
 def lyapunov_law(q, q_dot, orbit_rate, c, u, sat):
     """Fill u = [tension_N, thrust_out_of_plane_N] and the saturated flags; return the unclipped
     tension (N). q = [theta, phi, r], q_dot their rates, orbit rate in rad/s."""
-    th, ph, r = q[0], q[1], q[2]
+    ph, r = q[1], q[2]  # the law depends on theta only through its rate
     thd, phd, rd = q_dot[0], q_dot[1], q_dot[2]
     k1, k2, k3, k4 = c[C_K1], c[C_K2], c[C_K3], c[C_K4]
     big_l, rf, m = c[C_L], c[C_RF], c[C_M]

@@ -22,12 +22,11 @@ states, see tether_sim.nodes.common.HotLoop); command stamps never come from thi
 from __future__ import annotations
 
 import math
-import sys
 from types import SimpleNamespace
 
 from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
-                                     NodeParameterError, declare, hot_qos, install_sigterm_exit,
+                                     NodeParameterError, declare, hot_qos, node_session,
                                      run_main)
 from tether_msgs_py.convert import event_to_dict, dict_to_msg
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
@@ -171,24 +170,12 @@ class LyapunovControllerNode:
 
 
 def _main() -> int:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    install_sigterm_exit()
-    rclpy.init(args=sys.argv)
-    node = ctl = None
-    try:
-        node = rclpy.create_node(NODE_NAME)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+    with node_session(NODE_NAME) as (node, executor):
         ctl = LyapunovControllerNode(node, executor)
-        return ctl.spin()
-    finally:
-        if ctl is not None:
+        try:
+            return ctl.spin()
+        finally:
             ctl.loop.destroy()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def main() -> None:

@@ -18,6 +18,7 @@ most every `service_period_s` and whenever the loop is idle.
 from __future__ import annotations
 
 import importlib
+import contextlib
 import signal
 import sys
 import time
@@ -26,7 +27,7 @@ from typing import Any, Callable, Sequence
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
+    "HotLoop", "node_session", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -220,6 +221,35 @@ class HotLoop:
             self._sigint.destroy()
         except Exception:  # already gone with the context
             pass
+
+
+@contextlib.contextmanager
+def node_session(name: str, *, rclpy_signal_handlers: bool = True):
+    """rclpy initialised, one node and a single-threaded executor; both torn down on exit.
+
+    rclpy_signal_handlers=False leaves SIGINT/SIGTERM to the caller (the recorder closes its
+    log in its own handler); otherwise SIGTERM raises SystemExit(143) so `finally` blocks run.
+    Yields (node, executor).
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    if rclpy_signal_handlers:
+        install_sigterm_exit()
+        rclpy.init(args=sys.argv)
+    else:
+        rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        node = rclpy.create_node(name)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        yield node, executor
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
 
 
 def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False) -> None:

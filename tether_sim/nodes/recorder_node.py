@@ -34,7 +34,7 @@ import sys
 import time
 import warnings
 
-from tether_sim.nodes.common import (EXIT_OK, HotLoop, NodeParameterError, declare,
+from tether_sim.nodes.common import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      header_stamp_ns, message_class, run_main)
 from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, QosSpec
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,
@@ -194,27 +194,15 @@ class RecorderNode:
 
 
 def _main() -> int:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
     # no rclpy signal handlers: install_signal_close owns SIGINT/SIGTERM once the file is open
     # (the wait loop wakes at least every 50 ms, so the Python handler runs promptly)
-    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = rec = None
-    try:
-        node = rclpy.create_node(NODE_NAME)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+    with node_session(NODE_NAME, rclpy_signal_handlers=False) as (node, executor):
         rec = RecorderNode(node, executor)
-        return rec.spin()
-    finally:
-        if rec is not None:
+        try:
+            return rec.spin()
+        finally:
             rec.close()
             rec.loop.destroy()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def main() -> None:

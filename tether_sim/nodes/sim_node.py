@@ -53,7 +53,7 @@ from tether_sim.inprocess import SIM_SOURCE
 from tether_sim.nodes.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                      HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
-                                     StartupTimeout, declare, hot_qos, install_sigterm_exit,
+                                     StartupTimeout, declare, hot_qos, node_session,
                                      run_main)
 from tether_sim.scenario import Scenario, load_scenario
 from tether_msgs_py.convert import time_to_ns
@@ -482,25 +482,13 @@ class SimNode:
 
 
 def _main() -> int:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
-    install_sigterm_exit()
-    rclpy.init(args=sys.argv)
-    node = sim = None
-    try:
-        node = rclpy.create_node(NODE_NAME)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
+    with node_session(NODE_NAME) as (node, executor):
         sim = SimNode(node, executor)
-        sim.wait_for_peers()
-        return sim.run()
-    finally:
-        if sim is not None:
+        try:
+            sim.wait_for_peers()
+            return sim.run()
+        finally:
             sim.destroy()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def main() -> None:
