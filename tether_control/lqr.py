@@ -1,0 +1,332 @@
+"""LQR design for the tethered elevator (Modi, Bachmann & Misra 1993, secs. 3.2, 4, 5.3).
+
+Pure numpy/scipy: no ROS, no model import. The caller supplies the linearised (A, B).
+
+Design (paper sec. 3.2). Infinite-horizon LQR, J = integral (x^T Q x + u^T R u) dt, Q and R
+diagonal in the paper. With a prescribed degree of stability h >= 0 the Riccati equation is
+solved for A_h = A + h I:
+    A_h^T S + S A_h - S B R^-1 B^T S + Q = 0,   K = R^-1 B^T S,   u = -K x.
+A_h - B K is Hurwitz, so every pole of A - B K = (A_h - B K) - h I lies left of -h.
+
+Units. Poles and h are in the time unit of A. The paper writes the model in true anomaly
+(App. III), so there the poles are multiples of the orbit rate and the criterion "left of -1"
+means a decay of at least one radian of true anomaly per e-fold (docs/elevator_source_notes.md
+sec. 1.3-1.4).
+
+Dominant poles (paper sec. 4, Fig. 3: "dominant closed-loop poles left of -1 and approximately
+inside the +/-45 deg sector"). We read "dominant" in the classical sense: the slowest poles, which
+set the transient. Precisely: the poles whose real part is at least 1/dominance_ratio of the
+slowest pole's real part, Re(p) >= Re(p_slowest) * dominance_ratio (real parts negative), with
+dominance_ratio = 5 (the usual rule that poles five times further left are negligible). Fast
+poles far to the left (heavily weighted angles give some) may sit outside the sector without
+failing the criterion; `meets_criterion(..., dominance_ratio=inf)` checks all poles.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from tether_sim.errors import ParameterError
+
+__all__ = ["INPUT_SETS", "LqrDesign", "GainSchedule", "design_lqr", "diagonal_weights",
+           "select_inputs", "uncontrollable_modes"]
+
+# Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
+INPUT_SETS: dict[str, tuple[str, ...]] = {
+    "thruster": ("T_alpha_N", "T_gamma_N", "M_psi_Nm"),
+    "offset_thruster": ("F_x_N", "T_gamma_N", "M_psi_Nm"),
+    "hybrid": ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N"),
+}
+
+DOMINANCE_RATIO = 5.0
+# Relative tolerances (documented here, used below).
+SYMMETRY_RTOL = 1e-10      # ||M - M^T||_F <= rtol ||M||_F
+PSD_RTOL = 1e-12           # Q: lambda_min >= -rtol * max(1, lambda_max)
+PD_RTOL = 1e-14            # R: lambda_min > rtol * lambda_max (else numerically singular)
+REFINE_RTOL = 1e-10        # relative Riccati residual above which Newton steps refine S
+REFINE_STEPS = 2
+PBH_RTOL = 1e-9            # a mode is unreachable if sigma_min[A_h - lam I, B~] <= rtol * ||[A_h, B~]||
+
+
+@dataclass(frozen=True)
+class LqrDesign:
+    """Result of `design_lqr`. u = -K x."""
+
+    K: np.ndarray                 # (m, n) gain
+    S: np.ndarray                 # (n, n) Riccati solution for A + h I
+    closed_loop_poles: np.ndarray  # eigenvalues of A - B K, sorted by real part, slowest first
+    open_loop_poles: np.ndarray    # eigenvalues of A, same order
+    degree_of_stability: float     # h used
+    riccati_residual: float        # ||A_h^T S + S A_h - S B R^-1 B^T S + Q||_F
+    riccati_residual_rel: float    # the same over the sum of the terms' norms
+    input_set: str | None = None
+
+    def dominant_poles(self, dominance_ratio: float = DOMINANCE_RATIO) -> np.ndarray:
+        """Closed-loop poles with Re(p) >= dominance_ratio * Re(p_slowest) (see module doc)."""
+        return dominant_poles(self.closed_loop_poles, dominance_ratio)
+
+    def meets_criterion(self, min_decay: float = 1.0, max_angle_deg: float = 45.0,
+                        dominance_ratio: float = DOMINANCE_RATIO) -> bool:
+        """Paper's Fig. 3 criterion: every dominant pole has Re(p) < -min_decay and lies within
+        +/- max_angle_deg of the negative real axis."""
+        return pole_criterion(self.closed_loop_poles, min_decay, max_angle_deg, dominance_ratio)
+
+
+def dominant_poles(poles, dominance_ratio: float = DOMINANCE_RATIO) -> np.ndarray:
+    p = np.asarray(poles, complex)
+    if not dominance_ratio >= 1.0:
+        raise ParameterError("dominance_ratio", dominance_ratio, "a number >= 1")
+    slowest = p.real.max()
+    if slowest >= 0.0 or math.isinf(dominance_ratio):
+        return p  # an unstable or marginal pole: every pole counts
+    return p[p.real >= dominance_ratio * slowest]
+
+
+def pole_criterion(poles, min_decay: float = 1.0, max_angle_deg: float = 45.0,
+                   dominance_ratio: float = DOMINANCE_RATIO) -> bool:
+    d = dominant_poles(poles, dominance_ratio)
+    # angle from the negative real axis: atan(|Im| / -Re), only meaningful for Re < 0
+    left = d.real < -min_decay
+    # angle from the negative real axis; the 1e-9 deg slack keeps the boundary itself inside
+    angle_deg = np.degrees(np.arctan2(np.abs(d.imag), -d.real))
+    return bool(np.all(left & (angle_deg <= max_angle_deg + 1e-9)))
+
+
+def diagonal_weights(state_weights: Sequence[float], input_weights: Sequence[float]
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Q = diag(state_weights) (each >= 0), R = diag(input_weights) (each > 0).
+
+    Raises:
+        ParameterError: naming "state_weights[i]" / "input_weights[i]".
+    """
+    out = []
+    for field, w, positive in (("state_weights", state_weights, False),
+                               ("input_weights", input_weights, True)):
+        w = np.asarray(w, float)
+        if w.ndim != 1 or w.size == 0:
+            raise ParameterError(field, w.tolist(), "a non-empty sequence of numbers")
+        for i, v in enumerate(w):
+            if not math.isfinite(v) or v < 0 or (positive and v == 0):
+                raise ParameterError(f"{field}[{i}]", float(v),
+                                     "a finite number > 0" if positive else "a finite number >= 0")
+        out.append(np.diag(w))
+    return out[0], out[1]
+
+
+def select_inputs(B, all_input_names: Sequence[str], input_set: str | Sequence[str]) -> np.ndarray:
+    """The columns of B for `input_set` (a key of INPUT_SETS or a sequence of input names),
+    in the set's order.
+
+    Raises:
+        ParameterError: unknown set ("input_set"), an input the model does not have, or a
+            B whose column count does not match all_input_names.
+    """
+    B = np.asarray(B, float)
+    names = list(all_input_names)
+    if B.ndim != 2 or B.shape[1] != len(names):
+        raise ParameterError("B", f"shape {B.shape}", f"(n, {len(names)}) for inputs {names}")
+    if isinstance(input_set, str):
+        if input_set not in INPUT_SETS:
+            raise ParameterError("input_set", input_set, f"one of {sorted(INPUT_SETS)}")
+        wanted = INPUT_SETS[input_set]
+    else:
+        wanted = tuple(input_set)
+    missing = [w for w in wanted if w not in names]
+    if missing:
+        raise ParameterError("input_set", input_set, f"inputs among {names}; unknown: {missing}")
+    return B[:, [names.index(w) for w in wanted]]
+
+
+def uncontrollable_modes(A, B, rtol: float = PBH_RTOL, only_unstable: bool = True) -> np.ndarray:
+    """Eigenvalues of A that B cannot reach (PBH test), optionally only those with Re >= 0.
+
+    B's columns are normalised and scaled to ||A||_2 first, so the input units do not decide
+    the answer; a mode is unreachable when sigma_min([A - lam I, B~]) <= rtol * ||[A, B~]||_2.
+    """
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    n = A.shape[0]
+    col = np.linalg.norm(B, axis=0)
+    scale_a = max(np.linalg.norm(A, 2), 1.0)
+    Bt = B / np.where(col > 0, col, 1.0) * scale_a
+    ref = np.linalg.norm(np.hstack([A, Bt]), 2)
+    bad = []
+    for lam in np.linalg.eigvals(A):
+        # marginal modes count as unstable: the Riccati equation needs them reachable too
+        if only_unstable and lam.real < -math.sqrt(np.finfo(float).eps) * max(1.0, abs(lam)):
+            continue
+        M = np.hstack([A - lam * np.eye(n), Bt])
+        if np.linalg.svd(M, compute_uv=False)[-1] <= rtol * ref:
+            bad.append(lam)
+    return np.array(bad, complex)
+
+
+def _gain_and_residual(A_h, B, Q, cho_r, S):
+    """K = R^-1 B^T S and the Riccati residual, absolute and relative to the terms' norms."""
+    K = sla.cho_solve(cho_r, B.T @ S)
+    terms = (A_h.T @ S, S @ A_h, S @ B @ K, Q)
+    resid = float(np.linalg.norm(terms[0] + terms[1] - terms[2] + terms[3]))
+    scale = sum(np.linalg.norm(t) for t in terms)
+    return K, resid, resid / scale if scale > 0 else 0.0
+
+
+def _sorted_poles(p):
+    p = np.asarray(p, complex)
+    return p[np.lexsort((p.imag, -p.real))]
+
+
+def _square(M, name, n, field):
+    M = np.asarray(M, float)
+    if M.shape != (n, n):
+        raise ParameterError(field, f"shape {M.shape}", f"shape ({n}, {n}) to match {name}")
+    return M
+
+
+def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
+               names: Mapping[str, str] | None = None, input_set: str | None = None) -> LqrDesign:
+    """Continuous-time LQR with prescribed degree of stability h (paper sec. 3.2).
+
+    names maps "A", "B", "Q", "R", "degree_of_stability" to the caller's parameter names for
+    error messages (e.g. {"Q": "controller.params.state_weights"}); input_set names the input
+    set in the uncontrollable-input error.
+
+    Raises:
+        ParameterError: a wrong shape or non-finite entry (naming the matrix), Q not symmetric
+            positive semidefinite or R not symmetric positive definite (smallest eigenvalue in the
+            message), h < 0, a mode of A + h I with Re >= 0 that B cannot reach (naming the input
+            set and the mode), or no stabilising Riccati solution.
+    """
+    nm = {"A": "A", "B": "B", "Q": "Q", "R": "R", "degree_of_stability": "degree_of_stability"}
+    nm.update(names or {})
+    h = degree_of_stability
+    if not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
+        raise ParameterError(nm["degree_of_stability"], h, "a finite number >= 0")
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ParameterError(nm["A"], f"shape {A.shape}", "a non-empty square matrix (n, n)")
+    n = A.shape[0]
+    if B.ndim == 1 and B.shape[0] == n:
+        B = B[:, None]  # one input given as a vector
+    if B.ndim != 2 or B.shape[0] != n or B.shape[1] == 0:
+        raise ParameterError(nm["B"], f"shape {B.shape}", f"shape ({n}, m) with m >= 1 to match A")
+    m = B.shape[1]
+    Q = _square(Q, "A", n, nm["Q"])
+    R = _square(np.atleast_2d(np.asarray(R, float)), "B's columns", m, nm["R"])
+    for key, M in (("A", A), ("B", B), ("Q", Q), ("R", R)):
+        if not np.all(np.isfinite(M)):
+            raise ParameterError(nm[key], "a matrix with NaN or inf entries", "finite")
+
+    for key, M, strict in (("Q", Q, False), ("R", R, True)):
+        asym = np.linalg.norm(M - M.T)
+        if asym > SYMMETRY_RTOL * np.linalg.norm(M):
+            raise ParameterError(nm[key], f"a matrix with ||M - M^T|| = {asym:.3g}", "symmetric")
+        lam = np.linalg.eigvalsh(0.5 * (M + M.T))
+        if strict and not lam[0] > PD_RTOL * lam[-1]:
+            raise ParameterError(nm[key], f"a matrix with smallest eigenvalue {lam[0]:.6g} "
+                                 f"(largest {lam[-1]:.6g})", "symmetric positive definite")
+        if not strict and lam[0] < -PSD_RTOL * max(1.0, lam[-1]):
+            raise ParameterError(nm[key], f"a matrix with smallest eigenvalue {lam[0]:.6g}",
+                                 "symmetric positive semidefinite")
+    Q, R = 0.5 * (Q + Q.T), 0.5 * (R + R.T)
+
+    A_h = A + h * np.eye(n)
+    bad = uncontrollable_modes(A_h, B)
+    if bad.size:
+        modes = ", ".join(f"{lam - h:.6g}" for lam in bad)  # report poles of A itself
+        raise ParameterError("input_set" if input_set else nm["B"], input_set or "B",
+                             f"an input set that reaches every mode of A with Re >= -h = -{h:g} "
+                             f"(PBH test, rtol {PBH_RTOL:g}); unreachable: {modes}")
+    try:
+        S = sla.solve_continuous_are(A_h, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        # with (A_h, B) stabilisable this means a mode on the imaginary axis Q does not weight
+        raise ParameterError(nm["Q"], "weights leaving a mode of A + hI on the imaginary axis "
+                             f"unobserved ({exc})", "weights that observe every such mode") from exc
+    S = 0.5 * (S + S.T)
+    cho_r = sla.cho_factor(R)
+    K, resid, resid_rel = _gain_and_residual(A_h, B, Q, cho_r, S)
+    # Paper-scale weights (Q/R up to 1e20) leave a relative residual ~1e-7 from the Schur solver;
+    # Newton-Kleinman steps (one Lyapunov solve each, stabilising from a stabilising K) cut it
+    # to ~1e-10. Kept only when they help; well-conditioned problems skip them.
+    for _ in range(REFINE_STEPS if resid_rel > REFINE_RTOL else 0):
+        S_new = sla.solve_continuous_lyapunov((A_h - B @ K).T, -(Q + K.T @ R @ K))
+        S_new = 0.5 * (S_new + S_new.T)
+        K_new, r_new, r_rel_new = _gain_and_residual(A_h, B, Q, cho_r, S_new)
+        if not r_rel_new < resid_rel:
+            break
+        S, K, resid, resid_rel = S_new, K_new, r_new, r_rel_new
+    poles = _sorted_poles(np.linalg.eigvals(A - B @ K))
+    if poles.real.max() >= -h:
+        raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
+                             f"stabilising (slowest pole {poles[0]:.6g})",
+                             f"weights giving every pole left of -h = -{h:g}")
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles, open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
+                     degree_of_stability=float(h), riccati_residual=resid,
+                     riccati_residual_rel=resid_rel,
+                     input_set=input_set)
+
+
+class GainSchedule:
+    """Gain updates for a time-varying plant (retrieval; paper sec. 5.3: redesign every 2-5
+    integration steps at the start of the manoeuvre, every step from the start of the
+    exponential deceleration).
+
+    A redesign happens on the first update, when `every_n_steps` steps have passed since the
+    last design, when the step goes backwards (a restart), and at every step once `fine_after`
+    holds. fine_after is a step number or a predicate of the step; the caller can also pass
+    fine=True to update (e.g. from its own time or length threshold). Fine mode latches: once
+    entered, every later step redesigns.
+    """
+
+    def __init__(self, Q, R, degree_of_stability: float = 0.0, every_n_steps: int = 5,
+                 fine_after: int | Callable[[int], bool] | None = None,
+                 input_set: str | None = None, names: Mapping[str, str] | None = None):
+        if not (isinstance(every_n_steps, int) and every_n_steps >= 1):
+            raise ParameterError("every_n_steps", every_n_steps, "an integer >= 1")
+        if not (fine_after is None or callable(fine_after)
+                or (isinstance(fine_after, int) and fine_after >= 0)):
+            raise ParameterError("fine_after", fine_after, "None, a step number >= 0 or a predicate")
+        self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
+        self.degree_of_stability = degree_of_stability
+        self.every_n_steps = every_n_steps
+        self.fine_after = fine_after
+        self.input_set, self.names = input_set, names
+        self.design: LqrDesign | None = None
+        self.design_step: int | None = None
+        self.last_step: int | None = None
+        self.fine = False
+        self.n_designs = 0
+        self.design_time_s = 0.0    # total wall time spent in design_lqr
+        self.last_design_time_s = 0.0
+
+    def _fine_now(self, step: int) -> bool:
+        f = self.fine_after
+        if f is None:
+            return False
+        return bool(f(step)) if callable(f) else step >= f
+
+    def due(self, step: int, fine: bool = False) -> bool:
+        """Whether update(step, ...) would redesign (also latches fine mode)."""
+        self.fine = self.fine or fine or self._fine_now(step)
+        back = self.last_step is not None and step < self.last_step
+        self.last_step = step
+        return (self.design is None or self.fine or back
+                or step - self.design_step >= self.every_n_steps)
+
+    def update(self, step: int, A, B, fine: bool = False) -> LqrDesign:
+        """The design for this step: the cached one, or a new one for (A, B) when due."""
+        if self.due(step, fine):
+            t0 = time.perf_counter()
+            self.design = design_lqr(A, B, self.Q, self.R, self.degree_of_stability,
+                                     names=self.names, input_set=self.input_set)
+            self.last_design_time_s = time.perf_counter() - t0
+            self.design_time_s += self.last_design_time_s
+            self.design_step = step
+            self.n_designs += 1
+        return self.design
