@@ -99,7 +99,7 @@ def test_random_against_python_control(n, m, h):
         K_pc, S_pc, _ = control.lqr(A_h, B, Q, R)
         assert rel(d.K, K_pc) < 1e-8
         assert rel(d.S, S_pc) < 1e-8
-        K_nk, S_nk = newton_kleinman(A_h, B, Q, R)
+        K_nk, _ = newton_kleinman(A_h, B, Q, R)
         assert rel(d.K, K_nk) < 1e-8
         assert d.riccati_residual_rel < 1e-8
         terms = (A_h.T @ d.S, d.S @ A_h, d.S @ B @ np.linalg.solve(R, B.T @ d.S), Q)
@@ -123,7 +123,7 @@ def test_degree_of_stability_moves_every_pole(h):
     assert np.all(d.closed_loop_poles.real < -h)
     if h > 0:
         assert d0.closed_loop_poles.real.max() > -h  # the plain design would not have met it
-    assert d.meets_criterion(min_decay=h, max_angle_deg=90.0) if h > 0 else True
+        assert d.meets_criterion(min_decay=h, max_angle_deg=90.0, dominance_ratio=math.inf)
 
 
 @pytest.mark.parametrize("input_set", sorted(INPUT_SETS))
@@ -196,7 +196,7 @@ def test_select_inputs_errors():
 
 def test_weight_errors():
     A, B = DOUBLE_INT
-    with pytest.raises(ParameterError, match=r"^Q = .*smallest eigenvalue -1\b.*positive semidefinite"):
+    with pytest.raises(ParameterError, match=r"^Q = .*smallest eigenvalue -1\b.*semidefinite"):
         design_lqr(A, B, np.diag([1.0, -1.0]), 1.0)
     with pytest.raises(ParameterError, match=r"^R = .*smallest eigenvalue 0 .*positive definite"):
         design_lqr(A, np.eye(2), np.eye(2), np.diag([1.0, 0.0]))

@@ -34,8 +34,8 @@ import scipy.linalg as sla
 
 from tether_sim.errors import ParameterError
 
-__all__ = ["INPUT_SETS", "LqrDesign", "GainSchedule", "design_lqr", "diagonal_weights",
-           "select_inputs", "uncontrollable_modes"]
+__all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "diagonal_weights",
+           "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
 
 # Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
 INPUT_SETS: dict[str, tuple[str, ...]] = {
@@ -51,7 +51,7 @@ PSD_RTOL = 1e-12           # Q: lambda_min >= -rtol * max(1, lambda_max)
 PD_RTOL = 1e-14            # R: lambda_min > rtol * lambda_max (else numerically singular)
 REFINE_RTOL = 1e-10        # relative Riccati residual above which Newton steps refine S
 REFINE_STEPS = 2
-PBH_RTOL = 1e-9            # a mode is unreachable if sigma_min[A_h - lam I, B~] <= rtol * ||[A_h, B~]||
+PBH_RTOL = 1e-9            # unreachable if sigma_min[A_h - lam I, B~] <= rtol * ||[A_h, B~]||
 
 
 @dataclass(frozen=True)
@@ -155,15 +155,17 @@ def uncontrollable_modes(A, B, rtol: float = PBH_RTOL, only_unstable: bool = Tru
     scale_a = max(np.linalg.norm(A, 2), 1.0)
     Bt = B / np.where(col > 0, col, 1.0) * scale_a
     ref = np.linalg.norm(np.hstack([A, Bt]), 2)
-    bad = []
-    for lam in np.linalg.eigvals(A):
+    lam = np.linalg.eigvals(A)
+    if only_unstable:
         # marginal modes count as unstable: the Riccati equation needs them reachable too
-        if only_unstable and lam.real < -math.sqrt(np.finfo(float).eps) * max(1.0, abs(lam)):
-            continue
-        M = np.hstack([A - lam * np.eye(n), Bt])
-        if np.linalg.svd(M, compute_uv=False)[-1] <= rtol * ref:
-            bad.append(lam)
-    return np.array(bad, complex)
+        lam = lam[lam.real >= -math.sqrt(np.finfo(float).eps) * np.maximum(1.0, np.abs(lam))]
+    if lam.size == 0:
+        return lam
+    # one batched SVD of [A - lam I, B~] for all candidate modes
+    M = np.concatenate([A[None] - lam[:, None, None] * np.eye(n),
+                        np.broadcast_to(Bt, (lam.size,) + Bt.shape)], axis=2)
+    sigma_min = np.linalg.svd(M, compute_uv=False)[:, -1]
+    return lam[sigma_min <= rtol * ref]
 
 
 def _gain_and_residual(A_h, B, Q, cho_r, S):
@@ -266,10 +268,10 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
         raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
                              f"stabilising (slowest pole {poles[0]:.6g})",
                              f"weights giving every pole left of -h = -{h:g}")
-    return LqrDesign(K=K, S=S, closed_loop_poles=poles, open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles,
+                     open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
                      degree_of_stability=float(h), riccati_residual=resid,
-                     riccati_residual_rel=resid_rel,
-                     input_set=input_set)
+                     riccati_residual_rel=resid_rel, input_set=input_set)
 
 
 class GainSchedule:
@@ -291,7 +293,8 @@ class GainSchedule:
             raise ParameterError("every_n_steps", every_n_steps, "an integer >= 1")
         if not (fine_after is None or callable(fine_after)
                 or (isinstance(fine_after, int) and fine_after >= 0)):
-            raise ParameterError("fine_after", fine_after, "None, a step number >= 0 or a predicate")
+            raise ParameterError("fine_after", fine_after,
+                                 "None, a step number >= 0 or a predicate of the step")
         self.Q, self.R = np.asarray(Q, float), np.asarray(R, float)
         self.degree_of_stability = degree_of_stability
         self.every_n_steps = every_n_steps
