@@ -1,0 +1,612 @@
+"""`elevator`: a tethered elevator on a space station (Modi, Bachmann & Misra 1993, seed 000).
+
+Conventions, data and checks: docs/elevator_source_notes.md (the notes) and docs/elevator.md.
+
+Coordinates (notes 2.2): psi station pitch from the local vertical, alpha and gamma the pitches of
+segments l1 (trolley -> elevator) and l2 (elevator -> platform) relative to the station body frame,
+x the trolley offset along x_B, l1 and l2 the segment lengths. The station is a rigid plate, the
+trolley, elevator and platform are point masses on a massless tether that points away from the
+Earth. The system mass centre follows a Keplerian orbit (true anomaly theta); the libration does
+not feed back on it (the paper's assumption).
+
+Equations of motion: M(q) q_ddot + h(q, q_dot, orbit) = Q(q, u) + Q_tension, generated from the
+paper's energies by `python -m tether_sim.models.elevator_derivation` into elevator_generated.py.
+Modes:
+  * tether_mode "rigid": l1, l2 are prescribed by a LengthProfile (their accelerations come from
+    it; l, l_dot are still states so functions of the state alone see them). The tensions are the
+    constraint forces from the l1, l2 equations, Q_li = -T_i (notes 3.3).
+  * tether_mode "elastic": l1, l2 are free; T_i = EA (l_i - l_ic)/l_ic when taut, 0 when slack,
+    with the profile giving the commanded unstretched lengths l_ic(t).
+  * offset "free": x is a coordinate; "locked": x = 0 is dropped from the state.
+State: q, q_dot (coordinate_names order), then true_anomaly (rad) and time_s, the manoeuvre clock
+the length profile reads (so observe and slack_margin, which see only the state, agree with rhs).
+
+Inputs u = (T_alpha_N, T_gamma_N, M_psi_Nm, F_x_N): thrusts normal to the segments (positive
+toward increasing alpha, gamma), momentum-wheel torque, offset actuator force (notes 3.4). The F_x
+ybar moment in Q_psi is the paper's reading (fx_moment="station_cm", B14 = ybar); "internal" drops
+it (an actuator between station and trolley has no net moment; notes sec. 6 item 10).
+
+Nutation damper (notes 1.5, 6 item 11; the paper does not state its scaling, ours):
+    Q_alpha = -M22 (K thetadot^2 alpha + C thetadot alpha_dot),  M22 = m23 (1 - mu2) l1^2,
+and likewise for gamma with M33, i.e. alpha'' + C alpha' + K alpha in the paper's normalised theta
+form; the moment acts between segment and station (coordinates are station-relative, so no
+separate reaction term is needed).
+
+Integrals: `energy` is the Jacobi integral H = sum q_dot dL/dq_dot - L (plus U_E when elastic),
+with T_orb and -mu M/r_c omitted; conserved on a circular orbit when uncontrolled, undamped and
+with constant lengths (rigid) or constant commanded lengths (elastic, taut). `angular_momentum`
+is dL/dpsi_dot, the orbit-normal angular momentum about the system CM in the orbiting sense
+(includes the orbit-rate part of the libration bodies).
+
+Scratch: the kernels need ~100 doubles of workspace and must not allocate; that workspace is the
+tail of the packed parameter vector (from index p[P_WORK_OFF]), overwritten on every call and
+never read as a parameter. One packed vector therefore serves one thread at a time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from tether_sim.errors import ParameterError
+from tether_sim.models.base import StateSnapshot
+from tether_sim.models.elevator_generated import (
+    FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
+
+__all__ = ["Elevator", "ElevatorParams", "ElevatorOrbitParams", "NutationDamperParams",
+           "LengthProfile", "PROFILE_RECORD", "equilibrium_tensions"]
+
+EARTH_MU_MODI = 3.986e14  # m^3/s^2, notes 1.1 (sec. 2.3)
+EARTH_RADIUS_MODI_M = 6378e3  # notes 1.1 (sec. 2.4)
+# Kevlar-49-like tether of 5 mm diameter: E = 124 GPa, A = pi (2.5 mm)^2 -> EA = 2.43e6 N (ours;
+# the paper never states EA, every result of it is rigid)
+KEVLAR_EA_N = 124e9 * math.pi * 2.5e-3**2
+
+
+def _finite(name, v, lo=None, strict=True, allowed=None):
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if ok and lo is not None:
+        ok = v > lo if strict else v >= lo
+    if not ok:
+        raise ParameterError(name, v, allowed or (f"a finite number {'>' if strict else '>='} {lo}"
+                                                  if lo is not None else "a finite number"))
+
+
+# ---- length profile -------------------------------------------------------------------------
+# Packed layout: [n_phases, then n_phases records of PROFILE_RECORD = 9 doubles]
+#   (t_start_s, A1, D1, B1, c1, A2, D2, B2, c2)
+# and in phase k (t_start_k <= t < t_start_{k+1}; the first phase also before its start, the last
+# one forever), with tau = t - t_start_k:
+#   l_i(t) = A_i + D_i tau + B_i exp(c_i tau)   (m, m/s, m, 1/s)
+# so constant (D = B = 0), constant-speed (B = 0) and exponential (D = 0, A the asymptote) phases
+# all fit. The paper's Fig. 9 retrieval (notes 1.2) is 4 records: l2 = l0 e^{c tau} (l1 = l_t - l2),
+# l2 = l_exp + V tau, l1 = l_exp e^{-c tau}, then constant at l1 = l0.
+PROFILE_RECORD = 9
+
+
+@dataclass(frozen=True)
+class LengthProfile:
+    """Segment lengths (l1, l2) as a function of time; `packed` is what the kernels read."""
+
+    phases: tuple = ((0.0, 5e3, 0.0, 0.0, 0.0, 5e3, 0.0, 0.0, 0.0),)
+
+    def __post_init__(self):
+        if len(self.phases) < 1:
+            raise ParameterError("length_profile.phases", self.phases, "at least one phase")
+        last = -math.inf
+        for k, rec in enumerate(self.phases):
+            if len(rec) != PROFILE_RECORD or not all(
+                    isinstance(v, (int, float)) and math.isfinite(v) for v in rec):
+                raise ParameterError(f"length_profile.phases[{k}]", rec,
+                                     f"{PROFILE_RECORD} finite numbers (t_start, A1, D1, B1, c1, A2, D2, B2, c2)")
+            if rec[0] <= last:
+                raise ParameterError(f"length_profile.phases[{k}].t_start_s", rec[0], "increasing")
+            last = rec[0]
+            l1, _, _, l2, _, _ = _profile_eval(self.packed, rec[0])
+            if not (l1 > 0 and l2 > 0):
+                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2), "l1, l2 > 0 at the phase start")
+
+    @classmethod
+    def constant(cls, l1_m: float, l2_m: float) -> "LengthProfile":
+        return cls(((0.0, float(l1_m), 0.0, 0.0, 0.0, float(l2_m), 0.0, 0.0, 0.0),))
+
+    @property
+    def packed(self) -> np.ndarray:
+        return np.concatenate(([float(len(self.phases))], np.asarray(self.phases, float).ravel()))
+
+    def evaluate(self, t: float):
+        """(l1, l1_dot, l1_ddot, l2, l2_dot, l2_ddot) at time t (m, m/s, m/s^2)."""
+        return _profile_eval(self.packed, float(t))
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _profile_eval(prof, t, off=0):
+    n = int(prof[off])
+    k = 0
+    while k + 1 < n and t >= prof[off + 1 + (k + 1) * PROFILE_RECORD]:
+        k += 1
+    r = off + 1 + k * PROFILE_RECORD
+    tau = t - prof[r]
+    e1 = prof[r + 3] * math.exp(prof[r + 4] * tau)
+    e2 = prof[r + 7] * math.exp(prof[r + 8] * tau)
+    c1, c2 = prof[r + 4], prof[r + 8]
+    return (prof[r + 1] + prof[r + 2] * tau + e1, prof[r + 2] + c1 * e1, c1 * c1 * e1,
+            prof[r + 5] + prof[r + 6] * tau + e2, prof[r + 6] + c2 * e2, c2 * c2 * e2)
+
+
+# ---- parameters -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ElevatorOrbitParams:
+    """Keplerian orbit of the system CM; semi-major axis = earth radius + altitude (notes 1.1)."""
+
+    altitude_m: float = 400e3
+    eccentricity: float = 0.0
+    gravitational_parameter_m3_s2: float = EARTH_MU_MODI
+    earth_radius_m: float = EARTH_RADIUS_MODI_M
+
+    def __post_init__(self):
+        _finite("orbit.altitude_m", self.altitude_m, 0.0)
+        _finite("orbit.gravitational_parameter_m3_s2", self.gravitational_parameter_m3_s2, 0.0)
+        _finite("orbit.earth_radius_m", self.earth_radius_m, 0.0)
+        e = self.eccentricity
+        _finite("orbit.eccentricity", e, 0.0, strict=False, allowed="in [0, 1)")
+        if not e < 1.0 or self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
+            raise ParameterError("orbit.eccentricity", e, "in [0, 1) with the perigee above the Earth")
+
+    @property
+    def semi_major_axis_m(self) -> float:
+        return self.earth_radius_m + self.altitude_m
+
+    @property
+    def mean_motion_rad_s(self) -> float:
+        return math.sqrt(self.gravitational_parameter_m3_s2 / self.semi_major_axis_m**3)
+
+    @property
+    def period_s(self) -> float:
+        return 2 * math.pi / self.mean_motion_rad_s
+
+
+@dataclass(frozen=True)
+class NutationDamperParams:
+    """Dimensionless gains of alpha'' + C alpha' + K alpha (scaling ours; Fig. 11: K = 0, C = 10)."""
+
+    stiffness: float = 0.0
+    damping: float = 10.0
+
+    def __post_init__(self):
+        _finite("nutation_damper.stiffness", self.stiffness, 0.0, strict=False)
+        _finite("nutation_damper.damping", self.damping, 0.0, strict=False)
+
+
+@dataclass(frozen=True)
+class ElevatorParams:
+    """Defaults: the paper's sec. 5 data (notes 1.1) unless marked ours."""
+
+    station_mass_kg: float = 200e3
+    station_inertia_x_kg_m2: float = 24e7  # uniform 120 m x 100 m plate, 120 m side along y_B
+    station_inertia_y_kg_m2: float = 16.67e7
+    station_inertia_z_kg_m2: float = 40.67e7
+    station_inertia_xy_kg_m2: float = 0.0  # paper: assumed zero (sign as in the App. I.3 brace)
+    # inferred: tether at the middle of the plate's zenith edge (120 m side / 2); fits the printed
+    # poles to +/-0.5 m (notes 2.4)
+    attachment_distance_m: float = 60.0
+    trolley_mass_kg: float = 500.0
+    elevator_mass_kg: float = 5000.0
+    platform_mass_kg: float = 10000.0
+    tether_length_m: float = 10e3
+    tether_axial_stiffness_N: float = KEVLAR_EA_N  # ours, elastic mode only
+    tether_mode: str = "rigid"  # "rigid" or "elastic"
+    offset: str = "free"  # "free" or "locked"
+    fx_moment: str = "station_cm"  # "station_cm" (paper, F_x ybar in Q_psi) or "internal"
+    orbit: ElevatorOrbitParams = field(default_factory=ElevatorOrbitParams)
+    nutation_damper: NutationDamperParams | None = None
+    length_profile: LengthProfile | None = None  # None: constant l1 = l2 = tether_length / 2
+
+    def __post_init__(self):
+        for name in ("station_mass_kg", "station_inertia_x_kg_m2", "station_inertia_y_kg_m2",
+                     "station_inertia_z_kg_m2", "attachment_distance_m", "trolley_mass_kg",
+                     "elevator_mass_kg", "platform_mass_kg", "tether_length_m",
+                     "tether_axial_stiffness_N"):
+            _finite(name, getattr(self, name), 0.0)
+        _finite("station_inertia_xy_kg_m2", self.station_inertia_xy_kg_m2)
+        for name, allowed in (("tether_mode", ("rigid", "elastic")), ("offset", ("free", "locked")),
+                              ("fx_moment", ("station_cm", "internal"))):
+            if getattr(self, name) not in allowed:
+                raise ParameterError(name, getattr(self, name), " or ".join(map(repr, allowed)))
+        prof = self.profile
+        for k, rec in enumerate(prof.phases):
+            l1, _, _, l2, _, _ = prof.evaluate(rec[0])
+            if l1 + l2 > self.tether_length_m * (1 + 1e-9):
+                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2),
+                                     f"l1 + l2 <= tether_length_m = {self.tether_length_m}")
+
+    @property
+    def profile(self) -> LengthProfile:
+        if self.length_profile is not None:
+            return self.length_profile
+        return LengthProfile.constant(self.tether_length_m / 2, self.tether_length_m / 2)
+
+
+# ---- packed vector --------------------------------------------------------------------------
+(P_IX, P_IY, P_IZ, P_IXY, P_M0, P_M1, P_M2, P_M3, P_YBAR, P_FXARM, P_MU, P_SEMILATUS, P_ECC,
+ P_ELASTIC, P_OFFSET_FREE, P_EA, P_DAMP_K, P_DAMP_C, P_PROFILE_OFF, P_WORK_OFF) = range(20)
+N_FIXED = 20
+# workspace rows (offsets from p[P_WORK_OFF])
+W_Q, W_QD, W_QDD, W_M, W_A, W_B, W_T = 0, 6, 12, 18, 54, 90, 96
+N_WORK = 98
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _prm(p):
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def orbit_terms(theta, p):
+    """(r_c, thetadot, thetaddot, mu/r_c^3) at true anomaly theta (Kepler, notes 3.5)."""
+    k2 = p[P_MU] / p[P_SEMILATUS] ** 3
+    eta = 1.0 + p[P_ECC] * math.cos(theta)
+    return (p[P_SEMILATUS] / eta, math.sqrt(k2) * eta * eta,
+            -2.0 * k2 * p[P_ECC] * math.sin(theta) * eta**3, k2 * eta**3)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _n_coords(p):
+    return 5 + int(p[P_OFFSET_FREE])
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _dynamics(x, u, p):
+    """Fill the workspace: full q, q_dot, q_ddot (6 each) and tensions T1, T2. Returns False if
+    the reduced mass matrix is not positive definite."""
+    w = int(p[P_WORK_OFF])
+    nc = _n_coords(p)
+    free_x = p[P_OFFSET_FREE] > 0.5
+    elastic = p[P_ELASTIC] > 0.5
+    theta, t = x[2 * nc], x[2 * nc + 1]
+    _, thd, thdd, grav = orbit_terms(theta, p)
+    l1c, _, l1dd, l2c, _, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]))
+    k = 0
+    for j in range(6):
+        if j == 3 and not free_x:
+            p[w + W_Q + j] = 0.0
+            p[w + W_QD + j] = 0.0
+        else:
+            p[w + W_Q + j] = x[k]
+            p[w + W_QD + j] = x[nc + k]
+            k += 1
+    p[w + W_QDD + 3] = 0.0
+    p[w + W_QDD + 4] = l1dd
+    p[w + W_QDD + 5] = l2dd
+    q0, q1, q2, q3, q4, q5 = p[w], p[w + 1], p[w + 2], p[w + 3], p[w + 4], p[w + 5]
+    d0, d1, d2, d3, d4, d5 = p[w + 6], p[w + 7], p[w + 8], p[w + 9], p[w + 10], p[w + 11]
+    prm = _prm(p)
+    m = mass_matrix(q0, q1, q2, q3, q4, q5, prm)
+    h = bias_vector(q0, q1, q2, q3, q4, q5, d0, d1, d2, d3, d4, d5, thd, thdd, grav, prm)
+    f = generalized_forces(q0, q1, q2, q3, q4, q5, u[0], u[1], u[2], u[3], prm)
+    for i in range(36):
+        p[w + W_M + i] = m[i]
+    fb = (f[0] - h[0], f[1] - h[1], f[2] - h[2], f[3] - h[3], f[4] - h[4], f[5] - h[5])
+    # nutation damper (module docstring)
+    dk, dc = p[P_DAMP_K], p[P_DAMP_C]
+    damp_a = -m[7] * (dk * thd * thd * q1 + dc * thd * d1)
+    damp_g = -m[14] * (dk * thd * thd * q2 + dc * thd * d2)
+    t1 = 0.0
+    t2 = 0.0
+    if elastic:
+        ea = p[P_EA]
+        t1 = max(0.0, ea * (q4 - l1c) / l1c)
+        t2 = max(0.0, ea * (q5 - l2c) / l2c)
+    # reduced system over the solved-for coordinates
+    nf = 0
+    for i in range(6):
+        if (i == 3 and not free_x) or (i >= 4 and not elastic):
+            continue
+        b = fb[i]
+        if i == 1:
+            b += damp_a
+        elif i == 2:
+            b += damp_g
+        elif i == 4:
+            b -= t1
+        elif i == 5:
+            b -= t2
+        nj = 0
+        for j in range(6):
+            prescribed = (j == 3 and not free_x) or (j >= 4 and not elastic)
+            if prescribed:
+                b -= m[i * 6 + j] * p[w + W_QDD + j]
+            else:
+                p[w + W_A + nf * 6 + nj] = m[i * 6 + j]
+                nj += 1
+        p[w + W_B + nf] = b
+        nf += 1
+    # Cholesky A = L L^T in place (A row stride 6), then two triangular solves on b
+    a0, b0 = w + W_A, w + W_B
+    for j in range(nf):
+        s = p[a0 + j * 6 + j]
+        for kk in range(j):
+            s -= p[a0 + j * 6 + kk] ** 2
+        if not s > 0.0:
+            return False
+        dj = math.sqrt(s)
+        p[a0 + j * 6 + j] = dj
+        for i in range(j + 1, nf):
+            s = p[a0 + i * 6 + j]
+            for kk in range(j):
+                s -= p[a0 + i * 6 + kk] * p[a0 + j * 6 + kk]
+            p[a0 + i * 6 + j] = s / dj
+    for i in range(nf):
+        s = p[b0 + i]
+        for kk in range(i):
+            s -= p[a0 + i * 6 + kk] * p[b0 + kk]
+        p[b0 + i] = s / p[a0 + i * 6 + i]
+    for i in range(nf - 1, -1, -1):
+        s = p[b0 + i]
+        for kk in range(i + 1, nf):
+            s -= p[a0 + kk * 6 + i] * p[b0 + kk]
+        p[b0 + i] = s / p[a0 + i * 6 + i]
+    k = 0
+    for i in range(6):
+        if (i == 3 and not free_x) or (i >= 4 and not elastic):
+            continue
+        p[w + W_QDD + i] = p[b0 + k]
+        k += 1
+    if not elastic:
+        # constraint forces of the prescribed lengths: -T_i = (M q_ddot + h - Q)_li
+        for r in range(2):
+            i = 4 + r
+            s = fb[i]
+            for j in range(6):
+                s -= m[i * 6 + j] * p[w + W_QDD + j]
+            if r == 0:
+                t1 = s
+            else:
+                t2 = s
+    p[w + W_T] = t1
+    p[w + W_T + 1] = t2
+    return True
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def rhs_kernel(t, x, u, p, xdot):
+    """Write the state derivative into xdot (no allocation; workspace in p, module docstring)."""
+    nc = _n_coords(p)
+    ok = _dynamics(x, u, p)
+    w = int(p[P_WORK_OFF])
+    free_x = p[P_OFFSET_FREE] > 0.5
+    k = 0
+    for j in range(6):
+        if j == 3 and not free_x:
+            continue
+        xdot[k] = x[nc + k]
+        xdot[nc + k] = p[w + W_QDD + j] if ok else math.nan
+        k += 1
+    _, thd, _, _ = orbit_terms(x[2 * nc], p)
+    xdot[2 * nc] = thd
+    xdot[2 * nc + 1] = 1.0
+
+
+@numba.njit(cache=True)
+def observe_kernel(x, p, q, q_dot):
+    """Fills q, q_dot in coordinate_names order; returns the orbit rate thetadot (rad/s)."""
+    nc = _n_coords(p)
+    for k in range(nc):
+        q[k] = x[k]
+        q_dot[k] = x[nc + k]
+    _, thd, _, _ = orbit_terms(x[2 * nc], p)
+    return thd
+
+
+@numba.njit(cache=True)
+def tensions_kernel(x, u, p):
+    """(T1, T2) in N: constraint forces (rigid) or EA stretch law (elastic)."""
+    _dynamics(x, u, p)
+    w = int(p[P_WORK_OFF])
+    return p[w + W_T], p[w + W_T + 1]
+
+
+@numba.njit(cache=True)
+def integrals_kernel(x, p):
+    """(Jacobi integral J, dL/dpsi_dot kg m^2/s), module docstring."""
+    nc = _n_coords(p)
+    free_x = p[P_OFFSET_FREE] > 0.5
+    qs = [0.0] * 6
+    ds = [0.0] * 6
+    k = 0
+    for j in range(6):
+        if j == 3 and not free_x:
+            continue
+        qs[j] = x[k]
+        ds[j] = x[nc + k]
+        k += 1
+    _, thd, _, grav = orbit_terms(x[2 * nc], p)
+    e, hz = jacobi_and_momentum(qs[0], qs[1], qs[2], qs[3], qs[4], qs[5], ds[0], ds[1], ds[2],
+                                ds[3], ds[4], ds[5], thd, grav, _prm(p))
+    if p[P_ELASTIC] > 0.5:
+        l1c, _, _, l2c, _, _ = _profile_eval(p, x[2 * nc + 1], int(p[P_PROFILE_OFF]))
+        for l, lc in ((qs[4], l1c), (qs[5], l2c)):
+            if l > lc:
+                e += 0.5 * p[P_EA] * (l - lc) ** 2 / lc
+    return e, hz
+
+
+def equilibrium_tensions(params: ElevatorParams, l1_m: float, l2_m: float) -> tuple[float, float]:
+    """Closed form at rest, circular orbit, all angles zero (ours, from the l1, l2 equations with
+    q_dot = 0: gravity gradient 3 n^2 on the CM-shift-weighted masses beyond each segment):
+        T1 = 3 n^2 [W12 ybar + W22 l1 + W23 l2],  T2 = 3 n^2 [W13 ybar + W23 l1 + W33 l2]."""
+    m1, m2, m3 = params.trolley_mass_kg, params.elevator_mass_kg, params.platform_mass_kg
+    tot = params.station_mass_kg + m1 + m2 + m3
+    m123, m23 = m1 + m2 + m3, m2 + m3
+    mu1, mu2, mu3 = m123 / tot, m23 / tot, m3 / tot
+    n2 = params.orbit.mean_motion_rad_s ** 2
+    yb = params.attachment_distance_m
+    t1 = 3 * n2 * (m23 * (1 - mu1) * yb + m23 * (1 - mu2) * l1_m + m3 * (1 - mu2) * l2_m)
+    t2 = 3 * n2 * (m3 * (1 - mu1) * yb + m3 * (1 - mu2) * l1_m + m3 * (1 - mu3) * l2_m)
+    return t1, t2
+
+
+class Elevator:
+    """The `elevator` model (module docstring)."""
+
+    name = "elevator"
+    tether_names = ("l1", "l2")
+    input_names = ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N")
+    output_names = ("orbit_rate_rad_s", "T1_N", "T2_N", "elevator_distance_from_station_m")
+
+    def __init__(self, params: ElevatorParams | None = None):
+        self.params = params = params or ElevatorParams()
+        self.offset_free = params.offset == "free"
+        self.elastic = params.tether_mode == "elastic"
+        self.coordinate_names = ("psi", "alpha", "gamma") + (("x",) if self.offset_free else ()) + ("l1", "l2")
+        self.state_names = (self.coordinate_names + tuple(f"{c}_dot" for c in self.coordinate_names)
+                            + ("true_anomaly", "time_s"))
+        self.packed = self._pack(params)
+        self.rhs_kernel = rhs_kernel
+        self.observe_kernel = observe_kernel
+
+    @staticmethod
+    def _pack(pr: ElevatorParams) -> np.ndarray:
+        prof = pr.profile.packed
+        p = np.zeros(N_FIXED + prof.size + N_WORK)
+        o = pr.orbit
+        p[P_IX], p[P_IY], p[P_IZ] = pr.station_inertia_x_kg_m2, pr.station_inertia_y_kg_m2, pr.station_inertia_z_kg_m2
+        p[P_IXY] = pr.station_inertia_xy_kg_m2
+        p[P_M0], p[P_M1], p[P_M2], p[P_M3] = (pr.station_mass_kg, pr.trolley_mass_kg,
+                                              pr.elevator_mass_kg, pr.platform_mass_kg)
+        p[P_YBAR] = pr.attachment_distance_m
+        p[P_FXARM] = 1.0 if pr.fx_moment == "station_cm" else 0.0
+        p[P_MU] = o.gravitational_parameter_m3_s2
+        p[P_SEMILATUS] = o.semi_major_axis_m * (1 - o.eccentricity**2)
+        p[P_ECC] = o.eccentricity
+        p[P_ELASTIC] = 1.0 if pr.tether_mode == "elastic" else 0.0
+        p[P_OFFSET_FREE] = 1.0 if pr.offset == "free" else 0.0
+        p[P_EA] = pr.tether_axial_stiffness_N
+        if pr.nutation_damper is not None:
+            p[P_DAMP_K], p[P_DAMP_C] = pr.nutation_damper.stiffness, pr.nutation_damper.damping
+        p[P_PROFILE_OFF] = N_FIXED
+        p[N_FIXED:N_FIXED + prof.size] = prof
+        p[P_WORK_OFF] = N_FIXED + prof.size
+        return p
+
+    @property
+    def prm(self) -> tuple:
+        """Parameter tuple of the generated functions (elevator_generated.PARAM_NAMES)."""
+        return tuple(float(v) for v in self.packed[:10])
+
+    # ---- state construction ----------------------------------------------------------------
+    def initial_state(self, *, psi_rad=0.0, alpha_rad=0.0, gamma_rad=0.0, x_m=0.0,
+                      psi_dot_rad_s=0.0, alpha_dot_rad_s=0.0, gamma_dot_rad_s=0.0, x_dot_m_s=0.0,
+                      true_anomaly_rad=0.0, time_s=0.0, lengths_m=None, length_rates_m_s=None):
+        """State vector. Lengths default to the profile at time_s (rigid: required so; elastic:
+        stretched by the at-rest tensions so the tether starts near its equilibrium)."""
+        if not self.offset_free and (x_m != 0.0 or x_dot_m_s != 0.0):
+            raise ParameterError("initial_state.x_m", x_m, "0 with the offset locked")
+        l1, l1d, _, l2, l2d, _ = self.params.profile.evaluate(time_s)
+        if self.elastic:
+            ea = self.params.tether_axial_stiffness_N
+            l1c, l2c = l1, l2
+            for _ in range(4):  # fixed point: the at-rest tensions at the stretched lengths
+                t1, t2 = equilibrium_tensions(self.params, l1, l2)
+                l1, l2 = l1c * (1 + t1 / ea), l2c * (1 + t2 / ea)
+            if lengths_m is not None:
+                l1, l2 = lengths_m
+            if length_rates_m_s is not None:
+                l1d, l2d = length_rates_m_s
+        elif lengths_m is not None or length_rates_m_s is not None:
+            raise ParameterError("initial_state.lengths_m", lengths_m, "None in rigid mode (the profile sets them)")
+        qs = [psi_rad, alpha_rad, gamma_rad] + ([x_m] if self.offset_free else []) + [l1, l2]
+        ds = [psi_dot_rad_s, alpha_dot_rad_s, gamma_dot_rad_s] + ([x_dot_m_s] if self.offset_free else []) + [l1d, l2d]
+        x = np.array(qs + ds + [true_anomaly_rad, time_s], float)
+        if not np.all(np.isfinite(x)):
+            raise ParameterError("initial_state", x.tolist(), "finite numbers")
+        return x
+
+    # ---- evaluation ------------------------------------------------------------------------
+    def rhs(self, t, x, u):
+        xdot = np.empty(len(self.state_names))
+        self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed, xdot)
+        return xdot
+
+    def observe(self, x):
+        nc = len(self.coordinate_names)
+        q, q_dot = np.empty(nc), np.empty(nc)
+        w = self.observe_kernel(np.asarray(x, float), self.packed, q, q_dot)
+        return q, q_dot, w
+
+    def tensions(self, x, u) -> tuple[float, float]:
+        return tensions_kernel(np.asarray(x, float), np.asarray(u, float), self.packed)
+
+    def energy(self, x, u=None) -> tuple[float, float]:
+        return integrals_kernel(np.asarray(x, float), self.packed)
+
+    def slack_margin(self, x, u) -> float:
+        """Event function: min(T1, T2) in N (> 0 taut)."""
+        return float(min(self.tensions(x, u)))
+
+    def snapshot(self, step, t, x, u) -> StateSnapshot:
+        x = np.asarray(x, float)
+        u = np.asarray(u, float)
+        q, q_dot, thd = self.observe(x)
+        t1, t2 = self.tensions(x, u)
+        nc = len(self.coordinate_names)
+        l, ld = q[nc - 2:], q_dot[nc - 2:]
+        if self.elastic:
+            l1c, _, _, l2c, _, _ = self.params.profile.evaluate(x[2 * nc + 1])
+            lc = np.array([l1c, l2c])
+        else:
+            lc = l.copy()
+        rc, _, _, _ = orbit_terms(x[2 * nc], self.packed)
+        energy, hz = self.energy(x)
+        o = self.params.orbit
+        # elevator position relative to the station CM (r2 of notes 2.3)
+        xo = q[3] if self.offset_free else 0.0
+        r2 = math.hypot(xo + l[0] * math.sin(q[1]), self.params.attachment_distance_m + l[0] * math.cos(q[1]))
+        return StateSnapshot(
+            step=step, time_s=t, model=self.name, coordinate_names=self.coordinate_names,
+            q=q, q_dot=q_dot, tether_names=self.tether_names,
+            tension=np.array([t1, t2]), length=l.copy(), unstretched_length=lc,
+            length_rate=ld.copy(), orbit_radius=rc, true_anomaly=float(x[2 * nc]),
+            semi_major_axis=o.semi_major_axis_m, eccentricity=o.eccentricity,
+            energy=energy, angular_momentum=hz, output_names=self.output_names,
+            outputs=np.array([thd, t1, t2, r2]))
+
+    # ---- linearization ---------------------------------------------------------------------
+    def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
+        """(A, B) of x_dot = f(t, x, u) by central differences (time units, SI)."""
+        x0 = np.asarray(x0, float)
+        u0 = np.asarray(u0, float)
+        n, m = x0.size, u0.size
+        a, b = np.zeros((n, n)), np.zeros((n, m))
+        for j in range(n):
+            hh = eps * max(1.0, abs(x0[j]))
+            dx = np.zeros(n)
+            dx[j] = hh
+            a[:, j] = (self.rhs(t, x0 + dx, u0) - self.rhs(t, x0 - dx, u0)) / (2 * hh)
+        for j in range(m):
+            hh = eps * max(1.0, abs(u0[j]))
+            du = np.zeros(m)
+            du[j] = hh
+            b[:, j] = (self.rhs(t, x0, u0 + du) - self.rhs(t, x0, u0 - du)) / (2 * hh)
+        return a, b
+
+    def theta_form(self, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0, l1_second=0.0, l2_second=0.0):
+        """Generated App. III matrices (M, C, K, P, B~) in the theta form (' = d/dtheta,
+        u~ = u / thetadot^2), rows/cols (psi, alpha, gamma[, x]) for this model's offset mode."""
+        r = np.array(linear_theta_form(float(l1_m), float(l2_m), float(l1_prime), float(l2_prime),
+                                       float(l1_second), float(l2_second), self.prm))
+        mm, cc, kk = (r[16 * i:16 * (i + 1)].reshape(4, 4) for i in range(3))
+        pp, bb = r[48:52], r[52:].reshape(4, 4)
+        n = 4 if self.offset_free else 3
+        return mm[:n, :n], cc[:n, :n], kk[:n, :n], pp[:n], bb[:n]
+
+    def open_loop_poles(self, l1_m, l2_m) -> np.ndarray:
+        """Stationkeeping poles in units of the orbit rate (eigenvalues of the theta form)."""
+        mm, cc, kk, _, _ = self.theta_form(l1_m, l2_m)
+        n = mm.shape[0]
+        a = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, cc)]])
+        return np.linalg.eigvals(a)
