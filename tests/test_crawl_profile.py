@@ -32,18 +32,20 @@ def test_phase_durations_closed_form():
 @pytest.mark.parametrize("direction", ["retrieve", "deploy"])
 def test_lengths_sum_speed_continuous_and_derivatives_consistent(direction):
     p = CrawlProfile(10e3, 5.0, direction=direction)
-    t = np.linspace(-10.0, p.duration_s + 10.0, 20001)
+    t = np.linspace(0.0, p.duration_s + 10.0, 20001)
     rows = np.array([p.lengths(ti) for ti in t])
     l1, l1d, l1dd, l2, l2d, l2dd = rows.T
     assert np.allclose(l1 + l2, 10e3, rtol=0, atol=1e-9)
     assert np.allclose(l1d, -l2d) and np.allclose(l1dd, -l2dd)
     assert np.abs(l2d).max() == pytest.approx(5.0, rel=1e-9)  # never faster than V_max
-    # speed continuous at the phase boundaries; the only jumps are the start and the stop,
-    # where the exponential phases begin and end at c l0 = (5 / 1000) 10 = 0.05 m/s
+    # speed continuous at the phase boundaries; the exponential phases begin and end at
+    # c l0 = (5 / 1000) 10 = 0.05 m/s, so the crawl starts at that speed and jumps to rest at the stop
     dt = t[1] - t[0]
     jumps = np.abs(np.diff(l2d))
     big = np.nonzero(jumps > np.abs(l2dd).max() * dt * 1.01)[0]
-    assert len(big) == 2 and jumps[big] == pytest.approx([0.05, 0.05], rel=1e-3)  # + c^2 l0 dt
+    assert len(big) == 1 and jumps[big] == pytest.approx([0.05], rel=1e-3)  # + c^2 l0 dt
+    start_speed = abs(l2d[0])
+    assert start_speed == pytest.approx(0.05, rel=1e-3)
     # rates are the derivatives of the lengths (central differences)
     assert np.allclose(np.gradient(l2, dt)[1:-1], l2d[1:-1], atol=0.05)
     start, end = (l2[0], l2[-1]) if direction == "retrieve" else (l2[-1], l2[0])

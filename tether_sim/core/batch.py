@@ -20,13 +20,14 @@ __all__ = ["run_compiled", "BatchResult"]
 # not cached on disk: numba cannot reliably cache functions that take other compiled
 # functions as arguments (the cache index fails to pickle the dispatcher type)
 @numba.njit
-def _loop(rhs, observe, law, p, c, x0, t0, dt, n_steps, rtol, atol, h_max, max_steps, n_inputs):
+def _loop(rhs, observe, law, p, c, x0, t0, dt, n_steps, rtol, atol, h_max, max_steps, n_inputs,
+          n_coords):
     nx = x0.size
     states = np.empty((n_steps + 1, nx))
     commands = np.empty((n_steps + 1, n_inputs))
     saturated = np.zeros((n_steps + 1, n_inputs), dtype=np.bool_)
     work = np.empty((N_WORK_ROWS, nx))
-    q, q_dot = np.empty(3), np.empty(3)
+    q, q_dot = np.empty(n_coords), np.empty(n_coords)
     u, sat = np.empty(n_inputs), np.zeros(n_inputs, dtype=np.bool_)
     u_held = np.zeros(n_inputs)
     x = x0.copy()
@@ -67,7 +68,8 @@ def run_compiled(model, controller, x0, control_period_s: float, n_steps: int,
     states, commands, saturated, status = _loop(
         model.rhs_kernel, model.observe_kernel, controller.law_kernel, model.packed,
         controller.packed, np.asarray(x0, float), float(t0), float(control_period_s), int(n_steps),
-        s.rtol, s.atol, s.max_step_s, s.max_steps_per_period, len(model.input_names))
+        s.rtol, s.atol, s.max_step_s, s.max_steps_per_period, len(model.input_names),
+        len(model.coordinate_names))
     if status != 0:
         raise SimulationError(f"compiled run stopped at step {states.shape[0] - 1}: status {status}")
     time_s = t0 + control_period_s * np.arange(states.shape[0])

@@ -10,8 +10,9 @@ with c = V_max / l_exp (speed continuous at both phase boundaries), l_exp = l_t 
 l1 + l2 = l_t (rigid tether). Deployment is the same profile run backwards in time.
 Closed-form phase durations: t_exp = ln(l_exp / l0) / c each, t_const = (l_t - 2 l_exp) / V_max.
 
-The profile is a packed float64 array so compiled right-hand sides can evaluate it
-(`crawl_lengths`); `CrawlProfile` builds and validates it.
+`CrawlProfile` validates the manoeuvre and turns it into the elevator model's
+`LengthProfile` (piecewise l = A + D tau + B exp(c tau) records), which the compiled
+right-hand side evaluates.
 """
 
 from __future__ import annotations
@@ -19,18 +20,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
-import numpy as np
-
 from tether_sim.errors import ParameterError
+from tether_sim.models.elevator import LengthProfile
 
-__all__ = ["CrawlProfile", "crawl_lengths", "PROFILE_LAYOUT"]
-
-# packed layout
-K_LT, K_V, K_C, K_L0, K_LEXP, K_T0, K_T1, K_T2, K_T3, K_DEPLOY = range(10)
-PROFILE_LAYOUT = ("tether_length_m", "max_speed_m_s", "rate_1_s", "stop_distance_m",
-                  "exponential_length_m", "start_time_s", "end_phase1_s", "end_phase2_s",
-                  "end_phase3_s", "deploy_flag")
+__all__ = ["CrawlProfile"]
 
 
 @dataclass(frozen=True)
@@ -73,47 +66,27 @@ class CrawlProfile:
     def duration_s(self) -> float:
         return sum(self.phase_durations_s)
 
-    def packed(self) -> np.ndarray:
-        a, b, c = self.phase_durations_s
-        p = np.zeros(len(PROFILE_LAYOUT))
-        p[K_LT], p[K_V], p[K_C] = self.tether_length_m, self.max_speed_m_s, self.rate_1_s
-        p[K_L0], p[K_LEXP] = self.stop_distance_m, self.exponential_length_m
-        p[K_T0] = self.start_time_s
-        p[K_T1], p[K_T2], p[K_T3] = a, a + b, a + b + c
-        p[K_DEPLOY] = 1.0 if self.direction == "deploy" else 0.0
-        return p
+    def to_length_profile(self) -> LengthProfile:
+        """The elevator model's LengthProfile: records (t_start, A1, D1, B1, c1, A2, D2, B2, c2)."""
+        lt, v, c = self.tether_length_m, self.max_speed_m_s, self.rate_1_s
+        l0, lexp = self.stop_distance_m, self.exponential_length_m
+        t_exp, t_const, _ = self.phase_durations_s
+        t0 = self.start_time_s
+        # retrieval, written as (near segment l1, far segment l2); deployment swaps the roles
+        near_far = [
+            (t0, (lt, 0.0, -l0, c), (0.0, 0.0, l0, c)),                       # exp. acceleration
+            (t0 + t_exp, (lt - lexp, -v, 0.0, 0.0), (lexp, v, 0.0, 0.0)),     # constant speed
+            (t0 + t_exp + t_const, (0.0, 0.0, lexp, -c), (lt, 0.0, -lexp, -c)),  # exp. deceleration
+            (t0 + 2 * t_exp + t_const, (l0, 0.0, 0.0, 0.0), (lt - l0, 0.0, 0.0, 0.0)),  # stopped
+        ]
+        if t0 > 0:  # at rest at the platform end until the crawl starts
+            near_far.insert(0, (0.0, (lt - l0, 0.0, 0.0, 0.0), (l0, 0.0, 0.0, 0.0)))
+        records = []
+        for t_start, near, far in near_far:
+            l1, l2 = (near, far) if self.direction == "retrieve" else (far, near)
+            records.append((t_start, *l1, *l2))
+        return LengthProfile(tuple(records))
 
     def lengths(self, t_s: float) -> tuple[float, float, float, float, float, float]:
         """(l1, l1_dot, l1_ddot, l2, l2_dot, l2_ddot) in m, m/s, m/s^2 at time t."""
-        return crawl_lengths(float(t_s), self.packed())
-
-
-@numba.njit(cache=True)
-def _retrieval(tau, p):
-    """(l2, l2_dot, l2_ddot) of the retrieval at time tau after its start."""
-    lt, v, c, l0, lexp = p[K_LT], p[K_V], p[K_C], p[K_L0], p[K_LEXP]
-    t1, t2, t3 = p[K_T1], p[K_T2], p[K_T3]
-    if tau <= 0.0:
-        return l0, 0.0, 0.0
-    if tau < t1:
-        l2 = l0 * math.exp(c * tau)
-        return l2, c * l2, c * c * l2
-    if tau < t2:
-        return lexp + v * (tau - t1), v, 0.0
-    if tau < t3:
-        l1 = lexp * math.exp(-c * (tau - t2))
-        return lt - l1, c * l1, -c * c * l1
-    return lt - l0, 0.0, 0.0
-
-
-@numba.njit(cache=True)
-def crawl_lengths(t, p):
-    """(l1, l1_dot, l1_ddot, l2, l2_dot, l2_ddot) of the packed profile p at time t (s)."""
-    tau = t - p[K_T0]
-    if p[K_DEPLOY] > 0.5:
-        # deployment is the retrieval run backwards: l(t) = l_retrieve(T - tau)
-        l2, l2d, l2dd = _retrieval(p[K_T3] - tau, p)
-        l2d = -l2d
-    else:
-        l2, l2d, l2dd = _retrieval(tau, p)
-    return p[K_LT] - l2, -l2d, -l2dd, l2, l2d, l2dd
+        return self.to_length_profile().evaluate(float(t_s))

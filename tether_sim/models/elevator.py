@@ -268,7 +268,7 @@ def _dynamics(x, u, p):
     elastic = p[P_ELASTIC] > 0.5
     theta, t = x[2 * nc], x[2 * nc + 1]
     _, thd, thdd, grav = orbit_terms(theta, p)
-    l1c, _, l1dd, l2c, _, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]))
+    l1c, l1cd, l1dd, l2c, l2cd, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]))
     k = 0
     for j in range(6):
         if j == 3 and not free_x:
@@ -278,6 +278,11 @@ def _dynamics(x, u, p):
             p[w + W_Q + j] = x[k]
             p[w + W_QD + j] = x[nc + k]
             k += 1
+    if not elastic:
+        # rigid: the lengths and their rates are the profile's, not the integrated states, so
+        # a speed jump of the crawl (its start and stop at c l0) is felt and nothing drifts
+        p[w + W_Q + 4], p[w + W_QD + 4] = l1c, l1cd
+        p[w + W_Q + 5], p[w + W_QD + 5] = l2c, l2cd
     p[w + W_QDD + 3] = 0.0
     p[w + W_QDD + 4] = l1dd
     p[w + W_QDD + 5] = l2dd
@@ -397,6 +402,9 @@ def observe_kernel(x, p, q, q_dot):
     for k in range(nc):
         q[k] = x[k]
         q_dot[k] = x[nc + k]
+    if p[P_ELASTIC] < 0.5:  # rigid: lengths as prescribed (see _dynamics)
+        l1, l1d, _, l2, l2d, _ = _profile_eval(p, x[2 * nc + 1], int(p[P_PROFILE_OFF]))
+        q[nc - 2], q_dot[nc - 2], q[nc - 1], q_dot[nc - 1] = l1, l1d, l2, l2d
     _, thd, _, _ = orbit_terms(x[2 * nc], p)
     return thd
 
