@@ -22,6 +22,7 @@ from tether_sim.analysis.run_data import RunData
 __all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "TARGET_BAND"]
 
 TARGET_BAND = 0.01  # fraction of the length change
+ANGLE_COORDINATES = ("theta", "phi", "psi", "alpha", "gamma")  # rad in the state, deg in metrics
 SETTLE_FRACTION = 0.10
 
 
@@ -47,12 +48,17 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     tension = data.tension_N[:, 0]
     metrics.update(min_tension_N=float(tension.min()), max_tension_N=float(tension.max()),
                    final_tension_N=float(tension[-1]))
+    for name in data.coordinate_names:
+        if name in ANGLE_COORDINATES:
+            metrics[f"max_abs_{name}_deg"] = float(np.degrees(np.abs(data.coordinate(name))).max())
+    if data.tension_N.shape[1] > 1:
+        for i, name in enumerate(data.tether_names):
+            metrics[f"max_tension_{name}_N"] = float(data.tension_N[:, i].max())
+            metrics[f"min_tension_{name}_N"] = float(data.tension_N[:, i].min())
     if "theta" in data.coordinate_names:
         th, ph = data.coordinate("theta"), data.coordinate("phi")
         r = data.coordinate("r")
-        metrics.update(max_abs_theta_deg=float(np.degrees(np.abs(th)).max()),
-                       max_abs_phi_deg=float(np.degrees(np.abs(ph)).max()),
-                       final_theta_deg=float(np.degrees(th[-1])), final_phi_deg=float(np.degrees(ph[-1])),
+        metrics.update(final_theta_deg=float(np.degrees(th[-1])), final_phi_deg=float(np.degrees(ph[-1])),
                        initial_length_m=float(r[0]), final_length_m=float(r[-1]))
         initial = max(abs(th[0]), abs(ph[0]))
         if initial > 0:
@@ -71,6 +77,9 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         if orbit is not None:
             period = orbit.period_s
             n = orbit.mean_motion_rad_s
+        profile = getattr(model.params, "length_profile", None)
+        if profile is not None and len(profile.phases) > 1:
+            metrics["manoeuvre_end_s"] = float(profile.phases[-1][0])  # start of the last (resting) phase
         cp = scenario.controller_params
         target = cp.get("target_length_m")
         if target is not None and "r" in data.coordinate_names:
@@ -80,7 +89,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
                 inside = np.abs(r - target) <= TARGET_BAND * change
                 metrics["time_to_target_s"] = time_inside_band_from(t, inside)
         ref = cp.get("reference_length_m")
-        if ref is not None and period is not None:
+        if ref is not None and period is not None and hasattr(model.params, "subsatellite_mass_kg"):
             scale = model.params.subsatellite_mass_kg * n * n * ref
             metrics.update(initial_tension_nondim=float(tension[0] if data.command_values.size == 0
                                                         else data.command_values[0, 0]) / scale,

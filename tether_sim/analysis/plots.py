@@ -30,10 +30,60 @@ def _scales(data: RunData, scenario):
     return orbit.period_s, ref, model.params.subsatellite_mass_kg * n * n * ref
 
 
+def _write_generic(data: RunData, out: Path, period, title: str) -> list[Path]:
+    """Any model: angles, tensions, lengths and commands vs orbits (Modi et al. 1993 figs. layout)."""
+    from tether_sim.analysis.metrics import ANGLE_COORDINATES
+
+    x = data.time_s / period if period else data.time_s
+    xlabel = "orbits" if period else "time (s)"
+    fig, axes = plt.subplots(4, 1, figsize=(10, 12), sharex=True)
+    for name in data.coordinate_names:
+        if name in ANGLE_COORDINATES:
+            axes[0].plot(x, np.degrees(data.coordinate(name)), label=name)
+        else:
+            axes[2].plot(x, data.coordinate(name), label=f"{name} (m)")
+    axes[0].set_ylabel("angle (deg)")
+    for i, name in enumerate(data.tether_names):
+        axes[1].plot(x, data.tension_N[:, i], label=f"tension {name}")
+    axes[1].set_ylabel("tension (N)")
+    axes[2].set_ylabel("length / offset (m)")
+    if data.command_values.size:
+        cx = x[: data.command_step.size]
+        for i, name in enumerate(data.command_channels):
+            axes[3].plot(cx, data.command_values[:, i], label=name)
+    else:
+        axes[3].text(0.5, 0.5, "uncontrolled: no commands", ha="center", va="center",
+                     transform=axes[3].transAxes)
+    axes[3].set_ylabel("command (SI)")
+    axes[3].set_xlabel(xlabel)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="best")
+    fig.suptitle(title or "time histories")
+    fig.tight_layout()
+    path = out / "time_histories.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def _scenario_period(scenario):
+    if scenario is None:
+        return None
+    orbit = getattr(scenario.build_model().params, "orbit", None)
+    return orbit.period_s if orbit is not None else None
+
+
 def write_figures(data: RunData, out_dir: str | Path, scenario=None, title: str = "") -> list[Path]:
     """Write the run's PNG figures into out_dir; returns their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    if "theta" not in data.coordinate_names:
+        period = _scenario_period(scenario)
+        paths = _write_generic(data, out, period, title)
+        paths.append(_write_energy(data, out, period))
+        return paths
     period, ref, t_scale = _scales(data, scenario)
     x = data.time_s / period if period else data.time_s
     xlabel = "orbits" if period else "time (s)"
@@ -112,14 +162,19 @@ def write_figures(data: RunData, out_dir: str | Path, scenario=None, title: str 
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
 
-    # energy integral: flat for conservative settings, a check anybody can look at
+    paths.append(_write_energy(data, out, period))
+    return paths
+
+
+def _write_energy(data: RunData, out: Path, period) -> Path:
+    """The energy integral: flat for conservative settings, a check anybody can look at."""
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(x, data.energy_J)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("Jacobi integral H (J)")
+    ax.plot(data.time_s / period if period else data.time_s, data.energy_J)
+    ax.set_xlabel("orbits" if period else "time (s)")
+    ax.set_ylabel("energy integral (J)")
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    paths.append(out / "energy.png")
-    fig.savefig(paths[-1], dpi=110)
+    path = out / "energy.png"
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    return paths
+    return path

@@ -25,6 +25,7 @@ def _stamp_s(msg: Any) -> float:
 class RunData:
     scenario_yaml: str | None
     coordinate_names: tuple[str, ...]
+    tether_names: tuple[str, ...]
     step: np.ndarray  # per state
     time_s: np.ndarray
     q: np.ndarray  # (n, n_coords)
@@ -58,6 +59,7 @@ class RunData:
         return cls(
             scenario_yaml=scenario_yaml,
             coordinate_names=tuple(_get(first, "coordinate_names")),
+            tether_names=tuple(_get(first, "tether_names")),
             step=np.array([_get(m, "step") for m in states], dtype=np.int64),
             time_s=np.array([_stamp_s(m) for m in states]),
             q=stack(states, "q"),
