@@ -177,7 +177,7 @@ def test_bad_parameters_name_the_field(params, field):
 def test_unknown_parameter_and_model_are_named():
     with pytest.raises(ScenarioError, match="mass_kg"):
         build_model("dumbbell3d", {"mass_kg": 1.0})
-    with pytest.raises(ScenarioError, match="dumbell3d.*known: \\['dumbbell3d'\\]"):
+    with pytest.raises(ScenarioError, match="dumbell3d.*known: .*'dumbbell3d'"):
         build_model("dumbell3d", {})
 
 
