@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import inprocess_loop, rclpy_pingpong
+from bench import inprocess_loop, lqr_gain_update, rclpy_pingpong
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -46,6 +46,21 @@ def ros_lockstep(duration_s: float | None) -> dict:
             "lost_commands": result.steps + 1 - counts.get("/tether/command", 0)}
 
 
+def elevator_inprocess() -> dict:
+    """Nonlinear elevator model, uncontrolled 5 m/s retrieval (Modi et al. Fig. 10), in process."""
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.scenario import load_scenario
+
+    scenario = load_scenario("config/scenarios/elevator_retrieval_uncontrolled_5ms.yaml")
+    run_inprocess(scenario, n_steps=5)  # compile
+    t = time.perf_counter()
+    record = run_inprocess(scenario)
+    wall = time.perf_counter() - t
+    orbits = scenario.run.duration_s / scenario.build_model().params.orbit.period_s
+    return {"elevator_inprocess_wall_s_per_orbit": wall / orbits,
+            "elevator_inprocess_integrator_steps": record.integrator_steps}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the benchmarks)")
@@ -59,6 +74,8 @@ def main(argv=None) -> int:
     out.update(inprocess_loop.run(steps_compiled=20000 if args.quick else None,
                                   steps_python=2000 if args.quick else 5000,
                                   steps_scipy=300 if args.quick else 1000))
+    out.update(elevator_inprocess())
+    out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
     bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"] + out["bare_rclpy_round_trips_per_s_after"])
     out["bare_rclpy_round_trips_per_s"] = bare
     # per-step time of the lock-step loop over the bare round trip (target <= 1.3)
