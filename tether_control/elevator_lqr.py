@@ -1,0 +1,216 @@
+"""LQR state feedback for the tethered elevator (Modi, Bachmann & Misra 1993, secs. 3.2, 4, 5).
+
+Design model. The paper's linear model is written in true anomaly theta (App. III):
+    M q'' + C q' + K q = P + B~ u~,   ' = d/dtheta,   u~ = u / thetadot^2,
+q = (psi, alpha, gamma[, x]). With x_th = [q, q'] this is x_th' = A_th x_th + B_th u~,
+A_th = [[0, I], [-M^-1 K, -M^-1 C]], B_th = [0; M^-1 B~] (columns of the input set). Q and R
+apply to x_th and u~ (notes sec. 1.3; sec. 7.3 shows this reading reproduces Fig. 4's efforts),
+so Q is in 1/rad^2 (angles), 1/(rad/rad)^2 (rates), 1/m^2 and 1/(m/rad)^2 (offset) and R in
+1/(N s^2)^2 or 1/(N m s^2)^2; the poles and h are in units of the orbit rate n.
+
+Conversion to SI time (derived here). On the design's circular orbit thetadot = n is constant, so
+q' = q_dot / thetadot and q'' = q_ddot / thetadot^2. The design gives u~ = -K_q q - K_v q', so
+    u = thetadot^2 u~ = -(thetadot^2 K_q) q - (thetadot K_v) q_dot,
+i.e. K_SI = [thetadot^2 K_q, thetadot K_v] acting on [q, q_dot] (N or N m per rad, per rad/s,
+per m, per m/s). The current orbit rate is used (on an elliptic orbit this ignores the thetaddot
+terms of the theta form, which the model's circular-orbit theta_form does not carry either).
+The lengths enter the design as l, l' = l_dot / thetadot and l'' = l_ddot / thetadot^2; l_ddot
+comes from the model's length profile when `command` is given the time, else it is taken as 0
+(it only enters C and K through the small crawl-acceleration terms). P (the crawl's forcing) is
+not fed forward: the paper's Fig. 12 shows "a small deviation caused by P".
+
+Defaults (ours; the paper states neither the weights per figure nor h). Q: the paper's typical
+1e10 (angles), 1e5 (angle rates), 1 (offset and its rate). R: 1e-6 on the thrusters and the
+wheel, 1e-9 on the offset force (inside the paper's 1e-5..1e-10). h (None: per set, DEFAULT_DEGREE_OF_STABILITY): 3.75 for
+thrusters, 2.75 with the offset: with these weights the paper's criterion (dominant poles left of
+-1 and within +/-45 deg, tether_control.lqr) then holds for the thruster (offset locked) and hybrid
+sets at l1 = l2 = 5 km. It is not monotone in h with the offset free: the lightly weighted offset
+mode near 28.8j stays near -h and joins the dominant set once h is large enough; with h = 0 no weight inside the paper's
+range satisfies it, because the tether modes at 5.3 n and 7.3 n keep their imaginary parts and so
+need real parts of similar size. The price is larger efforts than the paper's Fig. 4 (the notes'
+sec. 7.3 design with h = 0 matches Fig. 4 but has its dominant pair at 62 deg).
+
+Scheduling. While the lengths do not change (stationkeeping) the last design is reused. During a
+crawl the design follows GainSchedule: every `every_n_steps` commands, and every command once the
+near segment l1 is below `fine_below_l1_m` (default: the crawl's exponential phase, a tenth of the
+tether; the paper redesigns every step from the start of the exponential deceleration).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from tether_control.base import Command
+from tether_control.lqr import (INPUT_SETS, GainSchedule, LqrDesign, diagonal_weights,
+                                select_inputs)
+from tether_sim.errors import ParameterError
+
+__all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space"]
+
+_P = "controller.params."
+# h per input set with the default weights (docstring; offset_thruster not checked against the
+# criterion, given the hybrid value)
+DEFAULT_DEGREE_OF_STABILITY = {"thruster": 3.75, "offset_thruster": 2.75, "hybrid": 2.75}
+
+
+@dataclass(frozen=True)
+class ElevatorLqrParams:
+    input_set: str = "thruster"  # key of tether_control.lqr.INPUT_SETS
+    angle_weight: float = 1e10        # Q on psi, alpha, gamma (1/rad^2)
+    angle_rate_weight: float = 1e5    # Q on psi', alpha', gamma' (per (rad/rad)^2)
+    offset_weight: float = 1.0        # Q on x (1/m^2), offset-free model only
+    offset_rate_weight: float = 1.0   # Q on x' (per (m/rad)^2)
+    thruster_weight: float = 1e-6     # R on T~_alpha, T~_gamma (u~ = u / thetadot^2)
+    wheel_weight: float = 1e-6       # R on M~_psi
+    offset_force_weight: float = 1e-9  # R on F~_x
+    degree_of_stability: float | None = None  # h, units of n; None: per set (docstring)
+    every_n_steps: int = 5
+    fine_below_l1_m: float | None = None  # None: tether_length_m / 10 (the crawl's l_exp)
+    length_tolerance_m: float = 1e-6  # lengths within this of the last design's: reuse it
+    thrust_max_N: float = math.inf
+    torque_max_Nm: float = math.inf
+    offset_force_max_N: float = math.inf
+
+    def __post_init__(self):
+        if self.input_set not in INPUT_SETS:
+            raise ParameterError(_P + "input_set", self.input_set, f"one of {sorted(INPUT_SETS)}")
+        for name in ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight"):
+            _check(name, getattr(self, name), strict=False)
+        for name in ("thruster_weight", "wheel_weight", "offset_force_weight",
+                     "length_tolerance_m", "thrust_max_N", "torque_max_Nm", "offset_force_max_N"):
+            _check(name, getattr(self, name), strict=True, allow_inf=name.endswith("max_N")
+                   or name.endswith("max_Nm"))
+        if self.degree_of_stability is not None:
+            _check("degree_of_stability", self.degree_of_stability, strict=False)
+        e = self.every_n_steps
+        if not (isinstance(e, int) and not isinstance(e, bool) and e >= 1):
+            raise ParameterError(_P + "every_n_steps", e, "an integer >= 1")
+        if self.fine_below_l1_m is not None:
+            _check("fine_below_l1_m", self.fine_below_l1_m, strict=False)
+
+    @property
+    def h(self) -> float:
+        if self.degree_of_stability is not None:
+            return float(self.degree_of_stability)
+        return DEFAULT_DEGREE_OF_STABILITY[self.input_set]
+
+    def input_weights(self) -> list[float]:
+        by_name = {"T_alpha_N": self.thruster_weight, "T_gamma_N": self.thruster_weight,
+                   "M_psi_Nm": self.wheel_weight, "F_x_N": self.offset_force_weight}
+        return [by_name[c] for c in INPUT_SETS[self.input_set]]
+
+    def limits(self) -> dict[str, float]:
+        return {"T_alpha_N": self.thrust_max_N, "T_gamma_N": self.thrust_max_N,
+                "M_psi_Nm": self.torque_max_Nm, "F_x_N": self.offset_force_max_N}
+
+
+def _check(name, v, strict, allow_inf=False):
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
+    ok = ok and (allow_inf or math.isfinite(v)) and (v > 0 if strict else v >= 0)
+    if not ok:
+        raise ParameterError(_P + name, v, ("a number > 0" if strict else "a finite number >= 0")
+                             + (" (inf allowed)" if allow_inf else ""))
+
+
+def theta_state_space(model, input_set: str, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0,
+                      l1_second=0.0, l2_second=0.0):
+    """(A_th, B_th) of x_th = [q, q'] with inputs u~ of the set (module docstring)."""
+    mm, cc, kk, _, bb = model.theta_form(l1_m, l2_m, l1_prime, l2_prime, l1_second, l2_second)
+    k = mm.shape[0]
+    a = np.block([[np.zeros((k, k)), np.eye(k)],
+                  [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, cc)]])
+    bs = select_inputs(bb, model.input_names, input_set)
+    b = np.vstack([np.zeros_like(bs), np.linalg.solve(mm, bs)])
+    return a, b
+
+
+class ElevatorLqrController:
+    """u = -K_SI [q, q_dot] on the attitude coordinates (psi, alpha, gamma[, x]) of `model`
+    (an Elevator; its theta_form is the design model). Commands all four model inputs; those
+    outside the input set are 0."""
+
+    name = "elevator_lqr"
+
+    def __init__(self, params: ElevatorLqrParams, model):
+        self.params = params
+        self.model = model
+        self.channel_names = tuple(model.input_names)
+        if params.input_set != "thruster" and not model.offset_free:
+            raise ParameterError(_P + "input_set", params.input_set,
+                                 "'thruster' with the offset locked (F_x needs model offset: free)")
+        self.n_att = 4 if model.offset_free else 3
+        qa = [params.angle_weight] * 3 + [params.offset_weight] * (self.n_att - 3)
+        qr = [params.angle_rate_weight] * 3 + [params.offset_rate_weight] * (self.n_att - 3)
+        Q, R = diagonal_weights(qa + qr, params.input_weights())
+        fine_l1 = (params.fine_below_l1_m if params.fine_below_l1_m is not None
+                   else model.params.tether_length_m / 10)
+        self.fine_below_l1_m = fine_l1
+        names = {"Q": _P + "angle_weight..offset_rate_weight",
+                 "R": _P + "thruster_weight/wheel_weight/offset_force_weight",
+                 "degree_of_stability": _P + "degree_of_stability"}
+        self.schedule = GainSchedule(Q, R, params.h, params.every_n_steps,
+                                     input_set=params.input_set, names=names)
+        self._cols = [self.channel_names.index(c) for c in INPUT_SETS[params.input_set]]
+        self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
+        self.step = 0
+        self.design: LqrDesign | None = None
+        self._design_lengths: np.ndarray | None = None
+
+    def _lengths(self, q, q_dot, thd, time_s):
+        """(l1, l2, l1', l2', l1'', l2'') for the design (module docstring)."""
+        l, ld = np.asarray(q[-2:], float), np.asarray(q_dot[-2:], float)
+        ldd = np.zeros(2)
+        if time_s is not None and not self.model.elastic:
+            _, _, a1, _, _, a2 = self.model.params.profile.evaluate(float(time_s))
+            ldd = np.array([a1, a2])
+        return np.concatenate([l, ld / thd, ldd / thd**2])
+
+    def gains_si(self, orbit_rate_rad_s: float) -> np.ndarray:
+        """K_SI (m_set, 2 n_att) on [q, q_dot] of the last design at this orbit rate."""
+        k = self.design.K
+        w = float(orbit_rate_rad_s)
+        return np.hstack([w * w * k[:, :self.n_att], w * k[:, self.n_att:]])
+
+    def closed_loop_poles(self) -> np.ndarray:
+        """Poles of the last design in units of the orbit rate, slowest first."""
+        if self.design is None:
+            raise RuntimeError("no design yet: call command() or redesign() first")
+        return self.design.closed_loop_poles
+
+    def redesign(self, lengths) -> LqrDesign:
+        """Design now for (l1, l2, l1', l2', l1'', l2'') regardless of the schedule."""
+        a, b = theta_state_space(self.model, self.params.input_set, *lengths)
+        self.schedule.design = None  # force
+        self.design = self.schedule.update(self.step, a, b)
+        self._design_lengths = np.asarray(lengths, float).copy()
+        return self.design
+
+    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+        """q, q_dot in the model's coordinate order (lengths last), orbit rate in rad/s; time_s
+        (optional) lets the design read l_ddot from the model's length profile."""
+        thd = float(orbit_rate_rad_s)
+        if not (math.isfinite(thd) and thd > 0):
+            raise ParameterError("orbit_rate_rad_s", orbit_rate_rad_s, "a finite number > 0")
+        lengths = self._lengths(q, q_dot, thd, time_s)
+        if self.design is None:
+            self.redesign(lengths)
+        else:
+            moving = np.abs(lengths[:2] - self._design_lengths[:2]).max() > self.params.length_tolerance_m
+            if moving or np.any(lengths[2:4] != 0.0):
+                fine = lengths[0] <= self.fine_below_l1_m
+                if self.schedule.due(self.step, fine):
+                    a, b = theta_state_space(self.model, self.params.input_set, *lengths)
+                    self.design = self.schedule.update(self.step, a, b, fine)
+                    self._design_lengths = lengths.copy()
+        self.step += 1
+        z = np.concatenate([np.asarray(q[:self.n_att], float), np.asarray(q_dot[:self.n_att], float)])
+        u_set = -self.gains_si(thd) @ z
+        clipped = np.clip(u_set, -self._limits, self._limits)
+        values = np.zeros(len(self.channel_names))
+        sat = np.zeros(len(self.channel_names), dtype=bool)
+        values[self._cols] = clipped
+        sat[self._cols] = clipped != u_set
+        return Command(self.channel_names, values, sat, self.params.input_set)
