@@ -195,7 +195,9 @@ class LyapunovController:
         self.law_kernel = lyapunov_law
         self._target_reported = False
 
-    def command(self, q, q_dot, orbit_rate_rad_s: float) -> Command:
+    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+        """The law at one state; time_s is accepted for a uniform controller interface (the law
+        depends on the state only)."""
         u, sat = np.empty(2), np.zeros(2, dtype=bool)
         lyapunov_law(np.asarray(q, float), np.asarray(q_dot, float), float(orbit_rate_rad_s),
                      self.packed, u, sat)

@@ -44,7 +44,22 @@ def _build_lyapunov(params: dict[str, Any], model) -> LyapunovController:
     return LyapunovController(lyapunov_params_from(params, model))
 
 
-CONTROLLERS: dict[str, Callable[[dict[str, Any], Any], Any]] = {"lyapunov": _build_lyapunov}
+def _build_elevator_lqr(params: dict[str, Any], model):
+    from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
+
+    if getattr(model, "name", None) != "elevator":
+        raise ScenarioError(f"controller lqr is designed for the elevator model, not {model.name}")
+    known = {f.name for f in dataclasses.fields(ElevatorLqrParams)}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: {sorted(known)}")
+    return ElevatorLqrController(ElevatorLqrParams(**params), model)
+
+
+CONTROLLERS: dict[str, Callable[[dict[str, Any], Any], Any]] = {
+    "lyapunov": _build_lyapunov,
+    "lqr": _build_elevator_lqr,
+}
 
 
 def build_controller(name: str, params: dict[str, Any], model):

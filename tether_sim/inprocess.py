@@ -56,7 +56,8 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
         if controller is None:
             decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
         else:
-            cmd = controller.command(snap.q, snap.q_dot, snap.output("orbit_rate_rad_s"))
+            cmd = controller.command(snap.q, snap.q_dot, snap.output("orbit_rate_rad_s"),
+                                     time_s=snap.time_s)
             record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd))
             for kind, detail in cmd.events:
                 record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name, detail))

@@ -3,8 +3,8 @@
 Definitions (so a number in a report means one thing):
   time_to_target_orbits   first time after which the separation stays within 1 % of the
                           commanded length change |r0 - r_f| of the target r_f.
-  settling_time_orbits    first time after which |theta| and |phi| stay below 10 % of their
-                          largest initial value.
+  settling_time_orbits    first time after which every angle coordinate (theta, phi; psi,
+                          alpha, gamma) stays below 10 % of the largest initial angle.
   *_nondim                tension scaled by m n^2 L (Abel 2006, eq. 4.1), L the controller's
                           reference length, n the mean motion.
   energy_relative_drift   max |H - H0| / |H0| of the model's energy integral over the run.
@@ -51,6 +51,13 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     for name in data.coordinate_names:
         if name in ANGLE_COORDINATES:
             metrics[f"max_abs_{name}_deg"] = float(np.degrees(np.abs(data.coordinate(name))).max())
+    angles = [data.coordinate(n) for n in data.coordinate_names if n in ANGLE_COORDINATES]
+    if angles:
+        angles = np.abs(np.array(angles))
+        initial = angles[:, 0].max()
+        if initial > 0:
+            settled = np.all(angles < SETTLE_FRACTION * initial, axis=0)
+            metrics["settling_time_s"] = time_inside_band_from(t, settled)
     if data.tension_N.shape[1] > 1:
         for i, name in enumerate(data.tether_names):
             metrics[f"max_tension_{name}_N"] = float(data.tension_N[:, i].max())
@@ -60,10 +67,6 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         r = data.coordinate("r")
         metrics.update(final_theta_deg=float(np.degrees(th[-1])), final_phi_deg=float(np.degrees(ph[-1])),
                        initial_length_m=float(r[0]), final_length_m=float(r[-1]))
-        initial = max(abs(th[0]), abs(ph[0]))
-        if initial > 0:
-            settled = (np.abs(th) < SETTLE_FRACTION * initial) & (np.abs(ph) < SETTLE_FRACTION * initial)
-            metrics["settling_time_s"] = time_inside_band_from(t, settled)
     h0 = data.energy_J[0]
     if h0 != 0:
         metrics["energy_relative_drift"] = float(np.max(np.abs(data.energy_J - h0)) / abs(h0))
