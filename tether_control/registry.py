@@ -56,9 +56,27 @@ def _build_elevator_lqr(params: dict[str, Any], model):
     return ElevatorLqrController(ElevatorLqrParams(**params), model)
 
 
+def _build_hybrid(params: dict[str, Any], model):
+    """{threshold_l1_m, blend_time_s, thruster: {lqr params}, offset: {lqr params}}."""
+    from tether_control.hybrid_switch import HybridLqrController, HybridSwitchParams
+
+    params = dict(params)
+    thruster_cfg = {"input_set": "thruster", **dict(params.pop("thruster", {}) or {})}
+    offset_cfg = {"input_set": "offset_thruster", **dict(params.pop("offset", {}) or {})}
+    known = {"threshold_l1_m", "blend_time_s"}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: "
+                            f"{sorted(known | {'thruster', 'offset'})}")
+    switch = HybridSwitchParams(tether_length_m=model.params.tether_length_m, **params)
+    return HybridLqrController(switch, _build_elevator_lqr(thruster_cfg, model),
+                               _build_elevator_lqr(offset_cfg, model), model)
+
+
 CONTROLLERS: dict[str, Callable[[dict[str, Any], Any], Any]] = {
     "lyapunov": _build_lyapunov,
     "lqr": _build_elevator_lqr,
+    "hybrid": _build_hybrid,
 }
 
 

@@ -45,6 +45,8 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     }
     for ev in data.events:
         metrics["events"][ev["kind"]] = metrics["events"].get(ev["kind"], 0) + 1
+    for kind, count in metrics["events"].items():
+        metrics[f"events_{kind}"] = count  # flat, so an expect block can name it
     tension = data.tension_N[:, 0]
     metrics.update(min_tension_N=float(tension.min()), max_tension_N=float(tension.max()),
                    final_tension_N=float(tension[-1]))
@@ -54,6 +56,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     angles = [data.coordinate(n) for n in data.coordinate_names if n in ANGLE_COORDINATES]
     if angles:
         angles = np.abs(np.array(angles))
+        metrics["final_max_abs_angle_deg"] = float(np.degrees(angles[:, -1].max()))
         initial = angles[:, 0].max()
         if initial > 0:
             settled = np.all(angles < SETTLE_FRACTION * initial, axis=0)

@@ -1,0 +1,106 @@
+"""Hybrid switch: thruster control far from the station, offset control near it.
+
+Modi, Bachmann & Misra 1993, sec. 5.3.2 (Fig. 13): during retrieval the tether-pitch thruster
+T_alpha works until the elevator comes near the station (the exponential deceleration phase);
+then the offset actuator F_x takes over and T_alpha stops, so no thruster plume reaches the
+station. The switch happens once (latched) when l1 first drops below the threshold.
+
+Switching transient: the two commands differ at the switch (T_alpha goes to zero, F_x starts),
+and a step in thrust is a step in the elevator's acceleration. The switch therefore crossfades
+linearly from the thruster command to the offset command over `blend_time_s` (0 = a plain
+switch), which keeps every channel continuous in time; lock-step is unaffected because the
+output still answers exactly the state step both inputs answer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from tether_control.base import Command
+from tether_sim.errors import ParameterError
+
+__all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
+
+
+@dataclass(frozen=True)
+class HybridSwitchParams:
+    threshold_l1_m: float  # switch when the elevator is closer than this to the station (l1)
+    tether_length_m: float  # for validation: the threshold must lie on the tether
+    blend_time_s: float = 60.0  # crossfade duration (ours; the paper does not describe one)
+
+    def __post_init__(self):
+        if not (isinstance(self.tether_length_m, (int, float)) and self.tether_length_m > 0):
+            raise ParameterError("controller.params.tether_length_m", self.tether_length_m, "> 0")
+        t = self.threshold_l1_m
+        if not (isinstance(t, (int, float)) and math.isfinite(t) and 0 < t < self.tether_length_m):
+            raise ParameterError("controller.params.threshold_l1_m", t,
+                                 f"on the tether: 0 < threshold < {self.tether_length_m} m")
+        b = self.blend_time_s
+        if not (isinstance(b, (int, float)) and math.isfinite(b) and b >= 0):
+            raise ParameterError("controller.params.blend_time_s", b, "a finite number >= 0 s")
+
+
+class HybridSwitch:
+    """Pure selection logic shared by the in-process hybrid controller and the switch node."""
+
+    def __init__(self, params: HybridSwitchParams):
+        self.params = params
+        self.switch_time_s: float | None = None
+
+    @property
+    def switched(self) -> bool:
+        return self.switch_time_s is not None
+
+    def weight(self, time_s: float) -> float:
+        """Share of the offset command in the output: 0 before the switch, 1 after the blend."""
+        if self.switch_time_s is None:
+            return 0.0
+        if self.params.blend_time_s == 0:
+            return 1.0
+        return min(1.0, max(0.0, (time_s - self.switch_time_s) / self.params.blend_time_s))
+
+    def select(self, time_s: float, l1_m: float, thruster: Command, offset: Command):
+        """(command, events): events holds (kind, detail, value_names, values) at the switch."""
+        if tuple(thruster.channel_names) != tuple(offset.channel_names):
+            raise ValueError(f"channel names differ: {thruster.channel_names} vs {offset.channel_names}")
+        events = ()
+        if self.switch_time_s is None and l1_m < self.params.threshold_l1_m:
+            self.switch_time_s = float(time_s)
+            events = (("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
+                       f"(threshold {self.params.threshold_l1_m:g} m), blending over "
+                       f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"), (float(l1_m), float(time_s))),)
+        w = self.weight(time_s)
+        values = (1.0 - w) * np.asarray(thruster.values, float) + w * np.asarray(offset.values, float)
+        saturated = np.asarray(thruster.saturated if w < 0.5 else offset.saturated, bool)
+        mode = "thruster" if w == 0.0 else ("offset" if w == 1.0 else "blend")
+        return Command(tuple(thruster.channel_names), values, saturated, mode), events
+
+
+class HybridLqrController:
+    """In-process hybrid control: a thruster-set and an offset-set LQR controller, one switch.
+
+    The ROS set-up runs the same three pieces as separate nodes (two lqr_controller nodes and
+    the hybrid_switch node); this class is the one-process equivalent for batch runs.
+    """
+
+    name = "hybrid"
+
+    def __init__(self, switch: HybridSwitchParams, thruster, offset, model):
+        self.switch = HybridSwitch(switch)
+        self.thruster = thruster
+        self.offset = offset
+        self.channel_names = tuple(model.input_names)
+        self._l1_index = list(model.coordinate_names).index("l1")
+
+    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+        thr = self.thruster.command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+        off = self.offset.command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+        cmd, events = self.switch.select(0.0 if time_s is None else time_s, float(q[self._l1_index]),
+                                         thr, off)
+        if events:
+            cmd = Command(cmd.channel_names, cmd.values, cmd.saturated, cmd.mode,
+                          tuple((kind, detail) for kind, detail, _, _ in events))
+        return cmd
