@@ -42,7 +42,8 @@ __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "
 SIM_NODE = "sim"
 RECORDER_NODE = "recorder"
 # controller name in a scenario -> (module with main, node name)
-CONTROLLER_NODES = {"lyapunov": ("tether_control.nodes.lyapunov_controller", "lyapunov_controller")}
+CONTROLLER_NODES = {"lyapunov": ("tether_control.nodes.lyapunov_controller", "lyapunov_controller"),
+                    "lqr": ("tether_control.nodes.lqr_controller", "lqr_controller")}
 _MODULES = {SIM_NODE: "tether_sim.nodes.sim_node", RECORDER_NODE: "tether_sim.nodes.recorder_node"}
 _PROGRESS = re.compile(rb"step (\d+)/(\d+)")
 
@@ -72,9 +73,35 @@ class RosRunResult:
 
 # ---- parameters ---------------------------------------------------------------------------
 
-def _controller_parameters(scenario: Scenario, model) -> dict:
+def _lqr_parameters(scenario: Scenario, scenario_file: str) -> dict:
+    """Flat lqr_controller parameters (None -> -1: the node's default, inf -> 0: unlimited)."""
+    import dataclasses
+
+    from tether_control.elevator_lqr import ElevatorLqrParams
+    from tether_sim.errors import ScenarioError
+
+    known = {f.name for f in dataclasses.fields(ElevatorLqrParams)}
+    unknown = sorted(set(scenario.controller_params or {}) - known)
+    if unknown:
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: {sorted(known)}")
+    lp = ElevatorLqrParams(**(scenario.controller_params or {}))
+    out: dict = {"scenario_file": scenario_file}
+    for f in dataclasses.fields(lp):
+        v = getattr(lp, f.name)
+        if isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool)):
+            out[f.name] = v
+        elif v is None:
+            out[f.name] = -1.0
+        else:
+            out[f.name] = float(v) if math.isfinite(v) else 0.0
+    return out
+
+
+def _controller_parameters(scenario: Scenario, model, scenario_file: str = "") -> dict:
     from tether_control.registry import lyapunov_params_from
 
+    if scenario.controller_name == "lqr":
+        return _lqr_parameters(scenario, scenario_file)
     if scenario.controller_name != "lyapunov":
         raise ValueError(f"no ROS node for controller {scenario.controller_name!r}; "
                          f"known: {sorted(CONTROLLER_NODES)}")
@@ -124,7 +151,7 @@ def node_parameters(scenario: Scenario, scenario_file: str, mcap_path: str) -> d
         },
     }
     if controller:
-        params[controller] = _controller_parameters(scenario, scenario.build_model())
+        params[controller] = _controller_parameters(scenario, scenario.build_model(), scenario_file)
         params[controller]["use_sim_time"] = True  # DESIGN: nodes follow /clock
     return params
 

@@ -1,0 +1,125 @@
+"""The elevator LQR over ROS 2: sim, lqr_controller and recorder as separate processes.
+
+A short lock-step run of the Fig. 4 stationkeeping scenario equals the in-process run and
+holds one state and one command per step; the node's parameter errors name the parameter;
+no process outlives its test. Each test uses its own ROS_DOMAIN_ID and DDS on loopback.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zlib
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+try:
+    from tether_msgs.msg import TetherState  # noqa: F401
+except ImportError:  # the interface package is built by scripts/setup.sh
+    pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
+
+from ros_helpers import REPO, NodeProcesses, group_alive, ros_env  # noqa: E402
+
+from tether_sim.analysis import RunData  # noqa: E402
+from tether_sim.inprocess import run_inprocess  # noqa: E402
+from tether_sim.logs import open_log  # noqa: E402
+from tether_sim.ros_runner import run_ros  # noqa: E402
+from tether_sim.scenario import load_scenario  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+ELEVATOR = REPO / "config" / "scenarios" / "elevator_stationkeeping_thruster_5km.yaml"
+LQR_MODULE = "tether_control.nodes.lqr_controller"
+
+
+def domain_for(name: str) -> int:
+    """A private ROS_DOMAIN_ID in 170..179 (this file's range), name and pid mixed."""
+    return 170 + (zlib.crc32(name.encode()) + os.getpid()) % 10
+
+
+def _short_elevator(path, duration_s: float = 300.0):
+    data = yaml.safe_load(ELEVATOR.read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = float(duration_s)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request):
+    scenario_path = _short_elevator(tmp_path / "elevator_short.yaml")
+    scenario = load_scenario(scenario_path)
+    n = scenario.run.n_steps
+    assert n == 30
+    result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=90, progress=False)
+    try:
+        assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:],
+                           result.log_text("lqr_controller")[-2000:])
+        assert result.end_kind == "run_complete" and result.steps == n
+        assert {p.name for p in (result.run_dir / "params").iterdir()} == {
+            "sim.yaml", "lqr_controller.yaml", "recorder.yaml"}
+        log = open_log(result.mcap_path)
+        states = [m.message for m in log.messages("/tether/state")]
+        commands = [m.message for m in log.messages("/tether/command")]
+        assert sorted(int(m.step) for m in states) == list(range(n + 1))
+        assert sorted(int(m.step) for m in commands) == list(range(n + 1))
+        assert {m.controller for m in commands} == {"lqr"}
+        kinds = [m.message.kind for m in log.messages("/tether/events")]
+        assert kinds.count("run_complete") == 1
+        assert "command_timeout" not in kinds and "fallback" not in kinds
+
+        ref = run_inprocess(scenario)
+        data = RunData.from_log(result.mcap_path)
+        ref_q = np.array([s["q"] for s in ref.states])
+        ref_qd = np.array([s["q_dot"] for s in ref.states])
+        ref_t = np.array([s["tension"] for s in ref.states])
+        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 5)
+        np.testing.assert_allclose(data.q, ref_q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(data.q_dot, ref_qd, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(data.tension_N, ref_t, rtol=0, atol=1e-9)
+        by_step = {int(m.step): m for m in commands}
+        for c in ref.commands:
+            got = by_step[c["step"]]
+            assert list(got.channel_names) == list(c["channel_names"])
+            np.testing.assert_allclose(np.asarray(got.values), c["values"], rtol=0, atol=1e-9)
+            assert (got.header.stamp.sec, got.header.stamp.nanosec) == (
+                c["header"]["stamp"]["sec"], c["header"]["stamp"]["nanosec"])
+        assert np.any(np.abs(ref_q[:, :3]) > 0) and np.any(ref.commands[0]["values"])
+        print(f"elevator lock-step over ROS 2: {result.steps_per_s:.0f} steps/s")
+    finally:
+        assert not [k for k, pid in result.pids.items() if group_alive(pid)]
+
+
+def test_lqr_node_without_scenario_file_names_the_parameter(tmp_path, request):
+    path = REPO / "ros" / "bin" / "tether_control" / "lqr_controller"
+    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
+    env = ros_env(domain_for(request.node.nodeid))
+    proc = subprocess.Popen([sys.executable, str(path)], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, 9)
+            proc.wait()
+    assert proc.returncode == 1 and "parameter 'scenario_file'" in stderr, stderr
+    assert not group_alive(proc.pid)
+
+
+@pytest.mark.parametrize("override, needle", [
+    ({"input_set": "bogus"}, "parameter 'input_set'"),
+    ({"scenario_file": str(REPO / "config" / "scenarios" / "retrieval.yaml")},
+     "parameter 'scenario_file'"),
+])
+def test_lqr_node_bad_parameter_is_named(tmp_path, request, override, needle):
+    params = {"scenario_file": str(ELEVATOR), **override}
+    pf = tmp_path / "lqr.yaml"
+    pf.write_text(yaml.safe_dump({"lqr_controller": {"ros__parameters": params}}))
+    with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
+        procs.start("lqr", LQR_MODULE, "--params-file", str(pf))
+        assert procs.wait("lqr", 60) == 1
+        assert needle in procs.log("lqr"), procs.log("lqr")

@@ -1,0 +1,211 @@
+"""The `lqr_controller` node: the elevator LQR (tether_control.elevator_lqr) on /tether/state.
+
+Run:  python -m tether_control.nodes.lqr_controller --ros-args --params-file lqr_controller.yaml
+
+The LQR design needs the model's linearization, so the node builds the model from
+`scenario_file` (only its model section is used; the controller settings are the node's
+parameters). It reacts to state messages only: for each TetherState it calls
+`ElevatorLqrController.command(q, q_dot, orbit_rate_rad_s, time_s)` with time_s = the state's
+stamp (s) and publishes an ActuatorCommand with step = state.step, header.stamp = the state's
+stamp and controller = `controller_name`; mode is the input set. The first design is made
+before the node subscribes (a throwaway controller on the scenario's initial state), so step 0
+waits for no library loading.
+
+Parameters (flat ElevatorLqrParams fields; defaults are ElevatorLqrParams'):
+    scenario_file (required), input_set (thruster | offset_thruster | hybrid),
+    angle_weight, angle_rate_weight, offset_weight, offset_rate_weight, thruster_weight,
+    wheel_weight, offset_force_weight, degree_of_stability (negative: the set's default),
+    every_n_steps, fine_below_l1_m (negative: tether length / 10), length_tolerance_m,
+    thrust_max_N, torque_max_Nm, offset_force_max_N (0: unlimited),
+    controller_name ("lqr"), command_topic ("/tether/command"; "{controller_name}" in it is
+    replaced, e.g. "/tether/command/{controller_name}" behind a hybrid switch), history_depth.
+
+use_sim_time is rclpy's own parameter (the clock follows /clock; stamps never come from it).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
+from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+                                     NodeParameterError, declare, hot_qos, node_session,
+                                     run_main)
+from tether_msgs_py.convert import event_to_dict, dict_to_msg
+from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["LqrControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
+
+NODE_NAME = "lqr_controller"
+ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
+_WEIGHTS = ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight",
+            "thruster_weight", "wheel_weight", "offset_force_weight")
+_LIMITS = ("thrust_max_N", "torque_max_Nm", "offset_force_max_N")
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def _declare_parameters(node) -> dict:
+    from tether_control.elevator_lqr import ElevatorLqrParams
+
+    d = ElevatorLqrParams()
+    p = {"scenario_file": declare(node, "scenario_file", "", "scenario YAML file whose model "
+                                  "the LQR is designed for (required)")}
+    p["input_set"] = declare(node, "input_set", d.input_set, "thruster, offset_thruster or hybrid")
+    for name in _WEIGHTS:
+        p[name] = declare(node, name, float(getattr(d, name)), "diagonal LQR weight (see "
+                          "tether_control.elevator_lqr)", low=0.0)
+    p["degree_of_stability"] = declare(node, "degree_of_stability", -1.0, "h in units of the "
+                                       "orbit rate; negative = the input set's default", low=-1.0)
+    p["every_n_steps"] = declare(node, "every_n_steps", d.every_n_steps,
+                                 "commands between gain updates while the lengths change", low=1)
+    p["fine_below_l1_m"] = declare(node, "fine_below_l1_m", -1.0, "m, l1 below which the gains "
+                                   "are updated every command; negative = tether length / 10",
+                                   low=-1.0)
+    p["length_tolerance_m"] = declare(node, "length_tolerance_m", d.length_tolerance_m,
+                                      "m, lengths within this of the last design's reuse it (> 0)",
+                                      low=0.0)
+    for name in _LIMITS:
+        p[name] = declare(node, name, 0.0, "limit of the channel(s); 0 = unlimited", low=0.0)
+    p["controller_name"] = declare(node, "controller_name", "lqr", "controller field of the "
+                                   "commands, and {controller_name} in command_topic")
+    p["command_topic"] = declare(node, "command_topic", COMMAND_TOPIC, "topic of the commands; "
+                                 "'{controller_name}' is replaced (e.g. /tether/command/"
+                                 "{controller_name} behind a hybrid switch)")
+    p["history_depth"] = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH,
+                                 HISTORY_DEPTH_DESCRIPTION, low=1, high=10_000_000)
+    return p
+
+
+def load_model(node_name: str, path: str):
+    """(scenario, elevator model) of scenario_file (errors name the parameter)."""
+    from tether_sim.scenario import load_scenario
+
+    if not path:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 "required: the path of a scenario YAML file with an elevator model")
+    try:
+        scenario = load_scenario(path)
+        model = scenario.build_model()
+    except (ValueError, OSError) as exc:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 f"must name a valid scenario file ({exc})") from None
+    if getattr(model, "name", None) != "elevator":
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 f"its model must be 'elevator', not {model.name!r}")
+    return scenario, model
+
+
+def _reraise(node_name: str, exc, default: str):
+    field = getattr(exc, "field", "") or ""
+    name = field.rsplit(".", 1)[-1] if field else default
+    name = name.split("..")[0].split("/")[0]  # the schedule names Q and R by their first field
+    raise NodeParameterError(node_name, name, getattr(exc, "value", None), str(exc)) from None
+
+
+def controller_from_parameters(node_name: str, p: dict, model):
+    """ElevatorLqrController for `model` from the flat node parameters."""
+    from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
+    from tether_sim.errors import ParameterError
+
+    flat = {name: float(p[name]) for name in _WEIGHTS + ("length_tolerance_m",)}
+    flat.update({name: float(p[name]) if p[name] > 0 else math.inf for name in _LIMITS})
+    flat["input_set"] = p["input_set"]
+    flat["every_n_steps"] = int(p["every_n_steps"])
+    flat["degree_of_stability"] = (float(p["degree_of_stability"])
+                                   if p["degree_of_stability"] >= 0 else None)
+    flat["fine_below_l1_m"] = float(p["fine_below_l1_m"]) if p["fine_below_l1_m"] >= 0 else None
+    try:
+        return ElevatorLqrController(ElevatorLqrParams(**flat), model)
+    except ParameterError as exc:
+        _reraise(node_name, exc, "input_set")
+
+
+class LqrControllerNode:
+    def __init__(self, node, executor):
+        from tether_msgs.msg import ActuatorCommand, Event, TetherState
+        from tether_sim.errors import ParameterError
+
+        self.node = node
+        name = node.get_name()
+        p = _declare_parameters(node)
+        self.name = p["controller_name"]
+        if not _NAME.match(self.name):
+            raise NodeParameterError(name, "controller_name", self.name,
+                                     "a name of letters, digits and '_' (not starting with a digit)")
+        scenario, model = load_model(name, p["scenario_file"])
+        self.controller = controller_from_parameters(name, p, model)
+        try:  # the first design, on a throwaway controller: no schedule state is used up
+            scratch = controller_from_parameters(name, p, model)
+            snap = scenario.build_plant(model).snapshot()
+            scratch.command(snap.q, snap.q_dot, snap.output(ORBIT_RATE_OUTPUT), time_s=snap.time_s)
+        except ParameterError as exc:  # weights not positive definite, uncontrollable set, ...
+            _reraise(name, exc, "input_set")
+        topic = p["command_topic"].replace("{controller_name}", self.name)
+        try:
+            self.command_pub = node.create_publisher(ActuatorCommand, topic,
+                                                     hot_qos(COMMAND_QOS, p["history_depth"]))
+        except Exception as exc:  # rclpy's InvalidTopicNameException and kin
+            raise NodeParameterError(name, "command_topic", topic, f"a valid topic name ({exc})") from None
+        self._Event = Event
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
+                                                  to_rclpy(STATE_QOS), raw=True)
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.encoder = CommandEncoder(self.name, self.controller.channel_names)
+        self._output_names = None
+        self._rate_index = -1
+        self.states_handled = 0
+        node.get_logger().info(f"{self.controller.params.input_set} LQR on {model.name}, "
+                               f"commands on {topic}")
+
+    def on_state(self, data: bytes) -> None:
+        log = self.node.get_logger()
+        try:
+            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
+        except CdrError as exc:
+            log.error(f"state not decodable, no command: {exc}")
+            return
+        if output_names != self._output_names:
+            self._output_names = output_names
+            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
+                                if ORBIT_RATE_OUTPUT in output_names else -1)
+        if self._rate_index < 0:
+            log.error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
+                      f"(outputs {output_names}): no command")
+            return
+        time_s = (sec * 1_000_000_000 + nanosec) / 1e9
+        try:
+            cmd = self.controller.command(q, q_dot, outputs[self._rate_index], time_s=time_s)
+        except (ValueError, ArithmeticError) as exc:  # bad orbit rate, a failed redesign
+            log.error(f"state step {step}: no command: {exc}")
+            return
+        self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
+                                                     cmd.saturated))
+        self.states_handled += 1
+        for kind, detail in getattr(cmd, "events", ()):
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.name, detail))
+            event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec
+            self.events_pub.publish(event)
+
+    def spin(self) -> int:
+        while True:
+            self.loop.wait(0.05)
+
+
+def _main() -> int:
+    with node_session(NODE_NAME) as (node, executor):
+        ctl = LqrControllerNode(node, executor)
+        try:
+            return ctl.spin()
+        finally:
+            ctl.loop.destroy()
+
+
+def main() -> None:
+    run_main(NODE_NAME, _main, signal_is_normal_stop=True)
+
+
+if __name__ == "__main__":
+    main()
