@@ -123,3 +123,63 @@ def test_lqr_node_bad_parameter_is_named(tmp_path, request, override, needle):
         procs.start("lqr", LQR_MODULE, "--params-file", str(pf))
         assert procs.wait("lqr", 60) == 1
         assert needle in procs.log("lqr"), procs.log("lqr")
+
+
+def test_cdr_codec_handles_the_elevator_messages():
+    """5 coordinates, 2 tethers, 4 outputs and a 4-channel command, both directions."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from tether_msgs.msg import ActuatorCommand
+
+    from tether_sim.nodes import cdr
+    from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns
+
+    scenario = load_scenario(ELEVATOR)
+    model = scenario.build_model()
+    plant, ctl = scenario.build_plant(model), scenario.build_controller(model)
+    s = plant.snapshot()
+    plant.advance(ctl.command(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s).values)
+    s = plant.snapshot()
+    assert (len(s.q), len(s.tether_names)) == (5, 2)
+    sec, nsec = divmod(time_to_ns(s.time_s), 1_000_000_000)
+    mine, ref = deserialize_message(cdr.StateEncoder(s).encode(s, sec, nsec), TetherState), state_to_msg(s)
+    for name in TetherState.get_fields_and_field_types():
+        a, b = getattr(mine, name), getattr(ref, name)
+        if name == "header":
+            assert (a.stamp.sec, a.stamp.nanosec, a.frame_id) == (b.stamp.sec, b.stamp.nanosec, b.frame_id)
+        else:
+            assert (list(a) == list(b)) if not isinstance(a, (str, int, float)) else a == b, name
+    got = cdr.decode_state_inputs(serialize_message(ref))
+    assert got == (sec, nsec, s.step, tuple(s.q.tolist()), tuple(s.q_dot.tolist()),
+                   list(s.output_names), tuple(s.outputs.tolist()))
+    cmd = ctl.command(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s)
+    assert len(cmd.channel_names) == 4
+    refc = command_to_msg(s.step, s.time_s, "lqr", cmd)
+    m = deserialize_message(cdr.CommandEncoder("lqr", cmd.channel_names).encode(
+        sec, nsec, s.step, cmd.mode, cmd.values, cmd.saturated), ActuatorCommand)
+    for name in ("step", "controller", "mode"):
+        assert getattr(m, name) == getattr(refc, name)
+    for name in ("channel_names", "values", "saturated"):
+        assert list(getattr(m, name)) == list(getattr(refc, name)), name
+    assert cdr.decode_command(serialize_message(refc)) == (s.step, list(refc.channel_names),
+                                                          tuple(refc.values))
+
+
+def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
+    """The params file the runner writes gives the node the scenario's ElevatorLqrParams."""
+    from tether_control.nodes.lqr_controller import controller_from_parameters
+    from tether_sim.ros_runner import node_parameters
+
+    data = yaml.safe_load(ELEVATOR.read_text())
+    data["controller"]["params"].update(degree_of_stability=3.0, thrust_max_N=500.0, every_n_steps=3)
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    scenario = load_scenario(path)
+    params = node_parameters(scenario, str(path), str(tmp_path / "x.mcap"))
+    p = params["lqr_controller"]
+    assert params["sim"]["controller_node"] == "lqr_controller"
+    assert "lqr_controller" in params["sim"]["wait_for_subscribers"]
+    assert p["scenario_file"] == str(path) and p["use_sim_time"] is True
+    assert p["fine_below_l1_m"] == -1.0 and p["torque_max_Nm"] == 0.0
+    model = scenario.build_model()
+    node_ctl = controller_from_parameters("lqr_controller", p, model)
+    assert node_ctl.params == scenario.build_controller(model).params
