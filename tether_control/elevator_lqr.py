@@ -132,7 +132,7 @@ class ElevatorLqrController:
     (an Elevator; its theta_form is the design model). Commands all four model inputs; those
     outside the input set are 0."""
 
-    name = "elevator_lqr"
+    name = "lqr"  # the registry name, as the ROS node reports it
 
     def __init__(self, params: ElevatorLqrParams, model):
         self.params = params
