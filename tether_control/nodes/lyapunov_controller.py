@@ -26,8 +26,8 @@ from types import SimpleNamespace
 
 from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
-                                     NodeParameterError, declare, hot_qos, node_session,
-                                     run_main)
+                                     NodeParameterError, declare, hot_qos,
+                                     run_controller_node)
 from tether_msgs_py.convert import event_to_dict, dict_to_msg
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
@@ -163,23 +163,9 @@ class LyapunovControllerNode:
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             self.events_pub.publish(event)
 
-    def spin(self) -> int:
-        loop = self.loop
-        while True:
-            loop.wait(0.05)
-
-
-def _main() -> int:
-    with node_session(NODE_NAME) as (node, executor):
-        ctl = LyapunovControllerNode(node, executor)
-        try:
-            return ctl.spin()
-        finally:
-            ctl.loop.destroy()
-
 
 def main() -> None:
-    run_main(NODE_NAME, _main, signal_is_normal_stop=True)
+    run_controller_node(NODE_NAME, LyapunovControllerNode)
 
 
 if __name__ == "__main__":

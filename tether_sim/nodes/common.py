@@ -27,7 +27,7 @@ from typing import Any, Callable, Sequence
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "node_session", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
+    "HotLoop", "node_session", "run_controller_node", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -250,6 +250,21 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+
+
+def run_controller_node(name: str, node_class) -> None:
+    """`main` of a controller node: it only reacts to states, so it waits on its wait set until
+    stopped (SIGINT/SIGTERM are a normal stop, exit 0)."""
+    def body() -> int:
+        with node_session(name) as (node, executor):
+            ctl = node_class(node, executor)
+            try:
+                while True:
+                    ctl.loop.wait(0.05)
+            finally:
+                ctl.loop.destroy()
+
+    run_main(name, body, signal_is_normal_stop=True)
 
 
 def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False) -> None:
