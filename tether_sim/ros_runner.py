@@ -10,6 +10,12 @@ Layout of the run directory (everything a node needs to be started again by hand
     logs/<node>.log          stdout and stderr of each node
     <scenario name>.mcap     the recording
 
+Controller "hybrid" runs three nodes: lqr_thruster and lqr_offset (the lqr_controller module
+started with `-r __node:=<name>`, parameters from controller.params.thruster / .offset,
+commands on /tether/command/<name>) and hybrid_switch, which forwards one of them to
+/tether/command; the sim waits for all three on /tether/state and for hybrid_switch on
+/tether/command.
+
 Environment of the children: the caller's, plus ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless
 the caller set it, ROS_DOMAIN_ID = `domain_id`, else the caller's, else 1 + pid % 100 (never 0,
 so a run does not land in the default domain of a ROS system next door), and PYTHONPATH
@@ -43,7 +49,14 @@ SIM_NODE = "sim"
 RECORDER_NODE = "recorder"
 # controller name in a scenario -> (module with main, node name)
 CONTROLLER_NODES = {"lyapunov": ("tether_control.nodes.lyapunov_controller", "lyapunov_controller"),
-                    "lqr": ("tether_control.nodes.lqr_controller", "lqr_controller")}
+                    "lqr": ("tether_control.nodes.lqr_controller", "lqr_controller"),
+                    "hybrid": ("tether_control.nodes.hybrid_switch", "hybrid_switch")}
+_LQR_MODULE = "tether_control.nodes.lqr_controller"
+# controller name -> {helper node: (module, its controller.params section, input_set)}: nodes
+# behind the controller node (started renamed, `-r __node:=<helper>`; they publish on
+# /tether/command/<helper> and the controller node forwards one of them)
+HELPER_NODES = {"hybrid": {"lqr_thruster": (_LQR_MODULE, "thruster", "thruster"),
+                           "lqr_offset": (_LQR_MODULE, "offset", "offset_thruster")}}
 _MODULES = {SIM_NODE: "tether_sim.nodes.sim_node", RECORDER_NODE: "tether_sim.nodes.recorder_node"}
 _PROGRESS = re.compile(rb"step (\d+)/(\d+)")
 
@@ -73,18 +86,20 @@ class RosRunResult:
 
 # ---- parameters ---------------------------------------------------------------------------
 
-def _lqr_parameters(scenario: Scenario, scenario_file: str) -> dict:
-    """Flat lqr_controller parameters (None -> -1: the node's default, inf -> 0: unlimited)."""
+def _lqr_parameters(scenario: Scenario, scenario_file: str, config: dict | None = None) -> dict:
+    """Flat lqr_controller parameters (None -> -1: the node's default, inf -> 0: unlimited) of
+    `config` (default: the scenario's controller.params)."""
     import dataclasses
 
     from tether_control.elevator_lqr import ElevatorLqrParams
     from tether_sim.errors import ScenarioError
 
     known = {f.name for f in dataclasses.fields(ElevatorLqrParams)}
-    unknown = sorted(set(scenario.controller_params or {}) - known)
+    config = dict(scenario.controller_params or {}) if config is None else config
+    unknown = sorted(set(config) - known)
     if unknown:
         raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: {sorted(known)}")
-    lp = ElevatorLqrParams(**(scenario.controller_params or {}))
+    lp = ElevatorLqrParams(**config)
     out: dict = {"scenario_file": scenario_file}
     for f in dataclasses.fields(lp):
         v = getattr(lp, f.name)
@@ -97,11 +112,33 @@ def _lqr_parameters(scenario: Scenario, scenario_file: str) -> dict:
     return out
 
 
+def _hybrid_parameters(scenario: Scenario, model, scenario_file: str) -> dict[str, dict]:
+    """{node: parameters} of the hybrid_switch and its two lqr_controller nodes; the in-process
+    equivalent is tether_control.registry._build_hybrid (validated by building it)."""
+    scenario.build_controller(model)  # the scenario's errors, named as in-process
+    cfg = dict(scenario.controller_params or {})
+    out = {}
+    for node, (_, section, input_set) in HELPER_NODES["hybrid"].items():
+        p = _lqr_parameters(scenario, scenario_file,
+                            {"input_set": input_set, **dict(cfg.get(section) or {})})
+        p.update(controller_name=node, command_topic="/tether/command/{controller_name}")
+        out[node] = p
+    out["hybrid_switch"] = {"scenario_file": scenario_file,
+                            "threshold_l1_m": float(cfg["threshold_l1_m"]),
+                            "thruster_topic": "/tether/command/lqr_thruster",
+                            "offset_topic": "/tether/command/lqr_offset"}
+    if "blend_time_s" in cfg:
+        out["hybrid_switch"]["blend_time_s"] = float(cfg["blend_time_s"])
+    return out
+
+
 def _controller_parameters(scenario: Scenario, model, scenario_file: str = "") -> dict:
     from tether_control.registry import lyapunov_params_from
 
     if scenario.controller_name == "lqr":
         return _lqr_parameters(scenario, scenario_file)
+    if scenario.controller_name == "hybrid":
+        return _hybrid_parameters(scenario, model, scenario_file)["hybrid_switch"]
     if scenario.controller_name != "lyapunov":
         raise ValueError(f"no ROS node for controller {scenario.controller_name!r}; "
                          f"known: {sorted(CONTROLLER_NODES)}")
@@ -130,7 +167,8 @@ def node_parameters(scenario: Scenario, scenario_file: str, mcap_path: str) -> d
     if scenario.controller_name and not controller:
         raise ValueError(f"no ROS node for controller {scenario.controller_name!r}; "
                          f"known: {sorted(CONTROLLER_NODES)}")
-    subscribers = ([controller] if controller else []) + [RECORDER_NODE]
+    helpers = list(HELPER_NODES.get(scenario.controller_name or "", {}))
+    subscribers = helpers + ([controller] if controller else []) + [RECORDER_NODE]
     params = {
         SIM_NODE: {
             "scenario_file": scenario_file,
@@ -150,9 +188,12 @@ def node_parameters(scenario: Scenario, scenario_file: str, mcap_path: str) -> d
             "scenario_file": scenario_file,
         },
     }
-    if controller:
+    if helpers:
+        params.update(_hybrid_parameters(scenario, scenario.build_model(), scenario_file))
+    elif controller:
         params[controller] = _controller_parameters(scenario, scenario.build_model(), scenario_file)
-        params[controller]["use_sim_time"] = True  # DESIGN: nodes follow /clock
+    for node in helpers + ([controller] if controller else []):
+        params[node]["use_sim_time"] = True  # DESIGN: nodes follow /clock
     return params
 
 
@@ -290,6 +331,9 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
     param_files = write_params_files(params, run_dir / "params")
     env, domain = ros_environment(domain_id)
     modules = dict(_MODULES)
+    renamed = {}  # helper nodes: one module, started under the helper's name
+    for node, (module, _, _) in HELPER_NODES.get(scenario.controller_name or "", {}).items():
+        modules[node], renamed[node] = module, ["-r", f"__node:={node}"]
     if scenario.controller_name:
         module, node = CONTROLLER_NODES[scenario.controller_name]
         modules[node] = module
@@ -309,8 +353,8 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
         for node in order:
             with logs[node].open("wb") as log:
                 procs[node] = subprocess.Popen(
-                    [sys.executable, "-m", modules[node], "--ros-args", "--params-file",
-                     str(param_files[node])],
+                    [sys.executable, "-m", modules[node], "--ros-args", *renamed.get(node, []),
+                     "--params-file", str(param_files[node])],
                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                     env=env, cwd=str(run_dir), start_new_session=True)
         sim = procs[SIM_NODE]
@@ -332,7 +376,7 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
                 pass
     finally:
         meter.done()
-        for node in reversed(order):  # sim, controller, recorder (the recorder last: it closes)
+        for node in reversed(order):  # sim, controller(s), recorder (the recorder last: it closes)
             if node in procs and procs[node].poll() is None:
                 stop_process(procs[node])
         for node, proc in procs.items():

@@ -1,0 +1,130 @@
+"""Hybrid control over ROS 2: sim, lqr_thruster, lqr_offset, hybrid_switch and recorder.
+
+A shortened hybrid retrieval (1100 s, the switch at ~1031 s) in lock-step equals the in-process
+run (HybridLqrController) with one state and one command per step and exactly one switch
+Event; a threshold off the tether stops the node with exit 1 naming the parameter; no process
+outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on loopback.
+"""
+
+from __future__ import annotations
+
+import os
+import zlib
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("rclpy")
+try:
+    from tether_msgs.msg import ActuatorCommand  # noqa: F401
+except ImportError:  # the interface package is built by scripts/setup.sh
+    pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
+
+from ros_helpers import REPO, NodeProcesses, group_alive, ros_env  # noqa: E402
+
+from tether_sim.analysis import RunData  # noqa: E402
+from tether_sim.inprocess import run_inprocess  # noqa: E402
+from tether_sim.logs import open_log  # noqa: E402
+from tether_sim.ros_runner import run_ros  # noqa: E402
+from tether_sim.scenario import load_scenario  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+HYBRID = REPO / "config" / "scenarios" / "elevator_retrieval_hybrid_1km.yaml"
+SWITCH_MODULE = "tether_control.nodes.hybrid_switch"
+
+
+def domain_for(name: str) -> int:
+    """A private ROS_DOMAIN_ID in 180..189 (this file's range), name and pid mixed."""
+    return 180 + (zlib.crc32(name.encode()) + os.getpid()) % 10
+
+
+def _short_hybrid(path, duration_s: float = 1100.0):
+    data = yaml.safe_load(HYBRID.read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = float(duration_s)
+    data.pop("expect", None)  # the paper's numbers are for the whole manoeuvre
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
+    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml")
+    scenario = load_scenario(scenario_path)
+    n = scenario.run.n_steps
+    assert n == 1100
+    result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=120, progress=False)
+    try:
+        assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:],
+                           result.log_text("hybrid_switch")[-2000:])
+        assert result.end_kind == "run_complete" and result.steps == n
+        assert {p.name for p in (result.run_dir / "params").iterdir()} == {
+            "sim.yaml", "lqr_thruster.yaml", "lqr_offset.yaml", "hybrid_switch.yaml", "recorder.yaml"}
+        for node, topic in (("lqr_thruster", "/tether/command/lqr_thruster"),
+                            ("lqr_offset", "/tether/command/lqr_offset")):
+            assert f"[{node}]" in result.log_text(node) and topic in result.log_text(node)
+        log = open_log(result.mcap_path)
+        states = [m.message for m in log.messages("/tether/state")]
+        commands = [m.message for m in log.messages("/tether/command")]
+        assert sorted(int(m.step) for m in states) == list(range(n + 1))
+        assert sorted(int(m.step) for m in commands) == list(range(n + 1))
+        assert {m.controller for m in commands} == {"hybrid_switch"}
+        events = [m.message for m in log.messages("/tether/events")]
+        kinds = [e.kind for e in events]
+        assert kinds.count("run_complete") == 1
+        assert "command_timeout" not in kinds and "fallback" not in kinds
+        switches = [e for e in events if e.kind == "switch"]
+        assert len(switches) == 1 and switches[0].source == "hybrid_switch"
+
+        ref = run_inprocess(scenario)
+        ref_switch = [e for e in ref.events if e["kind"] == "switch"]
+        assert len(ref_switch) == 1 and int(switches[0].step) == ref_switch[0]["step"]
+        assert list(switches[0].value_names) == ["l1_m", "time_s"]
+        assert switches[0].values[1] == float(ref_switch[0]["step"]) * scenario.run.control_period_s
+        data = RunData.from_log(result.mcap_path)
+        ref_q = np.array([s["q"] for s in ref.states])
+        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 6)  # offset free: 6
+        np.testing.assert_allclose(data.q, ref_q, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(data.q_dot, np.array([s["q_dot"] for s in ref.states]),
+                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(data.tension_N, np.array([s["tension"] for s in ref.states]),
+                                   rtol=0, atol=1e-9)
+        by_step = {int(m.step): m for m in commands}
+        for c in ref.commands:
+            got = by_step[c["step"]]
+            assert got.mode == c["mode"] and list(got.channel_names) == list(c["channel_names"])
+            np.testing.assert_allclose(np.asarray(got.values), c["values"], rtol=0, atol=1e-9)
+            assert list(got.saturated) == list(c["saturated"])
+            assert (got.header.stamp.sec, got.header.stamp.nanosec) == (
+                c["header"]["stamp"]["sec"], c["header"]["stamp"]["nanosec"])
+        assert {m.mode for m in commands} == {"thruster", "blend", "offset"}
+        print(f"hybrid lock-step over ROS 2 (5 nodes): {result.steps_per_s:.0f} steps/s")
+    finally:
+        assert not [k for k, pid in result.pids.items() if group_alive(pid)]
+
+
+def test_threshold_off_the_tether_is_named(tmp_path, request):
+    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml")
+    pf = tmp_path / "hybrid_switch.yaml"
+    pf.write_text(yaml.safe_dump({"hybrid_switch": {"ros__parameters": {
+        "scenario_file": str(scenario_path), "threshold_l1_m": 2000.0}}}))
+    with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
+        procs.start("switch", SWITCH_MODULE, "--params-file", str(pf))
+        assert procs.wait("switch", 60) == 1
+        assert "parameter 'threshold_l1_m'" in procs.log("switch"), procs.log("switch")
+
+
+def test_launcher_and_command_decoder():
+    from rclpy.serialization import serialize_message
+
+    from tether_control.nodes.hybrid_switch import decode_command_full
+
+    path = REPO / "ros" / "bin" / "tether_control" / "hybrid_switch"
+    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
+    msg = ActuatorCommand(step=7, controller="lqr_offset", mode="offset_thruster",
+                          channel_names=["a", "b", "c"], values=[1.5, -2.0, 0.25],
+                          saturated=[False, True, False])
+    assert decode_command_full(serialize_message(msg)) == (7, ("a", "b", "c"), (1.5, -2.0, 0.25),
+                                                           (False, True, False))

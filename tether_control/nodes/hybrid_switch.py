@@ -1,0 +1,199 @@
+"""The `hybrid_switch` node: passes the thruster or the offset controller's command to /tether/command.
+
+Run:  python -m tether_control.nodes.hybrid_switch --ros-args --params-file hybrid_switch.yaml
+
+Two lqr_controller nodes (e.g. lqr_thruster and lqr_offset, command_topic
+/tether/command/{controller_name}) answer each state; this node joins, for each state step k,
+the state k (time = its stamp, l1 = its coordinate 'l1') with both controllers' commands for
+step k and publishes one ActuatorCommand for step k on /tether/command (controller =
+`controller_name`, stamp = the state's, mode thruster | blend | offset) through
+`tether_control.hybrid_switch.HybridSwitch` -- the code of the in-process HybridLqrController,
+so the output is the same. At the switch it publishes the Event 'switch' (values l1_m, time_s)
+on /tether/events. Steps are joined in increasing order; a message for a step already answered
+(stale) or one already held (duplicate) is ignored and counted. No timers: it only reacts.
+
+Start-up: the output publisher is created only once both command topics have a matched
+publisher (bounded by `startup_timeout_s`, else exit 2), so a sim waiting for a publisher
+from this node on /tether/command starts when the whole chain is connected.
+
+Parameters:
+    scenario_file (required): the tether length (threshold check), the coordinate 'l1' and the
+        channel names come from its model; threshold_l1_m (required, m, 0 < it < tether
+        length), blend_time_s (60 s, >= 0), thruster_topic (/tether/command/lqr_thruster),
+        offset_topic (/tether/command/lqr_offset), controller_name ("hybrid_switch"),
+        startup_timeout_s (60 s), history_depth.
+"""
+
+from __future__ import annotations
+
+import struct
+import time
+
+import numpy as np
+
+from tether_control.base import Command
+from tether_sim.nodes.cdr import CdrError, CommandEncoder, _Reader, decode_state_inputs
+from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+                                     NodeParameterError, StartupTimeout, declare, hot_qos,
+                                     run_controller_node)
+from tether_msgs_py.convert import dict_to_msg, event_to_dict
+from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["HybridSwitchNode", "main", "NODE_NAME", "decode_command_full"]
+
+NODE_NAME = "hybrid_switch"
+
+
+def decode_command_full(data: bytes):
+    """(step, channel_names, values, saturated) of ActuatorCommand bytes (CdrError if bad)."""
+    try:
+        r = _Reader(data)
+        r.pos += 8  # stamp
+        r.skip_string()  # frame_id
+        step = r.u64()
+        r.skip_string()  # controller
+        r.skip_string()  # mode
+        names = r.strings()
+        values = r.f64s()
+        n = r.u32()
+        saturated = tuple(bool(b) for b in data[r.pos:r.pos + n])
+        if len(saturated) != n:
+            raise struct.error("saturated flags cut short")
+    except struct.error as exc:
+        raise CdrError(f"truncated ActuatorCommand ({len(data)} bytes): {exc}") from None
+    return step, tuple(names), values, saturated
+
+
+class HybridSwitchNode:
+    def __init__(self, node, executor):
+        from tether_msgs.msg import ActuatorCommand, Event, TetherState
+
+        from tether_control.hybrid_switch import HybridSwitch, HybridSwitchParams
+        from tether_control.nodes.lqr_controller import load_model
+        from tether_sim.errors import ParameterError
+
+        self.node = node
+        name = node.get_name()
+        scenario_file = declare(node, "scenario_file", "", "scenario YAML file whose elevator "
+                                "model gives the tether length, 'l1' and the channels (required)")
+        threshold_l1_m = declare(node, "threshold_l1_m", -1.0, "m, switch to offset control "
+                                 "when l1 first drops below it (required, on the tether)")
+        blend_time_s = declare(node, "blend_time_s", 60.0, "s, crossfade from the thruster to "
+                               "the offset command (0 = a plain switch)")
+        topics = {"thruster": declare(node, "thruster_topic", "/tether/command/lqr_thruster",
+                                      "commands of the thruster-set controller"),
+                  "offset": declare(node, "offset_topic", "/tether/command/lqr_offset",
+                                    "commands of the offset-set controller")}
+        self.name = declare(node, "controller_name", NODE_NAME, "controller field of the output")
+        startup_timeout_s = declare(node, "startup_timeout_s", 60.0, "s to wait for both "
+                                    "command publishers", low=0.0)
+        depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
+                        low=1, high=10_000_000)
+        _, model = load_model(name, scenario_file)
+        try:
+            params = HybridSwitchParams(threshold_l1_m=threshold_l1_m, blend_time_s=blend_time_s,
+                                        tether_length_m=float(model.params.tether_length_m))
+        except ParameterError as exc:
+            field = (getattr(exc, "field", "") or "").rsplit(".", 1)[-1] or "threshold_l1_m"
+            raise NodeParameterError(name, field, getattr(exc, "value", None), str(exc)) from None
+        self.switch = HybridSwitch(params)
+        self.channel_names = tuple(model.input_names)
+        self._l1_index = list(model.coordinate_names).index("l1")
+        self._Event = Event
+        self.states: dict[int, tuple[int, int, float, float]] = {}  # step -> sec, nsec, t, l1
+        self.commands = {"thruster": {}, "offset": {}}  # step -> (values, saturated)
+        self.next_step = 0  # lowest step not answered yet
+        self.ignored = 0  # stale or duplicate messages
+        self.steps_published = 0
+        qos = to_rclpy(COMMAND_QOS)
+        subs, handlers = {}, [(None, self.on_state)]
+        for key, topic in topics.items():
+            handlers.append((key, lambda data, key=key: self.on_command(key, data)))
+            try:
+                subs[key] = node.create_subscription(ActuatorCommand, topic, handlers[-1][1],
+                                                     qos, raw=True)
+            except Exception as exc:  # rclpy's InvalidTopicNameException and kin
+                raise NodeParameterError(name, f"{key}_topic", topic,
+                                         f"a valid topic name ({exc})") from None
+        deadline = time.monotonic() + startup_timeout_s
+        while any(s.get_publisher_count() < 1 for s in subs.values()):
+            if time.monotonic() > deadline:
+                missing = [topics[k] for k, s in subs.items() if s.get_publisher_count() < 1]
+                raise StartupTimeout(f"start-up timeout after {startup_timeout_s:g} s "
+                                     f"(startup_timeout_s): no publisher on {missing}")
+            executor.spin_once(timeout_sec=0.05)
+        self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
+                                                  to_rclpy(STATE_QOS), raw=True)
+        self.command_pub = node.create_publisher(ActuatorCommand, COMMAND_TOPIC,
+                                                 hot_qos(COMMAND_QOS, depth))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.encoder = CommandEncoder(self.name, self.channel_names)
+        self.loop = HotLoop(node, [(subs.get(k, self.state_sub), h, False) for k, h in handlers],
+                            executor)
+        node.get_logger().info(f"switch at l1 < {params.threshold_l1_m:g} m (blend "
+                               f"{params.blend_time_s:g} s) from {topics['thruster']} to "
+                               f"{topics['offset']}, output on {COMMAND_TOPIC}")
+
+    def _hold(self, table: dict, step: int, entry) -> bool:
+        if step < self.next_step or step in table:
+            self.ignored += 1
+            return False
+        table[step] = entry
+        return True
+
+    def on_state(self, data: bytes) -> None:
+        try:
+            sec, nsec, step, q, _, _, _ = decode_state_inputs(data)
+        except CdrError as exc:
+            self.node.get_logger().error(f"state not decodable: {exc}")
+            return
+        if self._hold(self.states, step, (sec, nsec, (sec * 1_000_000_000 + nsec) / 1e9,
+                                          float(q[self._l1_index]))):
+            self._emit(step)
+
+    def on_command(self, key: str, data: bytes) -> None:
+        try:
+            step, names, values, saturated = decode_command_full(data)
+        except CdrError as exc:
+            self.node.get_logger().error(f"{key} command not decodable: {exc}")
+            return
+        if names != self.channel_names:
+            self.node.get_logger().error(f"{key} command step {step}: channels {list(names)}, "
+                                         f"expected {list(self.channel_names)}: ignored")
+            return
+        if self._hold(self.commands[key], step, (values, saturated)):
+            self._emit(step)
+
+    def _emit(self, step: int) -> None:
+        thr, off = self.commands["thruster"].get(step), self.commands["offset"].get(step)
+        state = self.states.get(step)
+        if thr is None or off is None or state is None:
+            return
+        sec, nsec, time_s, l1_m = state
+        C = Command
+        cmd, events = self.switch.select(
+            time_s, l1_m,
+            C(self.channel_names, np.asarray(thr[0], float), np.asarray(thr[1], bool), "thruster"),
+            C(self.channel_names, np.asarray(off[0], float), np.asarray(off[1], bool), "offset"))
+        self.command_pub.publish(self.encoder.encode(sec, nsec, step, cmd.mode, cmd.values,
+                                                     cmd.saturated))
+        self.steps_published += 1
+        self.next_step = step + 1
+        for table in (self.states, *self.commands.values()):
+            for k in [k for k in table if k <= step]:
+                del table[k]
+        for kind, detail, names, values in events:
+            event = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, self.name, detail,
+                                                             names, values))
+            event.header.stamp.sec, event.header.stamp.nanosec = sec, nsec
+            self.events_pub.publish(event)
+            self.node.get_logger().info(f"step {step}: {detail}")
+
+
+def main() -> None:
+    run_controller_node(NODE_NAME, HybridSwitchNode)
+
+
+if __name__ == "__main__":
+    main()
