@@ -119,12 +119,12 @@ def test_threshold_off_the_tether_is_named(tmp_path, request):
 def test_launcher_and_command_decoder():
     from rclpy.serialization import serialize_message
 
-    from tether_control.nodes.hybrid_switch import decode_command_full
+    from tether_sim.nodes.cdr import decode_command
 
     path = REPO / "ros" / "bin" / "tether_control" / "hybrid_switch"
     assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
     msg = ActuatorCommand(step=7, controller="lqr_offset", mode="offset_thruster",
                           channel_names=["a", "b", "c"], values=[1.5, -2.0, 0.25],
                           saturated=[False, True, False])
-    assert decode_command_full(serialize_message(msg)) == (7, ("a", "b", "c"), (1.5, -2.0, 0.25),
-                                                           (False, True, False))
+    decoded = decode_command(serialize_message(msg), with_saturated=True)
+    assert decoded == (7, ["a", "b", "c"], (1.5, -2.0, 0.25), (False, True, False))

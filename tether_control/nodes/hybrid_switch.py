@@ -26,13 +26,12 @@ Parameters:
 
 from __future__ import annotations
 
-import struct
 import time
 
 import numpy as np
 
 from tether_control.base import Command
-from tether_sim.nodes.cdr import CdrError, CommandEncoder, _Reader, decode_state_inputs
+from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_command, decode_state_inputs
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
@@ -40,29 +39,9 @@ from tether_msgs_py.convert import dict_to_msg, event_to_dict
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
-__all__ = ["HybridSwitchNode", "main", "NODE_NAME", "decode_command_full"]
+__all__ = ["HybridSwitchNode", "main", "NODE_NAME"]
 
 NODE_NAME = "hybrid_switch"
-
-
-def decode_command_full(data: bytes):
-    """(step, channel_names, values, saturated) of ActuatorCommand bytes (CdrError if bad)."""
-    try:
-        r = _Reader(data)
-        r.pos += 8  # stamp
-        r.skip_string()  # frame_id
-        step = r.u64()
-        r.skip_string()  # controller
-        r.skip_string()  # mode
-        names = r.strings()
-        values = r.f64s()
-        n = r.u32()
-        saturated = tuple(bool(b) for b in data[r.pos:r.pos + n])
-        if len(saturated) != n:
-            raise struct.error("saturated flags cut short")
-    except struct.error as exc:
-        raise CdrError(f"truncated ActuatorCommand ({len(data)} bytes): {exc}") from None
-    return step, tuple(names), values, saturated
 
 
 class HybridSwitchNode:
@@ -154,7 +133,8 @@ class HybridSwitchNode:
 
     def on_command(self, key: str, data: bytes) -> None:
         try:
-            step, names, values, saturated = decode_command_full(data)
+            step, names, values, saturated = decode_command(data, with_saturated=True)
+            names = tuple(names)
         except CdrError as exc:
             self.node.get_logger().error(f"{key} command not decodable: {exc}")
             return

@@ -283,8 +283,9 @@ def decode_state_inputs(data: bytes):
     return sec, nsec, step, q, q_dot, output_names, outputs
 
 
-def decode_command(data: bytes):
-    """(step, channel_names, values) of ActuatorCommand bytes.
+def decode_command(data: bytes, with_saturated: bool = False):
+    """(step, channel_names, values) of ActuatorCommand bytes, plus the saturated flags as a
+    fourth item when `with_saturated` (the hybrid switch passes them on).
 
     Raises:
         CdrError: not little-endian CDR or too short.
@@ -298,6 +299,12 @@ def decode_command(data: bytes):
         r.skip_string()  # mode
         names = r.strings()
         values = r.f64s()
+        if not with_saturated:
+            return step, names, values
+        n = r.u32()
+        saturated = tuple(bool(b) for b in data[r.pos:r.pos + n])
+        if len(saturated) != n:
+            raise struct.error("saturated flags cut short")
     except struct.error as exc:
         raise CdrError(f"truncated ActuatorCommand ({len(data)} bytes): {exc}") from None
-    return step, names, values
+    return step, names, values, saturated
