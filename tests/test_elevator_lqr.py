@@ -9,7 +9,7 @@ import pytest
 
 from tether_control.elevator_lqr import (ElevatorLqrController, ElevatorLqrParams,
                                          theta_state_space)
-from tether_control.lqr import INPUT_SETS, diagonal_weights
+from tether_control.lqr import diagonal_weights
 from tether_sim.core import IntegratorSettings, Plant
 from tether_sim.errors import ParameterError
 from tether_sim.models import build_model
