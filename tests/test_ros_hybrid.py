@@ -82,6 +82,10 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
         ref_switch = [e for e in ref.events if e["kind"] == "switch"]
         assert len(ref_switch) == 1 and int(switches[0].step) == ref_switch[0]["step"]
         assert list(switches[0].value_names) == ["l1_m", "time_s"]
+        # the in-process log says the same: source, value names and values
+        assert ref_switch[0]["source"] == "hybrid_switch"
+        assert ref_switch[0]["value_names"] == ["l1_m", "time_s"]
+        assert list(switches[0].values) == ref_switch[0]["values"]
         assert switches[0].values[1] == float(ref_switch[0]["step"]) * scenario.run.control_period_s
         data = RunData.from_log(result.mcap_path)
         ref_q = np.array([s["q"] for s in ref.states])

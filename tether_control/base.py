@@ -15,4 +15,5 @@ class Command:
     values: np.ndarray  # SI, per channel
     saturated: np.ndarray  # bool, per channel
     mode: str
-    events: tuple[tuple[str, str], ...] = field(default_factory=tuple)  # (kind, detail)
+    # (kind, detail) or (kind, detail, value_names, values): Events the controller raises
+    events: tuple[tuple, ...] = field(default_factory=tuple)

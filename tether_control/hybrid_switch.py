@@ -86,7 +86,7 @@ class HybridLqrController:
     the hybrid_switch node); this class is the one-process equivalent for batch runs.
     """
 
-    name = "hybrid"
+    name = "hybrid_switch"  # as the switch node names its commands and events
 
     def __init__(self, switch: HybridSwitchParams, thruster, offset, model):
         self.switch = HybridSwitch(switch)
@@ -101,6 +101,5 @@ class HybridLqrController:
         cmd, events = self.switch.select(0.0 if time_s is None else time_s, float(q[self._l1_index]),
                                          thr, off)
         if events:
-            cmd = Command(cmd.channel_names, cmd.values, cmd.saturated, cmd.mode,
-                          tuple((kind, detail) for kind, detail, _, _ in events))
+            cmd = Command(cmd.channel_names, cmd.values, cmd.saturated, cmd.mode, events)
         return cmd

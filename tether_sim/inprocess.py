@@ -59,8 +59,9 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
             cmd = controller.command(snap.q, snap.q_dot, snap.output("orbit_rate_rad_s"),
                                      time_s=snap.time_s)
             record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd))
-            for kind, detail in cmd.events:
-                record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name, detail))
+            for kind, detail, *values in cmd.events:
+                record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,
+                                                   detail, *values))
             decision = gate.accept(cmd.channel_names, cmd.values)
         for ev in decision.events:
             sim_event(snap.step, snap.time_s, ev.kind, ev.detail, ev.value_names, ev.values)

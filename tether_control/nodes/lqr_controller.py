@@ -184,8 +184,9 @@ class LqrControllerNode:
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
                                                      cmd.saturated))
         self.states_handled += 1
-        for kind, detail in getattr(cmd, "events", ()):
-            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.name, detail))
+        for kind, detail, *values in cmd.events:
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.name, detail,
+                                                             *values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec
             self.events_pub.publish(event)
 

@@ -158,8 +158,9 @@ class LyapunovControllerNode:
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
                                                      cmd.saturated))
         self.states_handled += 1
-        for kind, detail in cmd.events:
-            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, CONTROLLER_NAME, detail))
+        for kind, detail, *values in cmd.events:
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, CONTROLLER_NAME,
+                                                             detail, *values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             self.events_pub.publish(event)
 
