@@ -48,8 +48,9 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     for kind, count in metrics["events"].items():
         metrics[f"events_{kind}"] = count  # flat, so an expect block can name it
     tension = data.tension_N[:, 0]
-    metrics.update(min_tension_N=float(tension.min()), max_tension_N=float(tension.max()),
-                   final_tension_N=float(tension[-1]))
+    # over every tether segment: "tension never negative" must hold for all of them
+    metrics.update(min_tension_N=float(data.tension_N.min()), max_tension_N=float(data.tension_N.max()),
+                   final_tension_N=float(tension[-1]))  # of the first segment
     for name in data.coordinate_names:
         if name in ANGLE_COORDINATES:
             metrics[f"max_abs_{name}_deg"] = float(np.degrees(np.abs(data.coordinate(name))).max())
