@@ -309,3 +309,42 @@ def test_schedule_restart_and_errors():
     s = GainSchedule(-np.eye(2), 1.0, names={"Q": "controller.params.state_weights"})
     with pytest.raises(ParameterError, match=r"^controller\.params\.state_weights"):
         s.update(0, *plant(0))
+
+
+# ---- sampled-data design (design_dlqr) ------------------------------------------------------
+def test_dlqr_tends_to_the_continuous_design_and_matches_dlqr_of_the_exact_discretisation():
+    from scipy.linalg import expm
+
+    from tether_control.lqr import design_dlqr
+
+    # double integrator, Q = I, R = 1: continuous gain [1, sqrt(3)] (closed form, as above)
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    B = np.array([[0.0], [1.0]])
+    fine = design_dlqr(A, B, np.eye(2), np.eye(1), period=1e-4)
+    np.testing.assert_allclose(fine.K, [[1.0, np.sqrt(3.0)]], rtol=1e-3)
+    # independent solver on the exact zero-order-hold discretisation with rectangle-rule weights
+    T = 0.5
+    block = np.zeros((3, 3))
+    block[:2, :2], block[:2, 2:] = A, B
+    phi = expm(block * T)
+    K_ref, _, _ = control.dlqr(phi[:2, :2], phi[:2, 2:], np.eye(2) * T, np.eye(1) * T)
+    np.testing.assert_allclose(design_dlqr(A, B, np.eye(2), np.eye(1), T).K, K_ref, rtol=1e-8)
+
+
+def test_dlqr_degree_of_stability_bounds_the_sampled_poles():
+    from tether_control.lqr import design_dlqr
+
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(5, 5))
+    B = rng.normal(size=(5, 2))
+    for h in (0.0, 0.7, 2.0):
+        d = design_dlqr(A, B, np.eye(5), np.eye(2), period=0.2, degree_of_stability=h)
+        assert d.closed_loop_poles.real.max() < -h  # continuous equivalents log(z)/T
+        assert d.riccati_residual_rel < 1e-9
+
+
+def test_dlqr_bad_period_named():
+    from tether_control.lqr import design_dlqr
+
+    with pytest.raises(ParameterError, match="period"):
+        design_dlqr(np.eye(2), np.eye(2), np.eye(2), np.eye(2), period=0.0)

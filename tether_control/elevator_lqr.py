@@ -73,6 +73,9 @@ class ElevatorLqrParams:
     thrust_max_N: float = math.inf
     torque_max_Nm: float = math.inf
     offset_force_max_N: float = math.inf
+    # None: continuous design; else a sampled-data design for a zero-order hold of this period
+    # (the run's control period), which keeps fast loops stable (tether_control.lqr.design_dlqr)
+    sample_period_s: float | None = None
 
     def __post_init__(self):
         if self.input_set not in INPUT_SETS:
@@ -90,6 +93,8 @@ class ElevatorLqrParams:
             raise ParameterError(_P + "every_n_steps", e, "an integer >= 1")
         if self.fine_below_l1_m is not None:
             _check("fine_below_l1_m", self.fine_below_l1_m, strict=False)
+        if self.sample_period_s is not None:
+            _check("sample_period_s", self.sample_period_s, strict=True)
 
     @property
     def h(self) -> float:
@@ -151,8 +156,11 @@ class ElevatorLqrController:
         names = {"Q": _P + "angle_weight..offset_rate_weight",
                  "R": _P + "thruster_weight/wheel_weight/offset_force_weight",
                  "degree_of_stability": _P + "degree_of_stability"}
+        # the design model runs in true anomaly: a hold of T seconds is n T of theta
+        sample = (None if params.sample_period_s is None
+                  else params.sample_period_s * model.params.orbit.mean_motion_rad_s)
         self.schedule = GainSchedule(Q, R, params.h, params.every_n_steps,
-                                     input_set=params.input_set, names=names)
+                                     input_set=params.input_set, names=names, sample_period=sample)
         self._cols = [self.channel_names.index(c) for c in INPUT_SETS[params.input_set]]
         self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
         self.step = 0

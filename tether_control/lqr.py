@@ -34,7 +34,7 @@ import scipy.linalg as sla
 
 from tether_sim.errors import ParameterError
 
-__all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "diagonal_weights",
+__all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "design_dlqr", "diagonal_weights",
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
 
 # Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
@@ -274,6 +274,58 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
                      riccati_residual_rel=resid_rel, input_set=input_set)
 
 
+def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
+                input_set: str | None = None) -> LqrDesign:
+    """Sampled-data LQR for a zero-order hold of `period` (same time unit as A), with the
+    prescribed degree of stability h: every closed-loop eigenvalue of the sampled loop lies
+    inside the circle of radius exp(-h period), i.e. left of -h in continuous-equivalent terms.
+
+    Why: a continuous design applied through a zero-order hold loses stability once its
+    bandwidth approaches the sampling rate (the elevator's offset loop at a 1-10 s control
+    period). The plant is discretised exactly (matrix exponential); the weights by the
+    rectangle rule, Q_d = Q T, R_d = R T, which tends to the continuous design as T -> 0.
+    `closed_loop_poles` are reported as continuous equivalents, log(z) / T.
+
+    Raises:
+        ParameterError: period <= 0, bad shapes or weights, or no stabilising solution.
+    """
+    from scipy.linalg import expm, solve_discrete_are
+
+    if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+        raise ParameterError("period", period, "a finite number > 0")
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    Q, R = np.asarray(Q, float), np.asarray(R, float)
+    n, m = B.shape
+    if A.shape != (n, n) or Q.shape != (n, n) or R.shape != (m, m):
+        raise ParameterError("A/B/Q/R", (A.shape, B.shape, Q.shape, R.shape),
+                             "A (n, n), B (n, m), Q (n, n), R (m, m)")
+    if np.linalg.eigvalsh(0.5 * (R + R.T)).min() <= 0:
+        raise ParameterError("R", "not positive definite", "symmetric positive definite")
+    block = np.zeros((n + m, n + m))
+    block[:n, :n], block[:n, n:] = A, B
+    phi = expm(block * period)
+    ad, bd = phi[:n, :n], phi[:n, n:]
+    grow = math.exp(degree_of_stability * period)
+    qd, rd = Q * period, R * period
+    try:
+        S = solve_discrete_are(grow * ad, grow * bd, qd, rd)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise ParameterError("input_set" if input_set else "B", input_set or "B",
+                             f"a stabilisable sampled system ({exc})") from None
+    bs = (grow * bd).T @ S
+    K = np.linalg.solve(rd + bs @ (grow * bd), bs @ (grow * ad))
+    z = np.linalg.eigvals(ad - bd @ K)
+    poles = np.log(z.astype(complex)) / period
+    order = np.argsort(-poles.real)
+    ol = np.linalg.eigvals(A)
+    residual = (grow * ad).T @ S @ (grow * ad) - S - (grow * ad).T @ S @ (grow * bd) @ K + qd
+    scale = np.linalg.norm(S) + np.linalg.norm(qd)
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles[order], open_loop_poles=ol[np.argsort(-ol.real)],
+                     degree_of_stability=degree_of_stability,
+                     riccati_residual=float(np.linalg.norm(residual)),
+                     riccati_residual_rel=float(np.linalg.norm(residual) / scale), input_set=input_set)
+
+
 class GainSchedule:
     """Gain updates for a time-varying plant (retrieval; paper sec. 5.3: redesign every 2-5
     integration steps at the start of the manoeuvre, every step from the start of the
@@ -288,7 +340,8 @@ class GainSchedule:
 
     def __init__(self, Q, R, degree_of_stability: float = 0.0, every_n_steps: int = 5,
                  fine_after: int | Callable[[int], bool] | None = None,
-                 input_set: str | None = None, names: Mapping[str, str] | None = None):
+                 input_set: str | None = None, names: Mapping[str, str] | None = None,
+                 sample_period: float | None = None):
         if not (isinstance(every_n_steps, int) and every_n_steps >= 1):
             raise ParameterError("every_n_steps", every_n_steps, "an integer >= 1")
         if not (fine_after is None or callable(fine_after)
@@ -300,6 +353,7 @@ class GainSchedule:
         self.every_n_steps = every_n_steps
         self.fine_after = fine_after
         self.input_set, self.names = input_set, names
+        self.sample_period = sample_period  # None: continuous design; else design_dlqr
         self.design: LqrDesign | None = None
         self.design_step: int | None = None
         self.last_step: int | None = None
@@ -326,8 +380,12 @@ class GainSchedule:
         """The design for this step: the cached one, or a new one for (A, B) when due."""
         if self.due(step, fine):
             t0 = time.perf_counter()
-            self.design = design_lqr(A, B, self.Q, self.R, self.degree_of_stability,
-                                     names=self.names, input_set=self.input_set)
+            if self.sample_period is None:
+                self.design = design_lqr(A, B, self.Q, self.R, self.degree_of_stability,
+                                         names=self.names, input_set=self.input_set)
+            else:
+                self.design = design_dlqr(A, B, self.Q, self.R, self.sample_period,
+                                          self.degree_of_stability, input_set=self.input_set)
             self.last_design_time_s = time.perf_counter() - t0
             self.design_time_s += self.last_design_time_s
             self.design_step = step
