@@ -19,7 +19,7 @@ controller:
   params:
     threshold_l1_m: 100.0
     blend_time_s: 60.0
-    offset: {offset_force_weight: 1.0e-5}   # the paper's range 1e-5..1e-10; 1e-9 diverges at a 1 s period
+    offset: {offset_force_weight: 1.0e-5}   # in the paper's range 1e-5..1e-10; with 1e-9 the offset loop diverges (docs/elevator.md)
 run:
   duration_orbits: 0.3
   control_period_s: 1.0
