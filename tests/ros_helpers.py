@@ -9,7 +9,6 @@ process of any group it started is left.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -18,6 +17,8 @@ from pathlib import Path
 
 import yaml
 
+from tether_sim.ros_runner import stop_process
+
 REPO = Path(__file__).resolve().parents[1]
 RETRIEVAL = REPO / "config" / "scenarios" / "retrieval.yaml"
 SIM_MODULE = "tether_sim.nodes.sim_node"
@@ -25,10 +26,26 @@ CONTROLLER_MODULE = "tether_control.nodes.lyapunov_controller"
 RECORDER_MODULE = "tether_sim.nodes.recorder_node"
 
 
+def shortened_scenario(source: Path, path: Path, duration_s: float, drop_expect: bool = False) -> Path:
+    """A copy of a scenario that runs `duration_s` of sim time (tests need short runs)."""
+    data = yaml.safe_load(Path(source).read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = float(duration_s)
+    if drop_expect:
+        data.pop("expect", None)  # the paper's numbers are for the whole manoeuvre
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def domain_in(base: int, name: str, width: int = 10) -> int:
+    """A private ROS_DOMAIN_ID in base..base+width-1 (name and pid mixed)."""
+    return base + (zlib.crc32(name.encode()) + os.getpid()) % width
+
+
 def domain_for(name: str) -> int:
     """A private ROS_DOMAIN_ID in 100..199 for one test (name and pid mixed, so parallel
     sessions of the suite rarely meet)."""
-    return 100 + (zlib.crc32(name.encode()) + os.getpid()) % 100
+    return domain_in(100, name, 100)
 
 
 def ros_env(domain_id: int) -> dict:
@@ -102,19 +119,8 @@ class NodeProcesses:
             os.killpg(proc.pid, sig)
 
     def stop(self, name: str) -> int | None:
-        proc = self.procs[name]
-        for sig, wait_s in ((signal.SIGINT, 5.0), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
-            if proc.poll() is not None:
-                break
-            try:
-                os.killpg(proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                proc.wait(wait_s)
-            except subprocess.TimeoutExpired:
-                pass
-        return proc.poll()
+        # the runner's own escalation (SIGINT, SIGTERM, SIGKILL to the group), 5 s each
+        return stop_process(self.procs[name], (5.0, 5.0, 5.0))
 
     def __enter__(self) -> "NodeProcesses":
         return self

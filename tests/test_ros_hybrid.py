@@ -9,7 +9,6 @@ outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on lo
 from __future__ import annotations
 
 import os
-import zlib
 
 import numpy as np
 import pytest
@@ -21,7 +20,8 @@ try:
 except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
-from ros_helpers import REPO, NodeProcesses, group_alive, ros_env  # noqa: E402
+from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env,  # noqa: E402
+                         shortened_scenario)
 
 from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
@@ -36,17 +36,12 @@ SWITCH_MODULE = "tether_control.nodes.hybrid_switch"
 
 
 def domain_for(name: str) -> int:
-    """A private ROS_DOMAIN_ID in 180..189 (this file's range), name and pid mixed."""
-    return 180 + (zlib.crc32(name.encode()) + os.getpid()) % 10
+    """A private ROS_DOMAIN_ID in 180..189 (this file's range)."""
+    return domain_in(180, name)
 
 
 def _short_hybrid(path, duration_s: float = 1100.0):
-    data = yaml.safe_load(HYBRID.read_text())
-    data["run"].pop("duration_orbits", None)
-    data["run"]["duration_s"] = float(duration_s)
-    data.pop("expect", None)  # the paper's numbers are for the whole manoeuvre
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return shortened_scenario(HYBRID, path, duration_s, drop_expect=True)
 
 
 def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s

@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import zlib
 
 import numpy as np
 import pytest
@@ -22,7 +21,8 @@ try:
 except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
-from ros_helpers import REPO, NodeProcesses, group_alive, ros_env  # noqa: E402
+from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env,  # noqa: E402
+                         shortened_scenario)
 
 from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
@@ -37,16 +37,12 @@ LQR_MODULE = "tether_control.nodes.lqr_controller"
 
 
 def domain_for(name: str) -> int:
-    """A private ROS_DOMAIN_ID in 170..179 (this file's range), name and pid mixed."""
-    return 170 + (zlib.crc32(name.encode()) + os.getpid()) % 10
+    """A private ROS_DOMAIN_ID in 170..179 (this file's range)."""
+    return domain_in(170, name)
 
 
 def _short_elevator(path, duration_s: float = 300.0):
-    data = yaml.safe_load(ELEVATOR.read_text())
-    data["run"].pop("duration_orbits", None)
-    data["run"]["duration_s"] = float(duration_s)
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return shortened_scenario(ELEVATOR, path, duration_s, drop_expect=False)
 
 
 def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request):

@@ -28,18 +28,17 @@ from __future__ import annotations
 import math
 import re
 
-from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
+from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
+from tether_sim.nodes.cdr import CommandEncoder
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
-from tether_msgs_py.convert import event_to_dict, dict_to_msg
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["LqrControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
 
 NODE_NAME = "lqr_controller"
-ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
 _WEIGHTS = ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight",
             "thruster_weight", "wheel_weight", "offset_force_weight")
 _LIMITS = ("thrust_max_N", "torque_max_Nm", "offset_force_max_N")
@@ -122,7 +121,7 @@ def controller_from_parameters(node_name: str, p: dict, model):
         _reraise(node_name, exc, "input_set")
 
 
-class LqrControllerNode:
+class LqrControllerNode(StateAnswerer):
     def __init__(self, node, executor):
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
         from tether_sim.errors import ParameterError
@@ -154,41 +153,9 @@ class LqrControllerNode:
                                                   to_rclpy(STATE_QOS), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
-        self._output_names = None
-        self._rate_index = -1
-        self.states_handled = 0
+        self.source_name = self.name  # of the events this node publishes
         node.get_logger().info(f"{self.controller.params.input_set} LQR on {model.name}, "
                                f"commands on {topic}")
-
-    def on_state(self, data: bytes) -> None:
-        log = self.node.get_logger()
-        try:
-            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
-        except CdrError as exc:
-            log.error(f"state not decodable, no command: {exc}")
-            return
-        if output_names != self._output_names:
-            self._output_names = output_names
-            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
-                                if ORBIT_RATE_OUTPUT in output_names else -1)
-        if self._rate_index < 0:
-            log.error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
-                      f"(outputs {output_names}): no command")
-            return
-        time_s = (sec * 1_000_000_000 + nanosec) / 1e9
-        try:
-            cmd = self.controller.command(q, q_dot, outputs[self._rate_index], time_s=time_s)
-        except (ValueError, ArithmeticError) as exc:  # bad orbit rate, a failed redesign
-            log.error(f"state step {step}: no command: {exc}")
-            return
-        self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
-                                                     cmd.saturated))
-        self.states_handled += 1
-        for kind, detail, *values in cmd.events:
-            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.name, detail,
-                                                             *values))
-            event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec
-            self.events_pub.publish(event)
 
 
 def main() -> None:

@@ -24,11 +24,11 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
-from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_state_inputs
+from tether_control.nodes.answer import StateAnswerer
+from tether_sim.nodes.cdr import CommandEncoder
 from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
-from tether_msgs_py.convert import event_to_dict, dict_to_msg
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
@@ -36,7 +36,6 @@ __all__ = ["LyapunovControllerNode", "main", "NODE_NAME", "controller_from_param
 
 NODE_NAME = "lyapunov_controller"
 CONTROLLER_NAME = "lyapunov"
-ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
 
 
 def _declare_parameters(node) -> dict:
@@ -112,7 +111,7 @@ def controller_from_parameters(node_name: str, p: dict):
     return LyapunovController(params)
 
 
-class LyapunovControllerNode:
+class LyapunovControllerNode(StateAnswerer):
     def __init__(self, node, executor):
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
@@ -129,9 +128,7 @@ class LyapunovControllerNode:
                                                   to_rclpy(STATE_QOS), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
         self.encoder = CommandEncoder(CONTROLLER_NAME, self.controller.channel_names)
-        self._output_names = None
-        self._rate_index = -1
-        self.states_handled = 0
+        self.source_name = CONTROLLER_NAME  # of the events this node publishes
 
     def _warm_up(self, p: dict) -> None:
         """Compile (or load) the numba law now, not on state 0, whose answer the sim awaits
@@ -139,30 +136,6 @@ class LyapunovControllerNode:
         scratch = controller_from_parameters(self.node.get_name(), p)
         scratch.command((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
                         scratch.params.mean_motion_rad_s)
-
-    def on_state(self, data: bytes) -> None:
-        try:
-            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
-        except CdrError as exc:
-            self.node.get_logger().error(f"state not decodable, no command: {exc}")
-            return
-        if output_names != self._output_names:
-            self._output_names = output_names
-            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
-                                if ORBIT_RATE_OUTPUT in output_names else -1)
-        if self._rate_index < 0:
-            self.node.get_logger().error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
-                                         f"(outputs {output_names}): no command")
-            return
-        cmd = self.controller.command(q, q_dot, outputs[self._rate_index])
-        self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
-                                                     cmd.saturated))
-        self.states_handled += 1
-        for kind, detail, *values in cmd.events:
-            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, CONTROLLER_NAME,
-                                                             detail, *values))
-            event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
-            self.events_pub.publish(event)
 
 
 def main() -> None:

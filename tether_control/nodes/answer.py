@@ -1,0 +1,55 @@
+"""What every controller node does with a state: decode it, ask the pure controller, publish.
+
+Shared by lyapunov_controller and lqr_controller so both answer a state the same way: the
+command for state k carries step k and the state's stamp, time_s is that stamp, controller
+events go to /tether/events with the state's time, and a state that cannot be answered is
+logged and left without a command (the sim's fallback then acts).
+"""
+
+from __future__ import annotations
+
+from tether_sim.nodes.cdr import CdrError, decode_state_inputs
+from tether_msgs_py.convert import dict_to_msg, event_to_dict
+
+__all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]
+
+ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
+
+
+class StateAnswerer:
+    """Mixin: the node sets node, controller, encoder, command_pub, events_pub, _Event and
+    source_name before states arrive, then subscribes `on_state` (raw CDR bytes)."""
+
+    _output_names = None
+    _rate_index = -1
+    states_handled = 0
+
+    def on_state(self, data: bytes) -> None:
+        log = self.node.get_logger()
+        try:
+            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
+        except CdrError as exc:
+            log.error(f"state not decodable, no command: {exc}")
+            return
+        if output_names != self._output_names:
+            self._output_names = output_names
+            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
+                                if ORBIT_RATE_OUTPUT in output_names else -1)
+        if self._rate_index < 0:
+            log.error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
+                      f"(outputs {output_names}): no command")
+            return
+        time_s = (sec * 1_000_000_000 + nanosec) / 1e9
+        try:
+            cmd = self.controller.command(q, q_dot, outputs[self._rate_index], time_s=time_s)
+        except (ValueError, ArithmeticError) as exc:  # bad orbit rate, a failed redesign
+            log.error(f"state step {step}: no command: {exc}")
+            return
+        self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
+                                                     cmd.saturated))
+        self.states_handled += 1
+        for kind, detail, *values in cmd.events:
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.source_name,
+                                                             detail, *values))
+            event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
+            self.events_pub.publish(event)
