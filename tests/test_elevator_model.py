@@ -13,7 +13,7 @@ from tether_sim.core import IntegratorSettings, Plant
 from tether_sim.errors import ParameterError
 from tether_sim.models import elevator_generated as gen
 from tether_sim.models.elevator import (
-    Elevator, ElevatorParams, LengthProfile, equilibrium_tensions)
+    Elevator, ElevatorParams, LengthProfile, crawl_tensions, equilibrium_tensions)
 
 U0 = np.zeros(4)
 
@@ -179,6 +179,29 @@ def test_equilibrium_tensions_at_5km(free):
     # a 400 km orbit (n = 1.1314e-3 rad/s) the same formula gives 449.8 N and 363.9 N
     assert (t1, t2) == pytest.approx((449.8, 363.9), abs=0.05)
     assert free.slack_margin(free.initial_state(), U0) == pytest.approx(t2)
+
+
+def test_crawl_tensions_closed_form_and_the_slack_onset_of_fig_13():
+    """On the Fig. 9 profile the rigid constraint forces at zero angles equal crawl_tensions
+    (closed form, ours). At the start of the exponential deceleration of the 1 km / 1 m/s
+    retrieval (Fig. 13) l1'' jumps from 0 to c^2 l1 = V^2 / l_exp = 0.01 m/s^2, and
+    m2 (1 - mu2) l1'' = 46.5 N exceeds the 40.7 N at-rest tension: segment 1 goes slack whatever
+    the controller does (thrusters and offset act normal to the segments)."""
+    from tether_sim.models.crawl_profile import CrawlProfile
+
+    crawl = CrawlProfile(tether_length_m=1000.0, max_speed_m_s=1.0)
+    model = Elevator(ElevatorParams(tether_length_m=1000.0, length_profile=crawl.to_length_profile()))
+    t_decel = sum(crawl.phase_durations_s[:2])
+    for t in (10.0, 500.0, t_decel - 1.0, t_decel + 0.5, t_decel + 20.0, t_decel + 200.0):
+        l1, _, a1, l2, _, a2 = model.params.profile.evaluate(t)
+        x = model.initial_state(time_s=t)
+        assert model.tensions(x, U0) == pytest.approx(crawl_tensions(model.params, l1, l2, a1, a2),
+                                                      rel=1e-9, abs=1e-9)
+    l1, _, a1, l2, _, a2 = model.params.profile.evaluate(t_decel + 1e-6)
+    assert l1 == pytest.approx(100.0) and a1 == pytest.approx(0.01)
+    t1, _ = crawl_tensions(model.params, l1, l2, a1, a2)
+    assert t1 == pytest.approx(equilibrium_tensions(model.params, l1, l2)[0] - 46.5, abs=0.1)
+    assert t1 == pytest.approx(-5.8, abs=0.05)
 
 
 def test_jacobi_integral_conserved_uncontrolled_stationkeeping(locked):

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tether_sim.analysis import RunData, check_expectations, compute_metrics
@@ -33,3 +34,26 @@ def test_fast_retrieval_goes_slack_near_the_station():
     assert slack
     period = scenario.build_model().params.orbit.period_s
     assert min(e["header"]["stamp"]["sec"] for e in slack) / period > 0.55  # only near the end
+
+
+def test_hybrid_retrieval_tension_dips_only_where_the_crawl_forces_it():
+    """Fig. 13 run: T1 < 0 only inside the closed-form slack window of the deceleration onset
+    (crawl_tensions at zero angles < 0, l1 in (87, 100] m), and its minimum is the closed-form
+    value there: the controllers do not unload the tether themselves."""
+    from tether_sim.models.elevator import crawl_tensions
+
+    scenario = load_scenario("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
+    record = run_inprocess(scenario)
+    model = scenario.build_model()
+    t1 = np.array([s["tension"][0] for s in record.states])
+    t = np.array([s["header"]["stamp"]["sec"] + 1e-9 * s["header"]["stamp"]["nanosec"]
+                  for s in record.states])
+    closed = np.array([crawl_tensions(model.params, *np.take(model.params.profile.evaluate(ti),
+                                                             [0, 3, 2, 5]))[0] for ti in t])
+    window = closed < 0
+    assert 10 <= window.sum() <= 16  # 13 s at 1 s steps
+    assert np.all(t1[~window] > 0)
+    assert t1.min() == pytest.approx(closed.min(), abs=0.5)
+    switch = [e for e in record.events if e["kind"] == "switch"]
+    assert len(switch) == 1 and switch[0]["values"][0] < 80.0
+    assert not window[switch[0]["step"]:].any()  # the switch comes after the window

@@ -1,6 +1,6 @@
 """Hybrid control over ROS 2: sim, lqr_thruster, lqr_offset, hybrid_switch and recorder.
 
-A shortened hybrid retrieval (1100 s, the switch at ~1031 s) in lock-step equals the in-process
+A shortened hybrid retrieval (1100 s, the switch at ~1053 s, l1 < 80 m) in lock-step equals the in-process
 run (HybridLqrController) with one state and one command per step and exactly one switch
 Event; a threshold off the tether stops the node with exit 1 naming the parameter; no process
 outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on loopback.

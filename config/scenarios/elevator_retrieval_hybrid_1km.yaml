@@ -2,8 +2,13 @@ name: elevator_retrieval_hybrid_1km
 description: >
   Hybrid control during retrieval of the elevator along a 1 km rigid tether at 1 m/s (Fig. 9
   profile), offset free, zero initial disturbances: thruster set (T_alpha, T_gamma, M_psi) until
-  the elevator is within 100 m of the station (start of the exponential deceleration), then the
-  offset-thruster set (F_x, T_gamma, M_psi), crossfaded over 60 s.
+  the elevator is within 80 m of the station, then the offset-thruster set (F_x, T_gamma, M_psi),
+  crossfaded over 60 s. The paper switches at the start of the exponential deceleration
+  (l1 = 100 m), but there the crawl's deceleration unloads segment 1 below zero (closed form
+  T1 = -5.8 N at 100 m, back above zero at 87 m; tether_sim.models.elevator.crawl_tensions), and
+  the offset actuator steers the elevator only through T1: switching at 100 m loses alpha
+  (21 deg swing, 1.3 deg left at the end). Switching once T1 is back (80 m, +3.2 N) keeps T_alpha
+  through the slack window.
   Modi, Bachmann & Misra 1993, sec. 5.3.2, Fig. 13.
 model:
   name: elevator
@@ -17,11 +22,13 @@ initial_state: {}
 controller:
   name: hybrid
   params:
-    threshold_l1_m: 100.0
+    threshold_l1_m: 80.0    # m; see the description
     blend_time_s: 60.0
-    offset: {offset_force_weight: 1.0e-5}   # in the paper's range 1e-5..1e-10; with 1e-9 the offset loop diverges (docs/elevator.md)
+    # the paper's range is 1e-5..1e-10; cheaper offset force moves the tether foot harder and
+    # unloads segment 1 (min T1: -18 N with 1e-6, -266 N with 1e-7; 1e-9 diverges; docs/elevator.md)
+    offset: {offset_force_weight: 1.0e-5}
 run:
-  duration_orbits: 0.3
+  duration_orbits: 0.45   # the manoeuvre ends at 0.227 orbit; the rest shows it comes to rest
   control_period_s: 1.0
   integrator: {rtol: 1.0e-9, atol: 1.0e-9, max_step_s: 1.0}
 expect:
@@ -33,3 +40,13 @@ expect:
     value: 1
     tolerance: 0
     source: "Modi et al. 1993, sec. 5.3.2 / Fig. 13: one switch-over from thruster to offset control (issue 3 acceptance)"
+  - metric: final_max_abs_angle_deg
+    value: 0.05
+    tolerance: 0.0
+    comparison: max
+    source: "issue 3 acceptance: the hybrid run ends at rest (every angle below 0.05 deg after 0.22 orbit at rest)"
+  - metric: min_tension_l2_N
+    value: 0.0
+    tolerance: 0.0
+    comparison: min
+    source: "Modi et al. 1993, sec. 3.2: T2 > 0 throughout (T1 is checked against the closed-form slack window in tests/test_elevator_scenarios.py)"

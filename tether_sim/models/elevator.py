@@ -57,7 +57,7 @@ from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
 
 __all__ = ["Elevator", "ElevatorParams", "ElevatorOrbitParams", "NutationDamperParams",
-           "LengthProfile", "PROFILE_RECORD", "equilibrium_tensions"]
+           "LengthProfile", "PROFILE_RECORD", "crawl_tensions", "equilibrium_tensions"]
 
 EARTH_MU_MODI = 3.986e14  # m^3/s^2, notes 1.1 (sec. 2.3)
 EARTH_RADIUS_MODI_M = 6378e3  # notes 1.1 (sec. 2.4)
@@ -454,6 +454,24 @@ def equilibrium_tensions(params: ElevatorParams, l1_m: float, l2_m: float) -> tu
     yb = params.attachment_distance_m
     t1 = 3 * n2 * (m23 * (1 - mu1) * yb + m23 * (1 - mu2) * l1_m + m3 * (1 - mu2) * l2_m)
     t2 = 3 * n2 * (m3 * (1 - mu1) * yb + m3 * (1 - mu2) * l1_m + m3 * (1 - mu3) * l2_m)
+    return t1, t2
+
+
+def crawl_tensions(params: ElevatorParams, l1_m: float, l2_m: float, l1_ddot_m_s2: float,
+                   l2_ddot_m_s2: float) -> tuple[float, float]:
+    """Closed form of the rigid constraint forces while the elevator crawls, circular orbit, all
+    angles and angle rates zero (ours, from the l1, l2 equations: the at-rest tensions minus the
+    inertia of the masses each segment carries):
+        T1 = T1_rest - [W22 l1'' + W23 l2''],  T2 = T2_rest - [W23 l1'' + W33 l2''],
+    W22 = m23 (1 - mu2), W23 = m3 (1 - mu2), W33 = m3 (1 - mu3). On a rigid tether l2'' = -l1'',
+    so T1 = T1_rest - m2 (1 - mu2) l1'': decelerating a retrieval (l1'' > 0) unloads segment 1.
+    The length rates drop out (they only produce Coriolis forces normal to the segments)."""
+    t1, t2 = equilibrium_tensions(params, l1_m, l2_m)
+    m2, m3 = params.elevator_mass_kg, params.platform_mass_kg
+    tot = params.station_mass_kg + params.trolley_mass_kg + m2 + m3
+    mu2, mu3 = (m2 + m3) / tot, m3 / tot
+    t1 -= (m2 + m3) * (1 - mu2) * l1_ddot_m_s2 + m3 * (1 - mu2) * l2_ddot_m_s2
+    t2 -= m3 * (1 - mu2) * l1_ddot_m_s2 + m3 * (1 - mu3) * l2_ddot_m_s2
     return t1, t2
 
 
