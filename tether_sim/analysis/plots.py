@@ -11,10 +11,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")  # files only, no display needed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from tether_sim.analysis.run_data import RunData  # noqa: E402
+from tether_sim.analysis.elevator_plots import is_elevator, write_elevator_figures
+from tether_sim.analysis.run_data import RunData
 
 __all__ = ["write_figures"]
 
@@ -83,6 +84,12 @@ def write_figures(data: RunData, out_dir: str | Path, scenario=None, title: str 
         period = _scenario_period(scenario)
         paths = _write_generic(data, out, period, title)
         paths.append(_write_energy(data, out, period))
+        if is_elevator(data):  # plus the Modi et al. 1993 layouts
+            if period is None and data.scenario_yaml:  # e.g. a log analysed without its scenario
+                from tether_sim.scenario import parse_scenario
+
+                period = _scenario_period(parse_scenario(data.scenario_yaml))
+            paths += write_elevator_figures(data, out, period, title)
         return paths
     period, ref, t_scale = _scales(data, scenario)
     x = data.time_s / period if period else data.time_s
