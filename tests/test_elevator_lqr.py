@@ -151,3 +151,34 @@ def test_bad_parameters_name_the_field(field, value):
 def test_offset_input_set_needs_free_offset(locked):
     with pytest.raises(ParameterError, match=r"^controller\.params\.input_set = "):
         ElevatorLqrController(ElevatorLqrParams(input_set="hybrid"), locked)
+
+
+def _linear_offset_peak_m(model, params):
+    """Peak |x| of the linear theta-form closed loop from the Fig. 4 disturbances (1.5 orbits)."""
+    from scipy.linalg import expm
+
+    c = ElevatorLqrController(params, model)
+    d = c.redesign(STATION)
+    a, b = theta_state_space(model, params.input_set, *STATION)
+    step = expm((a - b @ d.K) * (3 * math.pi / 3000))
+    z = np.array([5 * DEG, 5 * DEG, 10 * DEG, 0, 0, 0, 0, 0])
+    peak = 0.0
+    for _ in range(3000):
+        z = step @ z
+        peak = max(peak, abs(z[3]))
+    return peak
+
+
+def test_offset_thruster_default_keeps_the_trolley_on_the_plate(free):
+    """The plate's along-track side is 100 m (notes 1.1): the default offset-thruster design's
+    linear response to the Fig. 4 disturbances stays well inside +/-50 m, while the thruster
+    set's weights with h = 2.75 (the earlier default) swing the trolley kilometres."""
+    assert _linear_offset_peak_m(free, ElevatorLqrParams(input_set="offset_thruster")) < 30.0
+    old = ElevatorLqrParams(input_set="offset_thruster", thruster_weight=1e-6,
+                            offset_force_weight=1e-9, degree_of_stability=2.75)
+    assert _linear_offset_peak_m(free, old) > 1000.0
+
+
+def test_yaml_text_number_gets_a_hint():
+    with pytest.raises(ParameterError, match="decimal point"):
+        ElevatorLqrParams(offset_force_weight="1e-9")

@@ -1,7 +1,7 @@
 """Hybrid control over ROS 2: sim, lqr_thruster, lqr_offset, hybrid_switch and recorder.
 
-A shortened hybrid retrieval (1100 s, the switch at ~1053 s, l1 < 80 m) in lock-step equals the in-process
-run (HybridLqrController) with one state and one command per step and exactly one switch
+A shortened hybrid retrieval (1150 s: the switch at ~1053 s, l1 < 80 m, and its 60 s blend) in
+lock-step equals the in-process run (HybridLqrController) with one state and one command per step and exactly one switch
 Event; a threshold off the tether stops the node with exit 1 naming the parameter; no process
 outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on loopback.
 """
@@ -40,7 +40,7 @@ def domain_for(name: str) -> int:
     return domain_in(180, name)
 
 
-def _short_hybrid(path, duration_s: float = 1100.0):
+def _short_hybrid(path, duration_s: float = 1150.0):
     return shortened_scenario(HYBRID, path, duration_s, drop_expect=True)
 
 
@@ -48,7 +48,7 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
     scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml")
     scenario = load_scenario(scenario_path)
     n = scenario.run.n_steps
-    assert n == 1100
+    assert n == 1150
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
                      timeout_s=120, progress=False)
     try:

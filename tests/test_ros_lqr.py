@@ -33,6 +33,8 @@ from tether_sim.scenario import load_scenario  # noqa: E402
 pytestmark = pytest.mark.ros
 
 ELEVATOR = REPO / "config" / "scenarios" / "elevator_stationkeeping_thruster_5km.yaml"
+# offset free, offset-thruster set, sampled-data design: the node must get sample_period_s too
+ELEVATOR_OFFSET = REPO / "config" / "scenarios" / "elevator_stationkeeping_offset_5km.yaml"
 LQR_MODULE = "tether_control.nodes.lqr_controller"
 
 
@@ -41,12 +43,13 @@ def domain_for(name: str) -> int:
     return domain_in(170, name)
 
 
-def _short_elevator(path, duration_s: float = 300.0):
-    return shortened_scenario(ELEVATOR, path, duration_s, drop_expect=False)
+def _short_elevator(path, duration_s: float = 300.0, source=ELEVATOR):
+    return shortened_scenario(source, path, duration_s, drop_expect=False)
 
 
-def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request):
-    scenario_path = _short_elevator(tmp_path / "elevator_short.yaml")
+@pytest.mark.parametrize("source", [ELEVATOR, ELEVATOR_OFFSET], ids=["thruster", "offset_sampled"])
+def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request, source):
+    scenario_path = _short_elevator(tmp_path / "elevator_short.yaml", source=source)
     scenario = load_scenario(scenario_path)
     n = scenario.run.n_steps
     assert n == 30
@@ -73,7 +76,7 @@ def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request):
         ref_q = np.array([s["q"] for s in ref.states])
         ref_qd = np.array([s["q_dot"] for s in ref.states])
         ref_t = np.array([s["tension"] for s in ref.states])
-        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 5)
+        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 5 + scenario.build_model().offset_free)
         np.testing.assert_allclose(data.q, ref_q, rtol=0, atol=1e-9)
         np.testing.assert_allclose(data.q_dot, ref_qd, rtol=0, atol=1e-9)
         np.testing.assert_allclose(data.tension_N, ref_t, rtol=0, atol=1e-9)

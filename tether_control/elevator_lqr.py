@@ -20,15 +20,21 @@ comes from the model's length profile when `command` is given the time, else it 
 not fed forward: the paper's Fig. 12 shows "a small deviation caused by P".
 
 Defaults (ours; the paper states neither the weights per figure nor h). Q: the paper's typical
-1e10 (angles), 1e5 (angle rates), 1 (offset and its rate). R: 1e-6 on the thrusters and the
-wheel, 1e-9 on the offset force (inside the paper's 1e-5..1e-10). h (None: per set, DEFAULT_DEGREE_OF_STABILITY): 3.75 for
-thrusters, 2.75 with the offset: with these weights the paper's criterion (dominant poles left of
--1 and within +/-45 deg, tether_control.lqr) then holds for the thruster (offset locked) and hybrid
-sets at l1 = l2 = 5 km. It is not monotone in h with the offset free: the lightly weighted offset
-mode near 28.8j stays near -h and joins the dominant set once h is large enough; with h = 0 no weight inside the paper's
-range satisfies it, because the tether modes at 5.3 n and 7.3 n keep their imaginary parts and so
-need real parts of similar size. The price is larger efforts than the paper's Fig. 4 (the notes'
-sec. 7.3 design with h = 0 matches Fig. 4 but has its dominant pair at 62 deg).
+1e10 (angles), 1e5 (angle rates), 1 (offset and its rate). R and h per input set
+(DEFAULT_INPUT_WEIGHTS, DEFAULT_DEGREE_OF_STABILITY), each inside the paper's 1e-5..1e-10:
+- thruster: R = 1e-6 (thrusters, wheel), h = 3.75: the smallest h with which the paper's criterion
+  (dominant poles left of -1 and within +/-45 deg, tether_control.lqr) holds at l1 = l2 = 5 km.
+  The price is larger efforts than Fig. 4's (the notes' sec. 7.3 design with h = 0 matches Fig. 4
+  but has its dominant pair at 62 deg).
+- hybrid: R = 1e-6 (thrusters, wheel), 1e-9 (offset force), h = 2.75: meets the criterion at
+  5 km with a 35 m peak offset from the Fig. 4 disturbances.
+- offset_thruster: R = 1e-7 (thrusters), 1e-6 (wheel), 1e-8 (offset force), h = 0.5. The other
+  sets' weights are not usable here: with R = 1e-6 / 1e-9 and h = 2.75 the linear closed loop
+  itself swings the trolley 2.4 km (and the station 158 deg) from the Fig. 4 disturbances, and
+  the nonlinear run diverges. Designs that meet the criterion with the offset inside the plate
+  exist at 5 km (R = 1e-8 / 1e-10, h = 2.75: x 11 m) but need kilonewton thrusts and diverge at
+  500 m. This set's dominant poles (-1.15 +/- 5.35j at 5 km) are left of -1 but outside the
+  +/-45 deg sector; its efforts are close to the paper's Fig. 6 (docs/elevator.md).
 
 Scheduling. While the lengths do not change (stationkeeping) the last design is reused. During a
 crawl the design follows GainSchedule: every `every_n_steps` commands, and every command once the
@@ -48,12 +54,17 @@ from tether_control.lqr import (INPUT_SETS, GainSchedule, LqrDesign, diagonal_we
                                 select_inputs)
 from tether_sim.errors import ParameterError
 
-__all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space"]
+__all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space",
+           "DEFAULT_INPUT_WEIGHTS", "DEFAULT_DEGREE_OF_STABILITY"]
 
 _P = "controller.params."
-# h per input set with the default weights (docstring; offset_thruster not checked against the
-# criterion, given the hybrid value)
-DEFAULT_DEGREE_OF_STABILITY = {"thruster": 3.75, "offset_thruster": 2.75, "hybrid": 2.75}
+# per input set (module docstring); R applies to u~ = u / thetadot^2
+DEFAULT_DEGREE_OF_STABILITY = {"thruster": 3.75, "offset_thruster": 0.5, "hybrid": 2.75}
+DEFAULT_INPUT_WEIGHTS = {
+    "thruster": {"thruster_weight": 1e-6, "wheel_weight": 1e-6, "offset_force_weight": 1e-9},
+    "offset_thruster": {"thruster_weight": 1e-7, "wheel_weight": 1e-6, "offset_force_weight": 1e-8},
+    "hybrid": {"thruster_weight": 1e-6, "wheel_weight": 1e-6, "offset_force_weight": 1e-9},
+}
 
 
 @dataclass(frozen=True)
@@ -63,9 +74,10 @@ class ElevatorLqrParams:
     angle_rate_weight: float = 1e5    # Q on psi', alpha', gamma' (per (rad/rad)^2)
     offset_weight: float = 1.0        # Q on x (1/m^2), offset-free model only
     offset_rate_weight: float = 1.0   # Q on x' (per (m/rad)^2)
-    thruster_weight: float = 1e-6     # R on T~_alpha, T~_gamma (u~ = u / thetadot^2)
-    wheel_weight: float = 1e-6       # R on M~_psi
-    offset_force_weight: float = 1e-9  # R on F~_x
+    # R on T~_alpha and T~_gamma, on M~_psi, on F~_x (u~ = u / thetadot^2); None: the set's default
+    thruster_weight: float | None = None
+    wheel_weight: float | None = None
+    offset_force_weight: float | None = None
     degree_of_stability: float | None = None  # h, units of n; None: per set (docstring)
     every_n_steps: int = 5
     fine_below_l1_m: float | None = None  # None: tether_length_m / 10 (the crawl's l_exp)
@@ -82,10 +94,11 @@ class ElevatorLqrParams:
             raise ParameterError(_P + "input_set", self.input_set, f"one of {sorted(INPUT_SETS)}")
         for name in ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight"):
             _check(name, getattr(self, name), strict=False)
-        for name in ("thruster_weight", "wheel_weight", "offset_force_weight",
-                     "length_tolerance_m", "thrust_max_N", "torque_max_Nm", "offset_force_max_N"):
-            _check(name, getattr(self, name), strict=True, allow_inf=name.endswith("max_N")
-                   or name.endswith("max_Nm"))
+        for name in ("thruster_weight", "wheel_weight", "offset_force_weight"):
+            if getattr(self, name) is not None:
+                _check(name, getattr(self, name), strict=True)
+        for name in ("length_tolerance_m", "thrust_max_N", "torque_max_Nm", "offset_force_max_N"):
+            _check(name, getattr(self, name), strict=True, allow_inf=name != "length_tolerance_m")
         if self.degree_of_stability is not None:
             _check("degree_of_stability", self.degree_of_stability, strict=False)
         e = self.every_n_steps
@@ -102,9 +115,14 @@ class ElevatorLqrParams:
             return float(self.degree_of_stability)
         return DEFAULT_DEGREE_OF_STABILITY[self.input_set]
 
+    def weight(self, name: str) -> float:
+        """R weight `name` (thruster_weight, wheel_weight, offset_force_weight) in effect."""
+        v = getattr(self, name)
+        return float(v) if v is not None else DEFAULT_INPUT_WEIGHTS[self.input_set][name]
+
     def input_weights(self) -> list[float]:
-        by_name = {"T_alpha_N": self.thruster_weight, "T_gamma_N": self.thruster_weight,
-                   "M_psi_Nm": self.wheel_weight, "F_x_N": self.offset_force_weight}
+        t, w, f = (self.weight(n) for n in ("thruster_weight", "wheel_weight", "offset_force_weight"))
+        by_name = {"T_alpha_N": t, "T_gamma_N": t, "M_psi_Nm": w, "F_x_N": f}
         return [by_name[c] for c in INPUT_SETS[self.input_set]]
 
     def limits(self) -> dict[str, float]:
@@ -116,8 +134,15 @@ def _check(name, v, strict, allow_inf=False):
     ok = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
     ok = ok and (allow_inf or math.isfinite(v)) and (v > 0 if strict else v >= 0)
     if not ok:
+        hint = ""
+        if isinstance(v, str):
+            try:
+                float(v)
+                hint = f" (YAML reads {v} as text: write it with a decimal point, e.g. 1.0e-9)"
+            except ValueError:
+                pass
         raise ParameterError(_P + name, v, ("a number > 0" if strict else "a finite number >= 0")
-                             + (" (inf allowed)" if allow_inf else ""))
+                             + (" (inf allowed)" if allow_inf else "") + hint)
 
 
 def theta_state_space(model, input_set: str, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0,

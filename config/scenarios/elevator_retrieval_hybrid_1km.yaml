@@ -26,7 +26,10 @@ controller:
     blend_time_s: 60.0
     # the paper's range is 1e-5..1e-10; cheaper offset force moves the tether foot harder and
     # unloads segment 1 (min T1: -18 N with 1e-6, -266 N with 1e-7; 1e-9 diverges; docs/elevator.md)
-    offset: {offset_force_weight: 1.0e-5}
+    # near the station the offset loop wants the expensive end of the range and a fast design
+    # (with the offset_thruster defaults, tuned for 5 km, 0.19 deg is left at the end)
+    offset: {offset_force_weight: 1.0e-5, thruster_weight: 1.0e-6, wheel_weight: 1.0e-6,
+             degree_of_stability: 2.75}
 run:
   duration_orbits: 0.45   # the manoeuvre ends at 0.227 orbit; the rest shows it comes to rest
   control_period_s: 1.0

@@ -14,8 +14,8 @@ waits for no library loading.
 Parameters (flat ElevatorLqrParams fields; defaults are ElevatorLqrParams'):
     scenario_file (required), input_set (thruster | offset_thruster | hybrid),
     angle_weight, angle_rate_weight, offset_weight, offset_rate_weight, thruster_weight,
-    wheel_weight, offset_force_weight, degree_of_stability (negative: the set's default),
-    every_n_steps, fine_below_l1_m (negative: tether length / 10), length_tolerance_m,
+    wheel_weight, offset_force_weight (these three and degree_of_stability: negative = the input
+    set's default), sample_period_s (negative: continuous design), every_n_steps, fine_below_l1_m (negative: tether length / 10), length_tolerance_m,
     thrust_max_N, torque_max_Nm, offset_force_max_N (0: unlimited),
     controller_name ("lqr"), command_topic ("/tether/command"; "{controller_name}" in it is
     replaced, e.g. "/tether/command/{controller_name}" behind a hybrid switch), history_depth.
@@ -53,10 +53,18 @@ def _declare_parameters(node) -> dict:
                                   "the LQR is designed for (required)")}
     p["input_set"] = declare(node, "input_set", d.input_set, "thruster, offset_thruster or hybrid")
     for name in _WEIGHTS:
-        p[name] = declare(node, name, float(getattr(d, name)), "diagonal LQR weight (see "
-                          "tether_control.elevator_lqr)", low=0.0)
+        default = getattr(d, name)  # None for the R weights: the input set's default
+        if default is None:
+            p[name] = declare(node, name, -1.0, "diagonal LQR weight (tether_control."
+                              "elevator_lqr); negative = the input set's default", low=-1.0)
+        else:
+            p[name] = declare(node, name, float(default), "diagonal LQR weight (tether_control."
+                              "elevator_lqr)", low=0.0)
     p["degree_of_stability"] = declare(node, "degree_of_stability", -1.0, "h in units of the "
                                        "orbit rate; negative = the input set's default", low=-1.0)
+    p["sample_period_s"] = declare(node, "sample_period_s", -1.0, "s, design for a zero-order "
+                                   "hold of this period (the run's control period); negative = "
+                                   "continuous design", low=-1.0)
     p["every_n_steps"] = declare(node, "every_n_steps", d.every_n_steps,
                                  "commands between gain updates while the lengths change", low=1)
     p["fine_below_l1_m"] = declare(node, "fine_below_l1_m", -1.0, "m, l1 below which the gains "
@@ -109,6 +117,10 @@ def controller_from_parameters(node_name: str, p: dict, model):
     from tether_sim.errors import ParameterError
 
     flat = {name: float(p[name]) for name in _WEIGHTS + ("length_tolerance_m",)}
+    for name in _WEIGHTS:
+        if flat[name] < 0:
+            flat[name] = None  # the input set's default
+    flat["sample_period_s"] = float(p["sample_period_s"]) if p["sample_period_s"] > 0 else None
     flat.update({name: float(p[name]) if p[name] > 0 else math.inf for name in _LIMITS})
     flat["input_set"] = p["input_set"]
     flat["every_n_steps"] = int(p["every_n_steps"])

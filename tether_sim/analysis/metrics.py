@@ -8,6 +8,9 @@ Definitions (so a number in a report means one thing):
   *_nondim                tension scaled by m n^2 L (Abel 2006, eq. 4.1), L the controller's
                           reference length, n the mean motion.
   energy_relative_drift   max |H - H0| / |H0| of the model's energy integral over the run.
+  impulse_<channel>s      integral |u| dt of a command channel (T_alpha_N -> impulse_T_alpha_Ns
+                          in N s, M_psi_Nm -> impulse_M_psi_Nms in N m s), exact for held commands.
+  max_abs_x_m             largest trolley offset |x| (elevator model).
 """
 
 from __future__ import annotations
@@ -32,6 +35,17 @@ def time_inside_band_from(time_s: np.ndarray, inside: np.ndarray) -> float:
         return math.nan
     outside = np.nonzero(~inside)[0]
     return float(time_s[0] if outside.size == 0 else time_s[outside[-1] + 1])
+
+
+def _hold_durations_s(data: RunData) -> np.ndarray:
+    """How long each command acted: from its state's time to the next state's (the command
+    answering the final state is recorded but never integrated)."""
+    t = data.time_s
+    k = np.searchsorted(data.step, data.command_step)  # index of the state each command answers
+    held = np.zeros(k.size)
+    inside = k + 1 < t.size
+    held[inside] = t[k[inside] + 1] - t[k[inside]]
+    return held
 
 
 def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
@@ -74,10 +88,16 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     h0 = data.energy_J[0]
     if h0 != 0:
         metrics["energy_relative_drift"] = float(np.max(np.abs(data.energy_J - h0)) / abs(h0))
+    if "x" in data.coordinate_names:  # the elevator's trolley offset
+        metrics["max_abs_x_m"] = float(np.abs(data.coordinate("x")).max())
     if data.command_values.size:
+        held_s = _hold_durations_s(data)
         for i, name in enumerate(data.command_channels):
             metrics[f"max_abs_{name}"] = float(np.abs(data.command_values[:, i]).max())
             metrics[f"saturated_fraction_{name}"] = float(data.command_saturated[:, i].mean())
+            # integral |u| dt (N s, or N m s for a torque): the paper's control effort measure
+            # (Modi et al. 1993 sec. 5.1); exact for zero-order-held commands
+            metrics[f"impulse_{name}s"] = float(np.abs(data.command_values[:, i]) @ held_s)
     if scenario is not None:
         model = scenario.build_model()
         orbit = getattr(model.params, "orbit", None)
