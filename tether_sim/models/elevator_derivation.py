@@ -193,7 +193,7 @@ def derive():
 def _emit(name, args, exprs, doc, printer):
     """A numba-friendly function returning a flat tuple of exprs (common subexpressions shared)."""
     reps, red = sp.cse(exprs, symbols=sp.numbered_symbols("c_"), optimizations="basic")
-    lines = [f"@numba.njit(cache=True, fastmath=FASTMATH)",
+    lines = ["@numba.njit(cache=True, fastmath=FASTMATH)",
              f"def {name}({', '.join(args)}, prm):",
              f'    """{doc}"""',
              f"    {', '.join(PARAM_NAMES)} = prm"]
