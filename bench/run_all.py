@@ -61,6 +61,41 @@ def elevator_inprocess() -> dict:
             "elevator_inprocess_integrator_steps": record.integrator_steps}
 
 
+HYBRID = "config/scenarios/elevator_retrieval_hybrid_1km.yaml"
+
+
+def elevator_hybrid(duration_s: float | None) -> dict:
+    """Hybrid retrieval (Modi et al. Fig. 13, 1 s control period), in process and over ROS 2 with
+    sim, lqr_thruster, lqr_offset, hybrid_switch and recorder as separate processes."""
+    import yaml
+
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.ros_runner import run_ros
+    from tether_sim.scenario import parse_scenario
+
+    data = yaml.safe_load(Path(HYBRID).read_text())
+    if duration_s is not None:
+        data["run"].pop("duration_orbits", None)
+        data["run"]["duration_s"] = duration_s
+    scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False))
+    period = scenario.build_model().params.orbit.period_s
+    orbits = scenario.run.duration_s / period
+    run_inprocess(scenario, n_steps=5)  # compile
+    t = time.perf_counter()
+    record = run_inprocess(scenario)
+    inprocess_wall = time.perf_counter() - t
+    with tempfile.TemporaryDirectory() as tmp:
+        result = run_ros(scenario, Path(tmp) / "run", progress=False)
+        if not result.ok:
+            raise RuntimeError(f"ROS hybrid run failed: {result.exit_codes}")
+    switches = sum(1 for e in record.events if e["kind"] == "switch")
+    return {"elevator_hybrid_steps": result.steps, "elevator_hybrid_switches": switches,
+            "elevator_hybrid_inprocess_wall_s_per_orbit": inprocess_wall / orbits,
+            "elevator_hybrid_ros_wall_s_per_orbit": result.wall_time_s / orbits,
+            "elevator_hybrid_ros_steps_per_s": result.steps_per_s,
+            "elevator_hybrid_ros_over_inprocess": result.wall_time_s / inprocess_wall}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the benchmarks)")
@@ -75,6 +110,7 @@ def main(argv=None) -> int:
                                   steps_python=2000 if args.quick else 5000,
                                   steps_scipy=300 if args.quick else 1000))
     out.update(elevator_inprocess())
+    out.update(elevator_hybrid(1150.0 if args.quick else None))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
     bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"] + out["bare_rclpy_round_trips_per_s_after"])
     out["bare_rclpy_round_trips_per_s"] = bare
