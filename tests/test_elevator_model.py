@@ -256,3 +256,21 @@ def test_length_profile_packed_phases_continuous():
         assert before[1] == pytest.approx(after[1], abs=1e-6)
     assert prof.evaluate(t1 + 10.0)[1] == pytest.approx(-v)
     assert (t2 + t1) / Elevator().params.orbit.period_s == pytest.approx(0.62, abs=0.01)
+
+
+def test_poles_command_reports_the_printed_poles_and_the_trends(capsys):
+    """`tethersim poles` (issue 3: poles for other lengths and masses by a command): the paper's
+    5 km values (sec. 4) and the unstable root growing with length and elevator mass."""
+    from tether_sim.cli import main
+
+    assert main(["poles", "--l1-m", "5000", "500", "--l2-m", "5000", "500", "--offset", "free"]) == 0
+    out = capsys.readouterr().out
+    assert "1.7318j" in out and "5.3116j" in out and "28.8144j" in out
+    roots = [float(line.rsplit("unstable root ", 1)[1].rstrip(")")) for line in out.splitlines()
+             if "unstable root" in line]
+    assert roots == pytest.approx([27.2212, 6.8462], abs=1e-4)
+    assert main(["poles", "--offset", "free", "--elevator-mass-kg", "10000"]) == 0
+    heavy = float(capsys.readouterr().out.rsplit("unstable root ", 1)[1].split(")")[0])
+    assert heavy == pytest.approx(29.480, abs=1e-3) and heavy > roots[0]
+    assert main(["poles", "--l1-m", "-5"]) == 2
+    assert "length_profile" in capsys.readouterr().err

@@ -159,6 +159,47 @@ def cmd_check(args) -> int:
     return 0
 
 
+def _format_poles(poles) -> str:
+    """Conjugate pairs as re +/- im j (one entry each), real roots alone, by size."""
+    import numpy as np
+
+    shown = sorted((z for z in np.asarray(poles) if z.imag >= -1e-12), key=abs)
+    return ", ".join(f"{z.real:.4f} ± {z.imag:.4f}j" if z.imag > 1e-9 else f"{z.real:.4f}"
+                     for z in shown)
+
+
+def cmd_poles(args) -> int:
+    """Open-loop poles of the linearised elevator model (Modi et al. 1993 sec. 4), units of n, and
+    optionally the closed-loop poles of the default LQR design of an input set."""
+    import numpy as np
+
+    from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
+    from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
+
+    if len(args.l1_m) != len(args.l2_m):
+        raise ParameterError("--l2-m", args.l2_m, f"as many values as --l1-m ({len(args.l1_m)})")
+    offsets = ("locked", "free") if args.offset == "both" else (args.offset,)
+    masses = {"elevator_mass_kg": args.elevator_mass_kg, "platform_mass_kg": args.platform_mass_kg}
+    masses = {k: v for k, v in masses.items() if v is not None}
+    print(f"poles in units of the orbit rate n ({', '.join(f'{k} = {v:g}' for k, v in masses.items()) or 'paper masses'})")
+    for l1, l2 in zip(args.l1_m, args.l2_m):
+        for offset in offsets:
+            params = ElevatorParams(offset=offset, tether_length_m=l1 + l2,
+                                    length_profile=LengthProfile.constant(l1, l2), **masses)
+            model = Elevator(params)
+            poles = model.open_loop_poles(l1, l2)
+            unstable = poles.real.max()
+            print(f"l1 = {l1:g} m, l2 = {l2:g} m, offset {offset}: open loop {_format_poles(poles)}"
+                  + (f"  (unstable root {unstable:.4f})" if unstable > 1e-9 else ""))
+            if args.input_set and (offset == "free" or args.input_set == "thruster"):
+                c = ElevatorLqrController(ElevatorLqrParams(input_set=args.input_set), model)
+                d = c.redesign([l1, l2, 0.0, 0.0, 0.0, 0.0])
+                print(f"    {args.input_set} LQR (defaults, h = {c.params.h:g}): closed loop "
+                      f"{_format_poles(d.closed_loop_poles)}; dominant: "
+                      f"{_format_poles(d.dominant_poles())}; criterion (left of -1, within 45 deg) {'met' if d.meets_criterion() else 'not met'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -185,6 +226,15 @@ def build_parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check", help="validate a scenario file")
     chk.add_argument("scenario")
     chk.set_defaults(func=cmd_check)
+    pol = sub.add_parser("poles", help="elevator model: linearised poles for given lengths and masses")
+    pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0], help="station-elevator segment(s), m")
+    pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0], help="elevator-platform segment(s), m")
+    pol.add_argument("--offset", choices=("locked", "free", "both"), default="both")
+    pol.add_argument("--elevator-mass-kg", type=float, default=None, help="default: the paper's 5000 kg")
+    pol.add_argument("--platform-mass-kg", type=float, default=None, help="default: the paper's 10000 kg")
+    pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,
+                     help="also report the default LQR design's closed-loop poles")
+    pol.set_defaults(func=cmd_poles)
     return parser
 
 

@@ -6,7 +6,7 @@ description: >
   response, smaller efforts). The thruster set's default h = 3.75 n drives both segments slack
   here (T down to -31 N: the at-rest tensions of a 1 km system are only 41 N / 39 N), so this
   run uses h = 1 n, the criterion's "left of -1" as the prescribed degree of stability; the
-  +/-45 deg sector is then not met (dominant pair -2.57 +/- 1.56j, 31 deg, but the tether pairs
+  +/-45 deg sector is then not met (continuous design: dominant pair -2.57 +/- 1.56j, 31 deg, but the tether pairs
   at -3.31 +/- 3.59j and -5.31 +/- 6.93j lie outside it). Sampled-data design for the 10 s hold.
 model:
   name: elevator
