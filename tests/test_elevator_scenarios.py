@@ -75,3 +75,27 @@ def test_offset_control_trends_of_figs_6_to_8():
         assert f7[key] < 0.3 * f6[key] and f8[key] < 0.5 * f7[key], key
     assert f8["max_abs_x_m"] > 3 * f7["max_abs_x_m"] and f8["max_abs_x_m"] > 15.0
     assert f8["min_tension_N"] < 0 < f7["min_tension_N"]  # the light system goes slack (docs)
+
+
+@pytest.mark.parametrize("reference", ["orbit", "station"])
+def test_nutation_damper_only_dissipates(reference):
+    """After the crawl (constant lengths, circular orbit) the only non-conservative force is the
+    damper, whose power is -C (rate)^2 <= 0 in either reading: the Jacobi integral must not rise
+    (K = 0, Fig. 11 set-up)."""
+    import yaml
+
+    raw = yaml.safe_load(Path("config/scenarios/elevator_retrieval_damper_5ms.yaml").read_text())
+    raw["model"]["params"]["nutation_damper"]["reference"] = reference
+    raw["run"]["duration_orbits"] = 1.5
+    raw.pop("expect")
+    from tether_sim.scenario import parse_scenario
+
+    scenario = parse_scenario(yaml.safe_dump(raw))
+    record = run_inprocess(scenario)
+    end_s = scenario.build_model().params.profile.phases[-1][0]
+    energy = np.array([s["energy"] for s in record.states
+                       if s["header"]["stamp"]["sec"] > end_s + 10])
+    assert energy.size > 100
+    rises = np.diff(energy)
+    assert rises.max() <= 1e-9 * np.abs(energy).max()
+    assert energy[-1] < energy[0]  # and it does dissipate

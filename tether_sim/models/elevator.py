@@ -27,10 +27,14 @@ ybar moment in Q_psi is the paper's reading (fx_moment="station_cm", B14 = ybar)
 it (an actuator between station and trolley has no net moment; notes sec. 6 item 10).
 
 Nutation damper (notes 1.5, 6 item 11; the paper does not state its scaling, ours):
-    Q_alpha = -M22 (K thetadot^2 alpha + C thetadot alpha_dot),  M22 = m23 (1 - mu2) l1^2,
+    Q_alpha = -M22 (K thetadot^2 a + C thetadot a_dot),  M22 = m23 (1 - mu2) l1^2,
 and likewise for gamma with M33, i.e. alpha'' + C alpha' + K alpha in the paper's normalised theta
-form; the moment acts between segment and station (coordinates are station-relative, so no
-separate reaction term is needed).
+form. What a is, is not stated either (NutationDamperParams.reference):
+  "station" (default, the literal reading): a = alpha, the angle from the station; the moment acts
+    between segment and station (the coordinates are station-relative, so no reaction term);
+  "orbit": a = psi + alpha, the segment pitch from the local vertical, the moment coming from
+    outside the system, so it also does work through psi (Q_psi += Q_alpha + Q_gamma).
+Either way the damper's power is -C thetadot M22 a_dot^2 <= 0 when K = 0.
 
 Integrals: `energy` is the Jacobi integral H = sum q_dot dL/dq_dot - L (plus U_E when elastic),
 with T_orb and -mu M/r_c omitted; conserved on a circular orbit when uncontrolled, undamped and
@@ -175,10 +179,16 @@ class NutationDamperParams:
 
     stiffness: float = 0.0
     damping: float = 10.0
+    # "station": on the segment angles relative to the station, reacting on it (an internal
+    # damper); "orbit": on the segment pitch from the local vertical (psi + alpha), reacting on
+    # nothing in the system (the paper states neither; module docstring)
+    reference: str = "station"
 
     def __post_init__(self):
         _finite("nutation_damper.stiffness", self.stiffness, 0.0, strict=False)
         _finite("nutation_damper.damping", self.damping, 0.0, strict=False)
+        if self.reference not in ("station", "orbit"):
+            raise ParameterError("nutation_damper.reference", self.reference, "'station' or 'orbit'")
 
 
 @dataclass(frozen=True)
@@ -232,8 +242,9 @@ class ElevatorParams:
 
 # ---- packed vector --------------------------------------------------------------------------
 (P_IX, P_IY, P_IZ, P_IXY, P_M0, P_M1, P_M2, P_M3, P_YBAR, P_FXARM, P_MU, P_SEMILATUS, P_ECC,
- P_ELASTIC, P_OFFSET_FREE, P_EA, P_DAMP_K, P_DAMP_C, P_PROFILE_OFF, P_WORK_OFF) = range(20)
-N_FIXED = 20
+ P_ELASTIC, P_OFFSET_FREE, P_EA, P_DAMP_K, P_DAMP_C, P_DAMP_ORBIT, P_PROFILE_OFF,
+ P_WORK_OFF) = range(21)
+N_FIXED = 21
 # workspace rows (offsets from p[P_WORK_OFF])
 W_Q, W_QD, W_QDD, W_M, W_A, W_B, W_T = 0, 6, 12, 18, 54, 90, 96
 N_WORK = 98
@@ -297,8 +308,12 @@ def _dynamics(x, u, p):
     fb = (f[0] - h[0], f[1] - h[1], f[2] - h[2], f[3] - h[3], f[4] - h[4], f[5] - h[5])
     # nutation damper (module docstring)
     dk, dc = p[P_DAMP_K], p[P_DAMP_C]
-    damp_a = -m[7] * (dk * thd * thd * q1 + dc * thd * d1)
-    damp_g = -m[14] * (dk * thd * thd * q2 + dc * thd * d2)
+    orbit_ref = p[P_DAMP_ORBIT] > 0.5  # angles and rates from the local vertical, not the station
+    ref, ref_d = (q0, d0) if orbit_ref else (0.0, 0.0)
+    damp_a = -m[7] * (dk * thd * thd * (q1 + ref) + dc * thd * (d1 + ref_d))
+    damp_g = -m[14] * (dk * thd * thd * (q2 + ref) + dc * thd * (d2 + ref_d))
+    if orbit_ref:  # a moment on the segment from outside the system also does work through psi
+        fb = (fb[0] + damp_a + damp_g, fb[1], fb[2], fb[3], fb[4], fb[5])
     t1 = 0.0
     t2 = 0.0
     if elastic:
@@ -513,6 +528,7 @@ class Elevator:
         p[P_EA] = pr.tether_axial_stiffness_N
         if pr.nutation_damper is not None:
             p[P_DAMP_K], p[P_DAMP_C] = pr.nutation_damper.stiffness, pr.nutation_damper.damping
+            p[P_DAMP_ORBIT] = 1.0 if pr.nutation_damper.reference == "orbit" else 0.0
         p[P_PROFILE_OFF] = N_FIXED
         p[N_FIXED:N_FIXED + prof.size] = prof
         p[P_WORK_OFF] = N_FIXED + prof.size
