@@ -237,3 +237,18 @@ def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, reques
     assert len(got) == len(reference.states) == 101
     for ref in reference.states:
         assert list(got[ref["step"]].q) == ref["q"]
+
+
+def test_node_environment_is_loopback_private_and_single_threaded_math():
+    """Children get DDS on loopback, their own domain, one BLAS thread (tether_sim.nodes.threads);
+    what the user set wins."""
+    from tether_sim.ros_runner import ros_environment
+
+    env, domain = ros_environment(domain_id=57, base={"PATH": "/usr/bin"})
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and domain == 57
+    assert env["ROS_DOMAIN_ID"] == "57"
+    assert env["OPENBLAS_NUM_THREADS"] == env["OMP_NUM_THREADS"] == "1"
+    env, _ = ros_environment(domain_id=57, base={"OPENBLAS_NUM_THREADS": "4",
+                                                 "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+    assert env["OPENBLAS_NUM_THREADS"] == "4"
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"  # a user's override is kept

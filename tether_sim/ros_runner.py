@@ -40,6 +40,7 @@ from pathlib import Path
 
 import yaml
 
+from tether_sim.nodes.threads import limit_math_threads
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
@@ -229,6 +230,7 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> t
     rest = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p and p not in roots]
     env["PYTHONPATH"] = os.pathsep.join(roots + rest)
     env["PYTHONUNBUFFERED"] = "1"
+    limit_math_threads(env)  # one BLAS thread per node (tether_sim.nodes.threads); a user's setting wins
     return env, int(env["ROS_DOMAIN_ID"])
 
 
