@@ -99,3 +99,15 @@ def test_nutation_damper_only_dissipates(reference):
     rises = np.diff(energy)
     assert rises.max() <= 1e-9 * np.abs(energy).max()
     assert energy[-1] < energy[0]  # and it does dissipate
+
+
+def test_impulse_metric_is_the_held_command_integral():
+    """impulse_<channel>s = sum |u_k| * hold: constant commands over 10 holds of 10 s give
+    |u| * 100 s (closed form); the command answering the final state is never applied."""
+    scenario = load_scenario("config/scenarios/elevator_stationkeeping_thruster_5km.yaml")
+    record = run_inprocess(scenario, n_steps=10)
+    for c in record.commands:
+        c["values"] = [2.0, -3.0, 0.5, 0.0]
+    m = compute_metrics(RunData.from_record(record, scenario.source_yaml), scenario)
+    assert (m["impulse_T_alpha_Ns"], m["impulse_T_gamma_Ns"], m["impulse_M_psi_Nms"],
+            m["impulse_F_x_Ns"]) == pytest.approx((200.0, 300.0, 50.0, 0.0), rel=1e-12)
