@@ -13,11 +13,16 @@ from tether_sim.scenario import load_scenario
 SCENARIOS = sorted(Path("config/scenarios").glob("elevator_*.yaml"))
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
-def test_elevator_scenario_meets_expectations(path, tmp_path):
+def _run(path):
+    """(scenario, RunData, metrics) of an in-process run of a scenario file."""
     scenario = load_scenario(path)
     data = RunData.from_record(run_inprocess(scenario), scenario.source_yaml)
-    metrics = compute_metrics(data, scenario)
+    return scenario, data, compute_metrics(data, scenario)
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_elevator_scenario_meets_expectations(path, tmp_path):
+    scenario, data, metrics = _run(path)
     rows = check_expectations(metrics, scenario.expect)
     assert rows and all(r["ok"] for r in rows), rows
     figures = write_figures(data, tmp_path, scenario, scenario.name)
@@ -45,9 +50,8 @@ def test_hybrid_retrieval_tension_dips_only_where_the_crawl_forces_it():
     scenario = load_scenario("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
     record = run_inprocess(scenario)
     model = scenario.build_model()
-    t1 = np.array([s["tension"][0] for s in record.states])
-    t = np.array([s["header"]["stamp"]["sec"] + 1e-9 * s["header"]["stamp"]["nanosec"]
-                  for s in record.states])
+    data = RunData.from_record(record)
+    t1, t = data.tension_N[:, 0], data.time_s
     closed = np.array([crawl_tensions(model.params, *np.take(model.params.profile.evaluate(ti),
                                                              [0, 3, 2, 5]))[0] for ti in t])
     window = closed < 0
@@ -59,16 +63,11 @@ def test_hybrid_retrieval_tension_dips_only_where_the_crawl_forces_it():
     assert not window[switch[0]["step"]:].any()  # the switch comes after the window
 
 
-def _metrics(name):
-    scenario = load_scenario(f"config/scenarios/{name}.yaml")
-    return compute_metrics(RunData.from_record(run_inprocess(scenario), scenario.source_yaml), scenario)
-
-
 def test_offset_control_trends_of_figs_6_to_8():
     """Modi et al. 1993 sec. 5.1.2: with the 1 km tether (Fig. 7) T_gamma and F_x are smaller
     than with 10 km (Fig. 6); with the light elevator and platform (Fig. 8) the efforts drop
     again and the offset amplitude grows (the paper: beyond 20 m)."""
-    f6, f7, f8 = (_metrics(n) for n in ("elevator_stationkeeping_offset_5km",
+    f6, f7, f8 = (_run(f"config/scenarios/{n}.yaml")[2] for n in ("elevator_stationkeeping_offset_5km",
                                         "elevator_stationkeeping_offset_500m",
                                         "elevator_stationkeeping_offset_500m_light"))
     for key in ("impulse_T_gamma_Ns", "impulse_F_x_Ns"):

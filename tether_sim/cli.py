@@ -171,8 +171,6 @@ def _format_poles(poles) -> str:
 def cmd_poles(args) -> int:
     """Open-loop poles of the linearised elevator model (Modi et al. 1993 sec. 4), units of n, and
     optionally the closed-loop poles of the default LQR design of an input set."""
-    import numpy as np
-
     from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
     from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
 
@@ -182,7 +180,7 @@ def cmd_poles(args) -> int:
     masses = {"elevator_mass_kg": args.elevator_mass_kg, "platform_mass_kg": args.platform_mass_kg}
     masses = {k: v for k, v in masses.items() if v is not None}
     print(f"poles in units of the orbit rate n ({', '.join(f'{k} = {v:g}' for k, v in masses.items()) or 'paper masses'})")
-    for l1, l2 in zip(args.l1_m, args.l2_m):
+    for l1, l2 in zip(args.l1_m, args.l2_m, strict=True):
         for offset in offsets:
             params = ElevatorParams(offset=offset, tether_length_m=l1 + l2,
                                     length_profile=LengthProfile.constant(l1, l2), **masses)
@@ -191,6 +189,7 @@ def cmd_poles(args) -> int:
             unstable = poles.real.max()
             print(f"l1 = {l1:g} m, l2 = {l2:g} m, offset {offset}: open loop {_format_poles(poles)}"
                   + (f"  (unstable root {unstable:.4f})" if unstable > 1e-9 else ""))
+            # the offset sets need x free (the controller says so); a locked row shows the poles only
             if args.input_set and (offset == "free" or args.input_set == "thruster"):
                 c = ElevatorLqrController(ElevatorLqrParams(input_set=args.input_set), model)
                 d = c.redesign([l1, l2, 0.0, 0.0, 0.0, 0.0])

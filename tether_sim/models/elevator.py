@@ -457,19 +457,26 @@ def integrals_kernel(x, p):
     return e, hz
 
 
+def _segment_weights(params: ElevatorParams) -> tuple[float, float, float, float, float]:
+    """(W12, W13, W22, W23, W33) of notes 2.3: the CM-shift-weighted masses each segment carries,
+    W12 = m23 (1 - mu1), W13 = m3 (1 - mu1), W22 = m23 (1 - mu2), W23 = m3 (1 - mu2),
+    W33 = m3 (1 - mu3)."""
+    m1, m2, m3 = params.trolley_mass_kg, params.elevator_mass_kg, params.platform_mass_kg
+    tot = params.station_mass_kg + m1 + m2 + m3
+    m23 = m2 + m3
+    mu1, mu2, mu3 = (m1 + m23) / tot, m23 / tot, m3 / tot
+    return m23 * (1 - mu1), m3 * (1 - mu1), m23 * (1 - mu2), m3 * (1 - mu2), m3 * (1 - mu3)
+
+
 def equilibrium_tensions(params: ElevatorParams, l1_m: float, l2_m: float) -> tuple[float, float]:
     """Closed form at rest, circular orbit, all angles zero (ours, from the l1, l2 equations with
     q_dot = 0: gravity gradient 3 n^2 on the CM-shift-weighted masses beyond each segment):
         T1 = 3 n^2 [W12 ybar + W22 l1 + W23 l2],  T2 = 3 n^2 [W13 ybar + W23 l1 + W33 l2]."""
-    m1, m2, m3 = params.trolley_mass_kg, params.elevator_mass_kg, params.platform_mass_kg
-    tot = params.station_mass_kg + m1 + m2 + m3
-    m123, m23 = m1 + m2 + m3, m2 + m3
-    mu1, mu2, mu3 = m123 / tot, m23 / tot, m3 / tot
+    w12, w13, w22, w23, w33 = _segment_weights(params)
     n2 = params.orbit.mean_motion_rad_s ** 2
     yb = params.attachment_distance_m
-    t1 = 3 * n2 * (m23 * (1 - mu1) * yb + m23 * (1 - mu2) * l1_m + m3 * (1 - mu2) * l2_m)
-    t2 = 3 * n2 * (m3 * (1 - mu1) * yb + m3 * (1 - mu2) * l1_m + m3 * (1 - mu3) * l2_m)
-    return t1, t2
+    return (3 * n2 * (w12 * yb + w22 * l1_m + w23 * l2_m),
+            3 * n2 * (w13 * yb + w23 * l1_m + w33 * l2_m))
 
 
 def crawl_tensions(params: ElevatorParams, l1_m: float, l2_m: float, l1_ddot_m_s2: float,
@@ -477,17 +484,14 @@ def crawl_tensions(params: ElevatorParams, l1_m: float, l2_m: float, l1_ddot_m_s
     """Closed form of the rigid constraint forces while the elevator crawls, circular orbit, all
     angles and angle rates zero (ours, from the l1, l2 equations: the at-rest tensions minus the
     inertia of the masses each segment carries):
-        T1 = T1_rest - [W22 l1'' + W23 l2''],  T2 = T2_rest - [W23 l1'' + W33 l2''],
-    W22 = m23 (1 - mu2), W23 = m3 (1 - mu2), W33 = m3 (1 - mu3). On a rigid tether l2'' = -l1'',
-    so T1 = T1_rest - m2 (1 - mu2) l1'': decelerating a retrieval (l1'' > 0) unloads segment 1.
-    The length rates drop out (they only produce Coriolis forces normal to the segments)."""
+        T1 = T1_rest - [W22 l1'' + W23 l2''],  T2 = T2_rest - [W23 l1'' + W33 l2''].
+    On a rigid tether l2'' = -l1'', so T1 = T1_rest - m2 (1 - mu2) l1'': decelerating a retrieval
+    (l1'' > 0) unloads segment 1. The length rates drop out (they only produce Coriolis forces
+    normal to the segments)."""
     t1, t2 = equilibrium_tensions(params, l1_m, l2_m)
-    m2, m3 = params.elevator_mass_kg, params.platform_mass_kg
-    tot = params.station_mass_kg + params.trolley_mass_kg + m2 + m3
-    mu2, mu3 = (m2 + m3) / tot, m3 / tot
-    t1 -= (m2 + m3) * (1 - mu2) * l1_ddot_m_s2 + m3 * (1 - mu2) * l2_ddot_m_s2
-    t2 -= m3 * (1 - mu2) * l1_ddot_m_s2 + m3 * (1 - mu3) * l2_ddot_m_s2
-    return t1, t2
+    _, _, w22, w23, w33 = _segment_weights(params)
+    return (t1 - (w22 * l1_ddot_m_s2 + w23 * l2_ddot_m_s2),
+            t2 - (w23 * l1_ddot_m_s2 + w33 * l2_ddot_m_s2))
 
 
 class Elevator:
