@@ -68,7 +68,7 @@ hash_paths() {
 py_sources() {
     # The Python packages of the project (every file: .py and package data).
     local d
-    for d in tether_sim tether_control tether_msgs_py; do
+    for d in tether_base tether_sim tether_control tether_msgs_py; do
         [[ -d "$d" ]] && printf '%s\n' "$d"
     done
     return 0

@@ -7,7 +7,7 @@ import pytest
 
 from tether_sim.core import CommandGate, Plant
 from tether_sim.core.plant import Impulse
-from tether_sim.errors import ParameterError, SimulationError
+from tether_base.errors import ParameterError, SimulationError
 from tether_sim.models import build_model
 
 NAMES = ("tension_N", "thrust_out_of_plane_N")

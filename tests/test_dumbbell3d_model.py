@@ -9,7 +9,7 @@ import sympy as sp
 from scipy.integrate import quad
 
 from tether_sim.core import IntegratorSettings, Plant
-from tether_sim.errors import ParameterError, ScenarioError
+from tether_base.errors import ParameterError, ScenarioError
 from tether_sim.models import build_model
 from tether_sim.models.dumbbell3d import (
     DragParams, Dumbbell3D, Dumbbell3DParams, OrbitParams, _GL_NODES, _GL_WEIGHTS,

@@ -11,7 +11,7 @@ from tether_control.elevator_lqr import (ElevatorLqrController, ElevatorLqrParam
                                          theta_state_space)
 from tether_control.lqr import diagonal_weights
 from tether_sim.core import IntegratorSettings, Plant
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.models import build_model
 
 DEG = math.pi / 180

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from tether_sim.core import IntegratorSettings, Plant
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.models import elevator_generated as gen
 from tether_sim.models.elevator import (
     Elevator, ElevatorParams, LengthProfile, crawl_tensions, equilibrium_tensions)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from tether_control.base import Command
+from tether_base.controller import Command
 from tether_control.hybrid_switch import HybridSwitch, HybridSwitchParams
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 CH = ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N")
 THRUSTER = Command(CH, np.array([-10.0, 1.0, 2.0, 0.0]), np.zeros(4, bool), "thruster")

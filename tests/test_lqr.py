@@ -11,7 +11,7 @@ from scipy.signal import place_poles
 from tether_control.lqr import (
     INPUT_SETS, GainSchedule, design_lqr, diagonal_weights, pole_criterion, select_inputs,
 )
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 DOUBLE_INT = (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]))
 

@@ -8,7 +8,7 @@ from tether_control.lyapunov import (
     PHASE_GAINS, LyapunovController, LyapunovParams, lyapunov_function, lyapunov_rate_closed_form,
 )
 from tether_sim.analysis import RunData, check_expectations, compute_metrics
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.inprocess import run_inprocess
 from tether_sim.models import build_model
 from tether_sim.scenario import load_scenario
@@ -150,7 +150,7 @@ def test_lyapunov_function_never_increases_where_unclipped(runs, name):
 def test_ocr_sign_of_k2_term_diverges_where_derived_sign_converges(monkeypatch, runs):
     """Why the K2 sign of eq. (4.25) was re-derived: with '+' the retrieval fails."""
     import tether_control.lyapunov as lyap
-    from tether_sim.errors import SimulationError
+    from tether_base.errors import SimulationError
 
     scenario, data = runs["retrieval"]
     assert abs(data.coordinate("r")[-1] - 1e3) < 100.0

@@ -118,7 +118,7 @@ def test_threshold_off_the_tether_is_named(tmp_path, request):
 def test_launcher_and_command_decoder():
     from rclpy.serialization import serialize_message
 
-    from tether_sim.nodes.cdr import decode_command
+    from tether_msgs_py.cdr import decode_command
 
     path = REPO / "ros" / "bin" / "tether_control" / "hybrid_switch"
     assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")

@@ -23,7 +23,7 @@ from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, REPO, RETRIEVAL, SI
                          NodeProcesses, domain_for, ros_env, write_scenario)
 
 from tether_sim.nodes import cdr  # noqa: E402
-from tether_sim.nodes.common import header_stamp_ns  # noqa: E402
+from tether_base.node_runtime import header_stamp_ns  # noqa: E402
 from tether_sim.scenario import load_scenario  # noqa: E402
 from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns  # noqa: E402
 
@@ -64,7 +64,7 @@ def test_state_decoder_matches_rclpy(snapshot):
 
 
 def test_command_codec_matches_rclpy():
-    from tether_control.base import Command
+    from tether_base.controller import Command
 
     cmd = Command(("tension_N", "thrust_out_of_plane_N"), np.array([12.5, -0.03125]),
                   np.array([False, True]), "retrieve")

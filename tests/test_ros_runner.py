@@ -240,7 +240,7 @@ def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, reques
 
 
 def test_node_environment_is_loopback_private_and_single_threaded_math():
-    """Children get DDS on loopback, their own domain, one BLAS thread (tether_sim.nodes.threads);
+    """Children get DDS on loopback, their own domain, one BLAS thread (tether_base.threads);
     what the user set wins."""
     from tether_sim.ros_runner import ros_environment
 

@@ -49,10 +49,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_control.base import Command
+from tether_base.controller import Command
 from tether_control.lqr import (INPUT_SETS, GainSchedule, LqrDesign, diagonal_weights,
                                 select_inputs)
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 __all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space",
            "DEFAULT_INPUT_WEIGHTS", "DEFAULT_DEGREE_OF_STABILITY"]

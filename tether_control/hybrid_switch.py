@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_control.base import Command
-from tether_sim.errors import ParameterError
+from tether_base.controller import Command
+from tether_base.errors import ParameterError
 
 __all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
 

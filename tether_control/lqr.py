@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 __all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "design_dlqr", "diagonal_weights",
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]

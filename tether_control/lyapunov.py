@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from tether_control.base import Command
-from tether_sim.errors import ParameterError
+from tether_base.controller import Command
+from tether_base.errors import ParameterError
 
 __all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "PHASE_GAINS",
            "lyapunov_function", "lyapunov_rate_closed_form"]

@@ -6,7 +6,7 @@ import dataclasses
 from typing import Any, Callable
 
 from tether_control.lyapunov import CHANNELS, LyapunovController, LyapunovGains, LyapunovParams
-from tether_sim.errors import ScenarioError
+from tether_base.errors import ScenarioError
 
 __all__ = ["CONTROLLERS", "build_controller", "lyapunov_params_from"]
 

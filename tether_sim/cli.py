@@ -22,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from tether_sim.errors import ParameterError, ScenarioError
+from tether_base.errors import ParameterError, ScenarioError
 
 __all__ = ["main"]
 

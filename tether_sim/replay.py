@@ -40,7 +40,7 @@ class ReplayStats:
 
 
 def _publisher_qos(topic: str):
-    from tether_sim.nodes.common import DEFAULT_HISTORY_DEPTH, hot_qos
+    from tether_base.node_runtime import DEFAULT_HISTORY_DEPTH, hot_qos
     from tether_sim.nodes.recorder_node import _offered
 
     return hot_qos(_offered(topic), DEFAULT_HISTORY_DEPTH)
@@ -64,7 +64,7 @@ def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str
     from rclpy.duration import Duration
 
     from tether_sim.logs import open_log
-    from tether_sim.nodes.common import header_stamp_ns, message_class
+    from tether_base.node_runtime import header_stamp_ns, message_class
 
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate >= 0):
         raise ValueError(f"rate = {rate!r} is not allowed: must be a finite number >= 0 "

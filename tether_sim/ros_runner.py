@@ -40,7 +40,7 @@ from pathlib import Path
 
 import yaml
 
-from tether_sim.nodes.threads import limit_math_threads
+from tether_base.threads import limit_math_threads
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
@@ -93,7 +93,7 @@ def _lqr_parameters(scenario: Scenario, scenario_file: str, config: dict | None 
     import dataclasses
 
     from tether_control.elevator_lqr import ElevatorLqrParams
-    from tether_sim.errors import ScenarioError
+    from tether_base.errors import ScenarioError
 
     known = {f.name for f in dataclasses.fields(ElevatorLqrParams)}
     config = dict(scenario.controller_params or {}) if config is None else config
@@ -212,9 +212,7 @@ def write_params_files(params: dict[str, dict], directory: Path) -> dict[str, Pa
 
 def ros_environment(domain_id: int | None = None, base: dict | None = None) -> tuple[dict, int]:
     """Environment for the node processes (see the module docstring) and its domain id."""
-    import tether_control
-    import tether_msgs_py
-    import tether_sim
+    import importlib.util
 
     env = dict(os.environ if base is None else base)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -223,14 +221,14 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> t
     elif not env.get("ROS_DOMAIN_ID"):
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
     roots = []
-    for pkg in (tether_sim, tether_control, tether_msgs_py):
-        root = str(Path(pkg.__file__).resolve().parent.parent)
+    for pkg in ("tether_base", "tether_sim", "tether_control", "tether_msgs_py"):
+        root = str(Path(importlib.util.find_spec(pkg).origin).resolve().parent.parent)
         if root not in roots:
             roots.append(root)
     rest = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p and p not in roots]
     env["PYTHONPATH"] = os.pathsep.join(roots + rest)
     env["PYTHONUNBUFFERED"] = "1"
-    limit_math_threads(env)  # one BLAS thread per node (tether_sim.nodes.threads); a user's setting wins
+    limit_math_threads(env)  # one BLAS thread per node (tether_base.threads); a user's setting wins
     return env, int(env["ROS_DOMAIN_ID"])
 
 

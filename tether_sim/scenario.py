@@ -38,7 +38,7 @@ import yaml
 
 from tether_sim.core.integrator import IntegratorSettings
 from tether_sim.core.plant import Impulse, Plant
-from tether_sim.errors import ScenarioError
+from tether_base.errors import ScenarioError
 from tether_sim.models.registry import build_model
 
 __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario"]

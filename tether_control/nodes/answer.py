@@ -8,7 +8,7 @@ logged and left without a command (the sim's fallback then acts).
 
 from __future__ import annotations
 
-from tether_sim.nodes.cdr import CdrError, decode_state_inputs
+from tether_msgs_py.cdr import CdrError, decode_state_inputs
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
 __all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]

@@ -30,9 +30,9 @@ import time
 
 import numpy as np
 
-from tether_control.base import Command
-from tether_sim.nodes.cdr import CdrError, CommandEncoder, decode_command, decode_state_inputs
-from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_base.controller import Command
+from tether_msgs_py.cdr import CdrError, CommandEncoder, decode_command, decode_state_inputs
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
@@ -50,7 +50,7 @@ class HybridSwitchNode:
 
         from tether_control.hybrid_switch import HybridSwitch, HybridSwitchParams
         from tether_control.nodes.lqr_controller import load_model
-        from tether_sim.errors import ParameterError
+        from tether_base.errors import ParameterError
 
         self.node = node
         name = node.get_name()

@@ -29,8 +29,8 @@ import math
 import re
 
 from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
-from tether_sim.nodes.cdr import CommandEncoder
-from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_msgs_py.cdr import CommandEncoder
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
@@ -114,7 +114,7 @@ def _reraise(node_name: str, exc, default: str):
 def controller_from_parameters(node_name: str, p: dict, model):
     """ElevatorLqrController for `model` from the flat node parameters."""
     from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
-    from tether_sim.errors import ParameterError
+    from tether_base.errors import ParameterError
 
     flat = {name: float(p[name]) for name in _WEIGHTS + ("length_tolerance_m",)}
     for name in _WEIGHTS:
@@ -136,7 +136,7 @@ def controller_from_parameters(node_name: str, p: dict, model):
 class LqrControllerNode(StateAnswerer):
     def __init__(self, node, executor):
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
-        from tether_sim.errors import ParameterError
+        from tether_base.errors import ParameterError
 
         self.node = node
         name = node.get_name()

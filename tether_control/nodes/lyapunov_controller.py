@@ -16,7 +16,7 @@ Parameters (flat; the node has no model, so the mass and the mean motion are req
     target_tolerance_m, command_topic (/tether/command; /tether/command/lyapunov behind a switch).
 
 use_sim_time is rclpy's own parameter: the node's clock then follows /clock (updated between
-states, see tether_sim.nodes.common.HotLoop); command stamps never come from this clock.
+states, see tether_base.node_runtime.HotLoop); command stamps never come from this clock.
 """
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ import math
 from types import SimpleNamespace
 
 from tether_control.nodes.answer import StateAnswerer
-from tether_sim.nodes.cdr import CommandEncoder
-from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_msgs_py.cdr import CommandEncoder
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
@@ -76,7 +76,7 @@ def controller_from_parameters(node_name: str, p: dict):
     """LyapunovController from the flat node parameters (errors name the parameter)."""
     from tether_control.lyapunov import LyapunovController
     from tether_control.registry import lyapunov_params_from
-    from tether_sim.errors import ParameterError, ScenarioError
+    from tether_base.errors import ParameterError, ScenarioError
 
     for name in ("target_length_m", "reference_length_m", "subsatellite_mass_kg",
                  "mean_motion_rad_s", "target_tolerance_m"):
@@ -123,7 +123,7 @@ class LyapunovControllerNode(StateAnswerer):
         self.command_pub = node.create_publisher(ActuatorCommand, p["command_topic"],
                                                  hot_qos(COMMAND_QOS, p["history_depth"]))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
-        # states in and commands out as CDR bytes (tether_sim.nodes.cdr: no message objects)
+        # states in and commands out as CDR bytes (tether_msgs_py.cdr: no message objects)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
                                                   to_rclpy(STATE_QOS), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)

@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from tether_sim.core.integrator import N_WORK_ROWS, IntegratorSettings, dopri5_interval
-from tether_sim.errors import SimulationError
+from tether_base.errors import SimulationError
 
 __all__ = ["run_compiled", "BatchResult"]
 

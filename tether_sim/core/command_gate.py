@@ -14,7 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 __all__ = ["FallbackPolicy", "GateDecision", "CommandGate", "GateEvent"]
 

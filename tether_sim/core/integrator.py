@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 
 __all__ = ["IntegratorSettings", "integrate_interval", "dopri5_interval", "N_WORK_ROWS"]
 

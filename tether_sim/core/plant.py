@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from tether_sim.core.integrator import IntegratorSettings, integrate_interval
-from tether_sim.errors import ParameterError, SimulationError
+from tether_base.errors import ParameterError, SimulationError
 
 __all__ = ["Plant", "Impulse", "PlantEvent"]
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.models.elevator import LengthProfile
 
 __all__ = ["CrawlProfile"]

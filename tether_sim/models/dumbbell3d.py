@@ -60,7 +60,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.models.base import StateSnapshot
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]

@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from tether_sim.errors import ParameterError
+from tether_base.errors import ParameterError
 from tether_sim.models.base import StateSnapshot
 from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)

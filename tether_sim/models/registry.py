@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Callable
 
-from tether_sim.errors import ScenarioError
+from tether_base.errors import ScenarioError
 from tether_sim.models.crawl_profile import CrawlProfile
 from tether_sim.models.dumbbell3d import DragParams, Dumbbell3D, Dumbbell3DParams, OrbitParams
 from tether_sim.models.elevator import (Elevator, ElevatorOrbitParams, ElevatorParams,

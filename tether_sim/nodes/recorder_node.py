@@ -3,7 +3,7 @@
 Run:  python -m tether_sim.nodes.recorder_node --ros-args --params-file recorder.yaml
 
 Subscriptions are raw (CDR bytes straight from the middleware) and taken through a private
-wait set (tether_sim.nodes.common.HotLoop); each message goes to `McapLogWriter.write` as is.
+wait set (tether_base.node_runtime.HotLoop); each message goes to `McapLogWriter.write` as is.
 
 Times (rosbag2's meaning, so other tools read the log as they expect):
     log_time     = receive time, ns of the system clock (the middleware's received_timestamp;
@@ -34,7 +34,7 @@ import sys
 import time
 import warnings
 
-from tether_sim.nodes.common import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
+from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      header_stamp_ns, message_class, run_main)
 from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, QosSpec
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,

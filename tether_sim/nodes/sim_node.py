@@ -34,7 +34,7 @@ what did not appear.
 End: Event run_complete (values steps, wall_time_s, fallback_steps, stale_commands) or
 run_aborted, then the node waits (bounded) until every subscriber acknowledged what it
 published, so the recorder gets the last messages, and exits 0 (3 aborted, 4 simulation error).
-Exit codes: see tether_sim.nodes.common. Progress goes to stderr every `progress_period_s`.
+Exit codes: see tether_base.node_runtime. Progress goes to stderr every `progress_period_s`.
 """
 
 from __future__ import annotations
@@ -48,10 +48,10 @@ import time
 import numpy as np
 
 from tether_sim.core.command_gate import CommandGate, GateDecision
-from tether_sim.errors import SimulationError
+from tether_base.errors import SimulationError
 from tether_sim.inprocess import SIM_SOURCE
-from tether_sim.nodes.cdr import CdrError, StateEncoder, decode_command, encode_clock
-from tether_sim.nodes.common import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
+from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                      HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
                                      StartupTimeout, declare, hot_qos, node_session,
                                      run_main)
@@ -186,7 +186,7 @@ class SimNode:
                                                 to_rclpy(COMMAND_QOS), raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
         self.bad_commands = 0
-        # states and clock go out as CDR bytes (see tether_sim.nodes.cdr: no message objects)
+        # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
         # command bookkeeping

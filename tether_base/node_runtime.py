@@ -273,7 +273,7 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
     signal_is_normal_stop: SIGINT/SIGTERM end the node with 0 (a controller or recorder is
     stopped that way); otherwise with 130/143 (a sim stopped mid-run did not complete).
     """
-    from tether_sim.errors import ParameterError, ScenarioError
+    from tether_base.errors import ParameterError, ScenarioError
 
     try:
         code = body()
