@@ -3,7 +3,8 @@
 - :class:`McapLogWriter`: stream messages (raw CDR from rclpy, or dicts encoded here) to an
   MCAP file; :func:`install_signal_close` keeps the file valid on SIGINT/SIGTERM.
 - :func:`open_log`: topics, decoded messages, metadata and the embedded scenario.
-- :mod:`.msg_definitions`: where ``.msg`` files are found and how schemas are built.
+- :mod:`tether_msgs_py.msg_definitions` (re-exported): where ``.msg`` files are found and how
+  schemas are built.
 """
 
 from .errors import (
@@ -15,7 +16,7 @@ from .errors import (
     MessageDefinitionError,
     TruncatedLogWarning,
 )
-from .msg_definitions import build_ros2msg_schema, find_msg_file, load_msg_text, normalize_type_name
+from tether_msgs_py.msg_definitions import build_ros2msg_schema, find_msg_file, load_msg_text, normalize_type_name
 from .reader import LogMessage, McapLog, RawLogMessage, TopicInfo, message_to_dict, open_log
 from .writer import (
     SCENARIO_METADATA_KEY,

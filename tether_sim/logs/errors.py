@@ -7,6 +7,8 @@ file-system cases also subclass the matching ``OSError`` so ``except FileNotFoun
 
 from __future__ import annotations
 
+from tether_msgs_py.errors import MessageDefinitionError as _ContractDefinitionError
+
 __all__ = [
     "LogError",
     "LogFormatError",
@@ -38,8 +40,12 @@ class LogExistsError(LogWriteError, FileExistsError):
     """The output file (or its ``.part`` file) already exists and ``overwrite`` is False."""
 
 
-class MessageDefinitionError(LogError, LookupError):
-    """A ``.msg`` definition cannot be found or parsed, or a type name is malformed."""
+class MessageDefinitionError(LogError, _ContractDefinitionError):
+    """A ``.msg`` definition cannot be found or parsed, or a type name is malformed.
+
+    The writer re-raises the contract's error (tether_msgs_py.errors) as this one, so both
+    ``except LogError`` and ``except tether_msgs_py.errors.MessageDefinitionError`` catch it.
+    """
 
 
 class TruncatedLogWarning(UserWarning):

@@ -1,7 +1,7 @@
 """Stream ROS 2 messages to an MCAP log with rosbag2 conventions, with or without ROS.
 
 Format: MCAP profile ``ros2``, chunked and compressed (zstd by default), one schema per type
-(encoding ``ros2msg``, text from :mod:`.msg_definitions`), one channel per topic (message
+(encoding ``ros2msg``, text from :mod:`tether_msgs_py.msg_definitions`), one channel per topic (message
 encoding ``cdr``, channel metadata ``offered_qos_profiles`` as rosbag2 writes it), the scenario
 as the metadata record ``scenario`` with key ``yaml``. Readable by ``rosbags`` and
 ``mcap-ros2-support``.
@@ -48,13 +48,15 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as _McapWriter
 from mcap_ros2._dynamic import serialize_dynamic
 
-from .errors import LogExistsError, LogWriteError
-from .msg_definitions import (
+from tether_msgs_py.errors import MessageDefinitionError as _ContractDefinitionError
+from tether_msgs_py.msg_definitions import (
     FieldSpec,
     build_ros2msg_schema,
     normalize_type_name,
     parse_ros2msg_schema,
 )
+
+from .errors import LogExistsError, LogWriteError, MessageDefinitionError
 
 __all__ = [
     "McapLogWriter",
@@ -273,7 +275,10 @@ class McapLogWriter:
             raise LogWriteError(
                 f"topic = {topic!r} is not allowed: must be an absolute ROS name like '/tether/state'"
             )
-        full = normalize_type_name(type_name)
+        try:
+            full = normalize_type_name(type_name)
+        except _ContractDefinitionError as err:
+            raise MessageDefinitionError(str(err)) from None
         with self._guard():
             if not self._writable():
                 return
@@ -282,7 +287,10 @@ class McapLogWriter:
                 if known.type_name != full:
                     raise LogWriteError(f"topic {topic} already has type {known.type_name}, not {full}")
                 return
-            schema = self._schema(full)
+            try:
+                schema = self._schema(full)
+            except _ContractDefinitionError as err:
+                raise MessageDefinitionError(str(err)) from None
             channel_id = self._mcap.register_channel(
                 topic, "cdr", schema.schema_id, {"offered_qos_profiles": qos_profile_yaml or ""}
             )
