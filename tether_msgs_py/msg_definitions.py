@@ -11,7 +11,7 @@ Where definitions are looked up, first hit wins:
 
 1. ``extra_dirs`` given by the caller, each laid out as ``<dir>/<pkg>/msg/<Name>.msg``;
 2. this repository (``<repo>/tether_msgs/msg/TetherState.msg``; repo = the parent of
-   ``tether_sim/``), so the project's own messages need no build;
+   ``tether_msgs_py/``), so the project's own messages need no build;
 3. ``<sys.prefix>/share/<pkg>/msg/<Name>.msg`` (where the ROS wheels install std_msgs etc.);
 4. the ament index (``ament_index_python``, from ``AMENT_PREFIX_PATH``) when available;
 5. a built-in table of the standard types the project uses (Header, Time, Duration, Clock).
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from .errors import MessageDefinitionError
+from tether_msgs_py.errors import MessageDefinitionError
 
 __all__ = [
     "SEPARATOR",
@@ -60,7 +60,7 @@ _BUILTIN_DEFINITIONS = {
 }
 
 _TYPE_NAME = re.compile(r"^([a-z][a-z0-9_]*)/(?:msg/)?([A-Z][A-Za-z0-9]*)$")
-_REPO_ROOT = Path(__file__).resolve().parents[2]
+_REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
