@@ -129,7 +129,7 @@ def test_cdr_codec_handles_the_elevator_messages():
     from rclpy.serialization import deserialize_message, serialize_message
     from tether_msgs.msg import ActuatorCommand
 
-    from tether_sim.nodes import cdr
+    from tether_msgs_py import cdr
     from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns
 
     scenario = load_scenario(ELEVATOR)

@@ -22,8 +22,8 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, REPO, RETRIEVAL, SIM_MODULE,  # noqa: E402
                          NodeProcesses, domain_for, ros_env, write_scenario)
 
-from tether_sim.nodes import cdr  # noqa: E402
-from tether_base.node_runtime import header_stamp_ns  # noqa: E402
+from tether_msgs_py import cdr  # noqa: E402
+from tether_msgs_py.cdr import header_stamp_ns  # noqa: E402
 from tether_sim.scenario import load_scenario  # noqa: E402
 from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns  # noqa: E402
 
@@ -91,6 +91,76 @@ def test_decoders_reject_foreign_bytes():
         cdr.decode_command(b"\x00\x00\x00\x00" + bytes(40))
     with pytest.raises(cdr.CdrError, match="truncated"):
         cdr.decode_state_inputs(serialize_message(TetherState())[:20])
+
+
+def _all_fields(msg, codec) -> dict:
+    """{dotted path: value} of a generated message, for every wire field of the codec."""
+    out = {}
+    for path in codec.paths:
+        value = msg
+        for part in path.split("."):
+            value = getattr(value, part)
+        out[path] = value
+    return out
+
+
+def _same(a, b) -> bool:
+    """Equal values, doubles compared by their bits (NaN, -0.0)."""
+    import struct
+
+    if isinstance(a, float) or isinstance(b, float):
+        return struct.pack("<d", a) == struct.pack("<d", b)
+    if isinstance(a, (str, int, bool)):
+        return a == b
+    a, b = list(a), list(b)
+    return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+
+
+def _awkward_messages():
+    """Every hot message type with awkward values: NaN, -0.0, subnormals, empty and one-element
+    arrays next to each other (an empty sequence is not padded), non-ASCII strings."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Header
+    from tether_msgs.msg import Event
+
+    header = Header(stamp=Time(sec=2**31 - 1, nanosec=999_999_999), frame_id="lvlh \u00b5")
+    state = TetherState(header=header, step=2**64 - 1, model="abcd", coordinate_names=["\u03b8", "r"],
+                        q=[], q_dot=[math.nan, -0.0], tether_names=[], tension=[5e-324],
+                        length=[], unstretched_length=[1.0, 2.0, 3.0], length_rate=[-math.inf],
+                        orbit_radius=6.878e6, true_anomaly=-0.0, semi_major_axis=math.inf,
+                        eccentricity=math.nan, energy=-1.25e9, angular_momentum=1e-300,
+                        output_names=["x"], outputs=[])
+    command = ActuatorCommand(header=header, step=3, controller="c", mode="", channel_names=["a"],
+                              values=[], saturated=[True, False, True])
+    event = Event(header=header, step=1, kind="slack", source="sim", detail="",
+                  value_names=[], values=[1.0 / 3.0])
+    return [state, command, event, Clock(clock=Time(sec=7, nanosec=123))]
+
+
+@pytest.mark.parametrize("index", range(4), ids=["TetherState", "ActuatorCommand", "Event", "Clock"])
+def test_generic_codec_both_directions_against_rclpy(index):
+    """The layout and the decoder built from the .msg field list agree with rclpy on every
+    field of every hot message type (rclpy's bytes are decoded, ours deserialized by rclpy)."""
+    msg = _awkward_messages()[index]
+    full = f"{type(msg).__module__.split('.')[0]}/msg/{type(msg).__name__}"
+    codec = cdr.codec(full)
+    values = _all_fields(msg, codec)
+    decoded = codec.decoder(codec.paths)(serialize_message(msg))
+    for path, got in zip(codec.paths, decoded):
+        assert _same(got, values[path]), path
+    # every field fixed (constants) and every number a slot give the same message
+    constants = codec.layout(fixed=values)
+    mine = deserialize_message(constants.pack(constants.template), type(msg))
+    assert all(_same(v, _all_fields(mine, codec)[p]) for p, v in values.items())
+    numbers = {f.path: (1 if f.kind == "scalar" else len(values[f.path])) for f in codec.fields
+               if f.kind != "string" and not f.is_string}
+    lay = codec.layout(fixed={p: v for p, v in values.items() if p not in numbers}, slots=numbers)
+    args = list(lay.template)
+    for path, (i, n) in lay.slots.items():
+        args[i:i + n] = [values[path]] if codec.field(path).kind == "scalar" else list(values[path])
+    mine = deserialize_message(lay.pack(args), type(msg))
+    assert all(_same(v, _all_fields(mine, codec)[p]) for p, v in values.items())
 
 
 # ---- parameter errors and start-up ---------------------------------------------------------

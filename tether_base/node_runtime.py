@@ -27,7 +27,7 @@ from typing import Any, Callable, Sequence
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "node_session", "run_controller_node", "header_stamp_ns", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
+    "HotLoop", "node_session", "run_controller_node", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -120,25 +120,6 @@ def message_class(type_name: str):
         return getattr(module, parts[2])
     except AttributeError:
         raise ValueError(f"message type {type_name!r}: no {parts[2]} in {parts[0]}.{parts[1]}") from None
-
-
-def header_stamp_ns(cdr: bytes) -> int | None:
-    """Stamp (ns) of a CDR message whose first field is a builtin_interfaces/Time.
-
-    True for std_msgs/Header first (TetherState, ActuatorCommand, Event) and for
-    rosgraph_msgs/Clock. Reads 8 bytes after the 4-byte encapsulation header, so recording
-    and replay need no deserialization. None when the bytes are too short or big-endian
-    data would be needed and is not plausible.
-    """
-    if len(cdr) < 12:
-        return None
-    little = cdr[1] & 1  # encapsulation id 0x0001 CDR_LE / 0x0000 CDR_BE
-    order = "little" if little else "big"
-    sec = int.from_bytes(cdr[4:8], order, signed=True)
-    nanosec = int.from_bytes(cdr[8:12], order, signed=False)
-    if sec < 0 or nanosec >= 1_000_000_000:
-        return None
-    return sec * 1_000_000_000 + nanosec
 
 
 def install_sigterm_exit() -> None:

@@ -1,260 +1,563 @@
-"""A small CDR codec for the hot lock-step messages (TetherState, ActuatorCommand, Clock).
+"""A CDR codec for the hot lock-step messages, derived from their .msg definitions.
 
-Why: turning a TetherState into a Python message object and back costs about 40 us per side
-in rclpy (every field goes through a Python property), a third of a lock-step round trip.
-The nodes publish and take these messages raw (bytes) and use this codec instead: encoding
-is one struct.pack with a layout built once per run (the strings and array lengths of a
-run's states do not change), decoding reads only the fields a node needs.
+Why: turning a TetherState into an rclpy message object and serializing it costs
+about 40 us per side (every field goes through a Python property); the nodes publish and take
+these messages raw (bytes) and use this codec instead (bench/codec.py measures both; see
+README, Benchmarks). Nothing here is hand-written per message: the field list comes from the
+.msg files (tether_msgs_py.msg_definitions, nested types such as std_msgs/Header flattened
+to dotted paths like 'header.stamp.sec'), so a field added to a .msg is on the wire without
+a change here.
+
+- Encoding (`MessageCodec.layout`): one struct format per message shape, compiled once. The
+  strings and array lengths of a run do not change, so they are constants of the layout and
+  `Layout.pack` is one struct.pack of the slots' values.
+- Decoding (`MessageCodec.decoder`): a function generated from the field list that reads the
+  requested fields by name and skips the rest (runs of fixed-size fields are one unpack).
 
 Format: what rmw_fastrtps puts on the wire for ROS 2 messages, plain CDR (XCDR1), little
-endian: a 4-byte encapsulation header 00 01 00 00, then the fields in .msg order, each
-aligned to its size (strings and sequences: a uint32 count first; strings with their
-terminating NUL) relative to the first byte after the header. tests/test_ros_nodes.py checks
-both directions against rclpy's serialize_message/deserialize_message.
+endian: a 4-byte encapsulation header 00 01 00 00, then the fields in .msg order, each aligned
+to its size relative to the first byte after the header; strings and sequences start with a
+uint32 count (strings count their terminating NUL); an empty sequence is not padded. Arrays of
+nested messages and wstring are not supported (no hot message has them).
+tests/test_ros_nodes.py checks both directions against rclpy's serialize/deserialize_message.
 """
 
 from __future__ import annotations
 
+import functools
+import os
 import struct
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
-__all__ = ["Layout", "StateEncoder", "CommandEncoder", "encode_clock", "decode_state_inputs",
-           "decode_command", "CdrError"]
+from tether_msgs_py.errors import MessageDefinitionError
+from tether_msgs_py.msg_definitions import load_msg_text, normalize_type_name, parse_fields
+from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, STATE_TYPE
+
+__all__ = ["CdrError", "WireField", "Layout", "MessageCodec", "codec", "StateEncoder",
+           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_command",
+           "header_stamp_ns", "ENCAPSULATION_LE"]
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
+
+# primitive -> (struct code, size); ROS 2 'char' and 'byte' are 8-bit unsigned on the wire
+_PRIMITIVES = {
+    "bool": ("?", 1), "byte": ("B", 1), "char": ("B", 1), "int8": ("b", 1), "uint8": ("B", 1),
+    "int16": ("h", 2), "uint16": ("H", 2), "int32": ("i", 4), "uint32": ("I", 4),
+    "int64": ("q", 8), "uint64": ("Q", 8), "float32": ("f", 4), "float64": ("d", 8),
+}
 _U32 = struct.Struct("<I")
-_U64 = struct.Struct("<Q")
-_STAMP = struct.Struct("<iI")
-_CLOCK = struct.Struct("<4siI")
 
 
 class CdrError(ValueError):
-    """Bytes that are not the expected CDR message (big endian, truncated, wrong type)."""
+    """Bytes that are not the expected CDR message (big endian, truncated, wrong type), or a
+    message definition / layout the codec cannot handle."""
+
+
+@dataclass(frozen=True)
+class WireField:
+    """One primitive field on the wire: `path` is dotted ('header.stamp.sec').
+
+    kind: 'scalar', 'string', 'sequence' (count first; strings too when type is 'string') or
+    'array' (fixed `length`, no count).
+    """
+
+    path: str
+    type_name: str
+    kind: str
+    length: int | None = None
+
+    @property
+    def is_string(self) -> bool:
+        return self.type_name == "string"
+
+
+def _flatten(type_name: str, prefix: str, msg_dirs: tuple, seen: tuple) -> list[WireField]:
+    if type_name in seen:
+        raise CdrError(f"{type_name} contains itself")
+    package = type_name.split("/")[0]
+    out: list[WireField] = []
+    for f in parse_fields(load_msg_text(type_name, msg_dirs), package):
+        path = prefix + f.name
+        if f.type_name == "wstring":
+            raise CdrError(f"{path}: wstring is not supported by the hot-path codec")
+        if not f.is_primitive:
+            if f.is_array:
+                raise CdrError(f"{path}: arrays of messages ({f.type_name}[]) are not supported "
+                               "by the hot-path codec")
+            out += _flatten(f.type_name, path + ".", msg_dirs, seen + (type_name,))
+        elif f.array_length is not None:
+            if f.type_name == "string":
+                raise CdrError(f"{path}: fixed-size string arrays are not supported")
+            out.append(WireField(path, f.type_name, "array", f.array_length))
+        elif f.is_array:
+            out.append(WireField(path, f.type_name, "sequence"))
+        else:
+            out.append(WireField(path, f.type_name, "string" if f.type_name == "string" else "scalar"))
+    return out
+
+
+def _default(field: WireField):
+    if field.kind == "string":
+        return ""
+    if field.kind == "sequence":
+        return []
+    zero = False if field.type_name == "bool" else (0.0 if field.type_name.startswith("float") else 0)
+    return [zero] * field.length if field.kind == "array" else zero
 
 
 class Layout:
-    """A struct format for one message shape, built field by field with CDR alignment.
+    """The struct of one message shape (strings and array lengths fixed).
 
-    Constant parts (strings, counts) are stored in the template; variable fields get a slot
-    index, so `pack(values)` only has to fill the slots.
+    `template` holds the constants (encapsulation, counts, strings, fixed values) and a
+    placeholder per slot value; `slots[path] = (first index, count)`. Fill the slots of a
+    copy (or of `template` itself, as the encoders do) and call `pack`.
     """
 
-    def __init__(self):
-        self._fmt = ["<4s"]
-        self._template: list = [ENCAPSULATION_LE]
-        self._offset = 0  # relative to the end of the encapsulation header
-        self.slots: dict[str, tuple[int, int]] = {}  # name -> (first template index, count)
+    def __init__(self, fmt: str, template: list, slots: dict[str, tuple[int, int]]):
+        self.struct = struct.Struct(fmt)
+        self.template = template
+        self.slots = slots
+        self.size = self.struct.size
 
-    def _align(self, n: int) -> None:
-        pad = (-self._offset) % n
-        if pad:
-            self._fmt.append(f"{pad}x")
-            self._offset += pad
+    def pack(self, args: Sequence) -> bytes:
+        return self.struct.pack(*args)
 
-    def _const(self, code: str, size: int, value) -> None:
-        self._align(size)
-        self._fmt.append(code)
-        self._template.append(value)
-        self._offset += size
 
-    def _var(self, name: str, code: str, size: int, count: int = 1) -> None:
-        self._align(size)
-        if count:
-            self._fmt.append(f"{count}{code}" if count > 1 else code)
-        self.slots[name] = (len(self._template), count)
-        self._template.extend([0] * count)
-        self._offset += size * count
+class MessageCodec:
+    """The wire fields of one message type, and layouts and decoders built from them.
 
-    def string(self, text: str) -> "Layout":
-        raw = text.encode("utf-8") + b"\x00"
-        self._const("I", 4, len(raw))
-        self._fmt.append(f"{len(raw)}s")
-        self._template.append(raw)
-        self._offset += len(raw)
-        return self
+    msg_dirs: extra directories searched first for '<pkg>/msg/<Name>.msg' (a modified copy
+    of a definition, for instance).
+    """
 
-    def strings(self, texts: Sequence[str]) -> "Layout":
-        self._const("I", 4, len(texts))
-        for text in texts:
-            self.string(text)
-        return self
+    def __init__(self, type_name: str, msg_dirs: Iterable[os.PathLike | str] = ()):
+        self.type_name = normalize_type_name(type_name)
+        self.msg_dirs = tuple(str(d) for d in msg_dirs)
+        try:
+            self.fields = tuple(_flatten(self.type_name, "", self.msg_dirs, ()))
+        except MessageDefinitionError as exc:
+            raise CdrError(f"no codec for {self.type_name}: {exc}") from None
+        self._by_path = {f.path: f for f in self.fields}
+        self._decoders: dict[tuple[str, ...], Callable[[bytes], tuple]] = {}
 
-    def int32(self, name: str) -> "Layout":
-        self._var(name, "i", 4)
-        return self
+    @property
+    def paths(self) -> tuple[str, ...]:
+        return tuple(f.path for f in self.fields)
 
-    def uint32(self, name: str) -> "Layout":
-        self._var(name, "I", 4)
-        return self
+    def field(self, path: str) -> WireField:
+        try:
+            return self._by_path[path]
+        except KeyError:
+            raise CdrError(f"{self.type_name} has no field {path!r}; fields: "
+                           f"{list(self._by_path)}") from None
 
-    def uint64(self, name: str) -> "Layout":
-        self._var(name, "Q", 8)
-        return self
+    # -- encoding --------------------------------------------------------------------------
 
-    def float64(self, name: str) -> "Layout":
-        self._var(name, "d", 8)
-        return self
+    def layout(self, fixed: Mapping[str, Any] | None = None,
+               slots: Mapping[str, int] | None = None) -> Layout:
+        """Compile the struct of one shape.
 
-    def float64s(self, name: str, count: int) -> "Layout":
-        self._const("I", 4, count)
-        self._var(name, "d", 8, count)
-        return self
+        fixed: path -> constant value (strings and string sequences must be given here or
+            take their default ''/[]; numbers may be constants too).
+        slots: path -> number of values the caller fills per message (1 for a scalar, the
+            length for a sequence, the fixed length for an array); strings cannot be slots.
+        Fields in neither take their ROS defaults (0, false, '', empty).
 
-    def bools(self, name: str, count: int) -> "Layout":
-        self._const("I", 4, count)
-        self._var(name, "?", 1, count)
-        return self
+        Raises:
+            CdrError: an unknown path, a string slot, a path in both, a wrong array length.
+        """
+        fixed = dict(fixed or {})
+        slots = dict(slots or {})
+        for path in (*fixed, *slots):
+            self.field(path)
+        both = set(fixed) & set(slots)
+        if both:
+            raise CdrError(f"{sorted(both)} are both fixed and slots")
+        fmt = ["<4s"]
+        template: list = [ENCAPSULATION_LE]
+        where: dict[str, tuple[int, int]] = {}
+        offset = 0  # relative to the end of the encapsulation header
 
-    def build(self) -> tuple[struct.Struct, list]:
-        return struct.Struct("".join(self._fmt)), list(self._template)
+        def align(n: int) -> None:
+            nonlocal offset
+            pad = (-offset) % n
+            if pad:
+                fmt.append(f"{pad}x")
+                offset += pad
+
+        def put(code: str, size: int, values: list) -> None:
+            nonlocal offset
+            if not values:
+                return  # an empty sequence is not aligned (Fast CDR)
+            align(size)
+            fmt.append(f"{len(values)}{code}" if len(values) > 1 else code)
+            template.extend(values)
+            offset += size * len(values)
+
+        def put_string(text: str) -> None:
+            nonlocal offset
+            if not isinstance(text, str):
+                raise CdrError(f"{self.type_name}: string value expected, got {text!r}")
+            raw = text.encode("utf-8") + b"\x00"
+            put("I", 4, [len(raw)])
+            fmt.append(f"{len(raw)}s")
+            template.append(raw)
+            offset += len(raw)
+
+        for f in self.fields:
+            if f.path in slots:
+                if f.kind == "string" or f.is_string:
+                    raise CdrError(f"{f.path}: strings are constants of a layout, not slots")
+                count = int(slots[f.path])
+                if f.kind == "scalar" and count != 1:
+                    raise CdrError(f"{f.path} is a scalar: 1 slot, not {count}")
+                if f.kind == "array" and count != f.length:
+                    raise CdrError(f"{f.path} is a {f.type_name}[{f.length}]: {f.length} slots")
+                if f.kind == "sequence":
+                    put("I", 4, [count])
+                code, size = _PRIMITIVES[f.type_name]
+                if count:
+                    align(size)
+                fmt.append(f"{count}{code}" if count != 1 else code)
+                where[f.path] = (len(template), count)
+                template.extend([_default(WireField("", f.type_name, "scalar"))] * count)
+                offset += size * count
+                continue
+            value = fixed[f.path] if f.path in fixed else _default(f)
+            if f.kind == "string":
+                put_string(value)
+            elif f.is_string:  # string sequence
+                texts = list(value)
+                put("I", 4, [len(texts)])
+                for text in texts:
+                    put_string(text)
+            else:
+                code, size = _PRIMITIVES[f.type_name]
+                if f.kind == "scalar":
+                    put(code, size, [value])
+                else:
+                    values = list(value)
+                    if f.kind == "array" and len(values) != f.length:
+                        raise CdrError(f"{f.path} is a {f.type_name}[{f.length}], got {len(values)}")
+                    if f.kind == "sequence":
+                        put("I", 4, [len(values)])
+                    put(code, size, values)
+        return Layout("".join(fmt), template, where)
+
+    # -- decoding --------------------------------------------------------------------------
+
+    def decoder(self, names: Sequence[str]) -> Callable[[bytes], tuple]:
+        """A function bytes -> tuple of the named fields' values, in the order of `names`.
+
+        Values: numbers as Python numbers, numeric sequences and arrays as tuples, strings as
+        str, string sequences as lists. The function raises CdrError for bytes that are not
+        little-endian CDR, are too short or hold invalid UTF-8.
+        """
+        key = tuple(names)
+        fn = self._decoders.get(key)
+        if fn is None:
+            for name in key:
+                self.field(name)
+            if len(set(key)) != len(key):
+                raise CdrError(f"repeated field in {list(key)}")
+            fn = self._decoders[key] = _compile_decoder(self.type_name, self.fields, key)
+        return fn
+
+
+def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) -> Callable:
+    """Generate straight-line Python for one message type and one set of wanted fields.
+
+    Alignment is tracked statically where it can be (pos - 4 == r mod g): padding is then a
+    constant or nothing; after a string it is computed at run time.
+    """
+    want = {name: f"v{i}" for i, name in enumerate(names)}
+    env: dict[str, Any] = {"U32": _U32.unpack_from, "Struct": struct.Struct, "CdrError": CdrError,
+                           "struct_error": struct.error}
+    body: list[str] = []
+    g, r = 8, 0  # known alignment of (pos - 4): pos - 4 == r (mod g)
+    run_fmt: list[str] = []  # a run of fixed-size fields, unpacked together
+    run_vars: list[str] = []
+    run_size = 0
+
+    def flush() -> None:
+        nonlocal run_fmt, run_vars, run_size
+        if run_size:
+            if run_vars:
+                name = f"S{len(env)}"
+                env[name] = struct.Struct("<" + "".join(run_fmt)).unpack_from
+                targets = ", ".join(run_vars) + ("," if len(run_vars) == 1 else "")
+                body.append(f"{targets} = {name}(data, pos)")
+            body.append(f"pos += {run_size}")
+        run_fmt, run_vars, run_size = [], [], 0
+
+    def align(n: int) -> None:
+        """Align pos to n, statically inside a run when the alignment is known."""
+        nonlocal g, r, run_size
+        if n == 1:
+            return
+        if g >= n:
+            pad = (-r) % n
+            if pad:
+                run_fmt.append(f"{pad}x")
+                run_size += pad
+            r = (r + pad) % g
+        else:
+            flush()
+            body.append(f"pos += (4 - pos) & {n - 1}")
+            g, r = n, 0
+
+    def advance(size: int) -> None:
+        nonlocal r
+        r = (r + size) % g
+
+    for f in fields:
+        var = want.get(f.path)
+        if f.kind in ("scalar", "array"):
+            code, size = _PRIMITIVES[f.type_name]
+            count = 1 if f.kind == "scalar" else f.length
+            if count == 0:
+                if var:
+                    body.append(f"{var} = ()")
+                continue
+            align(size)
+            if var and f.kind == "scalar":
+                run_fmt.append(code)
+                run_vars.append(var)
+            elif var:
+                flush()  # a tuple of its own: unpack it alone
+                name = f"S{len(env)}"
+                env[name] = struct.Struct(f"<{count}{code}").unpack_from
+                body.append(f"{var} = {name}(data, pos)")
+                body.append(f"pos += {size * count}")
+                advance(size * count)
+                continue
+            else:
+                run_fmt.append(f"{size * count}x")
+            run_size += size * count
+            advance(size * count)
+            continue
+        # variable-size fields: the run ends here
+        align(4)
+        flush()
+        if f.kind == "string":
+            if var:
+                body.append(f"n = U32(data, pos)[0]; {var} = str(data[pos + 4:pos + 3 + n], 'utf-8') if n else ''; pos += 4 + n")
+            else:
+                body.append("pos += 4 + U32(data, pos)[0]")
+            g, r = 1, 0
+        elif f.is_string:
+            body.append("n = U32(data, pos)[0]; pos += 4")
+            if var:
+                body.append(f"{var} = []")
+                body.append("for _ in range(n):")
+                body.append("    pos += (4 - pos) & 3; m = U32(data, pos)[0]")
+                body.append(f"    {var}.append(str(data[pos + 4:pos + 3 + m], 'utf-8') if m else ''); pos += 4 + m")
+            else:
+                body.append("for _ in range(n):")
+                body.append("    pos += ((4 - pos) & 3) + 4 + U32(data, pos + ((4 - pos) & 3))[0]")
+            g, r = 1, 0
+        else:  # numeric sequence
+            code, size = _PRIMITIVES[f.type_name]
+            body.append("n = U32(data, pos)[0]; pos += 4")
+            if size > 4:
+                body.append(f"if n: pos += (4 - pos) & {size - 1}")
+            if var:
+                cache = f"C{ord(code)}"
+                env.setdefault(cache, {})
+                env["mk"] = _sequence_struct
+                body.append(f"{var} = ({cache}.get(n) or mk({cache}, '{code}', n)).unpack_from(data, pos)")
+            body.append(f"pos += n * {size}" if size > 1 else "pos += n")
+            g, r = min(size, 4), 0
+    flush()
+    result = ", ".join(want[name] for name in names) + ("," if len(names) == 1 else "")
+    name = type_name.rsplit("/", 1)[-1]
+    src = ["def decode(data):",
+           "    if len(data) < 4 or data[1] != 1:",
+           f"        raise CdrError('{name}: not little-endian CDR (encapsulation 00 01 expected)')",
+           "    pos = 4",
+           "    try:"]
+    src += [f"        {line}" for line in body]
+    src += ["    except (struct_error, IndexError) as exc:",
+            f"        raise CdrError(f'truncated {name} ({{len(data)}} bytes): {{exc}}') from None",
+            "    except UnicodeDecodeError as exc:",
+            f"        raise CdrError(f'{name}: a string is not UTF-8: {{exc}}') from None",
+            "    if pos > len(data):",
+            f"        raise CdrError(f'truncated {name} ({{len(data)}} bytes, {{pos}} needed)')",
+            f"    return ({result})"]
+    code = "\n".join(src)
+    exec(compile(code, f"<cdr decoder {type_name}>", "exec"), env)
+    decode = env["decode"]
+    decode.source = code  # for reading what was generated
+    return decode
+
+
+def _sequence_struct(cache: dict, code: str, n: int) -> struct.Struct:
+    st = cache[n] = struct.Struct(f"<{n}{code}")
+    if len(cache) > 64:  # lengths are fixed within a run; do not grow without bound
+        cache.clear()
+        cache[n] = st
+    return st
+
+
+@functools.lru_cache(maxsize=32)
+def _codec(type_name: str, msg_dirs: tuple) -> MessageCodec:
+    return MessageCodec(type_name, msg_dirs)
+
+
+def codec(type_name: str, msg_dirs: Iterable[os.PathLike | str] = ()) -> MessageCodec:
+    """The (cached) codec of a message type."""
+    return _codec(normalize_type_name(type_name), tuple(str(d) for d in msg_dirs))
+
+
+# -- the node-facing encoders and decoders ---------------------------------------------------
+
+_STAMP = ("header.stamp.sec", "header.stamp.nanosec")
 
 
 class StateEncoder:
-    """TetherState bytes for a run's snapshots (names and array sizes fixed by the first one)."""
+    """TetherState bytes of a run's snapshots (strings and array sizes fixed by the first).
 
-    def __init__(self, snap, frame_id: str = "lvlh"):
-        lay = Layout().int32("sec").uint32("nanosec").string(frame_id).uint64("step")
-        lay.string(snap.model).strings(list(snap.coordinate_names))
-        lay.float64s("q", len(snap.q)).float64s("q_dot", len(snap.q_dot))
-        lay.strings(list(snap.tether_names))
-        for name in ("tension", "length", "unstretched_length", "length_rate"):
-            lay.float64s(name, len(getattr(snap, name)))
-        for name in ("orbit_radius", "true_anomaly", "semi_major_axis", "eccentricity", "energy",
-                     "angular_momentum"):
-            lay.float64(name)
-        lay.strings(list(snap.output_names)).float64s("outputs", len(snap.outputs))
-        self._struct, self._args = lay.build()
+    Every TetherState field but the header comes from the snapshot attribute of the same
+    name, so a field added to TetherState.msg needs a StateSnapshot attribute, not a change
+    here (CdrError names the field when it is missing).
+    """
+
+    def __init__(self, snap, frame_id: str = "lvlh", msg_dirs: Iterable[os.PathLike | str] = ()):
+        c = codec(STATE_TYPE, msg_dirs)
+        fixed: dict[str, Any] = {"header.frame_id": frame_id}
+        slots: dict[str, int] = {_STAMP[0]: 1, _STAMP[1]: 1}
+        values: dict[str, Any] = {}
+        for f in c.fields:
+            if f.path.startswith("header."):
+                if f.path not in fixed and f.path not in slots:
+                    raise CdrError(f"TetherState {f.path}: no source for this header field")
+                continue
+            if "." in f.path:
+                raise CdrError(f"TetherState {f.path}: nested fields other than the header "
+                               "have no snapshot attribute")
+            if not hasattr(snap, f.path):
+                raise CdrError(f"TetherState field {f.path!r} has no attribute on "
+                               f"{type(snap).__name__}")
+            value = values[f.path] = getattr(snap, f.path)
+            if f.kind == "string" or f.is_string:
+                fixed[f.path] = value if f.kind == "string" else [str(v) for v in value]
+            else:
+                slots[f.path] = 1 if f.kind == "scalar" else len(value)
+        lay = c.layout(fixed, slots)
+        self._struct, self._args = lay.struct, lay.template
         s = lay.slots
-        self._i_sec, self._i_nsec, self._i_step = s["sec"][0], s["nanosec"][0], s["step"][0]
-        self._arrays = [(name, s[name][0], s[name][1]) for name in
-                        ("q", "q_dot", "tension", "length", "unstretched_length", "length_rate",
-                         "outputs")]
-        self._scalars = [(name, s[name][0]) for name in
-                         ("orbit_radius", "true_anomaly", "semi_major_axis", "eccentricity",
-                          "energy", "angular_momentum")]
+        self._i_sec, self._i_nsec = s[_STAMP[0]][0], s[_STAMP[1]][0]
+        self._arrays = []
+        self._scalars = []
+        for f in c.fields:
+            if f.path not in s or f.path in _STAMP:
+                continue
+            if f.kind == "scalar":
+                conv = float if f.type_name.startswith("float") else (bool if f.type_name == "bool" else int)
+                self._scalars.append((f.path, s[f.path][0], conv))
+            else:
+                self._arrays.append((f.path, s[f.path][0], s[f.path][1]))
         self._shape = tuple(n for _, _, n in self._arrays)
-        self._names = (snap.model, tuple(snap.coordinate_names), tuple(snap.tether_names),
-                       tuple(snap.output_names))
+        self._encode = self._compile()
+        self._strings = tuple((p, fixed[p]) for p in fixed if p != "header.frame_id")
 
     def matches(self, snap) -> bool:
         """True if `snap` has the strings and array sizes this layout was built for."""
         return (tuple(len(getattr(snap, n)) for n, _, _ in self._arrays) == self._shape
-                and (snap.model, tuple(snap.coordinate_names), tuple(snap.tether_names),
-                     tuple(snap.output_names)) == self._names)
+                and all((getattr(snap, p) if isinstance(v, str) else [str(x) for x in getattr(snap, p)]) == v
+                        for p, v in self._strings))
 
     def encode(self, snap, sec: int, nanosec: int) -> bytes:
-        a = self._args
-        a[self._i_sec] = sec
-        a[self._i_nsec] = nanosec
-        a[self._i_step] = snap.step
+        """Bytes of `snap` stamped (sec, nanosec).
+
+        Raises:
+            struct.error: an array of `snap` has another length than the layout's (build a
+                new encoder; this one is then unusable).
+        """
+        return self._encode(snap, sec, nanosec)
+
+    def _compile(self):
+        """Straight-line filling of the slots (a loop over the fields costs 10 % more)."""
+        lines = ["def encode(snap, sec, nanosec):", "    a = args",
+                 f"    a[{self._i_sec}] = sec", f"    a[{self._i_nsec}] = nanosec"]
         for name, i, n in self._arrays:
-            a[i:i + n] = getattr(snap, name).tolist()
-        for name, i in self._scalars:
-            a[i] = float(getattr(snap, name))
-        return self._struct.pack(*a)
+            lines.append(f"    a[{i}:{i + n}] = snap.{name}.tolist()")
+        for name, i, conv in self._scalars:
+            lines.append(f"    a[{i}] = {conv.__name__}(snap.{name})")
+        lines.append("    return pack(*a)")
+        env = {"args": self._args, "pack": self._struct.pack}
+        exec(compile("\n".join(lines), "<cdr TetherState encoder>", "exec"), env)
+        return env["encode"]
 
 
 class CommandEncoder:
-    """ActuatorCommand bytes for one controller (controller name and channels fixed)."""
+    """ActuatorCommand bytes for one controller (controller name and channels fixed).
 
-    def __init__(self, controller: str, channel_names: Sequence[str], frame_id: str = ""):
+    Fields of ActuatorCommand.msg this encoder does not know take their ROS defaults.
+    """
+
+    def __init__(self, controller: str, channel_names: Sequence[str], frame_id: str = "",
+                 msg_dirs: Iterable[os.PathLike | str] = ()):
+        self._codec = codec(COMMAND_TYPE, msg_dirs)
         self._controller, self._channels, self._frame_id = controller, tuple(channel_names), frame_id
-        self._by_mode: dict[str, tuple[struct.Struct, list, int, int, int, int]] = {}
+        self._by_mode: dict[str, tuple[struct.Struct, list, int, int, int, int, int]] = {}
 
     def _layout(self, mode: str):
         n = len(self._channels)
-        lay = Layout().int32("sec").uint32("nanosec").string(self._frame_id).uint64("step")
-        lay.string(self._controller).string(mode).strings(list(self._channels))
-        lay.float64s("values", n).bools("saturated", n)
-        st, args = lay.build()
+        lay = self._codec.layout(
+            {"header.frame_id": self._frame_id, "controller": self._controller, "mode": mode,
+             "channel_names": list(self._channels)},
+            {_STAMP[0]: 1, _STAMP[1]: 1, "step": 1, "values": n, "saturated": n})
         s = lay.slots
-        entry = (st, args, s["sec"][0], s["step"][0], s["values"][0], s["saturated"][0])
+        entry = (lay.struct, lay.template, s[_STAMP[0]][0], s[_STAMP[1]][0], s["step"][0],
+                 s["values"][0], s["saturated"][0])
         self._by_mode[mode] = entry
         return entry
 
     def encode(self, sec: int, nanosec: int, step: int, mode: str, values, saturated) -> bytes:
         entry = self._by_mode.get(mode) or self._layout(mode)
-        st, a, i_sec, i_step, i_val, i_sat = entry
+        st, a, i_sec, i_nsec, i_step, i_val, i_sat = entry
         n = len(self._channels)
         if len(values) != n or len(saturated) != n:
             raise CdrError(f"command has {len(values)} values / {len(saturated)} flags for "
                            f"{n} channels {list(self._channels)}")
         a[i_sec] = sec
-        a[i_sec + 1] = nanosec
+        a[i_nsec] = nanosec
         a[i_step] = step
         a[i_val:i_val + n] = [float(v) for v in values]
         a[i_sat:i_sat + n] = [bool(v) for v in saturated]
         return st.pack(*a)
 
 
+_clock_pack = None  # Struct.pack of Clock, built on first use (needs the .msg files)
+
+
+def _build_clock_pack():
+    global _clock_pack
+    lay = codec(CLOCK_TYPE).layout(slots={"clock.sec": 1, "clock.nanosec": 1})
+    if lay.template != [ENCAPSULATION_LE, 0, 0]:
+        raise CdrError(f"rosgraph_msgs/Clock is not just a stamp: fields {codec(CLOCK_TYPE).paths}")
+    _clock_pack = lay.struct.pack
+    return _clock_pack
+
+
 def encode_clock(sec: int, nanosec: int) -> bytes:
     """rosgraph_msgs/Clock bytes."""
-    return _CLOCK.pack(ENCAPSULATION_LE, sec, nanosec)
+    return (_clock_pack or _build_clock_pack())(ENCAPSULATION_LE, sec, nanosec)
 
 
-class _Reader:
-    __slots__ = ("data", "pos")
+_STATE_INPUTS = (*_STAMP, "step", "q", "q_dot", "output_names", "outputs")
+_COMMAND = ("step", "channel_names", "values")
+_COMMAND_SATURATED = (*_COMMAND, "saturated")
 
-    def __init__(self, data: bytes):
-        if len(data) < 4 or data[1] != 1:
-            raise CdrError("not little-endian CDR (encapsulation 00 01 expected)")
-        self.data = data
-        self.pos = 4
 
-    def align(self, n: int) -> None:
-        self.pos += (-(self.pos - 4)) % n
+_decoders: dict = {}  # built on first use (they need the .msg files)
 
-    def u32(self) -> int:
-        self.align(4)
-        (v,) = _U32.unpack_from(self.data, self.pos)
-        self.pos += 4
-        return v
 
-    def u64(self) -> int:
-        self.align(8)
-        (v,) = _U64.unpack_from(self.data, self.pos)
-        self.pos += 8
-        return v
-
-    def stamp(self) -> tuple[int, int]:
-        sec, nsec = _STAMP.unpack_from(self.data, self.pos)  # first field: offset 4, aligned
-        self.pos += 8
-        return sec, nsec
-
-    def skip_string(self) -> None:
-        n = self.u32()
-        self.pos += n
-
-    def string(self) -> str:
-        n = self.u32()
-        raw = self.data[self.pos:self.pos + n - 1] if n else b""
-        self.pos += n
-        return raw.decode("utf-8")
-
-    def skip_strings(self) -> None:
-        for _ in range(self.u32()):
-            self.skip_string()
-
-    def strings(self) -> list[str]:
-        return [self.string() for _ in range(self.u32())]
-
-    def f64s(self) -> tuple[float, ...]:
-        n = self.u32()
-        if n:
-            self.align(8)
-        v = struct.unpack_from(f"<{n}d", self.data, self.pos)
-        self.pos += 8 * n
-        return v
-
-    def skip_f64s(self) -> None:
-        n = self.u32()
-        if n:
-            self.align(8)
-        self.pos += 8 * n
-
-    def skip_f64(self, count: int) -> None:
-        self.align(8)
-        self.pos += 8 * count
+def _decoder(type_name: str, names: tuple):
+    fn = _decoders[names] = codec(type_name).decoder(names)
+    return fn
 
 
 def decode_state_inputs(data: bytes):
@@ -263,24 +566,7 @@ def decode_state_inputs(data: bytes):
     Raises:
         CdrError: not little-endian CDR or too short.
     """
-    try:
-        r = _Reader(data)
-        sec, nsec = r.stamp()
-        r.skip_string()  # frame_id
-        step = r.u64()
-        r.skip_string()  # model
-        r.skip_strings()  # coordinate_names
-        q = r.f64s()
-        q_dot = r.f64s()
-        r.skip_strings()  # tether_names
-        for _ in range(4):  # tension, length, unstretched_length, length_rate
-            r.skip_f64s()
-        r.skip_f64(6)  # orbit_radius .. angular_momentum
-        output_names = r.strings()
-        outputs = r.f64s()
-    except struct.error as exc:
-        raise CdrError(f"truncated TetherState ({len(data)} bytes): {exc}") from None
-    return sec, nsec, step, q, q_dot, output_names, outputs
+    return (_decoders.get(_STATE_INPUTS) or _decoder(STATE_TYPE, _STATE_INPUTS))(data)
 
 
 def decode_command(data: bytes, with_saturated: bool = False):
@@ -290,21 +576,24 @@ def decode_command(data: bytes, with_saturated: bool = False):
     Raises:
         CdrError: not little-endian CDR or too short.
     """
-    try:
-        r = _Reader(data)
-        r.pos += 8  # stamp
-        r.skip_string()  # frame_id
-        step = r.u64()
-        r.skip_string()  # controller
-        r.skip_string()  # mode
-        names = r.strings()
-        values = r.f64s()
-        if not with_saturated:
-            return step, names, values
-        n = r.u32()
-        saturated = tuple(bool(b) for b in data[r.pos:r.pos + n])
-        if len(saturated) != n:
-            raise struct.error("saturated flags cut short")
-    except struct.error as exc:
-        raise CdrError(f"truncated ActuatorCommand ({len(data)} bytes): {exc}") from None
-    return step, names, values, saturated
+    names = _COMMAND_SATURATED if with_saturated else _COMMAND
+    return (_decoders.get(names) or _decoder(COMMAND_TYPE, names))(data)
+
+
+def header_stamp_ns(cdr: bytes) -> int | None:
+    """Stamp (ns) of a CDR message whose first field is a builtin_interfaces/Time.
+
+    True for std_msgs/Header first (TetherState, ActuatorCommand, Event) and for
+    rosgraph_msgs/Clock. Reads 8 bytes after the 4-byte encapsulation header, so recording
+    and replay need no deserialization. None when the bytes are too short or the stamp is not
+    plausible (negative seconds, nanoseconds >= 1e9).
+    """
+    if len(cdr) < 12:
+        return None
+    little = cdr[1] & 1  # encapsulation id 0x0001 CDR_LE / 0x0000 CDR_BE
+    order = "little" if little else "big"
+    sec = int.from_bytes(cdr[4:8], order, signed=True)
+    nanosec = int.from_bytes(cdr[8:12], order, signed=False)
+    if sec < 0 or nanosec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nanosec

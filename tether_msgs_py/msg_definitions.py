@@ -70,6 +70,7 @@ class FieldSpec:
     name: str
     type_name: str
     is_array: bool
+    array_length: int | None = None  # T[N]: fixed size, no count on the wire; None: T[], T[<=N]
 
     @property
     def is_primitive(self) -> bool:
@@ -179,7 +180,12 @@ def parse_fields(text: str, package: str) -> list[FieldSpec]:
             type_name = normalize_type_name(base)
         else:
             type_name = normalize_type_name(f"{package}/{base}")
-        fields.append(FieldSpec(name, type_name, "[" in type_token))
+        length = None
+        if "[" in type_token:
+            inside = type_token.split("[", 1)[1].rstrip("]")
+            if inside.isdigit():
+                length = int(inside)
+        fields.append(FieldSpec(name, type_name, "[" in type_token, length))
     return fields
 
 

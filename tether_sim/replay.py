@@ -64,7 +64,8 @@ def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str
     from rclpy.duration import Duration
 
     from tether_sim.logs import open_log
-    from tether_base.node_runtime import header_stamp_ns, message_class
+    from tether_base.node_runtime import message_class
+    from tether_msgs_py.cdr import header_stamp_ns
 
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate >= 0):
         raise ValueError(f"rate = {rate!r} is not allowed: must be a finite number >= 0 "

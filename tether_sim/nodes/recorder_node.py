@@ -35,7 +35,8 @@ import time
 import warnings
 
 from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
-                                     header_stamp_ns, message_class, run_main)
+                                     message_class, run_main)
+from tether_msgs_py.cdr import header_stamp_ns
 from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, QosSpec
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,
                                    EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
