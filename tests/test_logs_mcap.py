@@ -34,8 +34,8 @@ from tether_sim.logs import (  # noqa: E402
     install_signal_close,
     message_to_dict,
     open_log,
-    qos_profile_yaml,
 )
+from tether_msgs_py.qos import QosSpec, to_rosbag2_yaml  # noqa: E402
 
 STATE, COMMAND, EVENTS, CLOCK = "/tether/state", "/tether/command", "/tether/events", "/clock"
 TYPES = {
@@ -127,7 +127,7 @@ def expected_messages(n_steps: int = 8) -> list[tuple[str, int, dict]]:
 def write_log(path: Path, messages, **kwargs) -> None:
     with McapLogWriter(path, metadata={"run": {"id": "test-001", "git": "c5491da"}}, **kwargs) as writer:
         for topic, type_name in TYPES.items():
-            writer.add_topic(topic, type_name, qos_profile_yaml(depth=100) if topic == STATE else None)
+            writer.add_topic(topic, type_name, to_rosbag2_yaml(QosSpec(depth=100)) if topic == STATE else None)
         writer.add_scenario(SCENARIO_YAML)
         for topic, t, msg in messages:
             writer.write_message(topic, msg, t)

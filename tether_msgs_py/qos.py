@@ -12,7 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["QosSpec", "STATE_QOS", "COMMAND_QOS", "EVENTS_QOS", "CLOCK_QOS", "to_rclpy", "to_rosbag2_yaml"]
+from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["QosSpec", "STATE_QOS", "COMMAND_QOS", "EVENTS_QOS", "CLOCK_QOS", "TOPIC_QOS",
+           "qos_for_topic", "to_rclpy", "to_rosbag2_yaml"]
 
 
 @dataclass(frozen=True)
@@ -27,6 +30,26 @@ COMMAND_QOS = QosSpec(depth=100)
 EVENTS_QOS = QosSpec(depth=100, transient_local=True)
 CLOCK_QOS = QosSpec(depth=100)
 
+# The one topic -> QoS table: publishers and subscribers of the nodes, the recorder's offered
+# QoS metadata and the in-process log all look topics up here.
+TOPIC_QOS = {CLOCK_TOPIC: CLOCK_QOS, STATE_TOPIC: STATE_QOS, COMMAND_TOPIC: COMMAND_QOS,
+             EVENTS_TOPIC: EVENTS_QOS}
+
+
+def qos_for_topic(topic: str) -> QosSpec:
+    """QoS of a TetherSim topic; /tether/command/<controller> has the command QoS.
+
+    Raises:
+        ValueError: not a TetherSim topic.
+    """
+    spec = TOPIC_QOS.get(topic)
+    if spec is not None:
+        return spec
+    if topic.startswith(COMMAND_TOPIC + "/") and len(topic) > len(COMMAND_TOPIC) + 1:
+        return COMMAND_QOS
+    raise ValueError(f"no QoS for topic {topic!r}: known {sorted(TOPIC_QOS)} and "
+                     f"{COMMAND_TOPIC}/<controller>")
+
 
 def to_rclpy(spec: QosSpec):
     """rclpy QoSProfile for a spec (imports rclpy)."""
@@ -40,13 +63,19 @@ def to_rclpy(spec: QosSpec):
     )
 
 
+# rmw's "infinite" duration (RMW_DURATION_INFINITE) as rosbag2 writes it
+_INFINITE = "\n    sec: 9223372036\n    nsec: 854775807"
+
+
 def to_rosbag2_yaml(spec: QosSpec) -> str:
-    """The `offered_qos_profiles` text rosbag2 stores in channel metadata."""
+    """The `offered_qos_profiles` text rosbag2 stores in channel metadata: a list of one profile,
+    policies as strings (rosbag2's format since metadata version 9), keep-last history, durations
+    infinite. The only writer of this text: the recorder's and the in-process logs' channels
+    must be identical."""
     return (
-        f"- history: 1\n  depth: {spec.depth}\n  reliability: {1 if spec.reliable else 2}\n"
-        f"  durability: {1 if spec.transient_local else 2}\n"
-        "  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n"
-        "  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n"
-        "  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n"
-        "  avoid_ros_namespace_conventions: false\n"
+        f"- history: keep_last\n  depth: {int(spec.depth)}\n"
+        f"  reliability: {'reliable' if spec.reliable else 'best_effort'}\n"
+        f"  durability: {'transient_local' if spec.transient_local else 'volatile'}\n"
+        f"  deadline:{_INFINITE}\n  lifespan:{_INFINITE}\n  liveliness: automatic\n"
+        f"  liveliness_lease_duration:{_INFINITE}\n  avoid_ros_namespace_conventions: false\n"
     )

@@ -9,12 +9,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from tether_msgs_py.convert import clock_to_dict
-from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rosbag2_yaml
+from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES
 
 __all__ = ["write_record_log"]
-
-_QOS = {CLOCK_TOPIC: CLOCK_QOS, STATE_TOPIC: STATE_QOS, COMMAND_TOPIC: COMMAND_QOS, EVENTS_TOPIC: EVENTS_QOS}
 
 
 def _stamp_ns(msg: dict) -> int:
@@ -31,7 +29,7 @@ def write_record_log(record, scenario, path: str | Path) -> Path:
     with McapLogWriter(path) as writer:
         writer.add_scenario(scenario.source_yaml)
         for topic in topics:
-            writer.add_topic(topic, TOPIC_TYPES[topic], to_rosbag2_yaml(_QOS[topic]))
+            writer.add_topic(topic, TOPIC_TYPES[topic], to_rosbag2_yaml(qos_for_topic(topic)))
         by_step_events: dict[int, list[dict]] = {}
         for ev in record.events:
             by_step_events.setdefault(ev["step"], []).append(ev)

@@ -41,9 +41,13 @@ class ReplayStats:
 
 def _publisher_qos(topic: str):
     from tether_base.node_runtime import DEFAULT_HISTORY_DEPTH, hot_qos
-    from tether_sim.nodes.recorder_node import _offered
+    from tether_msgs_py.qos import COMMAND_QOS, qos_for_topic
 
-    return hot_qos(_offered(topic), DEFAULT_HISTORY_DEPTH)
+    try:
+        spec = qos_for_topic(topic)
+    except ValueError:  # a topic of another log: reliable, volatile
+        spec = COMMAND_QOS
+    return hot_qos(spec, DEFAULT_HISTORY_DEPTH)
 
 
 def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str] | None = None,

@@ -36,7 +36,7 @@ from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCR
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
-from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["HybridSwitchNode", "main", "NODE_NAME"]
@@ -85,7 +85,7 @@ class HybridSwitchNode:
         self.next_step = 0  # lowest step not answered yet
         self.ignored = 0  # stale or duplicate messages
         self.steps_published = 0
-        qos = to_rclpy(COMMAND_QOS)
+        qos = to_rclpy(qos_for_topic(COMMAND_TOPIC))
         subs, handlers = {}, [(None, self.on_state)]
         for key, topic in topics.items():
             handlers.append((key, lambda data, key=key: self.on_command(key, data)))
@@ -103,10 +103,10 @@ class HybridSwitchNode:
                                      f"(startup_timeout_s): no publisher on {missing}")
             executor.spin_once(timeout_sec=0.05)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(STATE_QOS), raw=True)
+                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
         self.command_pub = node.create_publisher(ActuatorCommand, COMMAND_TOPIC,
-                                                 hot_qos(COMMAND_QOS, depth))
-        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+                                                 hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.encoder = CommandEncoder(self.name, self.channel_names)
         self.loop = HotLoop(node, [(subs.get(k, self.state_sub), h, False) for k, h in handlers],
                             executor)

@@ -33,7 +33,7 @@ from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
-from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["LqrControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
@@ -156,13 +156,13 @@ class LqrControllerNode(StateAnswerer):
         topic = p["command_topic"].replace("{controller_name}", self.name)
         try:
             self.command_pub = node.create_publisher(ActuatorCommand, topic,
-                                                     hot_qos(COMMAND_QOS, p["history_depth"]))
+                                                     hot_qos(qos_for_topic(COMMAND_TOPIC), p["history_depth"]))
         except Exception as exc:  # rclpy's InvalidTopicNameException and kin
             raise NodeParameterError(name, "command_topic", topic, f"a valid topic name ({exc})") from None
         self._Event = Event
-        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(STATE_QOS), raw=True)
+                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name  # of the events this node publishes

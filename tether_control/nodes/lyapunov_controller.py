@@ -29,7 +29,7 @@ from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
-from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["LyapunovControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
@@ -121,11 +121,11 @@ class LyapunovControllerNode(StateAnswerer):
         self._warm_up(p)
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, p["command_topic"],
-                                                 hot_qos(COMMAND_QOS, p["history_depth"]))
-        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+                                                 hot_qos(qos_for_topic(COMMAND_TOPIC), p["history_depth"]))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         # states in and commands out as CDR bytes (tether_msgs_py.cdr: no message objects)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(STATE_QOS), raw=True)
+                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
         self.encoder = CommandEncoder(CONTROLLER_NAME, self.controller.channel_names)
         self.source_name = CONTROLLER_NAME  # of the events this node publishes

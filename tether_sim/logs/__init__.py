@@ -23,13 +23,11 @@ from .writer import (
     SCENARIO_METADATA_NAME,
     McapLogWriter,
     install_signal_close,
-    qos_profile_yaml,
 )
 
 __all__ = [
     "McapLogWriter",
     "install_signal_close",
-    "qos_profile_yaml",
     "SCENARIO_METADATA_NAME",
     "SCENARIO_METADATA_KEY",
     "open_log",

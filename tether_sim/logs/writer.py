@@ -61,7 +61,6 @@ from .errors import LogExistsError, LogWriteError, MessageDefinitionError
 __all__ = [
     "McapLogWriter",
     "install_signal_close",
-    "qos_profile_yaml",
     "SCENARIO_METADATA_NAME",
     "SCENARIO_METADATA_KEY",
 ]
@@ -87,20 +86,6 @@ def _library_identifier() -> str:
             return "unknown"
 
     return " ".join(f"{dist}/{ver(dist)}" for dist in ("tethersim", "mcap", "mcap-ros2-support"))
-
-
-def qos_profile_yaml(
-    *, reliability: str = "reliable", durability: str = "volatile", history: str = "keep_last",
-    depth: int = 10,
-) -> str:
-    """Return an ``offered_qos_profiles`` value (one profile, rosbag2 v9 YAML, infinite times)."""
-    infinite = "{sec: 9223372036, nsec: 854775807}"
-    return (
-        f"- history: {history}\n  depth: {int(depth)}\n  reliability: {reliability}\n"
-        f"  durability: {durability}\n  deadline: {infinite}\n  lifespan: {infinite}\n"
-        f"  liveliness: automatic\n  liveliness_lease_duration: {infinite}\n"
-        f"  avoid_ros_namespace_conventions: false\n"
-    )
 
 
 @dataclass
@@ -263,8 +248,9 @@ class McapLogWriter:
     def add_topic(self, topic: str, type_name: str, qos_profile_yaml: str | None = None) -> None:
         """Register ``topic`` (absolute ROS name) with message type 'pkg/msg/Name'.
 
-        ``qos_profile_yaml`` is the publishers' offered QoS in rosbag2 YAML (see
-        :func:`qos_profile_yaml`); None records it as unknown (empty string). Adding a topic
+        ``qos_profile_yaml`` is the publishers' offered QoS in rosbag2 YAML (written by
+        :func:`tether_msgs_py.qos.to_rosbag2_yaml`, the one writer of it, so the recorder's and
+        the in-process logs' channels are identical); None records it as unknown (empty string). Adding a topic
         again with the same type is a no-op.
 
         Raises:

@@ -37,7 +37,7 @@ import warnings
 from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      message_class, run_main)
 from tether_msgs_py.cdr import header_stamp_ns
-from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, QosSpec
+from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,
                                    EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
 
@@ -46,8 +46,6 @@ __all__ = ["RecorderNode", "main", "NODE_NAME", "topic_type", "END_EVENT_KINDS"]
 NODE_NAME = "recorder"
 END_EVENT_KINDS = ("run_complete", "run_aborted")
 DEFAULT_TOPICS = [CLOCK_TOPIC, STATE_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC]
-_OFFERED_QOS = {CLOCK_TOPIC: CLOCK_QOS, STATE_TOPIC: STATE_QOS, COMMAND_TOPIC: COMMAND_QOS,
-                EVENTS_TOPIC: EVENTS_QOS}
 
 
 def topic_type(topic: str) -> str:
@@ -60,15 +58,11 @@ def topic_type(topic: str) -> str:
                      f"{COMMAND_TOPIC}/<controller>")
 
 
-def _offered(topic: str) -> QosSpec:
-    return _OFFERED_QOS.get(topic, COMMAND_QOS)
-
-
 class RecorderNode:
     def __init__(self, node, executor):
         from rclpy.parameter import Parameter
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from tether_sim.logs import McapLogWriter, install_signal_close, qos_profile_yaml
+        from tether_sim.logs import McapLogWriter, install_signal_close
 
         self.node = node
         name = node.get_name()
@@ -129,11 +123,8 @@ class RecorderNode:
         self.end_kind = None
         entries = []
         for topic in self.topics:
-            spec = _offered(topic)
-            self.writer.add_topic(topic, types[topic], qos_profile_yaml(
-                reliability="reliable" if spec.reliable else "best_effort",
-                durability="transient_local" if spec.transient_local else "volatile",
-                depth=spec.depth))
+            spec = qos_for_topic(topic)  # what the publishers offer (the contract's table)
+            self.writer.add_topic(topic, types[topic], to_rosbag2_yaml(spec))
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local

@@ -57,7 +57,7 @@ from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_
                                      run_main)
 from tether_sim.scenario import Scenario, load_scenario
 from tether_msgs_py.convert import time_to_ns
-from tether_msgs_py.qos import CLOCK_QOS, COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["SimNode", "main", "NODE_NAME", "default_controller_node", "default_subscribers"]
@@ -179,11 +179,11 @@ class SimNode:
         self.required_subscribers = [n for n in (subs if subs is not None else default_subscribers(scenario)) if n]
         self._Event = Event
         depth = p["history_depth"]
-        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(STATE_QOS, depth))
-        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(CLOCK_QOS, depth))
-        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
+        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
-                                                to_rclpy(COMMAND_QOS), raw=True)
+                                                to_rclpy(qos_for_topic(COMMAND_TOPIC)), raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
         self.bad_commands = 0
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
