@@ -46,7 +46,18 @@ from typing import Any, Callable, Iterable, Iterator, Mapping
 import numpy as np
 from mcap.writer import CompressionType
 from mcap.writer import Writer as _McapWriter
-from mcap_ros2._dynamic import serialize_dynamic
+
+# Private module of mcap-ros2-support, on purpose: its public API (mcap_ros2.writer.Writer,
+# register_msgdef / write_message) registers each channel itself without metadata, so the
+# log would lose offered_qos_profiles, which the ros2 profile requires and which the
+# recorder's and in-process logs must share (tests/test_log_metadata.py). Measured with
+# bench/mcap_writer.py (2026-12-15, one run): public Writer 37 us per TetherState, no channel
+# metadata; this writer 78 us (its field checks in _plain are most of the difference).
+try:
+    from mcap_ros2._dynamic import serialize_dynamic
+except ImportError as _err:  # a release that moved it: say so instead of a bare ImportError
+    raise ImportError(f"mcap-ros2-support no longer has _dynamic.serialize_dynamic ({_err}); "
+                      "tether_sim.logs.writer needs a dict -> CDR encoder") from _err
 
 from tether_msgs_py.errors import MessageDefinitionError as _ContractDefinitionError
 from tether_msgs_py.msg_definitions import (
