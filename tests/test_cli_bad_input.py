@@ -31,11 +31,13 @@ def set_in(path, value):
 
 CASES = [
     ("negative mass", set_in(["model", "params", "subsatellite_mass_kg"], -5.0),
-     r"subsatellite_mass_kg = -5\.0 .*must be a finite number > 0"),
+     r"model\.params\.subsatellite_mass_kg = -5\.0 .*must be a finite number > 0 kg"),
     ("EA zero", set_in(["model", "params", "tether_axial_stiffness_N"], 0.0),
      r"tether_axial_stiffness_N = 0\.0 .*> 0"),
-    ("control period zero", set_in(["run", "control_period_s"], 0.0), r"run\.control_period_s = 0\.0: must be > 0"),
-    ("control period negative", set_in(["run", "control_period_s"], -1.0), r"run\.control_period_s = -1\.0: must be > 0"),
+    ("control period zero", set_in(["run", "control_period_s"], 0.0),
+     r"run\.control_period_s = 0\.0 .*must be a finite number > 0 s"),
+    ("control period negative", set_in(["run", "control_period_s"], -1.0),
+     r"run\.control_period_s = -1\.0 .*must be a finite number > 0 s"),
     ("unknown model", set_in(["model", "name"], "dumbell"), r"model\.name = 'dumbell' is not a known model"),
     ("unknown controller", set_in(["controller", "name"], "pid"), r"controller\.name = 'pid' is not a known controller"),
     ("unknown field", set_in(["run", "control_period"], 1.0), r"run: unknown field\(s\) \['control_period'\]"),

@@ -53,6 +53,7 @@ from tether_base.controller import Command
 from tether_control.lqr import (INPUT_SETS, GainSchedule, LqrDesign, diagonal_weights,
                                 select_inputs)
 from tether_base.errors import ParameterError
+from tether_base.validation import check_fields
 
 __all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space",
            "DEFAULT_INPUT_WEIGHTS", "DEFAULT_DEGREE_OF_STABILITY"]
@@ -90,24 +91,18 @@ class ElevatorLqrParams:
     sample_period_s: float | None = None
 
     def __post_init__(self):
-        if self.input_set not in INPUT_SETS:
-            raise ParameterError(_P + "input_set", self.input_set, f"one of {sorted(INPUT_SETS)}")
-        for name in ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight"):
-            _check(name, getattr(self, name), strict=False)
-        for name in ("thruster_weight", "wheel_weight", "offset_force_weight"):
-            if getattr(self, name) is not None:
-                _check(name, getattr(self, name), strict=True)
-        for name in ("length_tolerance_m", "thrust_max_N", "torque_max_Nm", "offset_force_max_N"):
-            _check(name, getattr(self, name), strict=True, allow_inf=name != "length_tolerance_m")
-        if self.degree_of_stability is not None:
-            _check("degree_of_stability", self.degree_of_stability, strict=False)
-        e = self.every_n_steps
-        if not (isinstance(e, int) and not isinstance(e, bool) and e >= 1):
-            raise ParameterError(_P + "every_n_steps", e, "an integer >= 1")
-        if self.fine_below_l1_m is not None:
-            _check("fine_below_l1_m", self.fine_below_l1_m, strict=False)
-        if self.sample_period_s is not None:
-            _check("sample_period_s", self.sample_period_s, strict=True)
+        c = check_fields(self, _P)
+        c.choice("input_set", options=sorted(INPUT_SETS))
+        c.number("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight", ge=0)
+        c.number("thruster_weight", "wheel_weight", "offset_force_weight", gt=0, optional=True)
+        c.number("length_tolerance_m", gt=0, unit="m")
+        # inf: no limit on the channel (the default)
+        c.number("thrust_max_N", "offset_force_max_N", gt=0, allow_inf=True, unit="N")
+        c.number("torque_max_Nm", gt=0, allow_inf=True, unit="N m")
+        c.number("degree_of_stability", ge=0, optional=True, unit="(units of the orbit rate)")
+        c.integer("every_n_steps", ge=1)
+        c.number("fine_below_l1_m", ge=0, optional=True, unit="m")
+        c.number("sample_period_s", gt=0, optional=True, unit="s")
 
     @property
     def h(self) -> float:
@@ -128,21 +123,6 @@ class ElevatorLqrParams:
     def limits(self) -> dict[str, float]:
         return {"T_alpha_N": self.thrust_max_N, "T_gamma_N": self.thrust_max_N,
                 "M_psi_Nm": self.torque_max_Nm, "F_x_N": self.offset_force_max_N}
-
-
-def _check(name, v, strict, allow_inf=False):
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
-    ok = ok and (allow_inf or math.isfinite(v)) and (v > 0 if strict else v >= 0)
-    if not ok:
-        hint = ""
-        if isinstance(v, str):
-            try:
-                float(v)
-                hint = f" (YAML reads {v} as text: write it with a decimal point, e.g. 1.0e-9)"
-            except ValueError:
-                pass
-        raise ParameterError(_P + name, v, ("a number > 0" if strict else "a finite number >= 0")
-                             + (" (inf allowed)" if allow_inf else "") + hint)
 
 
 def theta_state_space(model, input_set: str, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0,

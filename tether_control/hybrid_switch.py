@@ -14,13 +14,12 @@ output still answers exactly the state step both inputs answer.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from tether_base.controller import Command
-from tether_base.errors import ParameterError
+from tether_base.validation import check_fields
 
 __all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
 
@@ -32,15 +31,10 @@ class HybridSwitchParams:
     blend_time_s: float = 60.0  # crossfade duration (ours; the paper does not describe one)
 
     def __post_init__(self):
-        if not (isinstance(self.tether_length_m, (int, float)) and self.tether_length_m > 0):
-            raise ParameterError("controller.params.tether_length_m", self.tether_length_m, "> 0")
-        t = self.threshold_l1_m
-        if not (isinstance(t, (int, float)) and math.isfinite(t) and 0 < t < self.tether_length_m):
-            raise ParameterError("controller.params.threshold_l1_m", t,
-                                 f"on the tether: 0 < threshold < {self.tether_length_m} m")
-        b = self.blend_time_s
-        if not (isinstance(b, (int, float)) and math.isfinite(b) and b >= 0):
-            raise ParameterError("controller.params.blend_time_s", b, "a finite number >= 0 s")
+        c = check_fields(self, "controller.params.")
+        c.number("tether_length_m", gt=0, unit="m")
+        c.number("threshold_l1_m", gt=0, lt=self.tether_length_m, unit="m", note="on the tether")
+        c.number("blend_time_s", ge=0, unit="s")
 
 
 class HybridSwitch:

@@ -41,6 +41,7 @@ import numpy as np
 
 from tether_base.controller import Command
 from tether_base.errors import ParameterError
+from tether_base.validation import check_fields
 
 __all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "PHASE_GAINS",
            "lyapunov_function", "lyapunov_rate_closed_form"]
@@ -54,10 +55,7 @@ class LyapunovGains:
     k4: float
 
     def __post_init__(self):
-        for name in ("k1", "k2", "k3", "k4"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"controller.params.gains.{name}", v, "a finite number >= 0")
+        check_fields(self, "controller.params.gains.").number("k1", "k2", "k3", "k4", ge=0)
 
 
 # Abel 2006, sec. 4.1.2, Table 1 (the retrieval set is also used for stationkeeping).
@@ -87,15 +85,13 @@ class LyapunovParams:
     target_tolerance_m: float = 10.0  # |r - r_f| that counts as "target reached" (event only)
 
     def __post_init__(self):
-        if self.phase not in PHASE_GAINS:
-            raise ParameterError("controller.params.phase", self.phase, f"one of {sorted(PHASE_GAINS)}")
-        for name in ("target_length_m", "reference_length_m", "subsatellite_mass_kg",
-                     "tension_max_N", "thrust_max_N", "target_tolerance_m"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0 and not math.isnan(v)):
-                raise ParameterError(f"controller.params.{name}", v, "a number > 0")
-        if self.form not in ("dimensional", "nondimensional"):
-            raise ParameterError("controller.params.form", self.form, "'dimensional' or 'nondimensional'")
+        c = check_fields(self, "controller.params.")
+        c.choice("phase", options=sorted(PHASE_GAINS))
+        c.number("target_length_m", "reference_length_m", "target_tolerance_m", gt=0, unit="m")
+        c.number("subsatellite_mass_kg", gt=0, unit="kg")
+        c.number("tension_max_N", "thrust_max_N", gt=0, allow_inf=True, unit="N")  # inf: no limit
+        c.choice("form", options=("dimensional", "nondimensional"))
+        c.number("mean_motion_rad_s", ge=0, unit="rad/s")
         if self.form == "nondimensional" and not self.mean_motion_rad_s > 0:
             raise ParameterError("controller.params.mean_motion_rad_s", self.mean_motion_rad_s,
                                  "> 0 for the nondimensional form")

@@ -39,6 +39,7 @@ import yaml
 from tether_sim.core.integrator import IntegratorSettings
 from tether_sim.core.plant import Impulse, Plant
 from tether_base.errors import ScenarioError
+from tether_base.validation import field_prefix, number
 from tether_sim.models.registry import build_model
 
 __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario"]
@@ -114,8 +115,7 @@ def initial_state_kwargs(spec: dict[str, Any]) -> dict[str, float]:
     """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad."""
     out = {}
     for key, value in spec.items():
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-            raise ScenarioError(f"initial_state.{key} = {value!r}: must be a finite number")
+        value = number(f"initial_state.{key}", value)
         if key.endswith("_deg"):
             out[key[:-4] + "_rad"] = math.radians(value)
         elif key.endswith("_deg_s"):
@@ -130,11 +130,9 @@ def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
     value = section.get(key, default)
     if value is None:
         raise ScenarioError(f"{where}.{key} is required")
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(f"{where}.{key} = {value!r}: must be a finite number")
-    if minimum is not None and (value <= minimum if exclusive else value < minimum):
-        raise ScenarioError(f"{where}.{key} = {value!r}: must be {'>' if exclusive else '>='} {minimum}")
-    return float(value)
+    bound = {} if minimum is None else {"gt" if exclusive else "ge": minimum}
+    unit = "s" if key.endswith("_s") else "orbits" if key.endswith("_orbits") else ""
+    return number(f"{where}.{key}", value, unit=unit, **bound)
 
 
 def _mapping(value, where: str) -> dict:
@@ -226,7 +224,8 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     if "name" not in model_raw:
         raise ScenarioError("model.name is required")
     model_params = _mapping(model_raw.get("params"), "model.params")
-    model = build_model(model_raw["name"], model_params)  # validates the parameters
+    with field_prefix("model.params"):  # the params dataclasses name fields relative to it
+        model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
     try:
         model.initial_state(**initial_state_kwargs(initial))
@@ -237,7 +236,8 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
         imp = _mapping(imp, f"impulses[{i}]")
         deltas = _mapping(imp.get("deltas"), f"impulses[{i}].deltas")
         impulses.append(Impulse(_number(imp, "time_s", f"impulses[{i}]", minimum=0.0, exclusive=False),
-                                {str(k): float(v) for k, v in deltas.items()}))
+                                {str(k): number(f"impulses[{i}].deltas.{k}", v)
+                                 for k, v in deltas.items()}))
     controller_raw = _mapping(raw.get("controller"), "controller")
     controller_name = controller_raw.get("name")
     controller_params = _mapping(controller_raw.get("params"), "controller.params")

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from tether_base.errors import ParameterError
+from tether_base.validation import check_fields
 
 __all__ = ["IntegratorSettings", "integrate_interval", "dopri5_interval", "N_WORK_ROWS"]
 
@@ -44,13 +44,10 @@ class IntegratorSettings:
     max_steps_per_period: int = 100_000
 
     def __post_init__(self):
-        for name in ("rtol", "atol", "max_step_s"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ParameterError(f"run.integrator.{name}", v, "a finite number > 0")
-        if not (isinstance(self.max_steps_per_period, int) and self.max_steps_per_period > 0):
-            raise ParameterError("run.integrator.max_steps_per_period", self.max_steps_per_period,
-                                 "an integer > 0")
+        c = check_fields(self, "run.integrator.")
+        c.number("rtol", "atol", gt=0)
+        c.number("max_step_s", gt=0, unit="s")
+        c.integer("max_steps_per_period", gt=0)
 
 
 N_WORK_ROWS = 9  # xs, x_new, k1..k7

@@ -6,7 +6,6 @@ lock-step run over ROS 2 equals the in-process one.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -14,6 +13,7 @@ import numpy as np
 
 from tether_sim.core.integrator import IntegratorSettings, integrate_interval
 from tether_base.errors import ParameterError, SimulationError
+from tether_base.validation import number
 
 __all__ = ["Plant", "Impulse", "PlantEvent"]
 
@@ -42,9 +42,7 @@ class Plant:
     def __init__(self, model, x0: np.ndarray, control_period_s: float,
                  settings: IntegratorSettings | None = None, t0: float = 0.0,
                  impulses: Sequence[Impulse] = ()):
-        if not (isinstance(control_period_s, (int, float)) and math.isfinite(control_period_s)
-                and control_period_s > 0):
-            raise ParameterError("run.control_period_s", control_period_s, "a finite number > 0")
+        control_period_s = number("run.control_period_s", control_period_s, gt=0, unit="s")
         self.model = model
         self.x = np.asarray(x0, float).copy()
         if self.x.size != len(model.state_names):

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 from tether_base.errors import ParameterError
+from tether_base.validation import check_fields
 from tether_sim.models.elevator import LengthProfile
 
 __all__ = ["CrawlProfile"]
@@ -36,16 +37,15 @@ class CrawlProfile:
     start_time_s: float = 0.0
 
     def __post_init__(self):
-        for name in ("tether_length_m", "max_speed_m_s", "stop_distance_m"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ParameterError(f"crawl.{name}", v, "a finite number > 0")
-        if self.direction not in ("retrieve", "deploy"):
-            raise ParameterError("crawl.direction", self.direction, "'retrieve' or 'deploy'")
-        if not 0 < self.exponential_fraction < 0.5:
-            raise ParameterError("crawl.exponential_fraction", self.exponential_fraction, "in (0, 0.5)")
+        # named as in a scenario's model.params (the elevator's length_profile: {crawl: ...})
+        c = check_fields(self, "length_profile.crawl.")
+        c.number("tether_length_m", "stop_distance_m", gt=0, unit="m")
+        c.number("max_speed_m_s", gt=0, unit="m/s")
+        c.choice("direction", options=("retrieve", "deploy"))
+        c.number("exponential_fraction", gt=0, lt=0.5)
+        c.number("start_time_s", unit="s")
         if not self.stop_distance_m < self.exponential_fraction * self.tether_length_m:
-            raise ParameterError("crawl.stop_distance_m", self.stop_distance_m,
+            raise ParameterError("length_profile.crawl.stop_distance_m", self.stop_distance_m,
                                  f"< the exponential-phase length {self.exponential_fraction * self.tether_length_m} m")
 
     @property

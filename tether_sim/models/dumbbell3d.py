@@ -61,6 +61,7 @@ import numba
 import numpy as np
 
 from tether_base.errors import ParameterError
+from tether_base.validation import check_fields, number
 from tether_sim.models.base import StateSnapshot
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]
@@ -68,11 +69,6 @@ __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH
 # Abel 2006, sec. 3.2 table "General Dimensions": G = 6.67e-11 N m^2/kg^2, M_earth = 5.98e24 kg.
 EARTH_MU_ABEL = 6.67e-11 * 5.98e24  # m^3/s^2
 EARTH_RADIUS_ABEL_M = 6370e3  # Abel sec. 3.2
-
-
-def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ParameterError(name, value, "a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -85,12 +81,11 @@ class OrbitParams:
     earth_radius_m: float = EARTH_RADIUS_ABEL_M
 
     def __post_init__(self):
-        _positive("orbit.gravitational_parameter_m3_s2", self.gravitational_parameter_m3_s2)
-        _positive("orbit.earth_radius_m", self.earth_radius_m)
-        _positive("orbit.semi_major_axis_m", self.semi_major_axis_m)
+        c = check_fields(self, "orbit.")
+        c.number("gravitational_parameter_m3_s2", gt=0, unit="m^3/s^2")
+        c.number("earth_radius_m", "semi_major_axis_m", gt=0, unit="m")
+        c.number("eccentricity", ge=0, lt=1)
         e = self.eccentricity
-        if not (isinstance(e, (int, float)) and 0.0 <= e < 1.0):
-            raise ParameterError("orbit.eccentricity", e, "in [0, 1)")
         perigee = self.semi_major_axis_m * (1.0 - e)
         if perigee <= self.earth_radius_m:
             raise ParameterError(
@@ -120,13 +115,12 @@ class DragParams:
     tether_diameter_m: float = 0.002  # appendix C: tether radius r = 0.001 m
 
     def __post_init__(self):
-        for name in ("reference_density_kg_m3", "scale_height_m", "subsatellite_area_m2",
-                     "tether_diameter_m"):
-            _positive(f"drag.{name}", getattr(self, name))
-        for name in ("subsatellite_drag_coefficient", "tether_drag_coefficient"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ParameterError(f"drag.{name}", v, "a finite number >= 0")
+        c = check_fields(self, "drag.")
+        c.number("reference_density_kg_m3", gt=0, unit="kg/m^3")
+        c.number("scale_height_m", "tether_diameter_m", gt=0, unit="m")
+        c.number("subsatellite_area_m2", gt=0, unit="m^2")
+        c.number("reference_altitude_m", unit="m")
+        c.number("subsatellite_drag_coefficient", "tether_drag_coefficient", ge=0)
 
 
 @dataclass(frozen=True)
@@ -138,10 +132,10 @@ class Dumbbell3DParams:
     drag: DragParams | None = None
 
     def __post_init__(self):
-        _positive("subsatellite_mass_kg", self.subsatellite_mass_kg)
-        _positive("tether_axial_stiffness_N", self.tether_axial_stiffness_N)
-        if self.reel_mode not in ("tension", "rate"):
-            raise ParameterError("reel_mode", self.reel_mode, "'tension' or 'rate'")
+        c = check_fields(self)
+        c.number("subsatellite_mass_kg", gt=0, unit="kg")
+        c.number("tether_axial_stiffness_N", gt=0, unit="N")
+        c.choice("reel_mode", options=("tension", "rate"))
 
 
 # ---- packed parameter vector (what the compiled kernels see) ------------------------------
@@ -345,13 +339,13 @@ class Dumbbell3D:
                       phi_dot_rad_s=0.0, r_dot_m_s=0.0, true_anomaly_rad=0.0,
                       unstretched_length_m=None) -> np.ndarray:
         """State vector; in rate mode the unstretched length defaults to r (just taut)."""
-        _positive("initial_state.r_m", r_m)
+        r_m = number("initial_state.r_m", r_m, gt=0, unit="m")
         if not abs(phi_rad) < math.pi / 2:
             raise ParameterError("initial_state.phi", phi_rad, "|phi| < 90 deg (cos(phi) > 0)")
         x = [theta_rad, phi_rad, r_m, theta_dot_rad_s, phi_dot_rad_s, r_dot_m_s, true_anomaly_rad]
         if self.rate_mode:
             l0 = r_m if unstretched_length_m is None else unstretched_length_m
-            _positive("initial_state.unstretched_length_m", l0)
+            l0 = number("initial_state.unstretched_length_m", l0, gt=0, unit="m")
             x.append(l0)
         x = np.array(x, dtype=float)
         if not np.all(np.isfinite(x)):

@@ -56,6 +56,7 @@ import numba
 import numpy as np
 
 from tether_base.errors import ParameterError
+from tether_base.validation import check_fields, finite_vector
 from tether_sim.models.base import StateSnapshot
 from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
@@ -68,15 +69,6 @@ EARTH_RADIUS_MODI_M = 6378e3  # notes 1.1 (sec. 2.4)
 # Kevlar-49-like tether of 5 mm diameter: E = 124 GPa, A = pi (2.5 mm)^2 -> EA = 2.43e6 N (ours;
 # the paper never states EA, every result of it is rigid)
 KEVLAR_EA_N = 124e9 * math.pi * 2.5e-3**2
-
-
-def _finite(name, v, lo=None, strict=True, allowed=None):
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-    if ok and lo is not None:
-        ok = v > lo if strict else v >= lo
-    if not ok:
-        raise ParameterError(name, v, allowed or (f"a finite number {'>' if strict else '>='} {lo}"
-                                                  if lo is not None else "a finite number"))
 
 
 # ---- length profile -------------------------------------------------------------------------
@@ -100,12 +92,12 @@ class LengthProfile:
     def __post_init__(self):
         if len(self.phases) < 1:
             raise ParameterError("length_profile.phases", self.phases, "at least one phase")
+        object.__setattr__(self, "phases", tuple(
+            tuple(finite_vector(f"length_profile.phases[{k}]", rec, PROFILE_RECORD,
+                                note="t_start, A1, D1, B1, c1, A2, D2, B2, c2").tolist())
+            for k, rec in enumerate(self.phases)))
         last = -math.inf
         for k, rec in enumerate(self.phases):
-            if len(rec) != PROFILE_RECORD or not all(
-                    isinstance(v, (int, float)) and math.isfinite(v) for v in rec):
-                raise ParameterError(f"length_profile.phases[{k}]", rec,
-                                     f"{PROFILE_RECORD} finite numbers (t_start, A1, D1, B1, c1, A2, D2, B2, c2)")
             if rec[0] <= last:
                 raise ParameterError(f"length_profile.phases[{k}].t_start_s", rec[0], "increasing")
             last = rec[0]
@@ -152,12 +144,12 @@ class ElevatorOrbitParams:
     earth_radius_m: float = EARTH_RADIUS_MODI_M
 
     def __post_init__(self):
-        _finite("orbit.altitude_m", self.altitude_m, 0.0)
-        _finite("orbit.gravitational_parameter_m3_s2", self.gravitational_parameter_m3_s2, 0.0)
-        _finite("orbit.earth_radius_m", self.earth_radius_m, 0.0)
+        c = check_fields(self, "orbit.")
+        c.number("altitude_m", "earth_radius_m", gt=0, unit="m")
+        c.number("gravitational_parameter_m3_s2", gt=0, unit="m^3/s^2")
+        c.number("eccentricity", ge=0, lt=1)
         e = self.eccentricity
-        _finite("orbit.eccentricity", e, 0.0, strict=False, allowed="in [0, 1)")
-        if not e < 1.0 or self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
+        if self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
             raise ParameterError("orbit.eccentricity", e, "in [0, 1) with the perigee above the Earth")
 
     @property
@@ -185,10 +177,9 @@ class NutationDamperParams:
     reference: str = "station"
 
     def __post_init__(self):
-        _finite("nutation_damper.stiffness", self.stiffness, 0.0, strict=False)
-        _finite("nutation_damper.damping", self.damping, 0.0, strict=False)
-        if self.reference not in ("station", "orbit"):
-            raise ParameterError("nutation_damper.reference", self.reference, "'station' or 'orbit'")
+        c = check_fields(self, "nutation_damper.")
+        c.number("stiffness", "damping", ge=0)
+        c.choice("reference", options=("station", "orbit"))
 
 
 @dataclass(frozen=True)
@@ -216,16 +207,17 @@ class ElevatorParams:
     length_profile: LengthProfile | None = None  # None: constant l1 = l2 = tether_length / 2
 
     def __post_init__(self):
-        for name in ("station_mass_kg", "station_inertia_x_kg_m2", "station_inertia_y_kg_m2",
-                     "station_inertia_z_kg_m2", "attachment_distance_m", "trolley_mass_kg",
-                     "elevator_mass_kg", "platform_mass_kg", "tether_length_m",
-                     "tether_axial_stiffness_N"):
-            _finite(name, getattr(self, name), 0.0)
-        _finite("station_inertia_xy_kg_m2", self.station_inertia_xy_kg_m2)
-        for name, allowed in (("tether_mode", ("rigid", "elastic")), ("offset", ("free", "locked")),
-                              ("fx_moment", ("station_cm", "internal"))):
-            if getattr(self, name) not in allowed:
-                raise ParameterError(name, getattr(self, name), " or ".join(map(repr, allowed)))
+        c = check_fields(self)
+        c.number("station_mass_kg", "trolley_mass_kg", "elevator_mass_kg", "platform_mass_kg",
+                 gt=0, unit="kg")
+        c.number("station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
+                 gt=0, unit="kg m^2")
+        c.number("station_inertia_xy_kg_m2", unit="kg m^2")
+        c.number("attachment_distance_m", "tether_length_m", gt=0, unit="m")
+        c.number("tether_axial_stiffness_N", gt=0, unit="N")
+        c.choice("tether_mode", options=("rigid", "elastic"))
+        c.choice("offset", options=("free", "locked"))
+        c.choice("fx_moment", options=("station_cm", "internal"))
         prof = self.profile
         for k, rec in enumerate(prof.phases):
             l1, _, _, l2, _, _ = prof.evaluate(rec[0])
