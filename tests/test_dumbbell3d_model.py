@@ -184,8 +184,8 @@ def test_unknown_parameter_and_model_are_named():
 def test_tension_mode_reports_the_length_that_gives_the_tension():
     model = build_model("dumbbell3d", {})
     x = model.initial_state(r_m=5e4)
-    tension, l = model.tension(x, np.array([100.0, 0.0]))
+    tension, l = model.tension_and_unstretched_length(x, np.array([100.0, 0.0]))
     ea = model.params.tether_axial_stiffness_N
     assert tension == 100.0
     assert ea * (5e4 - l) / l == pytest.approx(100.0, rel=1e-12)
-    assert model.tension(x, np.array([-5.0, 0.0]))[0] == 0.0  # a tether cannot push
+    assert model.tensions(x, np.array([-5.0, 0.0]))[0] == 0.0  # a tether cannot push

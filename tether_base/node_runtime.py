@@ -5,14 +5,8 @@ Exit codes (the runner and the tests rely on them):
     3 run aborted by the fallback policy, 4 simulation or internal error,
     130 SIGINT, 143 SIGTERM.
 
-Why a wait loop of our own (`HotLoop`): the per-step cost of rclpy's SingleThreadedExecutor
-(it rebuilds a wait set of every entity of the node and goes through tasks and futures on each
-spin_once) is about 180 us here; a wait set holding only the hot subscriptions, built once and
-re-armed each wait, answers in a few us. Measured on this machine with two processes playing
-ping-pong with 13 doubles: 3,050 round trips/s with the executor, 4,570 with rclpy's
-EventsExecutor, 6,890 with the wait set. The rest of the node (parameter services, the /clock
-subscription of use_sim_time) is still served, by the node's executor, between hot messages at
-most every `service_period_s` and whenever the loop is idle.
+The fast wait loop (`HotLoop`, a private wait set of the hot subscriptions) and the one place
+where rclpy internals are used live in tether_base/hot_loop.py.
 """
 
 from __future__ import annotations
@@ -21,8 +15,9 @@ import importlib
 import contextlib
 import signal
 import sys
-import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
+
+from tether_base.hot_loop import HotLoop
 
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
@@ -131,77 +126,6 @@ def install_sigterm_exit() -> None:
         raise SystemExit(EXIT_SIGTERM)
 
     signal.signal(signal.SIGTERM, on_sigterm)
-
-
-class HotLoop:
-    """Take messages of a few subscriptions through a private wait set (see module docstring).
-
-    handlers: (subscription, handler, with_info); handler(msg) or handler(msg, message_info).
-    The subscription's own callback should be the same handler, so a message the executor
-    takes (while serving the rest of the node) is handled the same way.
-    """
-
-    def __init__(self, node, handlers: Sequence[tuple[Any, Callable, bool]], executor=None,
-                 service_period_s: float = 0.02):
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        from rclpy.signals import SignalHandlerGuardCondition
-
-        self._node = node
-        self._entries = [(sub.handle, sub.msg_type, sub.raw, handler, with_info)
-                         for sub, handler, with_info in handlers]
-        self._handles = [e[0] for e in self._entries]
-        self._wait_set = _rclpy.WaitSet(len(self._entries), 1, 0, 0, 0, 0, node.context.handle)
-        self._sigint = SignalHandlerGuardCondition(node.context)
-        self._executor = executor
-        self._service_period_s = service_period_s
-        self._next_service = time.monotonic() + service_period_s
-        self._context = node.context
-
-    def take_all(self) -> int:
-        """Handle every message already queued on the hot subscriptions; return how many."""
-        n = 0
-        for handle, msg_type, raw, handler, with_info in self._entries:
-            while True:
-                taken = handle.take_message(msg_type, raw)
-                if taken is None:
-                    break
-                n += 1
-                if with_info:
-                    handler(taken[0], taken[1])
-                else:
-                    handler(taken[0])
-        return n
-
-    def wait(self, timeout_s: float) -> int:
-        """Wait up to timeout_s for hot messages, handle them, return how many were handled.
-
-        Raises:
-            KeyboardInterrupt / SystemExit: from the signal handlers (rclpy wakes the wait set).
-            RuntimeError: the context was shut down.
-        """
-        n = self.take_all()
-        if n == 0:
-            ws = self._wait_set
-            ws.clear_entities()
-            for handle in self._handles:
-                ws.add_subscription(handle)
-            ws.add_guard_condition(self._sigint.handle)
-            ws.wait(max(int(timeout_s * 1e9), 0))
-            n = self.take_all()
-            if n == 0 and not self._context.ok():
-                raise RuntimeError("ROS context shut down")
-        if self._executor is not None:
-            now = time.monotonic()
-            if n == 0 or now >= self._next_service:
-                self._next_service = now + self._service_period_s
-                self._executor.spin_once(timeout_sec=0.0)
-        return n
-
-    def destroy(self) -> None:
-        try:
-            self._sigint.destroy()
-        except Exception:  # already gone with the context
-            pass
 
 
 @contextlib.contextmanager

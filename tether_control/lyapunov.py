@@ -33,17 +33,20 @@ The tension is clipped at >= 0 (a tether cannot push) and at the reel's maximum;
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
 
 from tether_base.controller import Command
-from tether_base.errors import ParameterError
+from tether_base.errors import ParameterError, ScenarioError
 from tether_base.validation import check_fields
 
-__all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "PHASE_GAINS",
+__all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "lyapunov_params_from",
+           "build_lyapunov", "PHASE_GAINS",
            "lyapunov_function", "lyapunov_rate_closed_form"]
 
 
@@ -205,3 +208,37 @@ class LyapunovController:
                        f"{self.params.phase}: separation within {self.params.target_tolerance_m} m "
                        f"of the target {self.params.target_length_m} m"),)
         return Command(CHANNELS, u, sat, self.params.phase, events)
+
+
+def lyapunov_params_from(params: dict[str, Any], model) -> LyapunovParams:
+    """LyapunovParams from a flat or nested mapping; mass and mean motion default to the model's."""
+    params = dict(params)
+    gains = params.pop("gains", None)
+    flat_gains = {k: params.pop(k) for k in ("k1", "k2", "k3", "k4") if k in params}
+    if gains is not None and flat_gains:
+        raise ScenarioError("controller.params: give gains either as a 'gains' mapping or as k1..k4")
+    gains = gains if gains is not None else (flat_gains or None)
+    known = {f.name for f in dataclasses.fields(LyapunovParams)}
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: {sorted(known | {'k1', 'k2', 'k3', 'k4'})}")
+    if gains is not None:
+        missing = sorted({"k1", "k2", "k3", "k4"} - set(gains))
+        if missing:
+            raise ScenarioError(f"controller.params.gains: missing {missing}")
+        gains = LyapunovGains(**gains)  # validates (float() would turn true into 1.0)
+    # the model supplies what the scenario leaves out; a node without a model gives both
+    if "subsatellite_mass_kg" not in params:
+        params["subsatellite_mass_kg"] = model.params.subsatellite_mass_kg
+    if "mean_motion_rad_s" not in params:
+        params["mean_motion_rad_s"] = model.params.orbit.mean_motion_rad_s
+    return LyapunovParams(gains=gains, **params)
+
+
+def build_lyapunov(params: dict[str, Any], model) -> "LyapunovController":
+    """The in-process controller of a scenario's controller.params (model: dumbbell3d, tension mode)."""
+    if tuple(model.input_names) != CHANNELS:
+        raise ScenarioError(
+            f"controller lyapunov commands {list(CHANNELS)} but model {model.name} takes "
+            f"{list(model.input_names)}: set model.params.reel_mode: tension")
+    return LyapunovController(lyapunov_params_from(params, model))

@@ -13,13 +13,13 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
+from tether_sim.core.command_policy import CommandPolicy
 from tether_sim.scenario import Scenario
 from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict
 
-__all__ = ["RunRecord", "run_inprocess", "SIM_SOURCE"]
-
-SIM_SOURCE = "sim"
+__all__ = ["RunRecord", "run_inprocess"]
 
 
 @dataclass
@@ -41,15 +41,20 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
     plant = scenario.build_plant(model)
     controller = scenario.build_controller(model)
     gate = CommandGate(model.input_names, scenario.run.fallback)
+    # lock-step semantics: the command answering state k is the one integrated over period k
+    policy = CommandPolicy(gate, lockstep=True, timeout_s=scenario.run.command_timeout_s)
     total = scenario.run.n_steps if n_steps is None else n_steps
     record = RunRecord()
     started = time.perf_counter()
 
     def sim_event(step, t, kind, detail, names=(), values=()):
-        record.events.append(event_to_dict(step, t, kind, SIM_SOURCE, detail, names, values))
+        record.events.append(event_to_dict(step, t, kind, SIM_NODE, detail, names, values))
 
     for ev in plant.initial_events:
         sim_event(0, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+    sim_event(0, plant.t, "run_started", f"{total} steps of {scenario.run.control_period_s:g} s, "
+              "in process", ("n_steps", "control_period_s"),
+              (float(total), float(scenario.run.control_period_s)))
     for k in range(total + 1):
         snap = plant.snapshot()
         record.states.append(state_to_dict(snap))
@@ -62,7 +67,9 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
             for kind, detail, *values in cmd.events:
                 record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,
                                                    detail, *values))
-            decision = gate.accept(cmd.channel_names, cmd.values)
+            policy.expect(snap.step)
+            policy.offer((snap.step, cmd.channel_names, cmd.values))
+            decision = policy.decide(snap.step)
         for ev in decision.events:
             sim_event(snap.step, snap.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
         if k == total:
@@ -72,12 +79,16 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
             break
         for ev in plant.advance(decision.u):
             sim_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+        if plant.stopped is not None:  # the model ended the run (e.g. the trolley's travel limit)
+            record.aborted = True
+            break
         if progress is not None and (k % 2000 == 0):
             progress(k, total)
     record.wall_time_s = time.perf_counter() - started
     record.integrator_steps = plant.total_steps
+    stop = f"{plant.stopped.kind}: {plant.stopped.detail}; " if plant.stopped is not None else ""
     sim_event(plant.step, plant.t, "run_complete" if not record.aborted else "run_aborted",
-              f"{plant.step} control steps, {record.integrator_steps} integrator steps, "
+              f"{stop}{plant.step} control steps, {record.integrator_steps} integrator steps, "
               f"{record.wall_time_s:.3f} s wall", ("steps", "wall_time_s"),
               (float(plant.step), record.wall_time_s))
     return record

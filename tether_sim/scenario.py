@@ -40,7 +40,9 @@ from tether_sim.core.integrator import IntegratorSettings
 from tether_sim.core.plant import Impulse, Plant
 from tether_base.errors import ScenarioError
 from tether_base.validation import field_prefix, number
-from tether_sim.models.registry import build_model
+from tether_base.model_file import initial_state_kwargs
+from tether_base.registry import build_model, controller_plug
+from tether_base.wiring import WiringContext
 
 __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario"]
 
@@ -102,27 +104,20 @@ class Scenario:
         return Plant(model, x0, self.run.control_period_s, self.run.integrator,
                      impulses=self.impulses)
 
+    @property
+    def controller_plug(self):
+        """The ControllerPlug of controller.name (None when uncontrolled)."""
+        return None if self.controller_name is None else controller_plug(self.controller_name)
+
     def build_controller(self, model=None):
-        if self.controller_name is None:
+        """The pure controller for the in-process loop (None when uncontrolled)."""
+        plug = self.controller_plug
+        if plug is None:
             return None
-        from tether_control.registry import build_controller
-
-        return build_controller(self.controller_name, self.controller_params,
-                                model or self.build_model())
-
-
-def initial_state_kwargs(spec: dict[str, Any]) -> dict[str, float]:
-    """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad."""
-    out = {}
-    for key, value in spec.items():
-        value = number(f"initial_state.{key}", value)
-        if key.endswith("_deg"):
-            out[key[:-4] + "_rad"] = math.radians(value)
-        elif key.endswith("_deg_s"):
-            out[key[:-6] + "_rad_s"] = math.radians(value)
-        else:
-            out[key] = float(value)
-    return out
+        if plug.build is None:
+            raise ScenarioError(f"controller.name = {self.controller_name!r} runs only as ROS 2 "
+                                "nodes: run the scenario over ROS 2, not in process")
+        return plug.build(dict(self.controller_params or {}), model or self.build_model())
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
@@ -241,8 +236,7 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     controller_raw = _mapping(raw.get("controller"), "controller")
     controller_name = controller_raw.get("name")
     controller_params = _mapping(controller_raw.get("params"), "controller.params")
-    period = model.params.orbit.period_s if hasattr(model.params, "orbit") else 1.0
-    run = _parse_run(_mapping(raw.get("run"), "run"), period)
+    run = _parse_run(_mapping(raw.get("run"), "run"), model.orbit_period_s)
     record = _mapping(raw.get("record"), "record")
     topics = tuple(record.get("topics") or _DEFAULT_TOPICS)
     scenario = Scenario(
@@ -262,7 +256,11 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     )
     # build once so every error shows at load time, not in the middle of a run
     scenario.build_plant(model)
-    scenario.build_controller(model)
+    plug = scenario.controller_plug
+    if plug is not None and plug.build is not None:
+        plug.build(dict(controller_params), model)
+    elif plug is not None:  # a ROS-only controller: its node parameters hold the errors
+        plug.nodes(dict(controller_params), model, WiringContext("", run.control_period_s))
     return scenario
 
 

@@ -35,11 +35,12 @@ from tether_msgs_py.cdr import CdrError, CommandEncoder, decode_command, decode_
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
+from tether_base.wiring import ControllerPlug
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
-__all__ = ["HybridSwitchNode", "main", "NODE_NAME"]
+__all__ = ["HybridSwitchNode", "main", "NODE_NAME", "build_hybrid", "LQR_NODES", "PLUG"]
 
 NODE_NAME = "hybrid_switch"
 
@@ -69,7 +70,7 @@ class HybridSwitchNode:
                                     "command publishers", low=0.0)
         depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
                         low=1, high=10_000_000)
-        _, model = load_model(name, scenario_file)
+        model, _ = load_model(name, scenario_file)
         try:
             params = HybridSwitchParams(threshold_l1_m=threshold_l1_m, blend_time_s=blend_time_s,
                                         tether_length_m=float(model.params.tether_length_m))
@@ -169,6 +170,69 @@ class HybridSwitchNode:
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nsec
             self.events_pub.publish(event)
             self.node.get_logger().info(f"step {step}: {detail}")
+
+
+# ---- the plug: controller 'hybrid' in one process and as three nodes ------------------------
+# node name -> (section of controller.params, input set): the two LQR nodes behind the switch,
+# each the lqr_controller module started under its own name, commands on /tether/command/<name>
+LQR_NODES = {"lqr_thruster": ("thruster", "thruster"), "lqr_offset": ("offset", "offset_thruster")}
+_SWITCH_KEYS = ("threshold_l1_m", "blend_time_s")
+
+
+def _split_params(params: dict) -> tuple[dict, dict[str, dict]]:
+    """(switch params, {lqr node: its ElevatorLqrParams fields}) of controller.params
+    {threshold_l1_m, blend_time_s, thruster: {...}, offset: {...}}."""
+    from tether_base.errors import ScenarioError
+
+    params = dict(params)
+    lqr = {node: {"input_set": input_set, **dict(params.pop(section, None) or {})}
+           for node, (section, input_set) in LQR_NODES.items()}
+    unknown = sorted(set(params) - set(_SWITCH_KEYS))
+    if unknown:
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: "
+                            f"{sorted(set(_SWITCH_KEYS) | {s for s, _ in LQR_NODES.values()})}")
+    return params, lqr
+
+
+def build_hybrid(params: dict, model):
+    """The in-process equivalent of the three nodes (same pure components)."""
+    from tether_control.hybrid_switch import HybridLqrController, HybridSwitchParams
+    from tether_control.nodes.lqr_controller import build_lqr
+
+    switch, lqr = _split_params(params)
+    thruster, offset = (build_lqr(lqr[node], model) for node in LQR_NODES)
+    return HybridLqrController(HybridSwitchParams(tether_length_m=model.params.tether_length_m,
+                                                  **switch), thruster, offset, model)
+
+
+def _nodes(params: dict, model, context) -> list:
+    from tether_base.wiring import controller_node
+    from tether_control.nodes import lqr_controller
+    from tether_msgs_py.topics import controller_command_topic
+
+    build_hybrid(params, model)  # the scenario's errors, named as in process
+    switch, lqr = _split_params(params)
+    nodes = []
+    for node, lqr_params in lqr.items():
+        values = lqr_controller.node_parameters(lqr_params, context.scenario_file)
+        values.update(controller_name=node, command_topic="/tether/command/{controller_name}")
+        nodes.append(controller_node(node, "tether_control", lqr_controller.NODE_NAME,
+                                     lqr_controller.__name__, values,
+                                     command_topic=controller_command_topic(node)))
+    thruster_node, offset_node = LQR_NODES
+    values = {"scenario_file": context.scenario_file,
+              "threshold_l1_m": float(switch["threshold_l1_m"]),
+              "thruster_topic": controller_command_topic(thruster_node),
+              "offset_topic": controller_command_topic(offset_node)}
+    if "blend_time_s" in switch:
+        values["blend_time_s"] = float(switch["blend_time_s"])
+    nodes.append(controller_node(NODE_NAME, "tether_control", NODE_NAME, __name__, values,
+                                 extra_subscribes=(values["thruster_topic"], values["offset_topic"])))
+    return nodes
+
+
+# the registry entry of controller 'hybrid' (tether_base.registry.CONTROLLERS)
+PLUG = ControllerPlug(name="hybrid", build=build_hybrid, nodes=_nodes)
 
 
 def main() -> None:

@@ -16,6 +16,7 @@ Parameters (flat ElevatorLqrParams fields; defaults are ElevatorLqrParams'):
     angle_weight, angle_rate_weight, offset_weight, offset_rate_weight, thruster_weight,
     wheel_weight, offset_force_weight (these three and degree_of_stability: negative = the input
     set's default), sample_period_s (negative: continuous design), every_n_steps, fine_below_l1_m (negative: tether length / 10), length_tolerance_m,
+    schedule (exact | interpolated), schedule_rtol, schedule_max_spacing_s, schedule_min_spacing_s,
     thrust_max_N, torque_max_Nm, offset_force_max_N (0: unlimited),
     controller_name ("lqr"), command_topic ("/tether/command"; "{controller_name}" in it is
     replaced, e.g. "/tether/command/{controller_name}" behind a hybrid switch), history_depth.
@@ -25,18 +26,23 @@ use_sim_time is rclpy's own parameter (the clock follows /clock; stamps never co
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
+
+import numpy as np
 
 from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
+from tether_base.wiring import ControllerPlug
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
-__all__ = ["LqrControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
+__all__ = ["LqrControllerNode", "main", "NODE_NAME", "controller_from_parameters", "build_lqr",
+           "node_parameters", "load_model", "PLUG"]
 
 NODE_NAME = "lqr_controller"
 _WEIGHTS = ("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight",
@@ -73,6 +79,17 @@ def _declare_parameters(node) -> dict:
     p["length_tolerance_m"] = declare(node, "length_tolerance_m", d.length_tolerance_m,
                                       "m, lengths within this of the last design's reuse it (> 0)",
                                       low=0.0)
+    p["schedule"] = declare(node, "schedule", d.schedule, "gain updates: exact (design every "
+                            "update) or interpolated (precomputed table along the length profile)")
+    p["schedule_rtol"] = declare(node, "schedule_rtol", d.schedule_rtol, "relative gain error "
+                                 "of the interpolated table, checked at every interval midpoint "
+                                 "(> 0)", low=0.0)
+    p["schedule_max_spacing_s"] = declare(node, "schedule_max_spacing_s", d.schedule_max_spacing_s,
+                                          "s, first knot spacing of the interpolated table (> 0)",
+                                          low=0.0)
+    p["schedule_min_spacing_s"] = declare(node, "schedule_min_spacing_s", d.schedule_min_spacing_s,
+                                          "s, finest interval of the interpolated table; narrower "
+                                          "misses stay exact (> 0)", low=0.0)
     for name in _LIMITS:
         p[name] = declare(node, name, 0.0, "limit of the channel(s); 0 = unlimited", low=0.0)
     p["controller_name"] = declare(node, "controller_name", "lqr", "controller field of the "
@@ -86,22 +103,21 @@ def _declare_parameters(node) -> dict:
 
 
 def load_model(node_name: str, path: str):
-    """(scenario, elevator model) of scenario_file (errors name the parameter)."""
-    from tether_sim.scenario import load_scenario
+    """(elevator model, initial state) of scenario_file (errors name the parameter)."""
+    from tether_base.model_file import load_model_from_scenario
 
     if not path:
         raise NodeParameterError(node_name, "scenario_file", path,
                                  "required: the path of a scenario YAML file with an elevator model")
     try:
-        scenario = load_scenario(path)
-        model = scenario.build_model()
+        model, x0 = load_model_from_scenario(path)
     except (ValueError, OSError) as exc:
         raise NodeParameterError(node_name, "scenario_file", path,
                                  f"must name a valid scenario file ({exc})") from None
-    if getattr(model, "name", None) != "elevator":
+    if model.name != "elevator":
         raise NodeParameterError(node_name, "scenario_file", path,
                                  f"its model must be 'elevator', not {model.name!r}")
-    return scenario, model
+    return model, x0
 
 
 def _reraise(node_name: str, exc, default: str):
@@ -127,10 +143,54 @@ def controller_from_parameters(node_name: str, p: dict, model):
     flat["degree_of_stability"] = (float(p["degree_of_stability"])
                                    if p["degree_of_stability"] >= 0 else None)
     flat["fine_below_l1_m"] = float(p["fine_below_l1_m"]) if p["fine_below_l1_m"] >= 0 else None
+    flat["schedule"] = p["schedule"]
+    for name in ("schedule_rtol", "schedule_max_spacing_s", "schedule_min_spacing_s"):
+        flat[name] = float(p[name])
     try:
         return ElevatorLqrController(ElevatorLqrParams(**flat), model)
     except ParameterError as exc:
         _reraise(node_name, exc, "input_set")
+
+
+def build_lqr(params: dict, model):
+    """The in-process elevator LQR of a scenario's controller.params (ElevatorLqrParams fields)."""
+    from tether_base.errors import ScenarioError
+    from tether_base.registry import construct
+    from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
+
+    if model.name != "elevator":
+        raise ScenarioError(f"controller lqr is designed for the elevator model, not {model.name}")
+    return ElevatorLqrController(construct(ElevatorLqrParams, params, "controller.params"), model)
+
+
+def node_parameters(params: dict, scenario_file: str) -> dict:
+    """Flat node parameters of ElevatorLqrParams fields (the inverse of
+    controller_from_parameters: None -> -1 = the node's default, inf -> 0 = unlimited)."""
+    from tether_base.registry import construct
+    from tether_control.elevator_lqr import ElevatorLqrParams
+
+    lp = construct(ElevatorLqrParams, params, "controller.params")
+    out: dict = {"scenario_file": scenario_file}
+    for f in dataclasses.fields(lp):
+        v = getattr(lp, f.name)
+        if isinstance(v, str) or (isinstance(v, int) and not isinstance(v, bool)):
+            out[f.name] = v
+        elif v is None:
+            out[f.name] = -1.0
+        else:
+            out[f.name] = float(v) if math.isfinite(v) else 0.0
+    return out
+
+
+def _nodes(params: dict, model, context) -> list:
+    from tether_base.wiring import controller_node
+
+    return [controller_node(NODE_NAME, "tether_control", NODE_NAME, __name__,
+                            node_parameters(params, context.scenario_file))]
+
+
+# the registry entry of controller 'lqr' (tether_base.registry.CONTROLLERS)
+PLUG = ControllerPlug(name="lqr", build=build_lqr, nodes=_nodes)
 
 
 class LqrControllerNode(StateAnswerer):
@@ -145,11 +205,12 @@ class LqrControllerNode(StateAnswerer):
         if not _NAME.match(self.name):
             raise NodeParameterError(name, "controller_name", self.name,
                                      "a name of letters, digits and '_' (not starting with a digit)")
-        scenario, model = load_model(name, p["scenario_file"])
+        model, x0 = load_model(name, p["scenario_file"])
         self.controller = controller_from_parameters(name, p, model)
         try:  # the first design, on a throwaway controller: no schedule state is used up
             scratch = controller_from_parameters(name, p, model)
-            snap = scenario.build_plant(model).snapshot()
+            snap = model.snapshot(0, float(x0[model.state_names.index("time_s")]), x0,
+                                  np.zeros(len(model.input_names)))
             scratch.command(snap.q, snap.q_dot, snap.output(ORBIT_RATE_OUTPUT), time_s=snap.time_s)
         except ParameterError as exc:  # weights not positive definite, uncontrollable set, ...
             _reraise(name, exc, "input_set")

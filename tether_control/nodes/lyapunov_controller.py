@@ -29,10 +29,12 @@ from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
                                      run_controller_node)
+from tether_base.wiring import ControllerPlug
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
-__all__ = ["LyapunovControllerNode", "main", "NODE_NAME", "controller_from_parameters"]
+__all__ = ["LyapunovControllerNode", "main", "NODE_NAME", "controller_from_parameters",
+           "node_parameters", "PLUG"]
 
 NODE_NAME = "lyapunov_controller"
 CONTROLLER_NAME = "lyapunov"
@@ -75,14 +77,16 @@ _NO_MODEL = SimpleNamespace(params=SimpleNamespace(
 def controller_from_parameters(node_name: str, p: dict):
     """LyapunovController from the flat node parameters (errors name the parameter)."""
     from tether_control.lyapunov import LyapunovController
-    from tether_control.registry import lyapunov_params_from
+    from tether_control.lyapunov import lyapunov_params_from
     from tether_base.errors import ParameterError, ScenarioError
+    from tether_base.validation import number
 
     for name in ("target_length_m", "reference_length_m", "subsatellite_mass_kg",
                  "mean_motion_rad_s", "target_tolerance_m"):
-        value = p[name]
-        if not (math.isfinite(value) and value > 0):
-            raise NodeParameterError(node_name, name, value, "required, a finite number > 0")
+        try:  # required: the node has no model to take them from
+            number(name, p[name], gt=0)
+        except ParameterError as exc:
+            raise NodeParameterError(node_name, name, p[name], f"required, {exc.allowed}") from None
     gains = {k: p[k] for k in ("k1", "k2", "k3", "k4")}
     given = [k for k, v in gains.items() if v >= 0]
     if given and len(given) != 4:
@@ -109,6 +113,47 @@ def controller_from_parameters(node_name: str, p: dict):
         name = field.rsplit(".", 1)[-1] if field else "phase"
         raise NodeParameterError(node_name, name, getattr(exc, "value", None), str(exc)) from None
     return LyapunovController(params)
+
+
+def node_parameters(params: dict, model) -> dict:
+    """The node's parameters for a scenario's controller.params (the inverse of
+    controller_from_parameters: inf -> 0 = unlimited; gains only when the scenario gives them,
+    else the node takes the phase's Table 1 gains, as in process)."""
+    from tether_control.lyapunov import lyapunov_params_from
+
+    lp = lyapunov_params_from(params, model)
+    out = {
+        "phase": lp.phase,
+        "target_length_m": float(lp.target_length_m),
+        "reference_length_m": float(lp.reference_length_m),
+        "subsatellite_mass_kg": float(lp.subsatellite_mass_kg),
+        "mean_motion_rad_s": float(lp.mean_motion_rad_s),
+        "tension_max_N": float(lp.tension_max_N) if math.isfinite(lp.tension_max_N) else 0.0,
+        "thrust_max_N": float(lp.thrust_max_N) if math.isfinite(lp.thrust_max_N) else 0.0,
+        "form": lp.form,
+        "target_tolerance_m": float(lp.target_tolerance_m),
+    }
+    if lp.gains is not None:
+        out.update(k1=float(lp.gains.k1), k2=float(lp.gains.k2), k3=float(lp.gains.k3),
+                   k4=float(lp.gains.k4))
+    return out
+
+
+def _nodes(params: dict, model, context) -> list:
+    from tether_base.wiring import controller_node
+
+    return [controller_node(NODE_NAME, "tether_control", NODE_NAME, __name__,
+                            node_parameters(params, model))]
+
+
+def _build(params: dict, model):
+    from tether_control.lyapunov import build_lyapunov
+
+    return build_lyapunov(params, model)
+
+
+# the registry entry of controller 'lyapunov' (tether_base.registry.CONTROLLERS)
+PLUG = ControllerPlug(name=CONTROLLER_NAME, build=_build, nodes=_nodes)
 
 
 class LyapunovControllerNode(StateAnswerer):

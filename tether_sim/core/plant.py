@@ -2,6 +2,14 @@
 
 The ROS sim node and the in-process runner both drive a Plant, so the state history of a
 lock-step run over ROS 2 equals the in-process one.
+
+Impulsive events (optional model hooks, the `elevator` has them): a model with
+`next_discontinuity(x, span_s)` -> None | (dt_s, packed, token) has the period split there and
+`cross_discontinuity(x, token)` -> (x, notes) applied (a prescribed rate that jumps at a known
+time); a model with `state_event_margin(x, u)` (> 0 while nothing happens) has its zero located
+within the period (by re-integration) and `on_state_event(x, u)` -> (x, notes, stop) applied
+(an end stop); stop = True ends the run: `stopped` holds the event and the loops end there.
+notes are (kind, detail, value_names, values), reported as PlantEvents at their time.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ __all__ = ["Plant", "Impulse", "PlantEvent"]
 
 _STATUS = {1: "too many steps in one control period", 2: "step size underflow",
            3: "non-finite state"}
+_LOCATE_TOL_S = 1e-7  # time resolution of a located state event
 
 
 @dataclass(frozen=True)
@@ -61,6 +70,8 @@ class Plant:
                                      f"names of states {list(model.state_names)}")
         self._impulses = sorted(impulses, key=lambda i: i.time_s)
         self.total_steps = 0  # accepted integrator steps, for diagnostics
+        self.stopped: PlantEvent | None = None  # the event that ended the run (model hook)
+        self._hooks = hasattr(model, "next_discontinuity")
         self.initial_events = self.apply_due_impulses()
 
     @property
@@ -93,20 +104,20 @@ class Plant:
         # input held before this period with those at its end
         u_before = self.u if self.step > 0 else u  # no input was held before step 0
         g_before = self.model.slack_margin(self.x, u_before)
+        if self.stopped is not None:
+            raise SimulationError(f"the run was stopped at t = {self.stopped.time_s:.6g} s: "
+                                  f"{self.stopped.detail}")
         t0 = self.t
-        x1, h_next, n_steps, status = integrate_interval(
-            self.model.rhs_kernel, t0, t0 + self.dt, self.x, u, self.model.packed,
-            self.settings, self._h)
-        if status != 0:
-            raise SimulationError(f"integration failed at t = {t0:.6g} s (step {self.step}): "
-                                  f"{_STATUS.get(status, status)}")
-        self.total_steps += n_steps
-        self._h = h_next
-        self.x = x1
+        events = []
+        if self._hooks:
+            self.x = self._advance_with_events(t0, t0 + self.dt, u, events)
+        else:
+            self.x = self._integrate(t0, t0 + self.dt, self.x, u, self.model.packed)
         self.u = u
         self.step += 1
+        if self.stopped is not None:
+            return events
         g_after = self.model.slack_margin(self.x, u)
-        events = []
         if (g_before > 0) != (g_after > 0):
             # located by linear interpolation of the event function within the period
             frac = g_before / (g_before - g_after) if g_before != g_after else 1.0
@@ -117,3 +128,62 @@ class Plant:
                                      (float(g_before), float(g_after))))
         events.extend(self.apply_due_impulses())
         return events
+
+    def _integrate(self, t0, t1, x, u, p):
+        x1, h_next, n_steps, status = integrate_interval(
+            self.model.rhs_kernel, t0, t1, x, u, p, self.settings, self._h)
+        if status != 0:
+            raise SimulationError(f"integration failed at t = {t0:.6g} s (step {self.step}): "
+                                  f"{_STATUS.get(status, status)}")
+        self.total_steps += n_steps
+        self._h = h_next
+        return x1
+
+    def _advance_with_events(self, t, t_end, u, events) -> np.ndarray:
+        """Integrate [t, t_end] through the model's discontinuities and state events."""
+        model, x = self.model, self.x
+        while t < t_end - 1e-12 * self.dt:
+            jump = model.next_discontinuity(x, t_end - t)
+            t_seg, p_seg = (t_end, model.packed) if jump is None else (t + jump[0], jump[1])
+            g0 = model.state_event_margin(x, u)
+            x1 = self._integrate(t, t_seg, x, u, p_seg)
+            if g0 > 0 >= model.state_event_margin(x1, u):
+                t, x = self._locate(t, t_seg, x, u, p_seg)
+                x, notes, stop = model.on_state_event(x, u)
+                events.extend(PlantEvent(k, t, d, tuple(n), tuple(v)) for k, d, n, v in notes)
+                if stop:
+                    self.stopped = events[-1]
+                    return x
+                continue
+            x, t = x1, t_seg
+            if jump is not None:
+                x, notes = model.cross_discontinuity(x, jump[2])
+                events.extend(PlantEvent(k, t, d, tuple(n), tuple(v)) for k, d, n, v in notes)
+        return x
+
+    def _locate(self, ta, tb, xa, u, p):
+        """(t, x(t)) just past the zero of the state event margin in (ta, tb]: Illinois
+        regula falsi on the margin of the state re-integrated from (ta, xa)."""
+        g = self.model.state_event_margin
+        ga, lo, hi = g(xa, u), ta, tb
+        gb = g(self._integrate(ta, tb, xa, u, p), u)
+        x_hi = None
+        side = 0
+        while hi - lo > _LOCATE_TOL_S:
+            tm = hi - gb * (hi - lo) / (gb - ga) if gb != ga else 0.5 * (lo + hi)
+            tm = min(max(tm, lo + 0.01 * (hi - lo)), hi - 0.01 * (hi - lo))
+            xm = self._integrate(ta, tm, xa, u, p)
+            gm = g(xm, u)
+            if gm > 0:
+                lo, ga = tm, gm
+                if side == -1:
+                    gb *= 0.5
+                side = -1
+            else:
+                hi, gb, x_hi = tm, gm, xm
+                if side == 1:
+                    ga *= 0.5
+                side = 1
+        if x_hi is None:
+            x_hi = self._integrate(ta, hi, xa, u, p)
+        return hi, x_hi

@@ -62,7 +62,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields, number
-from tether_sim.models.base import StateSnapshot
+from tether_base.model import StateSnapshot, linearize as _linearize
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]
 
@@ -364,11 +364,23 @@ class Dumbbell3D:
         f_dot = self.observe_kernel(np.asarray(x, float), self.packed, q, q_dot)
         return q, q_dot, f_dot
 
-    def tension(self, x, u) -> tuple[float, float]:
+    @property
+    def orbit_period_s(self) -> float:
+        return self.params.orbit.period_s
+
+    def tensions(self, x, u) -> tuple[float]:
+        """(tension N,) of the one tether."""
+        return (tether_tension(np.asarray(x, float), np.asarray(u, float), self.packed)[0],)
+
+    def tension_and_unstretched_length(self, x, u) -> tuple[float, float]:
+        """(tension N, unstretched length m): in tension mode the length is r (no stretch)."""
         return tether_tension(np.asarray(x, float), np.asarray(u, float), self.packed)
 
-    def energy(self, x, u) -> tuple[float, float]:
-        return jacobi_integral(np.asarray(x, float), np.asarray(u, float), self.packed)
+    def energy(self, x, u=None) -> tuple[float, float]:
+        """(Jacobi integral J, angular momentum h_z); u only matters in tension mode, where the
+        reel's work enters (None: zero input)."""
+        u = np.zeros(len(self.input_names)) if u is None else np.asarray(u, float)
+        return jacobi_integral(np.asarray(x, float), u, self.packed)
 
     def slack_margin(self, x, u) -> float:
         """Event function g: > 0 taut, <= 0 slack (m of stretch in rate mode; N in tension mode)."""
@@ -380,7 +392,7 @@ class Dumbbell3D:
         x = np.asarray(x, float)
         u = np.asarray(u, float)
         q, q_dot, f_dot = self.observe(x)
-        tension, l = self.tension(x, u)
+        tension, l = self.tension_and_unstretched_length(x, u)
         radius, _, _, _, _ = orbit_terms(x[I_F], self.packed)
         energy, h_z = self.energy(x, u)
         o = self.params.orbit
@@ -399,19 +411,4 @@ class Dumbbell3D:
 
     def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
         """(A, B) of x_dot = f(t, x, u) by central differences with per-component steps."""
-        x0 = np.asarray(x0, float)
-        u0 = np.asarray(u0, float)
-        n, m = x0.size, u0.size
-        a = np.zeros((n, n))
-        b = np.zeros((n, m))
-        for j in range(n):
-            h = eps * max(1.0, abs(x0[j]))
-            dx = np.zeros(n)
-            dx[j] = h
-            a[:, j] = (self.rhs(t, x0 + dx, u0) - self.rhs(t, x0 - dx, u0)) / (2 * h)
-        for j in range(m):
-            h = eps * max(1.0, abs(u0[j]))
-            du = np.zeros(m)
-            du[j] = h
-            b[:, j] = (self.rhs(t, x0, u0 + du) - self.rhs(t, x0, u0 - du)) / (2 * h)
-        return a, b
+        return _linearize(self.rhs, x0, u0, t, eps)

@@ -57,7 +57,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields, finite_vector
-from tether_sim.models.base import StateSnapshot
+from tether_base.model import StateSnapshot, linearize as _linearize
 from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
 
@@ -119,10 +119,12 @@ class LengthProfile:
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _profile_eval(prof, t, off=0):
+def _profile_eval(prof, t, off=0, k_max=1 << 30):
+    """k_max caps the phase index: integrating up to a rate jump at t_b, the stages at t_b
+    must still see the phase before it (the jump itself is applied by Elevator.cross_discontinuity)."""
     n = int(prof[off])
     k = 0
-    while k + 1 < n and t >= prof[off + 1 + (k + 1) * PROFILE_RECORD]:
+    while k + 1 < n and k < k_max and t >= prof[off + 1 + (k + 1) * PROFILE_RECORD]:
         k += 1
     r = off + 1 + k * PROFILE_RECORD
     tau = t - prof[r]
@@ -201,6 +203,13 @@ class ElevatorParams:
     tether_axial_stiffness_N: float = KEVLAR_EA_N  # ours, elastic mode only
     tether_mode: str = "rigid"  # "rigid" or "elastic"
     offset: str = "free"  # "free" or "locked"
+    # trolley travel |x| <= offset_limit_m (the paper states no track length, notes 6 item 15):
+    # default the edge of the zenith side of the plate, whose 100 m side lies along x_B (the
+    # inertias put the 120 m side along y_B, Ix0 = m0 120^2/12), so 100 m / 2 (ours)
+    offset_limit_m: float = 50.0
+    # at the limit: "end_stop" (inelastic stop: x_dot set to 0 through the momenta, the trolley
+    # rests on the stop while pushed against it, Event) or "abort" (the run ends with an Event)
+    offset_limit_action: str = "end_stop"
     fx_moment: str = "station_cm"  # "station_cm" (paper, F_x ybar in Q_psi) or "internal"
     orbit: ElevatorOrbitParams = field(default_factory=ElevatorOrbitParams)
     nutation_damper: NutationDamperParams | None = None
@@ -213,11 +222,12 @@ class ElevatorParams:
         c.number("station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
                  gt=0, unit="kg m^2")
         c.number("station_inertia_xy_kg_m2", unit="kg m^2")
-        c.number("attachment_distance_m", "tether_length_m", gt=0, unit="m")
+        c.number("attachment_distance_m", "tether_length_m", "offset_limit_m", gt=0, unit="m")
         c.number("tether_axial_stiffness_N", gt=0, unit="N")
         c.choice("tether_mode", options=("rigid", "elastic"))
         c.choice("offset", options=("free", "locked"))
         c.choice("fx_moment", options=("station_cm", "internal"))
+        c.choice("offset_limit_action", options=("end_stop", "abort"))
         prof = self.profile
         for k, rec in enumerate(prof.phases):
             l1, _, _, l2, _, _ = prof.evaluate(rec[0])
@@ -235,11 +245,16 @@ class ElevatorParams:
 # ---- packed vector --------------------------------------------------------------------------
 (P_IX, P_IY, P_IZ, P_IXY, P_M0, P_M1, P_M2, P_M3, P_YBAR, P_FXARM, P_MU, P_SEMILATUS, P_ECC,
  P_ELASTIC, P_OFFSET_FREE, P_EA, P_DAMP_K, P_DAMP_C, P_DAMP_ORBIT, P_PROFILE_OFF,
- P_WORK_OFF) = range(21)
-N_FIXED = 21
-# workspace rows (offsets from p[P_WORK_OFF])
+ P_WORK_OFF, P_PHASE_CAP, P_X_LIMIT, P_X_HELD) = range(24)
+N_FIXED = 24
+# P_PHASE_CAP: largest profile phase the dynamics may use (see _profile_eval); P_X_LIMIT: trolley
+# travel limit |x| <= x_max (m); P_X_HELD: -1/+1 while the trolley rests on the lower/upper end
+# stop (x then prescribed at -/+x_max, the stop force solved for), else 0. P_PHASE_CAP and
+# P_X_HELD are run state kept in the packed vector, like the workspace (one run per vector).
+PHASE_CAP_NONE = float(1 << 30)
+# workspace rows (offsets from p[P_WORK_OFF]); W_T: T1, T2, then the end-stop force on x (N)
 W_Q, W_QD, W_QDD, W_M, W_A, W_B, W_T = 0, 6, 12, 18, 54, 90, 96
-N_WORK = 98
+N_WORK = 99
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -271,7 +286,9 @@ def _dynamics(x, u, p):
     elastic = p[P_ELASTIC] > 0.5
     theta, t = x[2 * nc], x[2 * nc + 1]
     _, thd, thdd, grav = orbit_terms(theta, p)
-    l1c, l1cd, l1dd, l2c, l2cd, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]))
+    l1c, l1cd, l1dd, l2c, l2cd, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]), int(p[P_PHASE_CAP]))
+    held = p[P_X_HELD] if free_x else 0.0
+    fixed_x = not free_x or held != 0.0  # x prescribed: locked at 0, or resting on an end stop
     k = 0
     for j in range(6):
         if j == 3 and not free_x:
@@ -281,6 +298,9 @@ def _dynamics(x, u, p):
             p[w + W_Q + j] = x[k]
             p[w + W_QD + j] = x[nc + k]
             k += 1
+    if held != 0.0:
+        p[w + W_Q + 3] = held * p[P_X_LIMIT]
+        p[w + W_QD + 3] = 0.0
     if not elastic:
         # rigid: the lengths and their rates are the profile's, not the integrated states, so
         # a speed jump of the crawl (its start and stop at c l0) is felt and nothing drifts
@@ -315,7 +335,7 @@ def _dynamics(x, u, p):
     # reduced system over the solved-for coordinates
     nf = 0
     for i in range(6):
-        if (i == 3 and not free_x) or (i >= 4 and not elastic):
+        if (i == 3 and fixed_x) or (i >= 4 and not elastic):
             continue
         b = fb[i]
         if i == 1:
@@ -328,7 +348,7 @@ def _dynamics(x, u, p):
             b -= t2
         nj = 0
         for j in range(6):
-            prescribed = (j == 3 and not free_x) or (j >= 4 and not elastic)
+            prescribed = (j == 3 and fixed_x) or (j >= 4 and not elastic)
             if prescribed:
                 b -= m[i * 6 + j] * p[w + W_QDD + j]
             else:
@@ -363,10 +383,16 @@ def _dynamics(x, u, p):
         p[b0 + i] = s / p[a0 + i * 6 + i]
     k = 0
     for i in range(6):
-        if (i == 3 and not free_x) or (i >= 4 and not elastic):
+        if (i == 3 and fixed_x) or (i >= 4 and not elastic):
             continue
         p[w + W_QDD + i] = p[b0 + k]
         k += 1
+    f_stop = 0.0
+    if held != 0.0:
+        # force of the end stop on the trolley: (M q_ddot)_x = fb_x + F_stop
+        f_stop = -fb[3]
+        for j in range(6):
+            f_stop += m[18 + j] * p[w + W_QDD + j]
     if not elastic:
         # constraint forces of the prescribed lengths: -T_i = (M q_ddot + h - Q)_li
         for r in range(2):
@@ -380,6 +406,7 @@ def _dynamics(x, u, p):
                 t2 = s
     p[w + W_T] = t1
     p[w + W_T + 1] = t2
+    p[w + W_T + 2] = f_stop
     return True
 
 
@@ -390,11 +417,12 @@ def rhs_kernel(t, x, u, p, xdot):
     ok = _dynamics(x, u, p)
     w = int(p[P_WORK_OFF])
     free_x = p[P_OFFSET_FREE] > 0.5
+    held = free_x and p[P_X_HELD] != 0.0
     k = 0
     for j in range(6):
         if j == 3 and not free_x:
             continue
-        xdot[k] = x[nc + k]
+        xdot[k] = 0.0 if (j == 3 and held) else x[nc + k]
         xdot[nc + k] = p[w + W_QDD + j] if ok else math.nan
         k += 1
     _, thd, _, _ = orbit_terms(x[2 * nc], p)
@@ -422,6 +450,13 @@ def tensions_kernel(x, u, p):
     _dynamics(x, u, p)
     w = int(p[P_WORK_OFF])
     return p[w + W_T], p[w + W_T + 1]
+
+
+@numba.njit(cache=True)
+def end_stop_force_kernel(x, u, p):
+    """Force of the end stop on the trolley (N) while it rests on one (P_X_HELD != 0), else 0."""
+    _dynamics(x, u, p)
+    return p[int(p[P_WORK_OFF]) + W_T + 2]
 
 
 @numba.njit(cache=True)
@@ -504,6 +539,7 @@ class Elevator:
         self.packed = self._pack(params)
         self.rhs_kernel = rhs_kernel
         self.observe_kernel = observe_kernel
+        self._rate_jumps = self._find_rate_jumps()
 
     @staticmethod
     def _pack(pr: ElevatorParams) -> np.ndarray:
@@ -528,6 +564,9 @@ class Elevator:
         p[P_PROFILE_OFF] = N_FIXED
         p[N_FIXED:N_FIXED + prof.size] = prof
         p[P_WORK_OFF] = N_FIXED + prof.size
+        p[P_PHASE_CAP] = PHASE_CAP_NONE
+        p[P_X_LIMIT] = pr.offset_limit_m
+        p[P_X_HELD] = 0.0
         return p
 
     @property
@@ -543,6 +582,9 @@ class Elevator:
         stretched by the at-rest tensions so the tether starts near its equilibrium)."""
         if not self.offset_free and (x_m != 0.0 or x_dot_m_s != 0.0):
             raise ParameterError("initial_state.x_m", x_m, "0 with the offset locked")
+        if abs(x_m) > self.params.offset_limit_m:
+            raise ParameterError("initial_state.x_m", x_m,
+                                 f"within the travel limit +/-{self.params.offset_limit_m} m")
         l1, l1d, _, l2, l2d, _ = self.params.profile.evaluate(time_s)
         if self.elastic:
             ea = self.params.tether_axial_stiffness_N
@@ -563,6 +605,140 @@ class Elevator:
             raise ParameterError("initial_state", x.tolist(), "finite numbers")
         return x
 
+    # ---- impulsive events: rate jumps of the profile, end stops of the trolley -------------
+    # Both are impulses along some coordinates only (the crawl drive along l1, l2; the stop
+    # along x), so the generalized momenta of every other free coordinate are continuous
+    # and their rates jump: new rates from M_ff q_dot_f + M_fp q_dot_p unchanged
+    # (f: coordinates without impulse, p: those whose rate is set). The Plant calls these
+    # hooks (tether_sim.core.plant); they return notes (kind, detail, value_names, values).
+    def _find_rate_jumps(self):
+        """[(t_s, phase k, (l1_dot, l2_dot) before, after)] where the rigid profile's length
+        rates jump (Fig. 9: the stop at c l0 = 0.05 m/s; the start when it follows a rest)."""
+        if self.elastic:  # the lengths are states; a jump of the commanded rate is no impulse
+            return []
+        prof = self.params.profile
+        jumps = []
+        for k in range(1, len(prof.phases)):
+            t_b = prof.phases[k][0]
+            before = LengthProfile(prof.phases[:k]).evaluate(t_b)  # the old phase continued
+            after = prof.evaluate(t_b)
+            rb, ra = (before[1], before[4]), (after[1], after[4])
+            if any(abs(a - b) > 1e-12 * max(1.0, abs(a), abs(b)) for a, b in zip(ra, rb)):
+                jumps.append((t_b, k, rb, ra))
+        return jumps
+
+    def _split(self, x):
+        nc = len(self.coordinate_names)
+        free_x = self.offset_free
+        q6, qd6 = np.zeros(6), np.zeros(6)
+        idx = [0, 1, 2] + ([3] if free_x else []) + [4, 5]
+        q6[idx], qd6[idx] = x[:nc], x[nc:2 * nc]
+        if not self.elastic:
+            l1, l1d, _, l2, l2d, _ = self.params.profile.evaluate(x[2 * nc + 1])
+            q6[4:], qd6[4:] = (l1, l2), (l1d, l2d)
+        if free_x and self.packed[P_X_HELD] != 0.0:
+            q6[3], qd6[3] = self.packed[P_X_HELD] * self.params.offset_limit_m, 0.0
+        return q6, qd6, idx
+
+    def mass_matrix_at(self, x) -> np.ndarray:
+        """6x6 M(q) over (psi, alpha, gamma, x, l1, l2) at state x (SI)."""
+        q6, _, _ = self._split(np.asarray(x, float))
+        return np.array(mass_matrix(*q6, self.prm)).reshape(6, 6)
+
+    def _impulse_rates(self, q6, qd6_before, set_rates: dict) -> np.ndarray:
+        """Rates after an impulse along the coordinates in set_rates (index -> new rate); the
+        other coordinates' rows of M q_dot are kept (the prescribed ones never move freely)."""
+        mm = np.array(mass_matrix(*q6, self.prm)).reshape(6, 6)
+        qd = qd6_before.copy()
+        for i, v in set_rates.items():
+            qd[i] = v
+        prescribed = set(set_rates)
+        if not self.offset_free:
+            prescribed.add(3)
+        if not self.elastic:
+            prescribed |= {4, 5}
+        f = [i for i in range(6) if i not in prescribed]
+        o = [i for i in range(6) if i in prescribed]
+        p_f = mm[f] @ qd6_before  # momenta without impulse, before
+        qd[f] = np.linalg.solve(mm[np.ix_(f, f)], p_f - mm[np.ix_(f, o)] @ qd[o])
+        return qd
+
+    def _write_rates(self, x, qd6, idx):
+        nc = len(self.coordinate_names)
+        x = x.copy()
+        x[nc:2 * nc] = qd6[idx]
+        return x
+
+    def next_discontinuity(self, x, span_s: float):
+        """(time to it in s, packed vector to integrate up to it, token) for the next rate jump
+        of the profile within span_s of the state's clock, or None."""
+        time_s = float(x[-1])
+        for token, (t_b, k, _, _) in enumerate(self._rate_jumps):
+            if time_s < t_b <= time_s + span_s * (1 + 1e-12):
+                p_seg = self.packed.copy()
+                p_seg[P_PHASE_CAP] = k - 1  # up to and at t_b the phase before the jump
+                return t_b - time_s, p_seg, token
+        return None
+
+    def cross_discontinuity(self, x, token):
+        """State just after the rate jump `token` (x: the state at its time, left limit)."""
+        t_b, k, before, after = self._rate_jumps[token]
+        x = np.asarray(x, float).copy()
+        nc = len(self.coordinate_names)
+        x[2 * nc + 1] = t_b  # the manoeuvre clock exactly at the jump: the new phase from here
+        q6, qd6, idx = self._split(x)
+        qd6[4:] = before
+        qd_new = self._impulse_rates(q6, qd6, {4: after[0], 5: after[1]})
+        x_new = self._write_rates(x, qd_new, idx)
+        x_new[nc - 2:nc] = q6[4:]  # the rigid length entries follow the profile (layout only)
+        d_ang = qd_new[:3] - qd6[:3]
+        note = ("length_rate_jump",
+                f"crawl speed jump at t = {t_b:.6g} s: l1_dot {before[0]:.4g} -> {after[0]:.4g} m/s; "
+                f"free rates from the continuous momenta (psi, alpha, gamma rates "
+                f"+{d_ang[0]:.3g}, +{d_ang[1]:.3g}, +{d_ang[2]:.3g} rad/s)",
+                ("l1_dot_before_m_s", "l1_dot_after_m_s", "psi_dot_jump_rad_s",
+                 "alpha_dot_jump_rad_s", "gamma_dot_jump_rad_s"),
+                (float(before[0]), float(after[0]), *map(float, d_ang)))
+        return x_new, [note]
+
+    def state_event_margin(self, x, u) -> float:
+        """> 0 while nothing happens: the distance to the travel limit (m) while the trolley
+        moves, the push of the end stop (N) while it rests on one; inf with the offset locked."""
+        if not self.offset_free:
+            return math.inf
+        held = self.packed[P_X_HELD]
+        if held == 0.0:
+            return self.params.offset_limit_m - abs(float(x[3]))
+        # the stop pushes inward (-held direction); it cannot pull
+        return -held * end_stop_force_kernel(np.asarray(x, float), np.asarray(u, float), self.packed)
+
+    def on_state_event(self, x, u):
+        """(state, notes, stop_run) where state_event_margin reached 0 (x: the state there)."""
+        x = np.asarray(x, float).copy()
+        lim = self.params.offset_limit_m
+        held = self.packed[P_X_HELD]
+        names = ("x_m", "x_dot_m_s", "offset_limit_m")
+        if held != 0.0:  # the trolley leaves the stop: x_dot = 0 already, nothing jumps
+            self.packed[P_X_HELD] = 0.0
+            return x, [("end_stop_release", f"trolley leaves the end stop at x = {x[3]:+.6g} m "
+                        "(the stop force reached 0)", names, (float(x[3]), 0.0, lim))], False
+        side = 1.0 if x[3] > 0 else -1.0
+        x_dot = float(x[3 + len(self.coordinate_names)])
+        if self.params.offset_limit_action == "abort":
+            return x, [("offset_limit", f"trolley offset x = {x[3]:+.6g} m (x_dot {x_dot:+.4g} m/s) "
+                        f"reached the travel limit offset_limit_m = +/-{lim:g} m "
+                        "(offset_limit_action abort): run ends", names,
+                        (float(x[3]), x_dot, lim))], True
+        x[3] = side * lim
+        q6, qd6, idx = self._split(x)
+        x = self._write_rates(x, self._impulse_rates(q6, qd6, {3: 0.0}), idx)
+        self.packed[P_X_HELD] = side
+        if self.state_event_margin(x, u) <= 0.0:  # pulled off the stop at once: no resting contact
+            self.packed[P_X_HELD] = 0.0
+        return x, [("end_stop", f"trolley hit the end stop at x = {side * lim:+g} m at "
+                    f"{x_dot:+.4g} m/s (inelastic: x_dot set to 0, the other rates from their "
+                    "continuous momenta)", names, (float(side * lim), x_dot, lim))], False
+
     # ---- evaluation ------------------------------------------------------------------------
     def rhs(self, t, x, u):
         xdot = np.empty(len(self.state_names))
@@ -574,6 +750,10 @@ class Elevator:
         q, q_dot = np.empty(nc), np.empty(nc)
         w = self.observe_kernel(np.asarray(x, float), self.packed, q, q_dot)
         return q, q_dot, w
+
+    @property
+    def orbit_period_s(self) -> float:
+        return self.params.orbit.period_s
 
     def tensions(self, x, u) -> tuple[float, float]:
         return tensions_kernel(np.asarray(x, float), np.asarray(u, float), self.packed)
@@ -615,21 +795,7 @@ class Elevator:
     # ---- linearization ---------------------------------------------------------------------
     def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
         """(A, B) of x_dot = f(t, x, u) by central differences (time units, SI)."""
-        x0 = np.asarray(x0, float)
-        u0 = np.asarray(u0, float)
-        n, m = x0.size, u0.size
-        a, b = np.zeros((n, n)), np.zeros((n, m))
-        for j in range(n):
-            hh = eps * max(1.0, abs(x0[j]))
-            dx = np.zeros(n)
-            dx[j] = hh
-            a[:, j] = (self.rhs(t, x0 + dx, u0) - self.rhs(t, x0 - dx, u0)) / (2 * hh)
-        for j in range(m):
-            hh = eps * max(1.0, abs(u0[j]))
-            du = np.zeros(m)
-            du[j] = hh
-            b[:, j] = (self.rhs(t, x0, u0 + du) - self.rhs(t, x0, u0 - du)) / (2 * hh)
-        return a, b
+        return _linearize(self.rhs, x0, u0, t, eps)
 
     def theta_form(self, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0, l1_second=0.0, l2_second=0.0):
         """Generated App. III matrices (M, C, K, P, B~) in the theta form (' = d/dtheta,

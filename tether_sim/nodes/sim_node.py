@@ -47,9 +47,12 @@ import time
 
 import numpy as np
 
-from tether_sim.core.command_gate import CommandGate, GateDecision
+from tether_sim.core.command_gate import CommandGate
 from tether_base.errors import SimulationError
-from tether_sim.inprocess import SIM_SOURCE
+from tether_base.wiring import SIM_NODE
+from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.run_monitor import PROGRESS, STARTED
+from tether_sim.wiring import build_wiring
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                      HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
@@ -60,22 +63,18 @@ from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
-__all__ = ["SimNode", "main", "NODE_NAME", "default_controller_node", "default_subscribers"]
+__all__ = ["SimNode", "main", "NODE_NAME", "default_peers"]
 
-NODE_NAME = "sim"
-RECORDER_NODE = "recorder"
+NODE_NAME = SIM_NODE
 _MODES = ("lockstep", "free_run")
 _FALLBACKS = ("hold_last", "zero", "abort")
 
 
-def default_controller_node(scenario: Scenario) -> str:
-    """Node expected on /tether/command: '<controller>_controller' ('' without a controller)."""
-    return f"{scenario.controller_name}_controller" if scenario.controller_name else ""
-
-
-def default_subscribers(scenario: Scenario) -> list[str]:
-    names = [default_controller_node(scenario)] if scenario.controller_name else []
-    return names + [RECORDER_NODE]
+def default_peers(scenario: Scenario, scenario_file: str) -> tuple[str, list[str]]:
+    """(controller node, subscribers to wait for) of the scenario's wiring: the sim started
+    alone waits for exactly the nodes the runner would start (tether_sim.wiring)."""
+    wiring = build_wiring(scenario, scenario_file)
+    return wiring.command_node, list(wiring.state_subscribers)
 
 
 def _declare_parameters(node):
@@ -100,11 +99,12 @@ def _declare_parameters(node):
     p["fallback"] = declare(node, "fallback", "", "'' = the scenario's, hold_last, zero or abort")
     p["wait_for_subscribers"] = declare(
         node, "wait_for_subscribers", None, "node names that must subscribe to /tether/state "
-        "before step 0 (default: the scenario's controller node and 'recorder')",
+        "before step 0 (default: the wiring's controller nodes and 'recorder')",
         ptype=Parameter.Type.STRING_ARRAY)
     p["controller_node"] = declare(
         node, "controller_node", None, "node expected to publish /tether/command "
-        "(default '<controller>_controller'; '' = any node)", ptype=Parameter.Type.STRING)
+        "(default: the wiring's, e.g. hybrid_switch for controller hybrid; '' = any node)",
+        ptype=Parameter.Type.STRING)
     p["progress_period_s"] = declare(node, "progress_period_s", 1.0,
                                      "s wall time between progress lines on stderr; 0 = none",
                                      low=0.0)
@@ -137,10 +137,14 @@ def _effective_scenario(node_name: str, p: dict) -> Scenario:
             raise NodeParameterError(node_name, "fallback", p["fallback"],
                                      f"one of '', {', '.join(_FALLBACKS)}")
         changes["fallback"] = p["fallback"]
+    from tether_base.errors import ParameterError
+    from tether_base.validation import number
+
     for key in ("control_period_s", "duration_s", "command_timeout_s", "startup_timeout_s"):
-        value = p[key]
-        if not math.isfinite(value):
-            raise NodeParameterError(node_name, key, value, "a finite number")
+        try:  # 0: the scenario's value
+            value = number(key, p[key], ge=0, unit="s")
+        except ParameterError as exc:
+            raise NodeParameterError(node_name, key, p[key], exc.allowed) from None
         if value > 0:
             changes[key] = float(value)
     if p["real_time_factor"] >= 0:
@@ -170,13 +174,15 @@ class SimNode:
         self.model = scenario.build_model()
         self.plant = scenario.build_plant(self.model)
         self.gate = CommandGate(self.model.input_names, run.fallback)
+        self.policy = CommandPolicy(self.gate, run.mode == "lockstep", run.command_timeout_s)
         self.n_steps = run.n_steps
         self.lockstep = run.mode == "lockstep"
         self.controlled = scenario.controller_name is not None
+        command_node, subscribers = default_peers(scenario, p["scenario_file"])
         self.controller_node = (p["controller_node"] if p["controller_node"] is not None
-                                else default_controller_node(scenario))
+                                else command_node)
         subs = p["wait_for_subscribers"]
-        self.required_subscribers = [n for n in (subs if subs is not None else default_subscribers(scenario)) if n]
+        self.required_subscribers = [n for n in (subs if subs is not None else subscribers) if n]
         self._Event = Event
         depth = p["history_depth"]
         self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
@@ -185,19 +191,9 @@ class SimNode:
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
                                                 to_rclpy(qos_for_topic(COMMAND_TOPIC)), raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
-        self.bad_commands = 0
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
-        # command bookkeeping
-        self._want_step = -1
-        self._command = None  # lock-step: the command answering _want_step
-        self._latest = None  # free-run: latest command received
-        self._latest_new = False
-        self.stale_commands = 0
-        self.fallback_steps = 0
-        self._missing_streak = 0
-        self._heard_since_timeout = True
         self.events_published = 0
         self._warm_up()
 
@@ -215,47 +211,28 @@ class SimNode:
         except Exception:  # a scenario the zero input does not suit: compile on the first step
             pass
 
-    # ---- commands ------------------------------------------------------------------------
+    # ---- commands (the policy decides; the node only waits and decodes) -------------------
     def _on_command(self, data: bytes) -> None:
-        self._heard_since_timeout = True
         try:
             cmd = decode_command(data)  # (step, channel_names, values)
         except CdrError:
-            self.bad_commands += 1  # counted as stale: it answers no step we can tell
-            self.stale_commands += 1
-            return
-        if self.lockstep:
-            if cmd[0] == self._want_step and self._command is None:
-                self._command = cmd
-            else:
-                self.stale_commands += 1
-        else:
-            self._latest = cmd
-            self._latest_new = True
+            cmd = None
+        self.policy.offer(cmd)
 
-    def _await_command(self, k: int, timeout_s: float):
-        """Lock-step: the command answering step k, or None after timeout_s wall time.
-
-        After a timeout the node waits again only once some command (even a stale one) has
-        arrived since: a controller that died (SIGKILL leaves its publisher in the graph
-        until the DDS lease expires) would otherwise cost timeout_s at every step.
-        """
-        self._want_step = k
-        self._command = None
-        loop = self.loop
+    def _await_command(self, k: int, timeout_s: float) -> None:
+        """Lock-step: wait (wall clock) until the command answering step k is in, or timeout_s."""
+        policy, loop = self.policy, self.loop
+        policy.expect(k)
         loop.take_all()
-        if self._command is not None:
-            return self._command
-        if self._missing_streak and not self._heard_since_timeout:
-            return None
+        if policy.has_command or not policy.worth_waiting():
+            return
         deadline = time.monotonic() + timeout_s
-        while self._command is None:
+        while not policy.has_command:
             remaining = deadline - time.monotonic()
             if remaining <= 0.0:
-                self._heard_since_timeout = False
-                break
+                policy.timed_out()
+                return
             loop.wait(remaining if remaining < 0.05 else 0.05)
-        return self._command
 
     # ---- publishing ----------------------------------------------------------------------
     def _encode_state(self, s) -> bytes:
@@ -275,7 +252,7 @@ class SimNode:
                       names=(), values=()) -> None:
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
-        msg = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, SIM_SOURCE, detail,
+        msg = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, SIM_NODE, detail,
                                                        names, values))
         self.events_pub.publish(msg)
         self.events_published += 1
@@ -322,7 +299,7 @@ class SimNode:
         while time.monotonic() < settle_end:
             self.executor.spin_once(timeout_sec=max(0.0, min(0.05, settle_end - time.monotonic())))
         self.loop.take_all()  # nothing is expected yet; anything here is stale
-        self.stale_commands = 0
+        self.policy.discard_pending()
 
     # ---- the run -------------------------------------------------------------------------
     def run(self) -> int:
@@ -338,12 +315,14 @@ class SimNode:
         state_pub, clock_pub = self.state_pub, self.clock_pub  # both publish raw CDR bytes
         aborted = False
         sim_error = None
-        decision_u = None  # free-run: the input held
-        last_command_wall = None
+        policy = self.policy
         self._log(f"start: {total} steps of {run.control_period_s:g} s, {run.mode}, "
                   f"fallback {run.fallback}, waiting for {self.required_subscribers}")
         for ev in plant.initial_events:
             self.publish_event(0, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+        self.publish_event(0, plant.t, STARTED, f"{total} steps of {run.control_period_s:g} s, "
+                           f"{run.mode}", ("n_steps", "control_period_s"),
+                           (float(total), float(run.control_period_s)))
         started = time.monotonic()
         next_progress = started + progress_s if progress_s > 0 else math.inf
         for k in range(total + 1):
@@ -356,10 +335,11 @@ class SimNode:
             if not self.controlled:
                 decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
             elif self.lockstep:
-                decision = self._lockstep_decision(k, snap, timeout_s)
+                self._await_command(k, timeout_s)
+                decision = policy.decide(k)
             else:
-                decision, decision_u, last_command_wall = self._free_run_decision(
-                    snap, timeout_s, decision_u, last_command_wall, started)
+                self.loop.take_all()
+                decision = policy.decide_free_run(time.monotonic(), started)
             if decision.events:
                 self._publish_gate_events(snap.step, snap.time_s, decision.events)
             if k == total:
@@ -374,57 +354,14 @@ class SimNode:
                 break
             for ev in events:
                 self.publish_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+            if plant.stopped is not None:  # the model ended the run (e.g. the trolley's travel limit)
+                aborted = True
+                break
             if (k & 255) == 0 and time.monotonic() >= next_progress:
                 next_progress = time.monotonic() + progress_s
-                self._progress(k, total, started)
+                self._progress(k, total, started, snap.time_s)
         wall_s = time.monotonic() - started
         return self._finish(aborted, sim_error, wall_s)
-
-    def _lockstep_decision(self, k, snap, timeout_s):
-        gate = self.gate
-        cmd = self._await_command(k, timeout_s)
-        if cmd is None:
-            self.fallback_steps += 1
-            decision = gate.missing(timeout_s)
-            self._missing_streak += 1
-            if self._missing_streak > 1 and decision.u is not None:
-                decision = dataclasses.replace(decision, events=())  # reported at the start
-            return decision
-        if self._missing_streak:
-            self.publish_event(snap.step, snap.time_s, "command_resumed",
-                               f"commands again after {self._missing_streak} step(s) of fallback",
-                               ("fallback_steps",), (float(self._missing_streak),))
-            self._missing_streak = 0
-        decision = gate.accept(cmd[1], cmd[2])
-        if not decision.from_command:
-            self.fallback_steps += 1
-        return decision
-
-    def _free_run_decision(self, snap, timeout_s, u_held, last_command_wall, started):
-        gate = self.gate
-        self.loop.take_all()
-        now = time.monotonic()
-        if self._latest_new:
-            self._latest_new = False
-            if self._missing_streak:
-                self.publish_event(snap.step, snap.time_s, "command_resumed",
-                                   f"commands again after {self._missing_streak} step(s) of fallback",
-                                   ("fallback_steps",), (float(self._missing_streak),))
-                self._missing_streak = 0
-            decision = gate.accept(self._latest[1], self._latest[2])
-            if not decision.from_command:
-                self.fallback_steps += 1
-            return decision, decision.u, now
-        waited = now - (last_command_wall if last_command_wall is not None else started)
-        if waited > timeout_s:
-            self.fallback_steps += 1
-            self._missing_streak += 1
-            if self._missing_streak == 1 or u_held is None:
-                decision = gate.missing(waited)
-                return decision, decision.u, last_command_wall
-            return GateDecision(u_held, False), u_held, last_command_wall
-        u = u_held if u_held is not None else gate.u_last.copy()  # before the first command: zero
-        return GateDecision(u, False), u, last_command_wall
 
     def _sleep_until(self, wall_target: float) -> None:
         while True:
@@ -436,19 +373,23 @@ class SimNode:
     def _finish(self, aborted: bool, sim_error, wall_s: float) -> int:
         plant = self.plant
         steps = plant.step
-        values = (float(steps), wall_s, float(self.fallback_steps), float(self.stale_commands))
+        policy = self.policy
+        values = (float(steps), wall_s, float(policy.fallback_steps), float(policy.stale_commands))
         names = ("steps", "wall_time_s", "fallback_steps", "stale_commands")
         rate = steps / wall_s if wall_s > 0 else 0.0
         if sim_error is not None:
             kind, detail, code = "run_aborted", f"simulation error: {sim_error}", EXIT_ERROR
+        elif aborted and plant.stopped is not None:
+            kind, detail, code = "run_aborted", (f"{plant.stopped.kind} at step {steps}: "
+                                                  f"{plant.stopped.detail}"), EXIT_ABORTED
         elif aborted:
             kind, detail, code = "run_aborted", (f"fallback policy abort at step {steps}: "
                                                   "no usable command"), EXIT_ABORTED
         else:
             kind, code = "run_complete", EXIT_OK
             detail = (f"{steps} control steps, {plant.total_steps} integrator steps, "
-                      f"{wall_s:.3f} s wall ({rate:.0f} steps/s), {self.fallback_steps} fallback "
-                      f"step(s), {self.stale_commands} stale command(s)")
+                      f"{wall_s:.3f} s wall ({rate:.0f} steps/s), {policy.fallback_steps} fallback "
+                      f"step(s), {policy.stale_commands} stale command(s)")
         self.publish_event(steps, plant.t, kind, detail, names, values)
         self._log(f"{kind}: {detail}")
         self._linger()
@@ -456,22 +397,25 @@ class SimNode:
             sys.stderr.write(f"{self.node.get_name()}: error: {sim_error}\n")
         return code
 
-    def _linger(self) -> None:
+    def _linger(self, limit_s: float | None = None) -> None:
         """Bounded wait until every subscriber acknowledged what was published."""
         from rclpy.duration import Duration
 
-        deadline = time.monotonic() + self.params["linger_s"]
+        deadline = time.monotonic() + (self.params["linger_s"] if limit_s is None else limit_s)
         for pub in (self.events_pub, self.state_pub, self.clock_pub):
             remaining = deadline - time.monotonic()
             if remaining <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
                 self._log(f"linger: not every subscriber of {pub.topic_name} acknowledged")
 
-    def _progress(self, k: int, total: int, started: float) -> None:
+    def _progress(self, k: int, total: int, started: float, time_s: float) -> None:
+        """run_progress Event (the runner follows it) and a line for people."""
         elapsed = time.monotonic() - started
         rate = k / elapsed if elapsed > 0 else 0.0
-        sys.stderr.write(f"{self.node.get_name()}: step {k}/{total} ({100.0 * k / max(total, 1):.1f} %) "
-                         f"{rate:.0f} steps/s, {self.fallback_steps} fallback\n")
-        sys.stderr.flush()
+        self.publish_event(k, time_s, PROGRESS, f"step {k}/{total}",
+                           ("step", "n_steps", "steps_per_s", "fallback_steps"),
+                           (float(k), float(total), rate, float(self.policy.fallback_steps)))
+        self._log(f"step {k}/{total} ({100.0 * k / max(total, 1):.1f} %) {rate:.0f} steps/s, "
+                  f"{self.policy.fallback_steps} fallback")
 
     def _log(self, text: str) -> None:
         sys.stderr.write(f"{self.node.get_name()}: {text}\n")
@@ -485,7 +429,13 @@ def _main() -> int:
     with node_session(NODE_NAME) as (node, executor):
         sim = SimNode(node, executor)
         try:
-            sim.wait_for_peers()
+            try:
+                sim.wait_for_peers()
+            except StartupTimeout as exc:  # the runner learns why from the event, people from the log
+                sim.publish_event(0, sim.plant.t, "run_aborted", f"start-up: {exc}",
+                                  ("steps",), (0.0,))
+                sim._linger(1.0)
+                raise
             return sim.run()
         finally:
             sim.destroy()

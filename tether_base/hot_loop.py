@@ -1,0 +1,221 @@
+"""`HotLoop`: take the messages of a few subscriptions fast, with rclpy internals kept in one place.
+
+Why: the per-step cost of rclpy's SingleThreadedExecutor (it rebuilds a wait set of every entity
+of the node and goes through tasks and futures on each spin_once) dominates a lock-step round
+trip; a wait set holding only the hot subscriptions, built once and re-armed each wait, answers
+in a few µs. bench/wait_set.py measures two processes playing ping-pong with a TetherState-sized
+message through the executor, rclpy's EventsExecutor and this wait set (README, Benchmarks).
+
+Every use of rclpy internals (rclpy.impl.implementation_singleton's WaitSet, a subscription's
+`handle.take_message`) is in `_WaitSetTaker`, used only when `internals_usable()` says so: the
+installed rclpy is the major version they were checked against (Kilted's rclpy 9) and the
+pieces exist. Otherwise, or with TETHERSIM_HOT_LOOP=executor, the loop takes messages through
+the node's executor (`spin_once`, public API), slower but the same behaviour.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+__all__ = ["HotLoop", "rclpy_version", "internals_usable", "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
+
+CHECKED_RCLPY_MAJOR = 9  # ROS 2 Kilted; the internals below were read and tested against 9.1
+FORCE_ENV = "TETHERSIM_HOT_LOOP"  # "executor": the public fallback; anything else: automatic
+
+
+def rclpy_version() -> str | None:
+    """rclpy's version: the `ros-rclpy` (PyPI wheels) or `rclpy` distribution, else the
+    <version> of rclpy's package.xml in an ament prefix; None if none is found."""
+    from importlib import metadata
+
+    for dist in ("ros-rclpy", "rclpy"):
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    import re
+    from pathlib import Path
+
+    prefixes = [sys.prefix, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)]
+    for prefix in filter(None, prefixes):
+        xml = Path(prefix) / "share" / "rclpy" / "package.xml"
+        if xml.is_file():
+            match = re.search(r"<version>\s*([^<\s]+)\s*</version>", xml.read_text())
+            if match:
+                return match.group(1)
+    return None
+
+
+def internals_usable() -> tuple[bool, str]:
+    """(True, version) if the private wait set may be used, else (False, why not)."""
+    if os.environ.get(FORCE_ENV, "") == "executor":
+        return False, f"{FORCE_ENV}=executor"
+    version = rclpy_version()
+    if version is None:
+        return False, "rclpy version unknown"
+    try:
+        major = int(version.split(".")[0])
+    except ValueError:
+        return False, f"rclpy version {version!r} not understood"
+    if major != CHECKED_RCLPY_MAJOR:
+        return False, f"rclpy {version}: the wait set was checked with {CHECKED_RCLPY_MAJOR}.x only"
+    try:
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+        from rclpy.signals import SignalHandlerGuardCondition  # noqa: F401
+    except ImportError as exc:
+        return False, f"rclpy {version}: {exc}"
+    if not hasattr(rclpy_implementation, "WaitSet"):
+        return False, f"rclpy {version}: no WaitSet in its implementation module"
+    return True, version
+
+
+class _WaitSetTaker:
+    """The rclpy internals: a wait set of the hot subscriptions and `take_message` on them."""
+
+    def __init__(self, node, entries):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.signals import SignalHandlerGuardCondition
+
+        self._entries = [(sub.handle, sub.msg_type, sub.raw, handler, with_info)
+                         for sub, handler, with_info in entries]
+        for handle, *_ in self._entries:
+            if not hasattr(handle, "take_message"):
+                raise AttributeError("subscription handle has no take_message")
+        self._handles = [e[0] for e in self._entries]
+        self._wait_set = _rclpy.WaitSet(len(self._entries), 1, 0, 0, 0, 0, node.context.handle)
+        self._sigint = SignalHandlerGuardCondition(node.context)
+
+    def take_all(self) -> int:
+        n = 0
+        for handle, msg_type, raw, handler, with_info in self._entries:
+            while True:
+                taken = handle.take_message(msg_type, raw)
+                if taken is None:
+                    break
+                n += 1
+                if with_info:
+                    handler(taken[0], taken[1])
+                else:
+                    handler(taken[0])
+        return n
+
+    def block(self, timeout_s: float) -> int:
+        """Wait for a message (or a signal); handles none itself."""
+        ws = self._wait_set
+        ws.clear_entities()
+        for handle in self._handles:
+            ws.add_subscription(handle)
+        ws.add_guard_condition(self._sigint.handle)  # rclpy's signal handler wakes it
+        ws.wait(max(int(timeout_s * 1e9), 0))
+        return 0
+
+    def destroy(self) -> None:
+        try:
+            self._sigint.destroy()
+        except Exception:  # already gone with the context
+            pass
+
+
+class _ExecutorTaker:
+    """The public fallback: the subscriptions' callbacks run from the executor's spin_once;
+    each callback is wrapped (Subscription.callback is public) so the loop counts them."""
+
+    def __init__(self, node, entries, executor):
+        if executor is None:
+            from rclpy.executors import SingleThreadedExecutor
+
+            executor = SingleThreadedExecutor(context=node.context)
+            executor.add_node(node)
+        self.executor = executor
+        self.count = 0
+        for sub, handler, with_info in entries:
+            sub.callback = self._counting(handler, with_info)
+
+    def _counting(self, handler: Callable, with_info: bool) -> Callable:
+        if with_info:
+            def on_message(msg, info):
+                self.count += 1
+                handler(msg, info)
+        else:
+            def on_message(msg):
+                self.count += 1
+                handler(msg)
+        return on_message
+
+    def take_all(self) -> int:
+        start = self.count
+        while True:  # spin_once runs at most one callback
+            before = self.count
+            self.executor.spin_once(timeout_sec=0.0)
+            if self.count == before:
+                return self.count - start
+
+    def block(self, timeout_s: float) -> int:
+        """Wait for a callback and run it; return how many hot messages that was (0 or 1)."""
+        before = self.count
+        self.executor.spin_once(timeout_sec=max(timeout_s, 0.0))
+        return self.count - before
+
+    def destroy(self) -> None:
+        pass
+
+
+class HotLoop:
+    """Take messages of a few subscriptions (see the module docstring).
+
+    handlers: (subscription, handler, with_info); handler(msg) or handler(msg, message_info).
+    The subscription's own callback should be the same handler, so a message the executor
+    takes (while serving the rest of the node) is handled the same way. The rest of the node
+    (parameter services, the /clock subscription of use_sim_time) is served by `executor`
+    between hot messages at most every `service_period_s` and whenever the loop is idle.
+    use_internals: None = `internals_usable()`, False = the public executor path.
+    """
+
+    def __init__(self, node, handlers: Sequence[tuple[Any, Callable, bool]], executor=None,
+                 service_period_s: float = 0.02, use_internals: bool | None = None):
+        ok, why = internals_usable() if use_internals is None else (use_internals, "requested")
+        self._taker = None
+        if ok:
+            try:
+                self._taker = _WaitSetTaker(node, handlers)
+            except (AttributeError, TypeError, ImportError) as exc:  # internals changed
+                why = f"rclpy internals: {exc}"
+        self.uses_internals = self._taker is not None
+        if self._taker is None:
+            self._taker = _ExecutorTaker(node, handlers, executor)
+            executor = None  # it serves the whole node already
+            sys.stderr.write(f"{node.get_name()}: hot loop through the rclpy executor ({why})\n")
+        self._executor = executor
+        self._service_period_s = service_period_s
+        self._next_service = time.monotonic() + service_period_s
+        self._context = node.context
+
+    def take_all(self) -> int:
+        """Handle every message already queued on the hot subscriptions; return how many."""
+        return self._taker.take_all()
+
+    def wait(self, timeout_s: float) -> int:
+        """Wait up to timeout_s for hot messages, handle them, return how many were handled.
+
+        Raises:
+            KeyboardInterrupt / SystemExit: from the signal handlers (rclpy wakes the wait set).
+            RuntimeError: the context was shut down.
+        """
+        n = self._taker.take_all()
+        if n == 0:
+            n = self._taker.block(timeout_s)
+            n += self._taker.take_all()
+            if n == 0 and not self._context.ok():
+                raise RuntimeError("ROS context shut down")
+        if self._executor is not None:
+            now = time.monotonic()
+            if n == 0 or now >= self._next_service:
+                self._next_service = now + self._service_period_s
+                self._executor.spin_once(timeout_sec=0.0)
+        return n
+
+    def destroy(self) -> None:
+        self._taker.destroy()

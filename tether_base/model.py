@@ -1,0 +1,112 @@
+"""What every model provides (the `Model` protocol) and the snapshot the simulator publishes.
+
+A model is a frozen parameter set plus compiled kernels that write into caller-owned arrays:
+    rhs_kernel(t, x, u, p, xdot)          the equations of motion (numba; p = `packed`)
+    observe_kernel(x, p, q, q_dot) -> w   what a controller sees (w: orbit rate, rad/s)
+and Python methods for outputs, linearization, named states and inputs. The plant, the batch
+loop, scenarios and analysis call exactly the members listed in `Model`; every model has all of
+them with these signatures, so no caller needs to probe a model with hasattr.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+__all__ = ["Model", "StateSnapshot", "linearize"]
+
+
+@dataclass
+class StateSnapshot:
+    """Everything /tether/state carries for one step, in SI units (field names match the .msg)."""
+
+    step: int
+    time_s: float
+    model: str
+    coordinate_names: Sequence[str]
+    q: np.ndarray
+    q_dot: np.ndarray
+    tether_names: Sequence[str]
+    tension: np.ndarray
+    length: np.ndarray
+    unstretched_length: np.ndarray
+    length_rate: np.ndarray
+    orbit_radius: float
+    true_anomaly: float
+    semi_major_axis: float
+    eccentricity: float
+    energy: float
+    angular_momentum: float
+    output_names: Sequence[str] = field(default_factory=tuple)
+    outputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def output(self, name: str) -> float:
+        """Value of one named extra output (KeyError naming the known names if absent)."""
+        try:
+            return float(self.outputs[list(self.output_names).index(name)])
+        except ValueError:
+            raise KeyError(f"output {name!r} not in {list(self.output_names)}") from None
+
+
+class Model(Protocol):
+    name: str  # the registry name, also TetherState.model
+    params: Any  # the frozen, validated parameter dataclass (SI field names)
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]  # the actuator channels, SI units in the names
+    coordinate_names: tuple[str, ...]  # q of TetherState
+    tether_names: tuple[str, ...]  # one per tether segment
+    output_names: tuple[str, ...]  # the extras of TetherState.outputs; 'orbit_rate_rad_s' first
+    packed: np.ndarray  # float64 parameter vector handed to the kernels
+    rhs_kernel: Callable  # numba njit: (t, x, u, p, xdot) -> None
+    observe_kernel: Callable  # numba njit: (x, p, q, q_dot) -> orbit rate (rad/s)
+
+    @property
+    def orbit_period_s(self) -> float:
+        """Period of the reference orbit (s): `duration_orbits` and the plots' time axis."""
+
+    def initial_state(self, **kwargs: float) -> np.ndarray: ...
+
+    def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray: ...
+
+    def observe(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """(q, q_dot, orbit_rate_rad_s)."""
+
+    def tensions(self, x: np.ndarray, u: np.ndarray) -> tuple[float, ...]:
+        """Tension of each tether segment (N, >= 0)."""
+
+    def energy(self, x: np.ndarray, u: np.ndarray | None = None) -> tuple[float, float]:
+        """(energy, angular momentum): the model's integrals (its docs name them)."""
+
+    def slack_margin(self, x: np.ndarray, u: np.ndarray) -> float:
+        """Event function: > 0 taut, <= 0 slack (the plant locates its sign changes)."""
+
+    def snapshot(self, step: int, t: float, x: np.ndarray, u: np.ndarray) -> StateSnapshot: ...
+
+    def linearize(self, x0: np.ndarray, u0: np.ndarray, t: float = 0.0): ...
+
+
+def linearize(rhs: Callable[[float, np.ndarray, np.ndarray], np.ndarray], x0, u0,
+              t: float = 0.0, eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of x_dot = rhs(t, x, u) at (x0, u0) by central differences.
+
+    Steps are relative (eps * max(1, |x_j|)), so angles and kilometre lengths are both
+    resolved; truncation error O(eps^2), round-off O(machine eps / eps).
+    """
+    x0 = np.asarray(x0, float)
+    u0 = np.asarray(u0, float)
+    n, m = x0.size, u0.size
+    a = np.zeros((n, n))
+    b = np.zeros((n, m))
+    for j in range(n):
+        h = eps * max(1.0, abs(x0[j]))
+        dx = np.zeros(n)
+        dx[j] = h
+        a[:, j] = (rhs(t, x0 + dx, u0) - rhs(t, x0 - dx, u0)) / (2 * h)
+    for j in range(m):
+        h = eps * max(1.0, abs(u0[j]))
+        du = np.zeros(m)
+        du[j] = h
+        b[:, j] = (rhs(t, x0, u0 + du) - rhs(t, x0, u0 - du)) / (2 * h)
+    return a, b

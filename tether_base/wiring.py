@@ -1,0 +1,131 @@
+"""The description of a run's wiring: which nodes run, their parameters, the topics between them.
+
+One `RunWiring` is built from a scenario (`tether_sim.wiring.build_wiring`) and drives every
+way of running it: the in-process loop builds the controller through the same plug, the ROS
+runner starts one process per `NodeSpec`, and the launch file turns the same specs into
+launch_ros Node actions. The shape is that of a block diagram (Drake's DiagramBuilder,
+Basilisk's scenario blocks), kept as plain data so it can be printed, tested and written out.
+
+A controller enters the wiring through a `ControllerPlug`, which lives next to the controller
+(its node module) and says, in one place, how the controller is built in one process and
+which ROS 2 nodes, with which parameters, stand for it. The last node a plug returns is the
+one whose commands on /tether/command the simulator accepts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+from tether_msgs_py.topics import COMMAND_TOPIC, STATE_TOPIC
+
+__all__ = ["NodeSpec", "RunWiring", "ControllerPlug", "WiringContext", "controller_node",
+           "SIM_NODE", "RECORDER_NODE"]
+
+SIM_NODE = "sim"
+RECORDER_NODE = "recorder"
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One ROS 2 node of a run.
+
+    name: node name (the runner and the launch file start it under this name);
+    package, executable: what `ros2 run <package> <executable>` starts (lib/<package>/);
+    module: the Python module with `main`, for `python -m` (the project's own runner);
+    parameters: its ros__parameters (plain values: str, bool, int, float, lists of those);
+    publishes / subscribes: the topics it uses, for the wiring's topic table.
+    """
+
+    name: str
+    package: str
+    executable: str
+    module: str
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    publishes: tuple[str, ...] = ()
+    subscribes: tuple[str, ...] = ()
+
+    @property
+    def started_by_runner(self) -> bool:
+        """False for a node the user starts (controller `external`: no module given)."""
+        return bool(self.module)
+
+
+@dataclass(frozen=True)
+class WiringContext:
+    """What a plug may need besides its parameters and the model."""
+
+    scenario_file: str  # path of the scenario as run (nodes that need the model read it)
+    control_period_s: float
+
+
+@dataclass(frozen=True)
+class ControllerPlug:
+    """How one controller of a scenario's `controller.name` is built and wired.
+
+    build(params, model) -> controller: the pure controller for the in-process loop
+        (None: this controller exists only as ROS nodes, e.g. `external`);
+    nodes(params, model, context) -> [NodeSpec]: the nodes that stand for it over ROS 2,
+        upstream first; the last one answers on /tether/command.
+    """
+
+    name: str
+    build: Callable[[dict, Any], Any] | None
+    nodes: Callable[[dict, Any, WiringContext], Sequence[NodeSpec]]
+
+
+@dataclass(frozen=True)
+class RunWiring:
+    """Every node of a run, in start order (recorder, controllers upstream first, sim last)."""
+
+    scenario_name: str
+    nodes: tuple[NodeSpec, ...]
+    command_node: str  # node whose /tether/command the sim accepts ('' when uncontrolled)
+    state_subscribers: tuple[str, ...]  # nodes the sim waits for on /tether/state
+
+    def node(self, name: str) -> NodeSpec:
+        for spec in self.nodes:
+            if spec.name == name:
+                return spec
+        raise KeyError(f"no node {name!r} in the wiring of {self.scenario_name}; "
+                       f"nodes: {[n.name for n in self.nodes]}")
+
+    @property
+    def node_names(self) -> tuple[str, ...]:
+        return tuple(n.name for n in self.nodes)
+
+    def parameters(self) -> dict[str, dict]:
+        """{node name: ros__parameters}, as written to the run's params files."""
+        return {n.name: dict(n.parameters) for n in self.nodes}
+
+    def topics(self) -> dict[str, dict[str, list[str]]]:
+        """{topic: {"publishers": [...], "subscribers": [...]}} over every node."""
+        table: dict[str, dict[str, list[str]]] = {}
+        for spec in self.nodes:
+            for topic in spec.publishes:
+                table.setdefault(topic, {"publishers": [], "subscribers": []})["publishers"].append(spec.name)
+            for topic in spec.subscribes:
+                table.setdefault(topic, {"publishers": [], "subscribers": []})["subscribers"].append(spec.name)
+        return table
+
+    def describe(self) -> str:
+        """Human-readable table of nodes and topics (`tethersim wiring`)."""
+        lines = [f"wiring of {self.scenario_name}:"]
+        for n in self.nodes:
+            how = (f"ros2 run {n.package} {n.executable}  (python -m {n.module})"
+                   if n.started_by_runner else "started by you (controller external)")
+            lines.append(f"  node {n.name:<20} {how}")
+        for topic, ends in sorted(self.topics().items()):
+            lines.append(f"  topic {topic:<28} {', '.join(ends['publishers']) or '-'} -> "
+                         f"{', '.join(ends['subscribers']) or '-'}")
+        lines.append(f"  sim accepts commands from: {self.command_node or '(uncontrolled)'}")
+        return "\n".join(lines)
+
+
+def controller_node(name: str, package: str, executable: str, module: str,
+                    parameters: Mapping[str, Any], command_topic: str = COMMAND_TOPIC,
+                    extra_subscribes: tuple[str, ...] = ()) -> NodeSpec:
+    """NodeSpec of a node that reads states and publishes commands on `command_topic`."""
+    return NodeSpec(name=name, package=package, executable=executable, module=module,
+                    parameters=dict(parameters), publishes=(command_topic,),
+                    subscribes=(STATE_TOPIC,) + tuple(extra_subscribes))

@@ -1,0 +1,139 @@
+"""What the simulator does with the commands it receives, in lock-step and in free-run.
+
+Pure (no ROS, no clock of its own: the caller passes wall times), so the sim node keeps only
+I/O and this policy is tested without processes. The in-process loop drives it too.
+
+Lock-step, for each state step k:
+    policy.expect(k)                 before waiting
+    policy.offer(cmd) ...            every command that arrives (step, channel_names, values)
+    policy.worth_waiting()           False while a timeout streak runs and nothing at all was
+                                     heard since the last timeout: a controller that died
+                                     (SIGKILL leaves its publisher in the graph until the DDS
+                                     lease ends) would otherwise cost the timeout at every step
+    policy.timed_out()               when the wait ran out
+    policy.decide(k) -> GateDecision the command for k through the gate, or the fallback
+Commands for other steps are stale (counted). The fallback's events are raised once at the
+start of a streak, and `command_resumed` when commands come back.
+
+Free-run: `offer` keeps the latest command, whatever step it answers; `decide_free_run(now)`
+holds it over the next period (zero-order hold, no waiting) and applies the fallback once when
+no command arrived for `timeout_s` of wall time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from tether_sim.core.command_gate import CommandGate, GateDecision, GateEvent
+
+__all__ = ["CommandPolicy", "Offered"]
+
+Offered = tuple[int, Sequence[str], Sequence[float]]  # (step, channel_names, values)
+
+
+class CommandPolicy:
+    def __init__(self, gate: CommandGate, lockstep: bool, timeout_s: float):
+        self.gate = gate
+        self.lockstep = lockstep
+        self.timeout_s = float(timeout_s)
+        self.stale_commands = 0  # commands for another step (and undecodable ones)
+        self.fallback_steps = 0  # steps integrated with the fallback instead of a command
+        self._want_step = -1
+        self._command: Offered | None = None
+        self._missing_streak = 0
+        self._heard_since_timeout = True
+        # free-run
+        self._latest: Offered | None = None
+        self._latest_new = False
+        self._last_command_wall_s: float | None = None
+        self._u_held: np.ndarray | None = None
+
+    # ---- arrivals ------------------------------------------------------------------------
+    def offer(self, cmd: Offered | None) -> None:
+        """A command arrived (None: bytes that were not a decodable command)."""
+        self._heard_since_timeout = True
+        if cmd is None:
+            self.stale_commands += 1  # it answers no step we can tell
+            return
+        if not self.lockstep:
+            self._latest, self._latest_new = cmd, True
+        elif cmd[0] == self._want_step and self._command is None:
+            self._command = cmd
+        else:
+            self.stale_commands += 1
+
+    def discard_pending(self) -> None:
+        """Forget what arrived before the run starts (nothing is expected yet)."""
+        self._command, self._latest, self._latest_new = None, None, False
+        self.stale_commands = 0
+
+    # ---- lock-step -----------------------------------------------------------------------
+    def expect(self, step: int) -> None:
+        self._want_step = int(step)
+        self._command = None
+
+    @property
+    def has_command(self) -> bool:
+        return self._command is not None
+
+    def worth_waiting(self) -> bool:
+        return not (self._missing_streak and not self._heard_since_timeout)
+
+    def timed_out(self) -> None:
+        self._heard_since_timeout = False
+
+    def decide(self, step: int) -> GateDecision:
+        """Lock-step: the input for the period after state `step`."""
+        cmd = self._command
+        if cmd is None:
+            self.fallback_steps += 1
+            decision = self.gate.missing(self.timeout_s)
+            self._missing_streak += 1
+            if self._missing_streak > 1 and decision.u is not None:
+                decision = dataclasses.replace(decision, events=())  # reported at the start
+            return decision
+        resumed = self._resumed_event()
+        decision = self.gate.accept(cmd[1], cmd[2])
+        if not decision.from_command:
+            self.fallback_steps += 1
+        return _with_events(decision, resumed)
+
+    # ---- free-run ------------------------------------------------------------------------
+    def decide_free_run(self, now_wall_s: float, started_wall_s: float) -> GateDecision:
+        """Free-run: the input held over the next period (see the module docstring)."""
+        if self._latest_new:
+            self._latest_new = False
+            resumed = self._resumed_event()
+            decision = self.gate.accept(self._latest[1], self._latest[2])
+            if not decision.from_command:
+                self.fallback_steps += 1
+            self._u_held, self._last_command_wall_s = decision.u, now_wall_s
+            return _with_events(decision, resumed)
+        since = self._last_command_wall_s if self._last_command_wall_s is not None else started_wall_s
+        waited = now_wall_s - since
+        if waited > self.timeout_s:
+            self.fallback_steps += 1
+            self._missing_streak += 1
+            if self._missing_streak == 1 or self._u_held is None:
+                decision = self.gate.missing(waited)
+                self._u_held = decision.u
+                return decision
+            return GateDecision(self._u_held, False)
+        if self._u_held is None:  # before the first command: the gate's initial input (zero)
+            self._u_held = self.gate.u_last.copy()
+        return GateDecision(self._u_held, False)
+
+    # ---- shared --------------------------------------------------------------------------
+    def _resumed_event(self) -> tuple[GateEvent, ...]:
+        if not self._missing_streak:
+            return ()
+        n, self._missing_streak = self._missing_streak, 0
+        return (GateEvent("command_resumed", f"commands again after {n} step(s) of fallback",
+                          ("fallback_steps",), (float(n),)),)
+
+
+def _with_events(decision: GateDecision, first: tuple[GateEvent, ...]) -> GateDecision:
+    return dataclasses.replace(decision, events=first + decision.events) if first else decision

@@ -1,0 +1,46 @@
+"""`elevator` built from a scenario's `model.params` (the registry entry points here)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tether_base.errors import ScenarioError
+from tether_base.registry import construct
+from tether_sim.models.crawl_profile import CrawlProfile
+from tether_sim.models.elevator import (Elevator, ElevatorOrbitParams, ElevatorParams,
+                                        LengthProfile, NutationDamperParams)
+
+__all__ = ["build", "length_profile"]
+
+
+def length_profile(cfg: Any, tether_length_m: float) -> LengthProfile | None:
+    """`length_profile:` of an elevator scenario: {constant: [l1_m, l2_m]}, {crawl: {...}}
+    (the paper's Fig. 9 manoeuvre, CrawlProfile fields) or {phases: [[...], ...]}."""
+    if cfg is None:
+        return None
+    cfg = dict(cfg)
+    if len(cfg) != 1 or next(iter(cfg)) not in ("constant", "crawl", "phases"):
+        raise ScenarioError("model.params.length_profile: give exactly one of constant, crawl, phases")
+    kind, value = next(iter(cfg.items()))
+    if kind == "constant":
+        return LengthProfile.constant(*value)
+    if kind == "crawl":
+        crawl = construct(CrawlProfile, {"tether_length_m": tether_length_m, **dict(value)},
+                          "model.params.length_profile.crawl")
+        return crawl.to_length_profile()
+    return LengthProfile(tuple(tuple(float(v) for v in rec) for rec in value))
+
+
+def build(params: dict[str, Any]) -> Elevator:
+    """{orbit: {...}, nutation_damper: true | {...} | null, length_profile: {...},
+    <ElevatorParams fields>}."""
+    params = dict(params or {})
+    orbit = construct(ElevatorOrbitParams, params.pop("orbit", None), "model.params.orbit")
+    damper_cfg = params.pop("nutation_damper", None)
+    damper = None if damper_cfg in (None, False) else construct(
+        NutationDamperParams, {} if damper_cfg is True else damper_cfg,
+        "model.params.nutation_damper")
+    tether_length = params.get("tether_length_m", ElevatorParams.tether_length_m)
+    profile = length_profile(params.pop("length_profile", None), tether_length)
+    return Elevator(construct(ElevatorParams, {**params, "orbit": orbit, "nutation_damper": damper,
+                                               "length_profile": profile}, "model.params"))
