@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from tether_base.errors import ParameterError
+from tether_base.validation import finite_vector, number
 
 __all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "design_dlqr", "diagonal_weights",
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
@@ -105,18 +106,8 @@ def diagonal_weights(state_weights: Sequence[float], input_weights: Sequence[flo
     Raises:
         ParameterError: naming "state_weights[i]" / "input_weights[i]".
     """
-    out = []
-    for field, w, positive in (("state_weights", state_weights, False),
-                               ("input_weights", input_weights, True)):
-        w = np.asarray(w, float)
-        if w.ndim != 1 or w.size == 0:
-            raise ParameterError(field, w.tolist(), "a non-empty sequence of numbers")
-        for i, v in enumerate(w):
-            if not math.isfinite(v) or v < 0 or (positive and v == 0):
-                raise ParameterError(f"{field}[{i}]", float(v),
-                                     "a finite number > 0" if positive else "a finite number >= 0")
-        out.append(np.diag(w))
-    return out[0], out[1]
+    return (np.diag(finite_vector("state_weights", state_weights, ge=0)),
+            np.diag(finite_vector("input_weights", input_weights, gt=0)))
 
 
 def select_inputs(B, all_input_names: Sequence[str], input_set: str | Sequence[str]) -> np.ndarray:
@@ -205,9 +196,7 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
     """
     nm = {"A": "A", "B": "B", "Q": "Q", "R": "R", "degree_of_stability": "degree_of_stability"}
     nm.update(names or {})
-    h = degree_of_stability
-    if not (isinstance(h, (int, float)) and math.isfinite(h) and h >= 0):
-        raise ParameterError(nm["degree_of_stability"], h, "a finite number >= 0")
+    h = number(nm["degree_of_stability"], degree_of_stability, ge=0)
     A = np.asarray(A, float)
     B = np.asarray(B, float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
@@ -291,8 +280,7 @@ def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
     """
     from scipy.linalg import expm, solve_discrete_are
 
-    if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
-        raise ParameterError("period", period, "a finite number > 0")
+    period = number("period", period, gt=0)
     A, B = np.asarray(A, float), np.asarray(B, float)
     Q, R = np.asarray(Q, float), np.asarray(R, float)
     n, m = B.shape
