@@ -130,7 +130,7 @@ def run_data(model, controller, time_s, states, commands, saturated, held) -> Ru
         tension[k, 0], unstretched[k, 0] = model.tension_and_unstretched_length(states[k], u_state[k])
         energy[k], h_z[k] = model.energy(states[k], u_state[k])
     return RunData(
-        scenario_yaml=None, coordinate_names=tuple(model.coordinate_names),
+        scenario_yaml=None, model=model.name, coordinate_names=tuple(model.coordinate_names),
         tether_names=tuple(model.tether_names), step=np.arange(n, dtype=np.int64),
         time_s=_stamps(time_s), q=states[:, :3].copy(), q_dot=states[:, 3:6].copy(),
         tension_N=tension, length_m=states[:, 2:3].copy(), unstretched_length_m=unstretched,

@@ -15,7 +15,7 @@ from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Model", "StateSnapshot", "linearize"]
+__all__ = ["Model", "ModelPlug", "StateSnapshot", "linearize"]
 
 
 @dataclass
@@ -85,6 +85,24 @@ class Model(Protocol):
     def snapshot(self, step: int, t: float, x: np.ndarray, u: np.ndarray) -> StateSnapshot: ...
 
     def linearize(self, x0: np.ndarray, u0: np.ndarray, t: float = 0.0): ...
+
+
+@dataclass(frozen=True)
+class ModelPlug:
+    """How one model of a scenario's `model.name` is built and analysed.
+
+    build(params) -> model: from the scenario's `model.params` (unknown keys are errors);
+    figures: import path 'module:function' of the model's own figure layouts,
+        function(data, out_dir, scenario, period_s, title) -> [paths]; None: the generic
+        time histories only. A path, so building a model never imports matplotlib;
+    metrics: import path of function(data, scenario, model) -> {name: value} with the
+        model's own metrics, added to the generic ones; None: the generic ones only.
+    """
+
+    name: str
+    build: Callable[[dict], Any]
+    figures: str | None = None
+    metrics: str | None = None
 
 
 def linearize(rhs: Callable[[float, np.ndarray, np.ndarray], np.ndarray], x0, u0,

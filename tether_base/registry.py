@@ -7,7 +7,7 @@ A scenario's `model.name` / `controller.name` is looked up, in order:
 3. a `package.module:attribute` path (a module on PYTHONPATH; the ROS runner passes its
    PYTHONPATH on to the nodes, so the same path works in every process).
 
-A model entry points at a function `build(params: dict) -> model`; a controller entry at a
+A model entry points at a `tether_base.model.ModelPlug`, a controller entry at a
 `tether_base.wiring.ControllerPlug`. Entries are import paths, not imports, so neither
 `tether_sim` nor `tether_control` imports the other: each is loaded when a scenario names it.
 """
@@ -17,16 +17,16 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from importlib.metadata import entry_points
-from typing import Any, Callable
+from typing import Any
 
 from tether_base.errors import ScenarioError
 
-__all__ = ["MODELS", "CONTROLLERS", "model_builder", "controller_plug", "build_model",
-           "construct"]
+__all__ = ["MODELS", "CONTROLLERS", "model_plug", "find_model_plug", "controller_plug",
+           "build_model", "load_path", "construct"]
 
 MODELS: dict[str, str] = {
-    "dumbbell3d": "tether_sim.models.dumbbell3d_config:build",
-    "elevator": "tether_sim.models.elevator_config:build",
+    "dumbbell3d": "tether_sim.models.dumbbell3d_config:PLUG",
+    "elevator": "tether_sim.models.elevator_config:PLUG",
 }
 
 CONTROLLERS: dict[str, str] = {
@@ -64,8 +64,31 @@ def _resolve(name: Any, table: dict[str, str], group: str, what: str):
                         "(or 'package.module:attribute' of your own)")
 
 
-def model_builder(name: str) -> Callable[[dict], Any]:
-    return _resolve(name, MODELS, "tethersim.models", "model.name")
+def model_plug(name: str):
+    from tether_base.model import ModelPlug
+
+    plug = _resolve(name, MODELS, "tethersim.models", "model.name")
+    if not isinstance(plug, ModelPlug):
+        raise ScenarioError(f"model.name = {name!r} names {type(plug).__name__}, "
+                            "not a tether_base.model.ModelPlug")
+    return plug
+
+
+def find_model_plug(*names: str | None):
+    """The plug of the first of `names` that resolves (e.g. TetherState.model, then the
+    scenario's model.name), or None: analysis then falls back to what every model has."""
+    for name in names:
+        if name:
+            try:
+                return model_plug(name)
+            except ScenarioError:
+                continue
+    return None
+
+
+def load_path(path: str, what: str = "import path"):
+    """The object an 'package.module:attribute' path names."""
+    return _load(path, what)
 
 
 def controller_plug(name: str):
@@ -80,7 +103,7 @@ def controller_plug(name: str):
 
 def build_model(name: str, params: dict | None):
     """Model instance of a scenario's model section."""
-    return model_builder(name)(dict(params or {}))
+    return model_plug(name).build(dict(params or {}))
 
 
 def construct(cls, values: Any, where: str):

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-from tether_msgs_py.topics import COMMAND_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["NodeSpec", "RunWiring", "ControllerPlug", "WiringContext", "controller_node",
            "SIM_NODE", "RECORDER_NODE"]
@@ -108,6 +108,15 @@ class RunWiring:
                 table.setdefault(topic, {"publishers": [], "subscribers": []})["subscribers"].append(spec.name)
         return table
 
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (JSON-ready): what the launch file turns into launch_ros Node actions."""
+        return {"scenario_name": self.scenario_name, "command_node": self.command_node,
+                "state_subscribers": list(self.state_subscribers),
+                "nodes": [{"name": n.name, "package": n.package, "executable": n.executable,
+                           "module": n.module, "parameters": dict(n.parameters),
+                           "publishes": list(n.publishes), "subscribes": list(n.subscribes),
+                           "started_by_runner": n.started_by_runner} for n in self.nodes]}
+
     def describe(self) -> str:
         """Human-readable table of nodes and topics (`tethersim wiring`)."""
         lines = [f"wiring of {self.scenario_name}:"]
@@ -127,5 +136,5 @@ def controller_node(name: str, package: str, executable: str, module: str,
                     extra_subscribes: tuple[str, ...] = ()) -> NodeSpec:
     """NodeSpec of a node that reads states and publishes commands on `command_topic`."""
     return NodeSpec(name=name, package=package, executable=executable, module=module,
-                    parameters=dict(parameters), publishes=(command_topic,),
+                    parameters=dict(parameters), publishes=(command_topic, EVENTS_TOPIC),
                     subscribes=(STATE_TOPIC,) + tuple(extra_subscribes))

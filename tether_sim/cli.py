@@ -159,6 +159,28 @@ def cmd_check(args) -> int:
     return 0
 
 
+def cmd_wiring(args) -> int:
+    """The nodes, parameters and topics a run of the scenario would have."""
+    import yaml
+
+    from tether_sim.scenario import load_scenario
+    from tether_sim.wiring import build_wiring
+
+    scenario = load_scenario(args.scenario)
+    if args.json:  # for the launch file, which runs under the ros2 CLI's Python, not ours
+        import json
+        from pathlib import Path
+
+        wiring = build_wiring(scenario, str(Path(args.scenario).resolve()), args.output_path)
+        print(json.dumps(wiring.to_dict(), indent=1))
+        return 0
+    wiring = build_wiring(scenario, str(args.scenario), f"<run folder>/{scenario.name}.mcap")
+    print(wiring.describe())
+    if args.parameters:
+        print(yaml.safe_dump(wiring.parameters(), sort_keys=False), end="")
+    return 0
+
+
 def _format_poles(poles) -> str:
     """Conjugate pairs as re +/- im j (one entry each), real roots alone, by size."""
     import numpy as np
@@ -171,7 +193,7 @@ def _format_poles(poles) -> str:
 def cmd_poles(args) -> int:
     """Open-loop poles of the linearised elevator model (Modi et al. 1993 sec. 4), units of n, and
     optionally the closed-loop poles of the default LQR design of an input set."""
-    from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
+    from tether_base.registry import controller_plug
     from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
 
     if len(args.l1_m) != len(args.l2_m):
@@ -191,7 +213,7 @@ def cmd_poles(args) -> int:
                   + (f"  (unstable root {unstable:.4f})" if unstable > 1e-9 else ""))
             # the offset sets need x free (the controller says so); a locked row shows the poles only
             if args.input_set and (offset == "free" or args.input_set == "thruster"):
-                c = ElevatorLqrController(ElevatorLqrParams(input_set=args.input_set), model)
+                c = controller_plug("lqr").build({"input_set": args.input_set}, model)
                 d = c.redesign([l1, l2, 0.0, 0.0, 0.0, 0.0])
                 print(f"    {args.input_set} LQR (defaults, h = {c.params.h:g}): closed loop "
                       f"{_format_poles(d.closed_loop_poles)}; dominant: "
@@ -225,6 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check", help="validate a scenario file")
     chk.add_argument("scenario")
     chk.set_defaults(func=cmd_check)
+    wir = sub.add_parser("wiring", help="print the nodes and topics of a scenario's run")
+    wir.add_argument("scenario")
+    wir.add_argument("--parameters", action="store_true", help="also every node's parameters")
+    wir.add_argument("--json", action="store_true", help="the wiring as JSON (the launch file reads it)")
+    wir.add_argument("--output-path", default="", help="with --json: the recorder's MCAP file")
+    wir.set_defaults(func=cmd_wiring)
     pol = sub.add_parser("poles", help="elevator model: linearised poles for given lengths and masses")
     pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0], help="station-elevator segment(s), m")
     pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0], help="elevator-platform segment(s), m")

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 
 from tether_sim.analysis.run_data import RunData
 
-__all__ = ["RETRIEVAL_MIN_CHANGE_M", "attitude_figure", "is_elevator", "retrieval_figure",
+__all__ = ["RETRIEVAL_MIN_CHANGE_M", "attitude_figure", "retrieval_figure",
            "write_elevator_figures"]
 
 RETRIEVAL_MIN_CHANGE_M = 1.0  # l1 max - min above which the retrieval figure is written
@@ -36,10 +36,6 @@ INPUT_LABELS = {
     "F_x_N": r"F$_x$ (N)",
 }
 ANGLE_LABELS = {"psi": r"$\psi$ (deg)", "alpha": r"$\alpha$ (deg)", "gamma": r"$\gamma$ (deg)"}
-
-
-def is_elevator(data: RunData) -> bool:
-    return "psi" in data.coordinate_names and "l1" in data.coordinate_names
 
 
 def _time(data: RunData, t_s: np.ndarray, period_s: float | None):
@@ -126,10 +122,15 @@ def retrieval_figure(data: RunData, period_s: float | None, title: str = "") -> 
     return fig
 
 
-def write_elevator_figures(data: RunData, out: Path, period_s: float | None, title: str) -> list[Path]:
-    """Write <title>_attitude.png and, if l1 changes by > 1 m, <title>_retrieval.png."""
+def write_elevator_figures(data: RunData, out: Path, scenario, period_s: float | None,
+                           title: str) -> list[Path]:
+    """The generic time histories, <title>_attitude.png and, if l1 changes by > 1 m,
+    <title>_retrieval.png (Modi et al. 1993 layouts)."""
+    from tether_sim.analysis.plots import write_generic_figures
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    generic = write_generic_figures(data, out, scenario, period_s, title)
     stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or "elevator"
     figures = {"attitude": attitude_figure(data, period_s, title)}
     l1 = data.coordinate("l1")
@@ -139,4 +140,4 @@ def write_elevator_figures(data: RunData, out: Path, period_s: float | None, tit
     for kind, fig in figures.items():
         paths.append(out / f"{stem}_{kind}.png")
         fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    return generic + paths

@@ -20,9 +20,11 @@ from typing import Any
 
 import numpy as np
 
+from tether_base.registry import find_model_plug, load_path
 from tether_sim.analysis.run_data import RunData
 
-__all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "TARGET_BAND"]
+__all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "dumbbell3d_metrics",
+           "TARGET_BAND"]
 
 TARGET_BAND = 0.01  # fraction of the length change
 ANGLE_COORDINATES = ("theta", "phi", "psi", "alpha", "gamma")  # rad in the state, deg in metrics
@@ -100,34 +102,43 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
             metrics[f"impulse_{name}s"] = float(np.abs(data.command_values[:, i]) @ held_s)
     if scenario is not None:
         model = scenario.build_model()
-        orbit = getattr(model.params, "orbit", None)
-        if orbit is not None:
-            period = orbit.period_s
-            n = orbit.mean_motion_rad_s
+        period = model.orbit_period_s
         profile = getattr(model.params, "length_profile", None)
         if profile is not None and len(profile.phases) > 1:
             metrics["manoeuvre_end_s"] = float(profile.phases[-1][0])  # start of the last (resting) phase
-        cp = scenario.controller_params
-        target = cp.get("target_length_m")
-        if target is not None and "r" in data.coordinate_names:
-            r = data.coordinate("r")
-            change = abs(r[0] - target)
-            if change > 0:
-                inside = np.abs(r - target) <= TARGET_BAND * change
-                metrics["time_to_target_s"] = time_inside_band_from(t, inside)
-        ref = cp.get("reference_length_m")
-        if ref is not None and period is not None and hasattr(model.params, "subsatellite_mass_kg"):
-            scale = model.params.subsatellite_mass_kg * n * n * ref
-            metrics.update(initial_tension_nondim=float(tension[0] if data.command_values.size == 0
-                                                        else data.command_values[0, 0]) / scale,
-                           final_tension_nondim=float(tension[-1]) / scale,
-                           max_tension_nondim=float(tension.max()) / scale)
+        plug = find_model_plug(data.model, scenario.model_name)
+        if plug is not None and plug.metrics:
+            metrics.update(load_path(plug.metrics, f"metrics of model {plug.name}")(data, scenario, model))
     if period is not None:
         for key in [k for k in metrics if k.endswith("_s") and k != "duration_s"]:
             metrics[key[:-2] + "_orbits"] = metrics[key] / period
         metrics["duration_orbits"] = metrics["duration_s"] / period
         metrics["orbit_period_s"] = period
     return metrics
+
+
+def dumbbell3d_metrics(data: RunData, scenario, model) -> dict[str, Any]:
+    """Abel 2006's measures: time to the target length (band TARGET_BAND of the change) and
+    tensions in units of m n^2 L (L = the controller's reference length)."""
+    out: dict[str, Any] = {}
+    t, tension = data.time_s, data.tension_N[:, 0]
+    cp = scenario.controller_params
+    target = cp.get("target_length_m")
+    if target is not None:
+        r = data.coordinate("r")
+        change = abs(r[0] - target)
+        if change > 0:
+            inside = np.abs(r - target) <= TARGET_BAND * change
+            out["time_to_target_s"] = time_inside_band_from(t, inside)
+    ref = cp.get("reference_length_m")
+    if ref is not None:
+        n = 2 * math.pi / model.orbit_period_s
+        scale = model.params.subsatellite_mass_kg * n * n * ref
+        out.update(initial_tension_nondim=float(tension[0] if data.command_values.size == 0
+                                                else data.command_values[0, 0]) / scale,
+                   final_tension_nondim=float(tension[-1]) / scale,
+                   max_tension_nondim=float(tension.max()) / scale)
+    return out
 
 
 def check_expectations(metrics: dict[str, Any], expectations) -> list[dict[str, Any]]:

@@ -14,24 +14,23 @@ matplotlib.use("Agg")  # files only, no display needed
 import matplotlib.pyplot as plt
 import numpy as np
 
-from tether_sim.analysis.elevator_plots import is_elevator, write_elevator_figures
+from tether_base.registry import find_model_plug, load_path
 from tether_sim.analysis.run_data import RunData
 
-__all__ = ["write_figures"]
+__all__ = ["write_figures", "write_generic_figures", "write_dumbbell3d_figures"]
 
 
 def _scales(data: RunData, scenario):
-    """(orbit period s, reference length m, tension scale N) or Nones when unknown."""
+    """(reference length m, tension scale m n^2 L in N) of a dumbbell3d run, or Nones."""
     if scenario is None:
-        return None, None, None
+        return None, None
     model = scenario.build_model()
-    orbit = model.params.orbit
     ref = scenario.controller_params.get("reference_length_m") or float(data.length_m[0, 0])
-    n = orbit.mean_motion_rad_s
-    return orbit.period_s, ref, model.params.subsatellite_mass_kg * n * n * ref
+    n = 2 * np.pi / model.orbit_period_s
+    return ref, model.params.subsatellite_mass_kg * n * n * ref
 
 
-def _write_generic(data: RunData, out: Path, period, title: str) -> list[Path]:
+def write_generic_figures(data: RunData, out: Path, scenario, period, title: str) -> list[Path]:
     """Any model: angles, tensions, lengths and commands vs orbits (Modi et al. 1993 figs. layout)."""
     from tether_sim.analysis.metrics import ANGLE_COORDINATES
 
@@ -69,29 +68,36 @@ def _write_generic(data: RunData, out: Path, period, title: str) -> list[Path]:
     return [path]
 
 
-def _scenario_period(scenario):
-    if scenario is None:
-        return None
-    orbit = getattr(scenario.build_model().params, "orbit", None)
-    return orbit.period_s if orbit is not None else None
+def _scenario_period(data: RunData, scenario):
+    """Orbit period (s) of the run's model: from the scenario, else the log's embedded one."""
+    if scenario is None and data.scenario_yaml:  # e.g. a log analysed without its scenario
+        from tether_sim.scenario import parse_scenario
+
+        scenario = parse_scenario(data.scenario_yaml)
+    return (scenario.build_model().orbit_period_s if scenario is not None else None), scenario
 
 
 def write_figures(data: RunData, out_dir: str | Path, scenario=None, title: str = "") -> list[Path]:
-    """Write the run's PNG figures into out_dir; returns their paths."""
+    """Write the run's PNG figures into out_dir; returns their paths.
+
+    The model's own layouts come from its plug (found by TetherState.model, else by the
+    scenario's model.name); a model without them gets the generic time histories. Every run
+    gets the energy plot.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if "theta" not in data.coordinate_names:
-        period = _scenario_period(scenario)
-        paths = _write_generic(data, out, period, title)
-        paths.append(_write_energy(data, out, period))
-        if is_elevator(data):  # plus the Modi et al. 1993 layouts
-            if period is None and data.scenario_yaml:  # e.g. a log analysed without its scenario
-                from tether_sim.scenario import parse_scenario
+    period, scenario = _scenario_period(data, scenario)
+    plug = find_model_plug(data.model, scenario.model_name if scenario is not None else None)
+    writer = (load_path(plug.figures, f"figures of model {plug.name}")
+              if plug is not None and plug.figures else write_generic_figures)
+    paths = writer(data, out, scenario, period, title)
+    paths.append(_write_energy(data, out, period))
+    return paths
 
-                period = _scenario_period(parse_scenario(data.scenario_yaml))
-            paths += write_elevator_figures(data, out, period, title)
-        return paths
-    period, ref, t_scale = _scales(data, scenario)
+
+def write_dumbbell3d_figures(data: RunData, out: Path, scenario, period, title: str) -> list[Path]:
+    """Abel 2006 figs. 4.1-4.6 layout (overview) and dimensional time histories."""
+    ref, t_scale = _scales(data, scenario)
     x = data.time_s / period if period else data.time_s
     xlabel = "orbits" if period else "time (s)"
     theta = np.degrees(data.coordinate("theta"))
@@ -168,8 +174,6 @@ def write_figures(data: RunData, out_dir: str | Path, scenario=None, title: str 
     paths.append(out / "time_histories.png")
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
-
-    paths.append(_write_energy(data, out, period))
     return paths
 
 

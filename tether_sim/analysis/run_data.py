@@ -24,6 +24,7 @@ def _stamp_s(msg: Any) -> float:
 @dataclass
 class RunData:
     scenario_yaml: str | None
+    model: str  # TetherState.model: what analysis dispatches on
     coordinate_names: tuple[str, ...]
     tether_names: tuple[str, ...]
     step: np.ndarray  # per state
@@ -58,6 +59,7 @@ class RunData:
         channels = tuple(_get(commands[0], "channel_names")) if commands else ()
         return cls(
             scenario_yaml=scenario_yaml,
+            model=str(_get(first, "model")),
             coordinate_names=tuple(_get(first, "coordinate_names")),
             tether_names=tuple(_get(first, "tether_names")),
             step=np.array([_get(m, "step") for m in states], dtype=np.int64),

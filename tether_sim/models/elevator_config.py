@@ -5,12 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 from tether_base.errors import ScenarioError
+from tether_base.model import ModelPlug
 from tether_base.registry import construct
 from tether_sim.models.crawl_profile import CrawlProfile
 from tether_sim.models.elevator import (Elevator, ElevatorOrbitParams, ElevatorParams,
                                         LengthProfile, NutationDamperParams)
 
-__all__ = ["build", "length_profile"]
+__all__ = ["build", "PLUG", "length_profile"]
 
 
 def length_profile(cfg: Any, tether_length_m: float) -> LengthProfile | None:
@@ -44,3 +45,8 @@ def build(params: dict[str, Any]) -> Elevator:
     profile = length_profile(params.pop("length_profile", None), tether_length)
     return Elevator(construct(ElevatorParams, {**params, "orbit": orbit, "nutation_damper": damper,
                                                "length_profile": profile}, "model.params"))
+
+
+# the registry entry of model 'elevator' (tether_base.registry.MODELS)
+PLUG = ModelPlug(name="elevator", build=build,
+                 figures="tether_sim.analysis.elevator_plots:write_elevator_figures")
