@@ -110,3 +110,21 @@ def test_impulse_metric_is_the_held_command_integral():
     m = compute_metrics(RunData.from_record(record, scenario.source_yaml), scenario)
     assert (m["impulse_T_alpha_Ns"], m["impulse_T_gamma_Ns"], m["impulse_M_psi_Nms"],
             m["impulse_F_x_Ns"]) == pytest.approx((200.0, 300.0, 50.0, 0.0), rel=1e-12)
+
+
+def test_fig_10a_swing_and_tension_peaks_follow_the_manoeuvre():
+    """Modi et al. 1993 sec. 5.2.1 (Fig. 10a, 0-2 orbits): the elevator swings to +/-100 deg and
+    the tensions peak at 2.8 kN *following* the manoeuvre, while the end platform's swing 'with
+    respect to the vertical' (psi + gamma; gamma itself is measured from the station) stays
+    near 8 deg. Before the scenario covered the figure's window it ended at 0.7 orbit and
+    missed the peaks (docs/elevator.md)."""
+    scenario, data, metrics = _run("config/scenarios/elevator_retrieval_uncontrolled_5ms.yaml")
+    t_end = scenario.build_model().params.profile.phases[-1][0]
+    assert data.time_s[-1] >= 2.0 * scenario.build_model().params.orbit.period_s - 1e-6
+    after = data.time_s > t_end
+    t1, alpha = data.tension_N[:, 0], np.degrees(data.coordinate("alpha"))
+    assert data.time_s[np.argmax(t1)] > t_end
+    assert np.abs(alpha[after]).max() > np.abs(alpha[~after]).max()
+    assert alpha[after].min() < -90.0 and alpha[after].max() > 90.0  # both ways
+    platform_pitch = np.degrees(np.abs(data.coordinate("psi") + data.coordinate("gamma")))
+    assert platform_pitch.max() == pytest.approx(8.0, abs=1.0)

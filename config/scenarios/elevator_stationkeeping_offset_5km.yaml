@@ -10,6 +10,10 @@ model:
   name: elevator
   params:
     offset: free
+    # the plate's edge (its 100 m side lies along x_B); the paper's runs keep the trolley on
+    # the plate, so reaching the edge ends the run instead of changing the system
+    offset_limit_m: 50.0
+    offset_limit_action: abort
     tether_mode: rigid
     length_profile:
       constant: [5000.0, 5000.0]
