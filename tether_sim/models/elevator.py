@@ -17,7 +17,12 @@ Modes:
     constraint forces from the l1, l2 equations, Q_li = -T_i (notes 3.3).
   * tether_mode "elastic": l1, l2 are free; T_i = EA (l_i - l_ic)/l_ic when taut, 0 when slack,
     with the profile giving the commanded unstretched lengths l_ic(t).
-  * offset "free": x is a coordinate; "locked": x = 0 is dropped from the state.
+  * offset "free": x is a coordinate within |x| <= offset_limit_m; "locked": x = 0 is dropped
+    from the state.
+Impulsive events (Plant hooks, docs/elevator.md "Impulsive events"): a jump of the prescribed
+length rates (the crawl's stop) and the trolley reaching its travel limit (end stop or abort)
+change only the rates of the coordinates the impulse acts along; every other free coordinate
+keeps its momentum (M q_dot)_f, so its rate jumps.
 State: q, q_dot (coordinate_names order), then true_anomaly (rad) and time_s, the manoeuvre clock
 the length profile reads (so observe and slack_margin, which see only the state, agree with rhs).
 
