@@ -40,18 +40,31 @@ Scheduling. While the lengths do not change (stationkeeping) the last design is 
 crawl the design follows GainSchedule: every `every_n_steps` commands, and every command once the
 near segment l1 is below `fine_below_l1_m` (default: the crawl's exponential phase, a tenth of the
 tether; the paper redesigns every step from the start of the exponential deceleration).
+
+Interpolated schedule (`schedule: interpolated`, ours). On a rigid tether the lengths, their rates
+and accelerations are the profile's, so the design model is a known function of the manoeuvre
+time on each moving phase of the profile (l2 = l_t - l1 throughout; l1', l1'' jump between
+phases, so each phase is one table segment). tether_control.lqr.GainTable precomputes the
+designs there (knots at most `schedule_max_spacing_s` apart, bisected where the cubic Hermite
+prediction misses the exact design at an interval midpoint by more than `schedule_rtol`
+relative, down to `schedule_min_spacing_s`; intervals that still miss are left to the exact
+design) and the controller reads K from it on the same update cadence. The table is used only
+when the state is on the profile path (lengths within length_tolerance_m, rates within
+length_tolerance_m per second) at the orbit rate it was built for (relative 1e-9); anywhere
+else the update is the exact design. Measured errors: docs/elevator.md.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from tether_base.controller import Command
-from tether_control.lqr import (INPUT_SETS, GainSchedule, LqrDesign, diagonal_weights,
-                                select_inputs)
+from tether_control.lqr import (INPUT_SETS, GainSchedule, InterpolatedDesign, LqrDesign,
+                                _sorted_poles, diagonal_weights, select_inputs)
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
 
@@ -89,6 +102,12 @@ class ElevatorLqrParams:
     # None: continuous design; else a sampled-data design for a zero-order hold of this period
     # (the run's control period), which keeps fast loops stable (tether_control.lqr.design_dlqr)
     sample_period_s: float | None = None
+    # gain updates: "exact" (design every update) or "interpolated" (precomputed table along the
+    # profile's path, module docstring); the three below only matter for "interpolated"
+    schedule: str = "exact"
+    schedule_rtol: float = 1e-3          # relative gain error checked at every interval midpoint
+    schedule_max_spacing_s: float = 60.0  # s of manoeuvre time between the first knots
+    schedule_min_spacing_s: float = 1.0   # s, the finest interval; narrower misses stay exact
 
     def __post_init__(self):
         c = check_fields(self, _P)
@@ -103,6 +122,15 @@ class ElevatorLqrParams:
         c.integer("every_n_steps", ge=1)
         c.number("fine_below_l1_m", ge=0, optional=True, unit="m")
         c.number("sample_period_s", gt=0, optional=True, unit="s")
+        c.choice("schedule", options=("exact", "interpolated"))
+        c.number("schedule_rtol", gt=0)
+        c.number("schedule_max_spacing_s", "schedule_min_spacing_s", gt=0, unit="s")
+        if self.schedule_min_spacing_s > self.schedule_max_spacing_s:
+            raise ParameterError(_P + "schedule_min_spacing_s", self.schedule_min_spacing_s,
+                                 f"<= schedule_max_spacing_s = {self.schedule_max_spacing_s}")
+        if self.schedule == "interpolated" and self.sample_period_s is not None:
+            raise ParameterError(_P + "schedule", self.schedule, "'exact' with sample_period_s "
+                                 "(the table interpolates continuous designs only)")
 
     @property
     def h(self) -> float:
@@ -164,16 +192,80 @@ class ElevatorLqrController:
         # the design model runs in true anomaly: a hold of T seconds is n T of theta
         sample = (None if params.sample_period_s is None
                   else params.sample_period_s * model.params.orbit.mean_motion_rad_s)
+        names["schedule"] = _P + "schedule"
+        self._n_table = model.params.orbit.mean_motion_rad_s  # orbit rate the table is built for
+        self._segments = self._profile_segments() if params.schedule == "interpolated" else []
+        path = (self._plant_on_path, [seg[1:3] for seg in self._segments]) if self._segments else None
         self.schedule = GainSchedule(Q, R, params.h, params.every_n_steps,
-                                     input_set=params.input_set, names=names, sample_period=sample)
+                                     input_set=params.input_set, names=names, sample_period=sample,
+                                     schedule=params.schedule, path=path, rtol=params.schedule_rtol,
+                                     max_spacing=params.schedule_max_spacing_s,
+                                     min_spacing=params.schedule_min_spacing_s)
+        self._ksi_key = None  # (design, orbit rate) of the cached SI gain
+        self._ksi = None
+        self._phase_starts = [float(r[0]) for r in model.params.profile.phases]
         self._cols = [self.channel_names.index(c) for c in INPUT_SETS[params.input_set]]
         self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
+        self._unlimited = bool(np.all(np.isinf(self._limits)))
         self.step = 0
         self.design: LqrDesign | None = None
         self._design_lengths: np.ndarray | None = None
 
+    # ---- the profile path of the interpolated schedule ----------------------------------------
+    def _profile_segments(self):
+        """[(phase k, t_start, t_end, record)] of the profile's moving phases of finite length
+        (a rigid tether only: elastic lengths are states and leave the path)."""
+        if self.model.elastic:
+            raise ParameterError(_P + "schedule", "interpolated", "'exact' with an elastic tether "
+                                 "(the table needs the lengths to follow the profile)")
+        phases = self.model.params.profile.phases
+        out = []
+        for k in range(len(phases) - 1):
+            rec = phases[k]
+            if any(v != 0.0 for v in (rec[2], rec[3], rec[6], rec[7])):  # D or B: moving
+                out.append((k, float(rec[0]), float(phases[k + 1][0]), rec))
+        return out
+
+    @staticmethod
+    def _record_lengths(rec, t):
+        """(l1, l1_dot, l1_ddot, l2, l2_dot, l2_ddot) of one profile record at t (its formula,
+        continued past the phase's end; tether_sim.models.elevator.LengthProfile)."""
+        tau = t - rec[0]
+        e1 = rec[3] * math.exp(rec[4] * tau)
+        e2 = rec[7] * math.exp(rec[8] * tau)
+        return (rec[1] + rec[2] * tau + e1, rec[2] + rec[4] * e1, rec[4] * rec[4] * e1,
+                rec[5] + rec[6] * tau + e2, rec[6] + rec[8] * e2, rec[8] * rec[8] * e2)
+
+    def _plant_on_path(self, seg: int, t: float):
+        """(A_th, B_th) at manoeuvre time t on table segment seg (the design orbit rate)."""
+        l1, l1d, l1dd, l2, l2d, l2dd = self._record_lengths(self._segments[seg][3], t)
+        n = self._n_table
+        return theta_state_space(self.model, self.params.input_set, l1, l2, l1d / n, l2d / n,
+                                 l1dd / n**2, l2dd / n**2)
+
+    def _path_point(self, q, q_dot, thd, time_s):
+        """(segment, t) of the table when the state is on the profile path, else None."""
+        if time_s is None or not self._segments or abs(thd - self._n_table) > 1e-9 * self._n_table:
+            return None
+        t = float(time_s)
+        for i, (_, t0, t1, rec) in enumerate(self._segments):
+            if t0 <= t < t1:
+                l1, l1d, _, l2, l2d, _ = self._record_lengths(rec, t)
+                tol = self.params.length_tolerance_m
+                if (abs(q[-2] - l1) <= tol and abs(q[-1] - l2) <= tol
+                        and abs(q_dot[-2] - l1d) <= tol and abs(q_dot[-1] - l2d) <= tol):
+                    return (i, t)
+                return None
+        return None
+
     def _lengths(self, q, q_dot, thd, time_s):
         """(l1, l2, l1', l2', l1'', l2'') for the design (module docstring)."""
+        if self._segments and time_s is not None:  # interpolated schedule: the record's formula
+            phases = self.model.params.profile.phases
+            k = max(bisect.bisect_right(self._phase_starts, float(time_s)) - 1, 0)
+            _, _, a1, _, _, a2 = self._record_lengths(phases[k], float(time_s))
+            return np.array([float(q[-2]), float(q[-1]), q_dot[-2] / thd, q_dot[-1] / thd,
+                             a1 / thd**2, a2 / thd**2])
         l, ld = np.asarray(q[-2:], float), np.asarray(q_dot[-2:], float)
         ldd = np.zeros(2)
         if time_s is not None and not self.model.elastic:
@@ -183,14 +275,21 @@ class ElevatorLqrController:
 
     def gains_si(self, orbit_rate_rad_s: float) -> np.ndarray:
         """K_SI (m_set, 2 n_att) on [q, q_dot] of the last design at this orbit rate."""
-        k = self.design.K
         w = float(orbit_rate_rad_s)
-        return np.hstack([w * w * k[:, :self.n_att], w * k[:, self.n_att:]])
+        if self._ksi_key is not None and self._ksi_key[0] is self.design and self._ksi_key[1] == w:
+            return self._ksi
+        k = self.design.K
+        self._ksi = np.hstack([w * w * k[:, :self.n_att], w * k[:, self.n_att:]])
+        self._ksi_key = (self.design, w)
+        return self._ksi
 
     def closed_loop_poles(self) -> np.ndarray:
         """Poles of the last design in units of the orbit rate, slowest first."""
         if self.design is None:
             raise RuntimeError("no design yet: call command() or redesign() first")
+        if isinstance(self.design, InterpolatedDesign):  # not computed on the hot path
+            a, b = self._plant_on_path(*self.design.at)
+            return _sorted_poles(np.linalg.eigvals(a - b @ self.design.K))
         return self.design.closed_loop_poles
 
     def redesign(self, lengths) -> LqrDesign:
@@ -211,19 +310,26 @@ class ElevatorLqrController:
         if self.design is None:
             self.redesign(lengths)
         else:
-            moving = np.abs(lengths[:2] - self._design_lengths[:2]).max() > self.params.length_tolerance_m
-            if moving or np.any(lengths[2:4] != 0.0):
+            l1, l2, r1, r2 = lengths[:4].tolist()
+            d1, d2 = self._design_lengths[:2].tolist()
+            tol = self.params.length_tolerance_m
+            moving = abs(l1 - d1) > tol or abs(l2 - d2) > tol
+            if moving or r1 != 0.0 or r2 != 0.0:
                 fine = lengths[0] <= self.fine_below_l1_m
                 if self.schedule.due(self.step, fine):
-                    a, b = theta_state_space(self.model, self.params.input_set, *lengths)
-                    self.design = self.schedule.update(self.step, a, b, fine)
+                    at = self._path_point(q, q_dot, thd, time_s)
+                    plant = lambda: theta_state_space(self.model, self.params.input_set, *lengths)  # noqa: E731
+                    self.design = self.schedule.update(self.step, None, None, fine, at=at, plant=plant)
                     self._design_lengths = lengths.copy()
         self.step += 1
         z = np.concatenate([np.asarray(q[:self.n_att], float), np.asarray(q_dot[:self.n_att], float)])
         u_set = -self.gains_si(thd) @ z
-        clipped = np.clip(u_set, -self._limits, self._limits)
         values = np.zeros(len(self.channel_names))
         sat = np.zeros(len(self.channel_names), dtype=bool)
-        values[self._cols] = clipped
-        sat[self._cols] = clipped != u_set
+        if self._unlimited:  # np.clip at +/-inf would return u_set unchanged
+            values[self._cols] = u_set
+        else:
+            clipped = np.clip(u_set, -self._limits, self._limits)
+            values[self._cols] = clipped
+            sat[self._cols] = clipped != u_set
         return Command(self.channel_names, values, sat, self.params.input_set)

@@ -35,7 +35,8 @@ import scipy.linalg as sla
 from tether_base.errors import ParameterError
 from tether_base.validation import finite_vector, number
 
-__all__ = ["INPUT_SETS", "GainSchedule", "LqrDesign", "design_lqr", "design_dlqr", "diagonal_weights",
+__all__ = ["INPUT_SETS", "GainSchedule", "GainTable", "InterpolatedDesign", "LqrDesign",
+           "design_lqr", "lqr_gain_derivative", "refine_lqr", "design_dlqr", "diagonal_weights",
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
 
 # Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
@@ -314,6 +315,208 @@ def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
                      riccati_residual_rel=float(np.linalg.norm(residual) / scale), input_set=input_set)
 
 
+# ---- interpolated gain schedule -------------------------------------------------------------
+# A retrieval follows a known length path, so the plant (A, B) is a known function of one path
+# coordinate s (the elevator uses the manoeuvre time along the length profile) on a few smooth
+# segments (the profile's phases; the crawl acceleration jumps between them). GainTable
+# precomputes the design on each segment at adaptively placed knots and interpolates
+# K(s) by cubic Hermite polynomials with the exact derivative dK/ds (Riccati sensitivity,
+# `lqr_gain_derivative`). Refinement: every interval is checked at its midpoint against the
+# exact design there (where the Hermite error term s^2 (1 - s)^2 K''''/24 peaks); within rtol
+# the midpoint becomes a knot and both halves are accepted: for a smooth K the halves' error is
+# 1/16 of the checked one (h^4), so rtol bounds the table's relative error with a margin of 16
+# in the asymptotic regime. Intervals that still fail at the minimum spacing are left to the
+# exact design (GainTable.gain returns None there).
+TABLE_RESIDUAL_RTOL = 1e-9   # a knot's relative Riccati residual above this: design_lqr instead
+TABLE_NK_STEPS = 6           # Newton-Kleinman steps at most (from a prediction within ~rtol
+                             # quadratic convergence needs 3-4)
+TABLE_NK_RTOL = 1e-8         # ||K_new - K|| <= rtol ||K||: converged (quadratic: the
+                             # next error ~1e-16, below the roundoff floor 1e-12..1e-9)
+TABLE_FD_REL = 1e-6          # difference step for dA/ds, dB/ds: this times the segment length
+
+
+def _lyapunov(Acl, C):
+    """S with Acl^T S + S Acl + C = 0."""
+    S = sla.solve_continuous_lyapunov(Acl.T, -C)  # Bartels-Stewart, ~40 us at n = 8
+    return 0.5 * (S + S.T)
+
+
+def refine_lqr(A, B, Q, R, degree_of_stability: float, K0):
+    """(K, S, relative Riccati residual) of the continuous design by Newton-Kleinman from K0, or
+    None when K0 does not lead to the stabilising solution within TABLE_NK_STEPS.
+
+    The stabilising Riccati solution is unique, so a converged result is design_lqr's (same
+    equation, same h); tests/test_elevator_lqr.py compares the two. Used by GainTable: from a
+    neighbouring knot's gain one step costs a 64x64 solve instead of the Schur method's ~1 ms.
+    """
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    n = A.shape[0]
+    A_h = A + degree_of_stability * np.eye(n)
+    cho_r = sla.cho_factor(R)
+    K = np.asarray(K0, float)
+    if not np.linalg.eigvals(A_h - B @ K).real.max() < 0:
+        return None  # Newton-Kleinman needs a stabilising start
+    for _ in range(TABLE_NK_STEPS):
+        try:
+            S = _lyapunov(A_h - B @ K, Q + K.T @ R @ K)
+        except np.linalg.LinAlgError:
+            return None
+        K_new = sla.cho_solve(cho_r, B.T @ S)
+        done = np.linalg.norm(K_new - K) <= TABLE_NK_RTOL * np.linalg.norm(K_new)
+        K = K_new
+        if done:
+            break
+    if not np.all(np.isfinite(K)):
+        return None
+    K, resid, resid_rel = _gain_and_residual(A_h, B, Q, cho_r, S)
+    if not (resid_rel <= TABLE_RESIDUAL_RTOL
+            and np.linalg.eigvals(A_h - B @ K).real.max() < 0):  # the stabilising solution
+        return None
+    return K, S, resid_rel
+
+
+def lqr_gain_derivative(A, B, R, degree_of_stability: float, K, S, dA, dB) -> np.ndarray:
+    """dK/ds of the continuous design for A(s), B(s) with Q, R, h fixed (derived here).
+
+    Differentiating A_h^T S + S A_h - S B R^-1 B^T S + Q = 0 with K = R^-1 B^T S and
+    A_cl = A_h - B K gives the Lyapunov equation
+        A_cl^T S' + S' A_cl + (A'^T S + S A' - S B' K - K^T B'^T S) = 0,
+    and K' = R^-1 (B'^T S + B^T S').
+    """
+    A_cl = np.asarray(A, float) + degree_of_stability * np.eye(A.shape[0]) - B @ K
+    C = dA.T @ S + S @ dA - S @ dB @ K - K.T @ dB.T @ S
+    dS = _lyapunov(A_cl, C)
+    return np.linalg.solve(R, dB.T @ S + B.T @ dS)
+
+
+@dataclass(frozen=True)
+class InterpolatedDesign:
+    """A gain taken from a GainTable: u = -K x, K within `rtol` (relative, Frobenius) of the
+    exact design at `at` by the table's midpoint checks. closed_loop_poles are not computed
+    on the hot path; ElevatorLqrController.closed_loop_poles() evaluates them on request."""
+
+    K: np.ndarray
+    at: tuple                  # (segment, s) the gain is for
+    rtol: float                # the table's checked bound
+    degree_of_stability: float
+    input_set: str | None = None
+
+
+class GainTable:
+    """Precomputed gains along a known plant path, cubic Hermite in the path coordinate.
+
+    plant_at(segment, s) -> (A, B) for s in segments[segment] = (s0, s1) (it may be called a
+    little outside the interval, for the derivative). design(A, B) -> LqrDesign is the exact
+    design (GainSchedule's); a knot comes from Newton-Kleinman started at the table's own
+    prediction there when that converges to the stabilising solution (refine_lqr), else from
+    design(A, B). Segments are built on first use (`gain` or `build`), so a run pays
+    only for the part of the path it reaches; `n_designs`, `build_time_s` count the cost.
+    """
+
+    def __init__(self, plant_at: Callable, segments: Sequence[tuple[float, float]],
+                 design: Callable, Q, R, degree_of_stability: float, rtol: float,
+                 max_spacing: float, min_spacing: float):
+        for field, v in (("rtol", rtol), ("max_spacing", max_spacing), ("min_spacing", min_spacing)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ParameterError(field, v, "a finite number > 0")
+        if min_spacing > max_spacing:
+            raise ParameterError("min_spacing", min_spacing, f"<= max_spacing = {max_spacing}")
+        self.plant_at, self.segments = plant_at, [tuple(map(float, s)) for s in segments]
+        self.design, self.Q, self.R = design, np.asarray(Q, float), np.asarray(R, float)
+        self.h = float(degree_of_stability)
+        self.rtol, self.max_spacing, self.min_spacing = float(rtol), float(max_spacing), float(min_spacing)
+        self._built: dict[int, tuple] = {}
+        self.n_designs = 0          # exact designs (Schur) made for the table
+        self.n_refined = 0          # knots obtained by Newton-Kleinman from a neighbour
+        self.build_time_s = 0.0
+        self.checked_errors: list[float] = []  # midpoint errors of the accepted intervals
+
+    # knots: (s, K, dK/ds)
+    def _knot(self, seg: int, s: float, warm=None):
+        A, B = self.plant_at(seg, s)
+        got = None if warm is None else refine_lqr(A, B, self.Q, self.R, self.h, warm)
+        if got is None:
+            d = self.design(A, B)
+            K, S = d.K, d.S
+            self.n_designs += 1
+        else:
+            K, S, _ = got
+            self.n_refined += 1
+        s0, s1 = self.segments[seg]
+        ds = TABLE_FD_REL * max(s1 - s0, self.min_spacing)
+        if s + ds > s1:
+            ds = -ds  # stay inside the segment (the plant is smooth only there)
+        Ap, Bp = self.plant_at(seg, s + ds)  # one-sided: truncation ~ds |A''|, far below rtol
+        dK = lqr_gain_derivative(A, B, self.R, self.h, K, S, (Ap - A) / ds, (Bp - B) / ds)
+        return K, dK
+
+    @staticmethod
+    def _hermite(k0, d0, k1, d1, h):
+        """Coefficients (c0, c1, c2, c3) of K(u) = c0 + u (c1 + u (c2 + u c3)), u in [0, 1]."""
+        c1 = h * d0
+        c2 = 3 * (k1 - k0) - h * (2 * d0 + d1)
+        c3 = 2 * (k0 - k1) + h * (d0 + d1)
+        return k0, c1, c2, c3
+
+    def build(self, seg: int):
+        """Knots and interval polynomials of segment `seg` (idempotent)."""
+        if seg in self._built:
+            return self._built[seg]
+        t0 = time.perf_counter()
+        s0, s1 = self.segments[seg]
+        knots = {s0: self._knot(seg, s0)}
+        knots[s1] = self._knot(seg, s1, knots[s0][0])  # NK from the other end, else Schur
+        accepted = []  # (a, b, exact_only)
+        todo = [(s0, s1)]
+        while todo:
+            a, b = todo.pop()
+            m = 0.5 * (a + b)
+            (ka, da), (kb, db) = knots[a], knots[b]
+            c0, c1, c2, c3 = self._hermite(ka, da, kb, db, b - a)
+            pred = c0 + 0.5 * (c1 + 0.5 * (c2 + 0.5 * c3))
+            knots[m] = self._knot(seg, m, pred)  # Newton-Kleinman from the prediction
+            err = float(np.linalg.norm(pred - knots[m][0]) / np.linalg.norm(knots[m][0]))
+            if err <= self.rtol and 0.5 * (b - a) <= self.max_spacing:
+                self.checked_errors.append(err)
+                accepted += [(a, m, False), (m, b, False)]
+            elif 0.5 * (b - a) < self.min_spacing:
+                accepted += [(a, m, True), (m, b, True)]
+            else:
+                todo += [(a, m), (m, b)]
+        accepted.sort()
+        edges = np.array([a for a, _, _ in accepted] + [accepted[-1][1]])
+        polys, exact = [], []
+        for a, b, ex in accepted:
+            (ka, da), (kb, db) = knots[a], knots[b]
+            polys.append(self._hermite(ka, da, kb, db, b - a))
+            exact.append(ex)
+        self._built[seg] = (edges, polys, exact)
+        self.build_time_s += time.perf_counter() - t0
+        return self._built[seg]
+
+    def knots(self, seg: int) -> np.ndarray:
+        return self.build(seg)[0]
+
+    def exact_intervals(self, seg: int) -> list[tuple[float, float]]:
+        """Intervals of `seg` where the table defers to the exact design."""
+        edges, _, exact = self.build(seg)
+        return [(float(edges[i]), float(edges[i + 1])) for i, ex in enumerate(exact) if ex]
+
+    def gain(self, seg: int, s: float):
+        """Interpolated K at s on segment seg, or None (outside the segment, or an interval left
+        to the exact design)."""
+        s0, s1 = self.segments[seg]
+        if not s0 <= s <= s1:
+            return None
+        edges, polys, exact = self.build(seg)
+        i = min(max(int(np.searchsorted(edges, s, side="right")) - 1, 0), len(polys) - 1)
+        if exact[i]:
+            return None
+        u = (s - edges[i]) / (edges[i + 1] - edges[i])
+        c0, c1, c2, c3 = polys[i]
+        return c0 + u * (c1 + u * (c2 + u * c3))
+
+
 class GainSchedule:
     """Gain updates for a time-varying plant (retrieval; paper sec. 5.3: redesign every 2-5
     integration steps at the start of the manoeuvre, every step from the start of the
@@ -324,12 +527,21 @@ class GainSchedule:
     holds. fine_after is a step number or a predicate of the step; the caller can also pass
     fine=True to update (e.g. from its own time or length threshold). Fine mode latches: once
     entered, every later step redesigns.
+
+    schedule = "exact" designs (A, B) at every update. schedule = "interpolated" takes the gain
+    from a GainTable along a known plant path, path = (plant_at, segments) (GainTable), when the
+    caller passes the point `at` = (segment, s) and the table covers it; elsewhere the exact
+    design. Both follow the same update cadence, so the only difference is the table's
+    interpolation error (relative, Frobenius, checked against rtol at every interval midpoint).
+    Continuous designs only (sample_period None).
     """
 
     def __init__(self, Q, R, degree_of_stability: float = 0.0, every_n_steps: int = 5,
                  fine_after: int | Callable[[int], bool] | None = None,
                  input_set: str | None = None, names: Mapping[str, str] | None = None,
-                 sample_period: float | None = None):
+                 sample_period: float | None = None, schedule: str = "exact",
+                 path: tuple[Callable, Sequence[tuple[float, float]]] | None = None,
+                 rtol: float = 1e-3, max_spacing: float = 60.0, min_spacing: float = 1.0):
         if not (isinstance(every_n_steps, int) and every_n_steps >= 1):
             raise ParameterError("every_n_steps", every_n_steps, "an integer >= 1")
         if not (fine_after is None or callable(fine_after)
@@ -349,6 +561,27 @@ class GainSchedule:
         self.n_designs = 0
         self.design_time_s = 0.0    # total wall time spent in design_lqr
         self.last_design_time_s = 0.0
+        self.n_updates = 0          # gain updates, exact or interpolated
+        nm = dict(names or {})
+        if schedule not in ("exact", "interpolated"):
+            raise ParameterError(nm.get("schedule", "schedule"), schedule, "'exact' or 'interpolated'")
+        self.schedule = schedule
+        self.table: GainTable | None = None
+        if schedule == "interpolated":
+            if sample_period is not None:
+                raise ParameterError(nm.get("schedule", "schedule"), schedule,
+                                     "'exact' with a sampled-data design (the table interpolates "
+                                     "continuous designs only)")
+            if path is not None:
+                self.table = GainTable(path[0], path[1], self._design, self.Q, self.R,
+                                       degree_of_stability, rtol, max_spacing, min_spacing)
+
+    def _design(self, A, B) -> LqrDesign:
+        if self.sample_period is None:
+            return design_lqr(A, B, self.Q, self.R, self.degree_of_stability,
+                              names=self.names, input_set=self.input_set)
+        return design_dlqr(A, B, self.Q, self.R, self.sample_period,
+                           self.degree_of_stability, input_set=self.input_set)
 
     def _fine_now(self, step: int) -> bool:
         f = self.fine_after
@@ -364,18 +597,24 @@ class GainSchedule:
         return (self.design is None or self.fine or back
                 or step - self.design_step >= self.every_n_steps)
 
-    def update(self, step: int, A, B, fine: bool = False) -> LqrDesign:
-        """The design for this step: the cached one, or a new one for (A, B) when due."""
+    def update(self, step: int, A, B, fine: bool = False, at: tuple | None = None,
+               plant: Callable | None = None) -> LqrDesign | InterpolatedDesign:
+        """The design for this step: the cached one, or a new one when due: interpolated at
+        `at` = (segment, s) when the table covers it, else exact for (A, B) (or plant() ->
+        (A, B) when A is None, so an interpolated update never builds the plant)."""
         if self.due(step, fine):
             t0 = time.perf_counter()
-            if self.sample_period is None:
-                self.design = design_lqr(A, B, self.Q, self.R, self.degree_of_stability,
-                                         names=self.names, input_set=self.input_set)
+            K = None if (self.table is None or at is None) else self.table.gain(*at)
+            if K is not None:
+                self.design = InterpolatedDesign(K, tuple(at), self.table.rtol,
+                                                 float(self.degree_of_stability), self.input_set)
             else:
-                self.design = design_dlqr(A, B, self.Q, self.R, self.sample_period,
-                                          self.degree_of_stability, input_set=self.input_set)
+                if A is None:
+                    A, B = plant()
+                self.design = self._design(A, B)
+                self.n_designs += 1
             self.last_design_time_s = time.perf_counter() - t0
             self.design_time_s += self.last_design_time_s
             self.design_step = step
-            self.n_designs += 1
+            self.n_updates += 1
         return self.design
