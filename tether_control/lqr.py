@@ -433,6 +433,7 @@ class GainTable:
 
     # knots: (s, K, dK/ds)
     def _knot(self, seg: int, s: float, warm=None):
+        """(K, dK/ds) at s: Newton-Kleinman from `warm` if it converges, else the exact design."""
         A, B = self.plant_at(seg, s)
         got = None if warm is None else refine_lqr(A, B, self.Q, self.R, self.h, warm)
         if got is None:
