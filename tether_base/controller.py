@@ -1,12 +1,25 @@
-"""What a controller returns, independent of ROS (the node turns it into an ActuatorCommand)."""
+"""What a controller sees and returns, independent of ROS (nodes turn them into messages).
+
+A controller is any object with
+    name: str                       the `controller` field of its commands
+    channel_names: tuple[str, ...]  the actuator channels it commands (the model's input names)
+    command(observation) -> Command
+where the Observation carries what a TetherState message carries for a controller: the step,
+the sim time, q and q_dot in the model's coordinate order, and the model's named outputs
+(`observation.output("orbit_rate_rad_s")`). The same object answers states in the in-process
+loop and in a node, so both paths give the same commands.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Command"]
+__all__ = ["Command", "Observation", "Controller", "ORBIT_RATE_OUTPUT"]
+
+ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"  # every model's first output (tether_base.model.Model)
 
 
 @dataclass(frozen=True)
@@ -17,3 +30,37 @@ class Command:
     mode: str
     # (kind, detail) or (kind, detail, value_names, values): Events the controller raises
     events: tuple[tuple, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One state as a controller sees it (SI units; names as in TetherState)."""
+
+    step: int
+    time_s: float
+    coordinate_names: Sequence[str]
+    q: np.ndarray
+    q_dot: np.ndarray
+    output_names: Sequence[str]
+    outputs: np.ndarray
+
+    def output(self, name: str) -> float:
+        """One named output; KeyError naming the outputs the model has."""
+        try:
+            return float(self.outputs[list(self.output_names).index(name)])
+        except ValueError:
+            raise KeyError(f"the state has no output {name!r}; it has {list(self.output_names)}") from None
+
+    @classmethod
+    def of(cls, snap) -> "Observation":
+        """From a StateSnapshot (the in-process loop)."""
+        return cls(int(snap.step), float(snap.time_s), tuple(snap.coordinate_names),
+                   np.asarray(snap.q, float), np.asarray(snap.q_dot, float),
+                   tuple(snap.output_names), np.asarray(snap.outputs, float))
+
+
+class Controller(Protocol):
+    name: str
+    channel_names: tuple[str, ...]
+
+    def command(self, observation: Observation) -> Command: ...

@@ -10,12 +10,13 @@ them with these signatures, so no caller needs to probe a model with hasattr.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Model", "ModelPlug", "StateSnapshot", "linearize"]
+__all__ = ["Model", "ModelDefaults", "ModelPlug", "StateSnapshot", "linearize"]
 
 
 @dataclass
@@ -85,6 +86,46 @@ class Model(Protocol):
     def snapshot(self, step: int, t: float, x: np.ndarray, u: np.ndarray) -> StateSnapshot: ...
 
     def linearize(self, x0: np.ndarray, u0: np.ndarray, t: float = 0.0): ...
+
+    # impulsive events the plant integrates through (ModelDefaults: none)
+    def next_discontinuity(self, x: np.ndarray, span_s: float):
+        """(time to it s, packed vector to integrate up to it, token) of the next jump of the
+        model's prescribed motion within span_s, or None."""
+
+    def cross_discontinuity(self, x: np.ndarray, token) -> tuple[np.ndarray, tuple]:
+        """(state just after jump `token`, notes (kind, detail, value_names, values))."""
+
+    def state_event_margin(self, x: np.ndarray, u: np.ndarray) -> float:
+        """> 0 while nothing happens (e.g. distance to an end stop); the plant locates its zero."""
+
+    def on_state_event(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, tuple, bool]:
+        """(state after the event, notes, whether the run ends) where the margin reached 0."""
+
+
+class ModelDefaults:
+    """The members of `Model` that most models share: the Python wrappers of the kernels, the
+    linearization, and no impulsive events. A model subclasses it and overrides what it has."""
+
+    def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        xdot = np.empty(len(self.state_names))
+        self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed, xdot)
+        return xdot
+
+    def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
+        """(A, B) of x_dot = f(t, x, u) by central differences (tether_base.model.linearize)."""
+        return linearize(self.rhs, x0, u0, t, eps)
+
+    def next_discontinuity(self, x, span_s: float):
+        return None
+
+    def cross_discontinuity(self, x, token):
+        return np.asarray(x, float), ()
+
+    def state_event_margin(self, x, u) -> float:
+        return math.inf
+
+    def on_state_event(self, x, u):
+        return np.asarray(x, float), (), False
 
 
 @dataclass(frozen=True)

@@ -82,15 +82,10 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         for i, name in enumerate(data.tether_names):
             metrics[f"max_tension_{name}_N"] = float(data.tension_N[:, i].max())
             metrics[f"min_tension_{name}_N"] = float(data.tension_N[:, i].min())
-    if "theta" in data.coordinate_names:
-        th, ph = data.coordinate("theta"), data.coordinate("phi")
-        r = data.coordinate("r")
-        metrics.update(final_theta_deg=float(np.degrees(th[-1])), final_phi_deg=float(np.degrees(ph[-1])),
-                       initial_length_m=float(r[0]), final_length_m=float(r[-1]))
     h0 = data.energy_J[0]
     if h0 != 0:
         metrics["energy_relative_drift"] = float(np.max(np.abs(data.energy_J - h0)) / abs(h0))
-    if "x" in data.coordinate_names:  # the elevator's trolley offset
+    if "x" in data.coordinate_names:  # an offset coordinate (the elevator's trolley)
         metrics["max_abs_x_m"] = float(np.abs(data.coordinate("x")).max())
     if data.command_values.size:
         held_s = _hold_durations_s(data)
@@ -120,12 +115,14 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
 def dumbbell3d_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     """Abel 2006's measures: time to the target length (band TARGET_BAND of the change) and
     tensions in units of m n^2 L (L = the controller's reference length)."""
-    out: dict[str, Any] = {}
     t, tension = data.time_s, data.tension_N[:, 0]
+    th, ph, r = data.coordinate("theta"), data.coordinate("phi"), data.coordinate("r")
+    out: dict[str, Any] = dict(final_theta_deg=float(np.degrees(th[-1])),
+                               final_phi_deg=float(np.degrees(ph[-1])),
+                               initial_length_m=float(r[0]), final_length_m=float(r[-1]))
     cp = scenario.controller_params
     target = cp.get("target_length_m")
     if target is not None:
-        r = data.coordinate("r")
         change = abs(r[0] - target)
         if change > 0:
             inside = np.abs(r - target) <= TARGET_BAND * change

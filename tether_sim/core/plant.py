@@ -71,7 +71,6 @@ class Plant:
         self._impulses = sorted(impulses, key=lambda i: i.time_s)
         self.total_steps = 0  # accepted integrator steps, for diagnostics
         self.stopped: PlantEvent | None = None  # the event that ended the run (model hook)
-        self._hooks = hasattr(model, "next_discontinuity")
         self.initial_events = self.apply_due_impulses()
 
     @property
@@ -109,10 +108,7 @@ class Plant:
                                   f"{self.stopped.detail}")
         t0 = self.t
         events = []
-        if self._hooks:
-            self.x = self._advance_with_events(t0, t0 + self.dt, u, events)
-        else:
-            self.x = self._integrate(t0, t0 + self.dt, self.x, u, self.model.packed)
+        self.x = self._advance_with_events(t0, t0 + self.dt, u, events)
         self.u = u
         self.step += 1
         if self.stopped is not None:

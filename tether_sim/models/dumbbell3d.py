@@ -62,7 +62,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields, number
-from tether_base.model import StateSnapshot, linearize as _linearize
+from tether_base.model import ModelDefaults, StateSnapshot
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]
 
@@ -292,7 +292,7 @@ def jacobi_integral(x, u, p):
     return t2 - t0 + v_grav + v_el, h_z
 
 
-class Dumbbell3D:
+class Dumbbell3D(ModelDefaults):
     """The `dumbbell3d` model (see module docstring)."""
 
     name = "dumbbell3d"
@@ -353,11 +353,6 @@ class Dumbbell3D:
         return x
 
     # ---- evaluation --------------------------------------------------------------------
-    def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        xdot = np.empty(len(self.state_names))
-        self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed, xdot)
-        return xdot
-
     def observe(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(q, q_dot, orbit_rate_rad_s) as a controller sees them."""
         q, q_dot = np.empty(3), np.empty(3)
@@ -409,6 +404,3 @@ class Dumbbell3D:
             output_names=self.output_names, outputs=np.array([f_dot, altitude]),
         )
 
-    def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
-        """(A, B) of x_dot = f(t, x, u) by central differences with per-component steps."""
-        return _linearize(self.rhs, x0, u0, t, eps)

@@ -62,7 +62,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields, finite_vector
-from tether_base.model import StateSnapshot, linearize as _linearize
+from tether_base.model import ModelDefaults, StateSnapshot
 from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
 
@@ -526,7 +526,7 @@ def crawl_tensions(params: ElevatorParams, l1_m: float, l2_m: float, l1_ddot_m_s
             t2 - (w23 * l1_ddot_m_s2 + w33 * l2_ddot_m_s2))
 
 
-class Elevator:
+class Elevator(ModelDefaults):
     """The `elevator` model (module docstring)."""
 
     name = "elevator"
@@ -745,11 +745,6 @@ class Elevator:
                     "continuous momenta)", names, (float(side * lim), x_dot, lim))], False
 
     # ---- evaluation ------------------------------------------------------------------------
-    def rhs(self, t, x, u):
-        xdot = np.empty(len(self.state_names))
-        self.rhs_kernel(float(t), np.asarray(x, float), np.asarray(u, float), self.packed, xdot)
-        return xdot
-
     def observe(self, x):
         nc = len(self.coordinate_names)
         q, q_dot = np.empty(nc), np.empty(nc)
@@ -798,9 +793,6 @@ class Elevator:
             outputs=np.array([thd, t1, t2, r2]))
 
     # ---- linearization ---------------------------------------------------------------------
-    def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
-        """(A, B) of x_dot = f(t, x, u) by central differences (time units, SI)."""
-        return _linearize(self.rhs, x0, u0, t, eps)
 
     def theta_form(self, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0, l1_second=0.0, l2_second=0.0):
         """Generated App. III matrices (M, C, K, P, B~) in the theta form (' = d/dtheta,

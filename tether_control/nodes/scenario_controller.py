@@ -1,0 +1,98 @@
+"""The `scenario_controller` node: any controller a scenario names, as a ROS 2 node.
+
+Run:  python -m tether_control.nodes.scenario_controller --ros-args -p scenario_file:=my.yaml
+
+It reads the scenario's model and controller sections, builds the controller through its
+plug (tether_base.registry: a built-in name, an entry point or 'package.module:attribute')
+exactly as the in-process loop does, and answers every TetherState with an ActuatorCommand
+(tether_control.nodes.answer). So a controller of one's own becomes a node without writing
+one: its plug's `nodes` returns `scenario_controller_node(...)` (see docs/architecture.md,
+"Add a controller").
+
+Parameters: scenario_file (required), controller_name (the `controller` field of the
+commands; default: the controller's own `name`), command_topic (/tether/command),
+history_depth. use_sim_time is rclpy's own.
+"""
+
+from __future__ import annotations
+
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+                                      NodeParameterError, declare, hot_qos, run_controller_node)
+from tether_base.wiring import NodeSpec, controller_node
+from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
+from tether_msgs_py.cdr import CommandEncoder
+from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
+from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+
+__all__ = ["ScenarioControllerNode", "main", "NODE_NAME", "scenario_controller_node",
+           "load_controller"]
+
+NODE_NAME = "scenario_controller"
+
+
+def scenario_controller_node(name: str, context, parameters: dict | None = None) -> NodeSpec:
+    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`)."""
+    return controller_node(name, "tether_control", NODE_NAME, __name__,
+                           {"scenario_file": context.scenario_file, "controller_name": name,
+                            **(parameters or {})})
+
+
+def load_controller(node_name: str, path: str):
+    """(controller, model, initial state) of a scenario file, built as in process."""
+    import yaml
+
+    from tether_base.model_file import load_model_from_scenario
+    from tether_base.registry import controller_plug
+
+    if not path:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 "required: the path of a scenario YAML file")
+    try:
+        model, x0 = load_model_from_scenario(path)
+        section = (yaml.safe_load(open(path).read()) or {}).get("controller") or {}
+        plug = controller_plug(section.get("name"))
+        if plug.build is None:
+            raise ValueError(f"controller {plug.name!r} has no in-process form to run")
+        controller = plug.build(dict(section.get("params") or {}), model)
+    except (ValueError, OSError) as exc:
+        raise NodeParameterError(node_name, "scenario_file", path,
+                                 f"must name a scenario with a controller this node can run ({exc})") from None
+    return controller, model, x0
+
+
+class ScenarioControllerNode(StateAnswerer):
+    def __init__(self, node, executor):
+        import numpy as np
+        from tether_msgs.msg import ActuatorCommand, Event, TetherState
+
+        self.node = node
+        scenario_file = declare(node, "scenario_file", "", "scenario YAML whose model and "
+                                "controller sections the node builds (required)")
+        name = declare(node, "controller_name", "", "controller field of the commands; '' = "
+                       "the controller's own name")
+        topic = declare(node, "command_topic", COMMAND_TOPIC, "topic of the commands")
+        depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
+                        low=1, high=10_000_000)
+        self.controller, model, x0 = load_controller(node.get_name(), scenario_file)
+        # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
+        scratch, _, _ = load_controller(node.get_name(), scenario_file)
+        snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
+        scratch.command(snap.q, snap.q_dot, snap.output(ORBIT_RATE_OUTPUT), time_s=snap.time_s)
+        self.name = name or getattr(self.controller, "name", node.get_name())
+        self._Event = Event
+        self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
+                                                  to_rclpy(STATE_QOS), raw=True)
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.encoder = CommandEncoder(self.name, self.controller.channel_names)
+        self.source_name = self.name
+        node.get_logger().info(f"controller {self.name} on {model.name}, commands on {topic}")
+
+
+def main() -> None:
+    run_controller_node(NODE_NAME, ScenarioControllerNode)
+
+
+if __name__ == "__main__":
+    main()
