@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import inprocess_loop, lqr_gain_update, rclpy_pingpong
+from bench import codec, inprocess_loop, lqr_gain_update, mcap_writer, rclpy_pingpong, wait_set
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -112,6 +112,9 @@ def main(argv=None) -> int:
     out.update(elevator_inprocess())
     out.update(elevator_hybrid(1150.0 if args.quick else None))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
+    out.update(codec.measure(loops=2000 if args.quick else 20000))
+    out.update(wait_set.measure(1000 if args.quick else 3000))
+    out.update(mcap_writer.measure(300 if args.quick else 2000))
     bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"] + out["bare_rclpy_round_trips_per_s_after"])
     out["bare_rclpy_round_trips_per_s"] = bare
     # per-step time of the lock-step loop over the bare round trip (target <= 1.3)
@@ -120,7 +123,7 @@ def main(argv=None) -> int:
     out["ros_lockstep_orbits_per_s"] = out["ros_lockstep_steps_per_s"] * out["control_period_s"] / out["orbit_period_s"]
     RESULTS.write_text(json.dumps(out, indent=2) + "\n")
     for k, v in out.items():
-        print(f"{k:42s} {v:,.4g}" if isinstance(v, float) else f"{k:42s} {v}")
+        print(f"{k:48s} {v:,.4g}" if isinstance(v, float) else f"{k:48s} {v}")
     print(f"written to {RESULTS}")
     return 0
 

@@ -1,12 +1,12 @@
 """A CDR codec for the hot lock-step messages, derived from their .msg definitions.
 
-Why: turning a TetherState into an rclpy message object and serializing it costs
-about 40 us per side (every field goes through a Python property); the nodes publish and take
-these messages raw (bytes) and use this codec instead (bench/codec.py measures both; see
-README, Benchmarks). Nothing here is hand-written per message: the field list comes from the
-.msg files (tether_msgs_py.msg_definitions, nested types such as std_msgs/Header flattened
-to dotted paths like 'header.stamp.sec'), so a field added to a .msg is on the wire without
-a change here.
+Why: an rclpy message object costs far more than the bytes: per TetherState 25 us to build and
+serialize, 18 us to deserialize and read, against 1.4 us / 3.3 us here (the hand-written codec
+this replaced: 1.9 / 6.8 us); bench/codec.py, one run of bench/run_all.py, 2026-12-15 14:08 UTC,
+a loaded 2-core machine. So the nodes publish and take these messages raw (bytes). Nothing
+here is hand-written per message: the field list comes from the .msg files
+(tether_msgs_py.msg_definitions, nested types such as std_msgs/Header flattened to dotted
+paths like 'header.stamp.sec'), so a field added to a .msg is on the wire without a change here.
 
 - Encoding (`MessageCodec.layout`): one struct format per message shape, compiled once. The
   strings and array lengths of a run do not change, so they are constants of the layout and

@@ -51,8 +51,9 @@ from mcap.writer import Writer as _McapWriter
 # register_msgdef / write_message) registers each channel itself without metadata, so the
 # log would lose offered_qos_profiles, which the ros2 profile requires and which the
 # recorder's and in-process logs must share (tests/test_log_metadata.py). Measured with
-# bench/mcap_writer.py (2026-12-15, one run): public Writer 37 us per TetherState, no channel
-# metadata; this writer 78 us (its field checks in _plain are most of the difference).
+# bench/mcap_writer.py (bench/run_all.py, 2026-12-15 14:08 UTC): public Writer 38 us per
+# TetherState and channel metadata keys [], this writer 81 us (most of it the field checks of
+# _plain, which the public Writer does not do).
 try:
     from mcap_ros2._dynamic import serialize_dynamic
 except ImportError as _err:  # a release that moved it: say so instead of a bare ImportError
