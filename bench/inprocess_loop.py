@@ -31,7 +31,7 @@ def solve_ivp_reference(model, controller, x0, dt, steps, rtol, atol):
     x = x0.copy()
     for k in range(steps):
         q, q_dot, w = model.observe(x)
-        u = controller.command(q, q_dot, w).values
+        u = controller.command_at(q, q_dot, w).values
         sol = solve_ivp(lambda t, y: model.rhs(t, y, u), (k * dt, (k + 1) * dt), x,
                         method="RK45", rtol=rtol, atol=atol)
         x = sol.y[:, -1]

@@ -70,7 +70,7 @@ def test_stationkeeping_thruster_control_damps_fig4_disturbance(locked):
     settled_at = None
     for k in range(int(period / dt)):
         q, q_dot, w = m.observe(plant.x)
-        cmd = c.command(q, q_dot, w)
+        cmd = c.command_at(q, q_dot, w)
         assert cmd.channel_names == m.input_names and cmd.mode == "thruster"
         assert cmd.values[3] == 0.0  # F_x is not in the thruster set
         t_min = min(t_min, *m.tensions(plant.x, cmd.values))
@@ -130,13 +130,13 @@ def test_schedule_redesigns_during_crawl():
     x = m.initial_state(time_s=500.0)
     q, q_dot, w = m.observe(x)
     for _ in range(7):
-        c.command(q, q_dot, w, time_s=500.0)
+        c.command_at(q, q_dot, w, time_s=500.0)
     assert c.schedule.n_designs == 3  # steps 0, 3, 6
     x = m.initial_state(time_s=m.params.profile.phases[2][0] + 10.0)  # exponential deceleration
     q, q_dot, w = m.observe(x)
     n0 = c.schedule.n_designs
     for _ in range(3):
-        c.command(q, q_dot, w, time_s=x[-1])
+        c.command_at(q, q_dot, w, time_s=x[-1])
     assert c.schedule.n_designs == n0 + 3  # fine phase: every step
 
 

@@ -189,8 +189,8 @@ def test_commands_on_the_same_state_differ_by_the_gain_error_only(hybrid):
         w = snap.output("orbit_rate_rad_s")
         cmds = []
         for ci, ce in ((interp.thruster, shadow.thruster), (interp.offset, shadow.offset)):
-            ci_cmd = ci.command(snap.q, snap.q_dot, w, time_s=snap.time_s)
-            ue = ce.command(snap.q, snap.q_dot, w, time_s=snap.time_s).values
+            ci_cmd = ci.command_at(snap.q, snap.q_dot, w, time_s=snap.time_s)
+            ue = ce.command_at(snap.q, snap.q_dot, w, time_s=snap.time_s).values
             z = np.r_[snap.q[:4], snap.q_dot[:4]]
             scale = np.linalg.norm(ce.gains_si(w)) * np.linalg.norm(z)
             if scale > 0:
@@ -210,16 +210,16 @@ def test_off_the_path_the_update_is_exact(hybrid):
     c = ElevatorLqrController(ElevatorLqrParams(input_set="thruster", schedule="interpolated"), model)
     x = model.initial_state(time_s=600.0)
     q, q_dot, w = model.observe(x)
-    c.command(q, q_dot, w, time_s=600.0)  # first design: exact
+    c.command_at(q, q_dot, w, time_s=600.0)  # first design: exact
     for step in range(1, 11):  # lengths 1 m off the profile: exact updates every 5 steps
         q_off = q.copy()
         q_off[-2] += 1.0
-        c.command(q_off, q_dot, w, time_s=600.0 + step)
+        c.command_at(q_off, q_dot, w, time_s=600.0 + step)
     assert c.schedule.n_designs == 3 and c.schedule.table.n_designs + c.schedule.table.n_refined == 0
     for step in range(11, 16):  # on the path at the profile's lengths: the table
         x = model.initial_state(time_s=600.0 + step)
         q, q_dot, w = model.observe(x)
-        c.command(q, q_dot, w, time_s=600.0 + step)
+        c.command_at(q, q_dot, w, time_s=600.0 + step)
     assert c.schedule.n_designs == 3 and c.schedule.n_updates == 4
     assert c.closed_loop_poles().real.max() < -c.params.h
 

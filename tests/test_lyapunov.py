@@ -52,7 +52,7 @@ def test_vdot_along_the_model_equals_closed_form(model):
         checked = 0
         for x in random_states(model, 40):
             q, qd = x[:3], x[3:6]
-            cmd = ctrl.command(q, qd, n)
+            cmd = ctrl.command_at(q, qd, n)
             if cmd.saturated.any():
                 continue
             checked += 1
@@ -75,15 +75,15 @@ def test_dimensional_and_nondimensional_forms_agree_on_circular_orbit(model):
     dim = LyapunovController(params(model))
     nondim = LyapunovController(params(model, form="nondimensional"))
     for x in random_states(model, 20):
-        a = dim.command(x[:3], x[3:6], n).values
-        b = nondim.command(x[:3], x[3:6], n).values
+        a = dim.command_at(x[:3], x[3:6], n).values
+        b = nondim.command_at(x[:3], x[3:6], n).values
         assert a == pytest.approx(b, rel=1e-12, abs=1e-12)
 
 
 def test_tension_clipped_at_zero_and_thrust_at_limit(model):
     n = model.params.orbit.mean_motion_rad_s
     ctrl = LyapunovController(params(model, "deploy", target=1e5, thrust_max_N=0.5))
-    cmd = ctrl.command([0.0, 0.1, 1e3], [0.0, -0.5 * n, 0.0], n)  # short, at rest: law < 0
+    cmd = ctrl.command_at([0.0, 0.1, 1e3], [0.0, -0.5 * n, 0.0], n)  # short, at rest: law < 0
     assert cmd.values[0] == 0.0 and cmd.saturated[0]
     assert cmd.values[1] == 0.5 and cmd.saturated[1]
 
@@ -92,7 +92,7 @@ def test_equilibrium_tension_closed_form(model):
     # at rest at the target, T = 3 m n^2 r_f (Abel eq. 4.30 with every rate zero)
     n = model.params.orbit.mean_motion_rad_s
     ctrl = LyapunovController(params(model, "stationkeep", target=1e5))
-    cmd = ctrl.command([0.0, 0.0, 1e5], [0.0, 0.0, 0.0], n)
+    cmd = ctrl.command_at([0.0, 0.0, 1e5], [0.0, 0.0, 0.0], n)
     assert cmd.values[0] == pytest.approx(3 * 500.0 * n**2 * 1e5, rel=1e-14)
 
 

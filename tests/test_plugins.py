@@ -129,9 +129,10 @@ TOY_SOURCE = textwrap.dedent('''
         def __init__(self, kp, kd, model):
             self.kp, self.kd, self.inertia = float(kp), float(kd), model.params.inertia_kg_m2
 
-        def command(self, q, q_dot, orbit_rate_rad_s, time_s=None):
-            n = orbit_rate_rad_s
-            torque = -self.inertia * (self.kp * n * n * q[0] + self.kd * n * q_dot[0])
+        def command(self, observation):  # the Controller protocol (tether_base.controller)
+            n = observation.output(ORBIT_RATE_OUTPUT)
+            theta, theta_dot = observation.q[0], observation.q_dot[0]
+            torque = -self.inertia * (self.kp * n * n * theta + self.kd * n * theta_dot)
             return Command(self.channel_names, np.array([torque]), np.zeros(1, bool), "pd")
 
 

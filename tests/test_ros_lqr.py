@@ -136,7 +136,7 @@ def test_cdr_codec_handles_the_elevator_messages():
     model = scenario.build_model()
     plant, ctl = scenario.build_plant(model), scenario.build_controller(model)
     s = plant.snapshot()
-    plant.advance(ctl.command(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s).values)
+    plant.advance(ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s).values)
     s = plant.snapshot()
     assert (len(s.q), len(s.tether_names)) == (5, 2)
     sec, nsec = divmod(time_to_ns(s.time_s), 1_000_000_000)
@@ -150,7 +150,7 @@ def test_cdr_codec_handles_the_elevator_messages():
     got = cdr.decode_state_inputs(serialize_message(ref))
     assert got == (sec, nsec, s.step, tuple(s.q.tolist()), tuple(s.q_dot.tolist()),
                    list(s.output_names), tuple(s.outputs.tolist()))
-    cmd = ctl.command(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s)
+    cmd = ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s)
     assert len(cmd.channel_names) == 4
     refc = command_to_msg(s.step, s.time_s, "lqr", cmd)
     m = deserialize_message(cdr.CommandEncoder("lqr", cmd.channel_names).encode(

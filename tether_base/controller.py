@@ -6,7 +6,8 @@ A controller is any object with
     command(observation) -> Command
 where the Observation carries what a TetherState message carries for a controller: the step,
 the sim time, q and q_dot in the model's coordinate order, and the model's named outputs
-(`observation.output("orbit_rate_rad_s")`). The same object answers states in the in-process
+(`observation.output("orbit_rate_rad_s")`). Laws written as functions of (q, q_dot, orbit
+rate, time) subclass `StateFeedback` and implement `command_at`. The same object answers states in the in-process
 loop and in a node, so both paths give the same commands.
 """
 
@@ -17,7 +18,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Command", "Observation", "Controller", "ORBIT_RATE_OUTPUT"]
+__all__ = ["Command", "Observation", "Controller", "StateFeedback", "ORBIT_RATE_OUTPUT"]
 
 ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"  # every model's first output (tether_base.model.Model)
 
@@ -38,7 +39,6 @@ class Observation:
 
     step: int
     time_s: float
-    coordinate_names: Sequence[str]
     q: np.ndarray
     q_dot: np.ndarray
     output_names: Sequence[str]
@@ -54,7 +54,7 @@ class Observation:
     @classmethod
     def of(cls, snap) -> "Observation":
         """From a StateSnapshot (the in-process loop)."""
-        return cls(int(snap.step), float(snap.time_s), tuple(snap.coordinate_names),
+        return cls(int(snap.step), float(snap.time_s),
                    np.asarray(snap.q, float), np.asarray(snap.q_dot, float),
                    tuple(snap.output_names), np.asarray(snap.outputs, float))
 
@@ -64,3 +64,15 @@ class Controller(Protocol):
     channel_names: tuple[str, ...]
 
     def command(self, observation: Observation) -> Command: ...
+
+
+class StateFeedback:
+    """A controller whose law is command_at(q, q_dot, orbit_rate_rad_s, time_s): `command`
+    reads those from the observation (the orbit rate by its output name)."""
+
+    def command(self, observation: Observation) -> Command:
+        return self.command_at(observation.q, observation.q_dot,
+                               observation.output(ORBIT_RATE_OUTPUT), time_s=observation.time_s)
+
+    def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+        raise NotImplementedError

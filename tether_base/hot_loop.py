@@ -116,9 +116,17 @@ class _WaitSetTaker:
         return 0
 
     def destroy(self) -> None:
+        # the wait set first (it still holds the subscriptions and the guard condition it last
+        # waited on), then the guard condition: the other order leaves the wait set pointing at
+        # freed entities when it is finalised after the node and the context
+        try:
+            self._wait_set.clear_entities()
+            self._wait_set.destroy_when_not_in_use()
+        except Exception:  # already gone with the context
+            pass
         try:
             self._sigint.destroy()
-        except Exception:  # already gone with the context
+        except Exception:
             pass
 
 

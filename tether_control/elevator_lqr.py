@@ -62,7 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_base.controller import Command
+from tether_base.controller import Command, StateFeedback
 from tether_control.lqr import (INPUT_SETS, GainSchedule, InterpolatedDesign, LqrDesign,
                                 _sorted_poles, diagonal_weights, select_inputs)
 from tether_base.errors import ParameterError
@@ -165,7 +165,7 @@ def theta_state_space(model, input_set: str, l1_m, l2_m, l1_prime=0.0, l2_prime=
     return a, b
 
 
-class ElevatorLqrController:
+class ElevatorLqrController(StateFeedback):
     """u = -K_SI [q, q_dot] on the attitude coordinates (psi, alpha, gamma[, x]) of `model`
     (an Elevator; its theta_form is the design model). Commands all four model inputs; those
     outside the input set are 0."""
@@ -300,7 +300,7 @@ class ElevatorLqrController:
         self._design_lengths = np.asarray(lengths, float).copy()
         return self.design
 
-    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+    def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
         """q, q_dot in the model's coordinate order (lengths last), orbit rate in rad/s; time_s
         (optional) lets the design read l_ddot from the model's length profile."""
         thd = float(orbit_rate_rad_s)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_base.controller import Command
+from tether_base.controller import Command, StateFeedback
 from tether_base.validation import check_fields
 
 __all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
@@ -73,7 +73,7 @@ class HybridSwitch:
         return Command(tuple(thruster.channel_names), values, saturated, mode), events
 
 
-class HybridLqrController:
+class HybridLqrController(StateFeedback):
     """In-process hybrid control: a thruster-set and an offset-set LQR controller, one switch.
 
     The ROS set-up runs the same three pieces as separate nodes (two lqr_controller nodes and
@@ -89,9 +89,9 @@ class HybridLqrController:
         self.channel_names = tuple(model.input_names)
         self._l1_index = list(model.coordinate_names).index("l1")
 
-    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
-        thr = self.thruster.command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
-        off = self.offset.command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+    def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+        thr = self.thruster.command_at(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+        off = self.offset.command_at(q, q_dot, orbit_rate_rad_s, time_s=time_s)
         cmd, events = self.switch.select(0.0 if time_s is None else time_s, float(q[self._l1_index]),
                                          thr, off)
         if events:

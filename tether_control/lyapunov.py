@@ -41,7 +41,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from tether_base.controller import Command
+from tether_base.controller import Command, StateFeedback
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.validation import check_fields
 
@@ -182,7 +182,7 @@ def lyapunov_rate_closed_form(q, q_dot, mean_motion_rad_s, params: LyapunovParam
     return -g.k3 * lam_p**2 - g.k4 * (lam**2 + g.k2) * ph_p**2
 
 
-class LyapunovController:
+class LyapunovController(StateFeedback):
     """Stateless apart from the one-shot 'target reached' event."""
 
     name = "lyapunov"
@@ -194,7 +194,7 @@ class LyapunovController:
         self.law_kernel = lyapunov_law
         self._target_reported = False
 
-    def command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
+    def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
         """The law at one state; time_s is accepted for a uniform controller interface (the law
         depends on the state only)."""
         u, sat = np.empty(2), np.zeros(2, dtype=bool)

@@ -13,6 +13,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+from tether_base.controller import Observation
 from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
@@ -61,8 +62,7 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
         if controller is None:
             decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
         else:
-            cmd = controller.command(snap.q, snap.q_dot, snap.output("orbit_rate_rad_s"),
-                                     time_s=snap.time_s)
+            cmd = controller.command(Observation.of(snap))
             record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd))
             for kind, detail, *values in cmd.events:
                 record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,

@@ -8,12 +8,13 @@ logged and left without a command (the sim's fallback then acts).
 
 from __future__ import annotations
 
+import numpy as np
+
+from tether_base.controller import ORBIT_RATE_OUTPUT, Observation
 from tether_msgs_py.cdr import CdrError, decode_state_inputs
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
 __all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]
-
-ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"
 
 
 class StateAnswerer:
@@ -21,7 +22,6 @@ class StateAnswerer:
     source_name before states arrive, then subscribes `on_state` (raw CDR bytes)."""
 
     _output_names = None
-    _rate_index = -1
     states_handled = 0
 
     def on_state(self, data: bytes) -> None:
@@ -31,18 +31,15 @@ class StateAnswerer:
         except CdrError as exc:
             log.error(f"state not decodable, no command: {exc}")
             return
-        if output_names != self._output_names:
-            self._output_names = output_names
-            self._rate_index = (output_names.index(ORBIT_RATE_OUTPUT)
-                                if ORBIT_RATE_OUTPUT in output_names else -1)
-        if self._rate_index < 0:
-            log.error(f"state step {step} has no output {ORBIT_RATE_OUTPUT!r} "
-                      f"(outputs {output_names}): no command")
-            return
+        if output_names != self._output_names:  # the names of a run's states do not change
+            self._output_names = tuple(output_names)
         time_s = (sec * 1_000_000_000 + nanosec) / 1e9
+        observation = Observation(step, time_s, np.asarray(q), np.asarray(q_dot),
+                                  self._output_names, np.asarray(outputs))
         try:
-            cmd = self.controller.command(q, q_dot, outputs[self._rate_index], time_s=time_s)
-        except (ValueError, ArithmeticError) as exc:  # bad orbit rate, a failed redesign
+            cmd = self.controller.command(observation)
+        except (ValueError, ArithmeticError, KeyError) as exc:  # a missing output, a bad
+            # orbit rate, a failed redesign: no command, the sim's fallback acts
             log.error(f"state step {step}: no command: {exc}")
             return
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,

@@ -5,7 +5,7 @@ Run:  python -m tether_control.nodes.lqr_controller --ros-args --params-file lqr
 The LQR design needs the model's linearization, so the node builds the model from
 `scenario_file` (only its model section is used; the controller settings are the node's
 parameters). It reacts to state messages only: for each TetherState it calls
-`ElevatorLqrController.command(q, q_dot, orbit_rate_rad_s, time_s)` with time_s = the state's
+`ElevatorLqrController.command_at(q, q_dot, orbit_rate_rad_s, time_s)` with time_s = the state's
 stamp (s) and publishes an ActuatorCommand with step = state.step, header.stamp = the state's
 stamp and controller = `controller_name`; mode is the input set. The first design is made
 before the node subscribes (a throwaway controller on the scenario's initial state), so step 0
@@ -32,7 +32,8 @@ import re
 
 import numpy as np
 
-from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
+from tether_base.controller import Observation
+from tether_control.nodes.answer import StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
@@ -211,7 +212,7 @@ class LqrControllerNode(StateAnswerer):
             scratch = controller_from_parameters(name, p, model)
             snap = model.snapshot(0, float(x0[model.state_names.index("time_s")]), x0,
                                   np.zeros(len(model.input_names)))
-            scratch.command(snap.q, snap.q_dot, snap.output(ORBIT_RATE_OUTPUT), time_s=snap.time_s)
+            scratch.command(Observation.of(snap))
         except ParameterError as exc:  # weights not positive definite, uncontrollable set, ...
             _reraise(name, exc, "input_set")
         topic = p["command_topic"].replace("{controller_name}", self.name)

@@ -179,7 +179,7 @@ class LyapunovControllerNode(StateAnswerer):
         """Compile (or load) the numba law now, not on state 0, whose answer the sim awaits
         within its command timeout. A throwaway controller, so no one-shot event is used up."""
         scratch = controller_from_parameters(self.node.get_name(), p)
-        scratch.command((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
+        scratch.command_at((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
                         scratch.params.mean_motion_rad_s)
 
 

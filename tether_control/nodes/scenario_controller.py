@@ -19,7 +19,8 @@ from __future__ import annotations
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, declare, hot_qos, run_controller_node)
 from tether_base.wiring import NodeSpec, controller_node
-from tether_control.nodes.answer import ORBIT_RATE_OUTPUT, StateAnswerer
+from tether_base.controller import Observation
+from tether_control.nodes.answer import StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
@@ -77,7 +78,7 @@ class ScenarioControllerNode(StateAnswerer):
         # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
         scratch, _, _ = load_controller(node.get_name(), scenario_file)
         snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
-        scratch.command(snap.q, snap.q_dot, snap.output(ORBIT_RATE_OUTPUT), time_s=snap.time_s)
+        scratch.command(Observation.of(snap))
         self.name = name or getattr(self.controller, "name", node.get_name())
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))
