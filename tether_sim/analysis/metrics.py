@@ -24,7 +24,7 @@ from tether_base.registry import find_model_plug, load_path
 from tether_sim.analysis.run_data import RunData
 
 __all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "dumbbell3d_metrics",
-           "TARGET_BAND"]
+           "elevator_metrics", "TARGET_BAND"]
 
 TARGET_BAND = 0.01  # fraction of the length change
 ANGLE_COORDINATES = ("theta", "phi", "psi", "alpha", "gamma")  # rad in the state, deg in metrics
@@ -98,9 +98,6 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     if scenario is not None:
         model = scenario.build_model()
         period = model.orbit_period_s
-        profile = getattr(model.params, "length_profile", None)
-        if profile is not None and len(profile.phases) > 1:
-            metrics["manoeuvre_end_s"] = float(profile.phases[-1][0])  # start of the last (resting) phase
         plug = find_model_plug(data.model, scenario.model_name)
         if plug is not None and plug.metrics:
             metrics.update(load_path(plug.metrics, f"metrics of model {plug.name}")(data, scenario, model))
@@ -110,6 +107,12 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         metrics["duration_orbits"] = metrics["duration_s"] / period
         metrics["orbit_period_s"] = period
     return metrics
+
+
+def elevator_metrics(data: RunData, scenario, model) -> dict[str, Any]:
+    """The end of the prescribed manoeuvre (start of the profile's last, resting phase)."""
+    profile = model.params.profile
+    return {"manoeuvre_end_s": float(profile.phases[-1][0])} if len(profile.phases) > 1 else {}
 
 
 def dumbbell3d_metrics(data: RunData, scenario, model) -> dict[str, Any]:

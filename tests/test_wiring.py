@@ -1,0 +1,220 @@
+"""The one description of a run's wiring, the pure command policy, and the package boundaries.
+
+No ROS here: the wiring is plain data, the policy a pure class, the boundaries a walk over the
+sources' import statements.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from tether_base.errors import ScenarioError
+from tether_sim.core.command_gate import CommandGate
+from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.inprocess import run_inprocess
+from tether_sim.scenario import load_scenario, parse_scenario
+from tether_sim.wiring import build_wiring
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "config" / "scenarios"
+
+
+# ---- wiring ---------------------------------------------------------------------------------
+
+def test_hybrid_wiring_names_the_switch_everywhere():
+    scenario = load_scenario(SCENARIOS / "elevator_retrieval_hybrid_1km.yaml")
+    wiring = build_wiring(scenario, "s.yaml", "x.mcap")
+    assert wiring.node_names == ("recorder", "lqr_thruster", "lqr_offset", "hybrid_switch", "sim")
+    assert wiring.command_node == "hybrid_switch"
+    sim = wiring.node("sim").parameters
+    # the sim waits for every node that reads states, and takes commands from the switch only
+    assert sim["wait_for_subscribers"] == ["lqr_thruster", "lqr_offset", "hybrid_switch", "recorder"]
+    assert sim["controller_node"] == "hybrid_switch"
+    topics = wiring.topics()
+    assert topics["/tether/command/lqr_thruster"] == {"publishers": ["lqr_thruster"],
+                                                      "subscribers": ["hybrid_switch"]}
+    assert topics["/tether/command"]["publishers"] == ["hybrid_switch"]
+    switch = wiring.node("hybrid_switch").parameters
+    assert switch["thruster_topic"] == "/tether/command/lqr_thruster"
+    assert switch["threshold_l1_m"] == scenario.controller_params["threshold_l1_m"]
+    assert all(wiring.node(n).parameters["use_sim_time"] is True
+               for n in ("lqr_thruster", "lqr_offset", "hybrid_switch"))
+
+
+def test_sim_alone_waits_for_the_nodes_the_runner_starts():
+    """The sim's defaults are the wiring's (a hybrid sim once waited for 'hybrid_controller')."""
+    from tether_sim.nodes.sim_node import default_peers
+
+    for name in ("retrieval", "elevator_retrieval_hybrid_1km", "elevator_retrieval_uncontrolled_5ms"):
+        scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+        wiring = build_wiring(scenario, "s.yaml")
+        started = {n.name for n in wiring.nodes if n.started_by_runner} - {"sim"}
+        command_node, subscribers = default_peers(scenario, "s.yaml")
+        assert set(subscribers) <= started and command_node == wiring.command_node
+        assert set(subscribers) == {n.name for n in wiring.nodes
+                                    if "/tether/state" in n.subscribes and n.name != "sim"} - (
+            {"recorder"} - set(subscribers))
+
+
+def test_shipped_params_files_agree_with_the_retrieval_wiring():
+    """config/params/*.yaml are what a user passes to `ros2 run`: they must not drift."""
+    scenario = load_scenario(SCENARIOS / "retrieval.yaml")
+    wiring = build_wiring(scenario, "config/scenarios/retrieval.yaml", "retrieval.mcap")
+    for node in ("sim", "lyapunov_controller", "recorder"):
+        shipped = yaml.safe_load((REPO / "config" / "params" / f"{node}.yaml").read_text())
+        shipped = shipped[node]["ros__parameters"]
+        for key, value in wiring.node(node).parameters.items():
+            if node == "sim" and key not in ("scenario_file", "wait_for_subscribers", "controller_node"):
+                continue  # the shipped sim file says "the scenario's" (0 / '') for the run settings
+            assert key in shipped, f"{node}.{key} missing from config/params/{node}.yaml"
+            if isinstance(value, float):
+                assert shipped[key] == pytest.approx(value, rel=1e-12), f"{node}.{key}"
+            else:
+                assert shipped[key] == value, f"{node}.{key}"
+
+
+def test_lyapunov_node_parameters_rebuild_the_in_process_controller():
+    """The plug's encoding and the node's decoding are inverses (same LyapunovParams)."""
+    from types import SimpleNamespace
+
+    from tether_control.nodes import lyapunov_controller as node
+
+    scenario = load_scenario(SCENARIOS / "retrieval.yaml")
+    model = scenario.build_model()
+    encoded = node.node_parameters(scenario.controller_params, model)
+    decoded = {**{k: -1.0 for k in ("k1", "k2", "k3", "k4")}, **encoded}
+    rebuilt = node.controller_from_parameters("lyapunov_controller", decoded)
+    direct = scenario.build_controller(model)
+    assert rebuilt.params.effective_gains == direct.params.effective_gains
+    np.testing.assert_array_equal(rebuilt.packed, direct.packed)
+    assert SimpleNamespace(**encoded).tension_max_N == 0.0  # inf travels as 0 = unlimited
+
+
+def test_external_controller_is_waited_for_not_started():
+    text = (SCENARIOS / "retrieval.yaml").read_text()
+    data = yaml.safe_load(text)
+    data["controller"] = {"name": "external", "params": {"node_name": "my_controller"}}
+    scenario = parse_scenario(yaml.safe_dump(data))
+    wiring = build_wiring(scenario, "s.yaml")
+    assert [n.name for n in wiring.nodes if n.started_by_runner] == ["recorder", "sim"]
+    assert wiring.command_node == "my_controller"
+    assert wiring.node("sim").parameters["wait_for_subscribers"] == ["my_controller", "recorder"]
+    with pytest.raises(ScenarioError, match="runs only as ROS 2 nodes"):
+        run_inprocess(scenario)
+    data["controller"]["params"] = {"node_name": "9lives"}
+    with pytest.raises(ScenarioError, match="node_name"):
+        parse_scenario(yaml.safe_dump(data))
+
+
+def test_unknown_names_list_what_is_known():
+    data = yaml.safe_load((SCENARIOS / "retrieval.yaml").read_text())
+    data["controller"]["name"] = "lyapunof"
+    with pytest.raises(ScenarioError, match=r"'lyapunof' is not a known controller.*lyapunov"):
+        parse_scenario(yaml.safe_dump(data))
+    data["controller"]["name"] = "no_such_module_here:PLUG"
+    with pytest.raises(ScenarioError, match="cannot import 'no_such_module_here'"):
+        parse_scenario(yaml.safe_dump(data))
+
+
+# ---- command policy -------------------------------------------------------------------------
+
+def _policy(fallback="hold_last", lockstep=True):
+    return CommandPolicy(CommandGate(("a_N", "b_N"), fallback), lockstep, timeout_s=0.5)
+
+
+def test_lockstep_takes_the_answer_of_the_step_and_counts_the_rest():
+    p = _policy()
+    p.expect(3)
+    p.offer((2, ("a_N", "b_N"), (9.0, 9.0)))  # late answer to step 2
+    p.offer((3, ("b_N", "a_N"), (2.0, 1.0)))  # channels by name, any order
+    p.offer((3, ("a_N", "b_N"), (7.0, 7.0)))  # a duplicate for step 3
+    p.offer(None)  # undecodable bytes
+    d = p.decide(3)
+    assert d.from_command and list(d.u) == [1.0, 2.0]
+    assert p.stale_commands == 3 and p.fallback_steps == 0
+
+
+def test_a_timeout_streak_reports_once_and_stops_waiting_for_a_dead_controller():
+    p = _policy()
+    p.expect(0)
+    p.offer((0, ("a_N", "b_N"), (1.0, 2.0)))
+    assert list(p.decide(0).u) == [1.0, 2.0]
+    kinds = []
+    for k in (1, 2, 3):
+        p.expect(k)
+        if k == 1:
+            assert p.worth_waiting()
+            p.timed_out()  # the wait ran out
+        else:
+            assert not p.worth_waiting()  # nothing heard since the timeout: do not wait again
+        d = p.decide(k)
+        assert list(d.u) == [1.0, 2.0]  # hold_last
+        kinds += [e.kind for e in d.events]
+    assert kinds == ["command_timeout", "fallback"] and p.fallback_steps == 3
+    p.expect(4)
+    p.offer((4, ("a_N", "b_N"), (5.0, 6.0)))  # it is back
+    d = p.decide(4)
+    assert [e.kind for e in d.events] == ["command_resumed"] and d.events[0].values == (3.0,)
+    assert list(d.u) == [5.0, 6.0]
+
+
+def test_nonfinite_command_is_never_integrated_and_abort_ends():
+    p = _policy(fallback="abort")
+    p.expect(0)
+    p.offer((0, ("a_N", "b_N"), (float("nan"), 1.0)))
+    d = p.decide(0)
+    assert d.u is None and [e.kind for e in d.events] == ["nonfinite_command", "fallback"]
+
+
+def test_free_run_holds_the_latest_and_falls_back_after_the_timeout():
+    p = _policy(fallback="zero", lockstep=False)
+    start = 100.0
+    assert list(p.decide_free_run(start + 0.1, start).u) == [0.0, 0.0]  # nothing yet: zero
+    p.offer((7, ("a_N", "b_N"), (1.0, 2.0)))  # whatever step it answers
+    assert list(p.decide_free_run(start + 0.2, start).u) == [1.0, 2.0]
+    assert list(p.decide_free_run(start + 0.6, start).u) == [1.0, 2.0]  # held, 0.4 s < timeout
+    d = p.decide_free_run(start + 0.8, start)  # 0.6 s since the command
+    assert list(d.u) == [0.0, 0.0] and [e.kind for e in d.events] == ["command_timeout", "fallback"]
+    d = p.decide_free_run(start + 0.9, start)
+    assert list(d.u) == [0.0, 0.0] and d.events == ()  # once per streak
+
+
+# ---- boundaries -----------------------------------------------------------------------------
+
+def _imports(package: str) -> set[tuple[str, str]]:
+    """(file, imported top-level package) of every import statement under a package."""
+    found = set()
+    for path in (REPO / package).rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                found |= {(path.name, a.name.split(".")[0]) for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                found.add((path.name, node.module.split(".")[0]))
+    return found
+
+
+@pytest.mark.parametrize("package, forbidden", [
+    ("tether_sim", {"tether_control"}),
+    ("tether_control", {"tether_sim"}),
+    ("tether_base", {"tether_sim", "tether_control"}),
+])
+def test_packages_import_only_the_base_and_the_contract(package, forbidden):
+    bad = sorted((f, m) for f, m in _imports(package) if m in forbidden)
+    assert not bad, f"{package} imports {bad}"
+
+
+def test_no_caller_probes_a_model_with_hasattr():
+    offenders = []
+    for package in ("tether_sim", "tether_control", "tether_base"):
+        for path in (REPO / package).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                        and node.func.id in ("hasattr", "getattr") and node.args
+                        and "model" in ast.unparse(node.args[0])):
+                    offenders.append(f"{path.relative_to(REPO)}:{node.lineno}: {ast.unparse(node)}")
+    assert not offenders, offenders
