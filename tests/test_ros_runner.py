@@ -187,7 +187,7 @@ def test_free_run_as_fast_as_possible_completes(tmp_path, request):
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
                      timeout_s=120, progress=False)
     assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:])
-    assert result.end_kind == "run_complete" and result.steps == 300
+    assert (result.end_kind, result.steps) == ("run_complete", 300), result.end_detail
     log = read_log(result.mcap_path)
     assert [int(m.step) for m in log["/tether/state"]] == list(range(301))
     assert len(log["/tether/command"]) > 0  # the controller answered, one period or more late

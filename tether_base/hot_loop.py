@@ -23,7 +23,7 @@ import sys
 import time
 from typing import Any, Callable, Sequence
 
-__all__ = ["HotLoop", "rclpy_version", "internals_usable", "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
+__all__ = ["HotLoop", "ContextShutdown", "rclpy_version", "internals_usable", "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
 
 CHECKED_RCLPY_MAJOR = 9  # ROS 2 Kilted; the internals below were read and tested against 9.1
 FORCE_ENV = "TETHERSIM_HOT_LOOP"  # "executor": the public fallback; anything else: automatic
@@ -174,6 +174,12 @@ class _ExecutorTaker:
         pass
 
 
+class ContextShutdown(RuntimeError):
+    """The node's ROS context was shut down while the loop waited: rclpy's SIGINT/SIGTERM
+    handler does that before Python raises KeyboardInterrupt, so under load the loop can see
+    the shutdown first. Callers treat it as the signal it stands for."""
+
+
 class HotLoop:
     """Take messages of a few subscriptions (see the module docstring).
 
@@ -213,14 +219,14 @@ class HotLoop:
 
         Raises:
             KeyboardInterrupt / SystemExit: from the signal handlers (rclpy wakes the wait set).
-            RuntimeError: the context was shut down.
+            ContextShutdown: the context was shut down (by a signal, before Python saw it).
         """
         n = self._taker.take_all()
         if n == 0:
             n = self._taker.block(timeout_s)
             n += self._taker.take_all()
             if n == 0 and not self._context.ok():
-                raise RuntimeError("ROS context shut down")
+                raise ContextShutdown("ROS context shut down")
         if self._executor is not None:
             now = time.monotonic()
             if n == 0 or now >= self._next_service:

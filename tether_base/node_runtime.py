@@ -180,9 +180,11 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
     """
     from tether_base.errors import ParameterError, ScenarioError
 
+    from tether_base.hot_loop import ContextShutdown
+
     try:
         code = body()
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ContextShutdown):  # the second: the signal seen through rclpy
         code = EXIT_OK if signal_is_normal_stop else EXIT_SIGINT
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else EXIT_ERROR
