@@ -219,6 +219,23 @@ def test_runner_timeout_stops_every_process_and_keeps_the_log(tmp_path, request)
         assert open_log(result.mcap_path).complete
 
 
+def test_startup_timeout_reaches_the_runner_as_an_event_naming_the_missing_node(tmp_path, request):
+    """Controller `external` names a node nobody starts: the sim gives up after
+    startup_timeout_s and says so on /tether/events; the runner reads it there."""
+    import yaml
+
+    path = write_scenario(tmp_path / "external.yaml", 10.0, startup_timeout_s=3.0)
+    data = yaml.safe_load(path.read_text())
+    data["controller"] = {"name": "external", "params": {"node_name": "nobody_home"}}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    result = run_ros(path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
+                     timeout_s=60, progress=False)
+    assert set(result.exit_codes) == {"sim", "recorder"}  # the runner never starts the user's node
+    assert result.exit_codes["sim"] == 2  # EXIT_STARTUP_TIMEOUT
+    assert result.end_kind == "run_aborted" and "nobody_home" in result.end_detail
+    assert not [n for n, pid in result.pids.items() if group_alive(pid)]
+
+
 def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, request):
     import yaml
 
