@@ -33,7 +33,11 @@ controller:
     # near the station the offset loop wants the expensive end of the range and a fast design
     # (with the offset_thruster defaults, tuned for 5 km, 0.19 deg is left at the end)
     offset: {offset_force_weight: 1.0e-5, thruster_weight: 1.0e-6, wheel_weight: 1.0e-6,
-             degree_of_stability: 2.75}
+             degree_of_stability: 2.75, schedule: interpolated}
+    # gains from a table along the crawl profile instead of a Riccati design per update
+    # (interpolation error <= 1e-3 of the gain, docs/elevator.md "Interpolated gain schedule";
+    # the run moves by < 5e-4 deg in alpha): the same law, 4x less wall time in process
+    thruster: {schedule: interpolated}
 run:
   duration_orbits: 0.45   # the manoeuvre ends at 0.227 orbit; the rest shows it comes to rest
   control_period_s: 1.0
