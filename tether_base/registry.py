@@ -49,7 +49,15 @@ def _load(path: str, what: str):
         raise ScenarioError(f"{what}: module {module_name!r} has no {attribute!r}") from None
 
 
-def _resolve(name: Any, table: dict[str, str], group: str, what: str):
+def _resolve(name: Any, table: dict[str, str], group: str, what: str, plug_class: type):
+    plug = _lookup(name, table, group, what)
+    if not isinstance(plug, plug_class):
+        raise ScenarioError(f"{what} = {name!r} names {type(plug).__name__}, not a "
+                            f"{plug_class.__module__}.{plug_class.__name__}")
+    return plug
+
+
+def _lookup(name: Any, table: dict[str, str], group: str, what: str):
     if not isinstance(name, str) or not name:
         raise ScenarioError(f"{what} = {name!r}: must be a non-empty string")
     if name in table:
@@ -67,11 +75,7 @@ def _resolve(name: Any, table: dict[str, str], group: str, what: str):
 def model_plug(name: str):
     from tether_base.model import ModelPlug
 
-    plug = _resolve(name, MODELS, "tethersim.models", "model.name")
-    if not isinstance(plug, ModelPlug):
-        raise ScenarioError(f"model.name = {name!r} names {type(plug).__name__}, "
-                            "not a tether_base.model.ModelPlug")
-    return plug
+    return _resolve(name, MODELS, "tethersim.models", "model.name", ModelPlug)
 
 
 def find_model_plug(*names: str | None):
@@ -94,11 +98,7 @@ def load_path(path: str, what: str = "import path"):
 def controller_plug(name: str):
     from tether_base.wiring import ControllerPlug
 
-    plug = _resolve(name, CONTROLLERS, "tethersim.controllers", "controller.name")
-    if not isinstance(plug, ControllerPlug):
-        raise ScenarioError(f"controller.name = {name!r} names {type(plug).__name__}, "
-                            "not a tether_base.wiring.ControllerPlug")
-    return plug
+    return _resolve(name, CONTROLLERS, "tethersim.controllers", "controller.name", ControllerPlug)
 
 
 def build_model(name: str, params: dict | None):

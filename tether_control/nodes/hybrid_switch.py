@@ -38,7 +38,8 @@ from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCR
 from tether_base.wiring import ControllerPlug
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
-from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC,
+                                   controller_command_topic)
 
 __all__ = ["HybridSwitchNode", "main", "NODE_NAME", "build_hybrid", "LQR_NODES", "PLUG"]
 
@@ -61,9 +62,10 @@ class HybridSwitchNode:
                                  "when l1 first drops below it (required, on the tether)")
         blend_time_s = declare(node, "blend_time_s", 60.0, "s, crossfade from the thruster to "
                                "the offset command (0 = a plain switch)")
-        topics = {"thruster": declare(node, "thruster_topic", "/tether/command/lqr_thruster",
+        thruster_node, offset_node = LQR_NODES  # the plug's defaults (below)
+        topics = {"thruster": declare(node, "thruster_topic", controller_command_topic(thruster_node),
                                       "commands of the thruster-set controller"),
-                  "offset": declare(node, "offset_topic", "/tether/command/lqr_offset",
+                  "offset": declare(node, "offset_topic", controller_command_topic(offset_node),
                                     "commands of the offset-set controller")}
         self.name = declare(node, "controller_name", NODE_NAME, "controller field of the output")
         startup_timeout_s = declare(node, "startup_timeout_s", 60.0, "s to wait for both "
@@ -208,7 +210,6 @@ def build_hybrid(params: dict, model):
 def _nodes(params: dict, model, context) -> list:
     from tether_base.wiring import controller_node
     from tether_control.nodes import lqr_controller
-    from tether_msgs_py.topics import controller_command_topic
 
     build_hybrid(params, model)  # the scenario's errors, named as in process
     switch, lqr = _split_params(params)
