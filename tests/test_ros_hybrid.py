@@ -40,12 +40,24 @@ def domain_for(name: str) -> int:
     return domain_in(180, name)
 
 
-def _short_hybrid(path, duration_s: float = 1150.0):
-    return shortened_scenario(HYBRID, path, duration_s, drop_expect=True)
+def _short_hybrid(path, duration_s: float = 1150.0, nodes: str | None = None):
+    path = shortened_scenario(HYBRID, path, duration_s, drop_expect=True)
+    if nodes is not None:
+        data = yaml.safe_load(path.read_text())
+        data["controller"]["params"]["nodes"] = nodes
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
 
 
-def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
-    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml")
+# the node files of each layout of controller hybrid (tether_control/nodes/hybrid_switch.py)
+LAYOUT_PARAMS = {"chain": {"sim.yaml", "lqr_thruster.yaml", "lqr_offset.yaml", "hybrid_switch.yaml",
+                           "recorder.yaml"},
+                 "one": {"sim.yaml", "hybrid_controller.yaml", "recorder.yaml"}}
+
+
+@pytest.mark.parametrize("nodes", ["chain", "one"])
+def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request, nodes):  # ~35 s, ~15 s
+    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml", nodes=nodes)
     scenario = load_scenario(scenario_path)
     n = scenario.run.n_steps
     assert n == 1150
@@ -55,11 +67,11 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
         assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:],
                            result.log_text("hybrid_switch")[-2000:])
         assert result.end_kind == "run_complete" and result.steps == n
-        assert {p.name for p in (result.run_dir / "params").iterdir()} == {
-            "sim.yaml", "lqr_thruster.yaml", "lqr_offset.yaml", "hybrid_switch.yaml", "recorder.yaml"}
+        assert {p.name for p in (result.run_dir / "params").iterdir()} == LAYOUT_PARAMS[nodes]
         for node, topic in (("lqr_thruster", "/tether/command/lqr_thruster"),
                             ("lqr_offset", "/tether/command/lqr_offset")):
-            assert f"[{node}]" in result.log_text(node) and topic in result.log_text(node)
+            if nodes == "chain":
+                assert f"[{node}]" in result.log_text(node) and topic in result.log_text(node)
         log = open_log(result.mcap_path)
         states = [m.message for m in log.messages("/tether/state")]
         commands = [m.message for m in log.messages("/tether/command")]
@@ -99,7 +111,7 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request):  # ~35 s
             assert (got.header.stamp.sec, got.header.stamp.nanosec) == (
                 c["header"]["stamp"]["sec"], c["header"]["stamp"]["nanosec"])
         assert {m.mode for m in commands} == {"thruster", "blend", "offset"}
-        print(f"hybrid lock-step over ROS 2 (5 nodes): {result.steps_per_s:.0f} steps/s")
+        print(f"hybrid lock-step over ROS 2 ({nodes}): {result.steps_per_s:.0f} steps/s")
     finally:
         assert not [k for k, pid in result.pids.items() if group_alive(pid)]
 

@@ -179,6 +179,12 @@ class HybridSwitchNode:
 # each the lqr_controller module started under its own name, commands on /tether/command/<name>
 LQR_NODES = {"lqr_thruster": ("thruster", "thruster"), "lqr_offset": ("offset", "offset_thruster")}
 _SWITCH_KEYS = ("threshold_l1_m", "blend_time_s")
+# controller.params.nodes: 'chain' = the two LQR nodes and this switch node (the paper's
+# architecture, three processes); 'one' = the same HybridLqrController in one generic
+# scenario_controller node (the lock-step chain is then as short as the spine's: 2.3x the
+# steps per second of the chain in one bench run, README)
+NODE_LAYOUTS = ("chain", "one")
+ONE_NODE_NAME = "hybrid_controller"
 
 
 def _split_params(params: dict) -> tuple[dict, dict[str, dict]]:
@@ -186,13 +192,16 @@ def _split_params(params: dict) -> tuple[dict, dict[str, dict]]:
     {threshold_l1_m, blend_time_s, thruster: {...}, offset: {...}}."""
     from tether_base.errors import ScenarioError
 
+    from tether_base.validation import choice
+
     params = dict(params)
+    choice("controller.params.nodes", params.pop("nodes", "one"), NODE_LAYOUTS)
     lqr = {node: {"input_set": input_set, **dict(params.pop(section, None) or {})}
            for node, (section, input_set) in LQR_NODES.items()}
     unknown = sorted(set(params) - set(_SWITCH_KEYS))
     if unknown:
         raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: "
-                            f"{sorted(set(_SWITCH_KEYS) | {s for s, _ in LQR_NODES.values()})}")
+                            f"{sorted(set(_SWITCH_KEYS) | {'nodes'} | {s for s, _ in LQR_NODES.values()})}")
     return params, lqr
 
 
@@ -211,7 +220,13 @@ def _nodes(params: dict, model, context) -> list:
     from tether_base.wiring import controller_node
     from tether_control.nodes import lqr_controller
 
+    from tether_control.hybrid_switch import HybridLqrController
+    from tether_control.nodes.scenario_controller import scenario_controller_node
+
     build_hybrid(params, model)  # the scenario's errors, named as in process
+    if params.get("nodes", "one") == "one":
+        return [scenario_controller_node(ONE_NODE_NAME, context,
+                                         {"controller_name": HybridLqrController.name})]
     switch, lqr = _split_params(params)
     nodes = []
     for node, lqr_params in lqr.items():
