@@ -26,8 +26,27 @@ SCENARIOS = REPO / "config" / "scenarios"
 
 # ---- wiring ---------------------------------------------------------------------------------
 
-def test_hybrid_wiring_names_the_switch_everywhere():
-    scenario = load_scenario(SCENARIOS / "elevator_retrieval_hybrid_1km.yaml")
+def _hybrid(nodes: str | None):
+    data = yaml.safe_load((SCENARIOS / "elevator_retrieval_hybrid_1km.yaml").read_text())
+    if nodes is not None:
+        data["controller"]["params"]["nodes"] = nodes
+    return parse_scenario(yaml.safe_dump(data))
+
+
+def test_hybrid_as_one_node_runs_the_in_process_controller():
+    scenario = _hybrid(None)  # the default layout
+    wiring = build_wiring(scenario, "s.yaml", "x.mcap")
+    assert wiring.node_names == ("recorder", "hybrid_controller", "sim")
+    node = wiring.node("hybrid_controller")
+    assert node.module == "tether_control.nodes.scenario_controller"
+    # its commands and events carry the name the in-process controller gives them
+    assert node.parameters["controller_name"] == scenario.build_controller().name == "hybrid_switch"
+    with pytest.raises(ValueError, match="controller.params.nodes"):
+        _hybrid("three")
+
+
+def test_hybrid_chain_wiring_names_the_switch_everywhere():
+    scenario = _hybrid("chain")
     wiring = build_wiring(scenario, "s.yaml", "x.mcap")
     assert wiring.node_names == ("recorder", "lqr_thruster", "lqr_offset", "hybrid_switch", "sim")
     assert wiring.command_node == "hybrid_switch"
