@@ -207,7 +207,7 @@ def test_free_run_paced_to_the_real_time_factor(tmp_path, request):
 def test_runner_timeout_stops_every_process_and_keeps_the_log(tmp_path, request):
     scenario_path = write_scenario(tmp_path / "long.yaml", 200000.0)
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
-                     timeout_s=8.0, progress=False)
+                     timeout_s=15.0, progress=False)
     assert result.timed_out and not result.ok
     assert not [n for n, pid in result.pids.items() if group_alive(pid)]
     assert result.exit_codes["sim"] != 0  # stopped mid-run

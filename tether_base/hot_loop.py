@@ -75,6 +75,12 @@ def internals_usable() -> tuple[bool, str]:
     return True, version
 
 
+class ContextShutdown(RuntimeError):
+    """The node's ROS context was shut down while the loop waited: rclpy's SIGINT/SIGTERM
+    handler does that before Python raises KeyboardInterrupt, so under load the loop can see
+    the shutdown first. Callers treat it as the signal it stands for."""
+
+
 class _WaitSetTaker:
     """The rclpy internals: a wait set of the hot subscriptions and `take_message` on them."""
 
@@ -166,18 +172,17 @@ class _ExecutorTaker:
 
     def block(self, timeout_s: float) -> int:
         """Wait for a callback and run it; return how many hot messages that was (0 or 1)."""
+        from rclpy.executors import ExternalShutdownException
+
         before = self.count
-        self.executor.spin_once(timeout_sec=max(timeout_s, 0.0))
+        try:
+            self.executor.spin_once(timeout_sec=max(timeout_s, 0.0))
+        except ExternalShutdownException:  # the executor's word for the same signal
+            raise ContextShutdown("ROS context shut down") from None
         return self.count - before
 
     def destroy(self) -> None:
         pass
-
-
-class ContextShutdown(RuntimeError):
-    """The node's ROS context was shut down while the loop waited: rclpy's SIGINT/SIGTERM
-    handler does that before Python raises KeyboardInterrupt, so under load the loop can see
-    the shutdown first. Callers treat it as the signal it stands for."""
 
 
 class HotLoop:

@@ -8,6 +8,8 @@ CommandGate, same step and stamp conventions), so a lock-step run over ROS 2 rep
 in-process run bit for bit:
     for k = 0..N: publish /clock and state k; get command k; gate it; if k < N advance.
 
+What happens to the commands is decided by the pure `tether_sim.core.command_policy`
+(tested without ROS); the node only waits, decodes and publishes.
 Lock-step: after state k the node waits (wall clock, `command_timeout_s`) for the
 ActuatorCommand whose `step` is k; commands for other steps are ignored and counted
 (`stale_commands`). On a timeout the gate's fallback is applied (`command_timeout` and
@@ -31,10 +33,12 @@ waits `startup_settle_s` more so the peers finish matching each other (the contr
 command publisher and the recorder). Not in `startup_timeout_s`: exit 2 with an error naming
 what did not appear.
 
-End: Event run_complete (values steps, wall_time_s, fallback_steps, stale_commands) or
-run_aborted, then the node waits (bounded) until every subscriber acknowledged what it
-published, so the recorder gets the last messages, and exits 0 (3 aborted, 4 simulation error).
-Exit codes: see tether_base.node_runtime. Progress goes to stderr every `progress_period_s`.
+Progress and outcome go to /tether/events (the runner follows them, tether_sim.run_monitor):
+run_started before step 0, run_progress every `progress_period_s` of wall time, and at the
+end run_complete (values steps, wall_time_s, fallback_steps, stale_commands) or run_aborted
+with the reason (also a start-up timeout). Then the node waits (bounded) until every
+subscriber acknowledged what it published, so the recorder gets the last messages, and exits
+0 (3 aborted, 4 simulation error; see tether_base.node_runtime). Lines for people go to stderr.
 """
 
 from __future__ import annotations
@@ -47,21 +51,20 @@ import time
 
 import numpy as np
 
-from tether_sim.core.command_gate import CommandGate
 from tether_base.errors import SimulationError
-from tether_base.wiring import SIM_NODE
-from tether_sim.core.command_policy import CommandPolicy
-from tether_sim.run_monitor import PROGRESS, STARTED
-from tether_sim.wiring import build_wiring
-from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
-                                     HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
-                                     StartupTimeout, declare, hot_qos, node_session,
-                                     run_main)
-from tether_sim.scenario import Scenario, load_scenario
+                                      HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
+                                      StartupTimeout, declare, hot_qos, node_session, run_main)
+from tether_base.wiring import SIM_NODE
+from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_sim.core.command_gate import CommandGate
+from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.run_monitor import PROGRESS, STARTED
+from tether_sim.scenario import Scenario, load_scenario
+from tether_sim.wiring import build_wiring
 
 __all__ = ["SimNode", "main", "NODE_NAME", "default_peers"]
 
