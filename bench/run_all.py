@@ -15,7 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import codec, inprocess_loop, lqr_gain_update, mcap_writer, rclpy_pingpong, wait_set
+from bench import (codec, inprocess_loop, lqr_gain_update, lqr_schedule, mcap_writer,
+                   rclpy_pingpong, wait_set)
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -65,8 +66,9 @@ HYBRID = "config/scenarios/elevator_retrieval_hybrid_1km.yaml"
 
 
 def elevator_hybrid(duration_s: float | None) -> dict:
-    """Hybrid retrieval (Modi et al. Fig. 13, 1 s control period), in process and over ROS 2 with
-    sim, lqr_thruster, lqr_offset, hybrid_switch and recorder as separate processes."""
+    """Hybrid retrieval (Modi et al. Fig. 13, 1 s control period) in process, and over ROS 2 in
+    both layouts of controller hybrid: `one` (sim, hybrid_controller, recorder) and `chain`
+    (sim, lqr_thruster, lqr_offset, hybrid_switch, recorder), each as separate processes."""
     import yaml
 
     from tether_sim.inprocess import run_inprocess
@@ -78,22 +80,25 @@ def elevator_hybrid(duration_s: float | None) -> dict:
         data["run"].pop("duration_orbits", None)
         data["run"]["duration_s"] = duration_s
     scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False))
-    period = scenario.build_model().params.orbit.period_s
-    orbits = scenario.run.duration_s / period
+    orbits = scenario.run.duration_s / scenario.build_model().orbit_period_s
     run_inprocess(scenario, n_steps=5)  # compile
     t = time.perf_counter()
     record = run_inprocess(scenario)
     inprocess_wall = time.perf_counter() - t
-    with tempfile.TemporaryDirectory() as tmp:
-        result = run_ros(scenario, Path(tmp) / "run", progress=False)
-        if not result.ok:
-            raise RuntimeError(f"ROS hybrid run failed: {result.exit_codes}")
-    switches = sum(1 for e in record.events if e["kind"] == "switch")
-    return {"elevator_hybrid_steps": result.steps, "elevator_hybrid_switches": switches,
-            "elevator_hybrid_inprocess_wall_s_per_orbit": inprocess_wall / orbits,
-            "elevator_hybrid_ros_wall_s_per_orbit": result.wall_time_s / orbits,
-            "elevator_hybrid_ros_steps_per_s": result.steps_per_s,
-            "elevator_hybrid_ros_over_inprocess": result.wall_time_s / inprocess_wall}
+    out = {"elevator_hybrid_steps": scenario.run.n_steps,
+           "elevator_hybrid_switches": sum(1 for e in record.events if e["kind"] == "switch"),
+           "elevator_hybrid_inprocess_wall_s_per_orbit": inprocess_wall / orbits}
+    for nodes in ("one", "chain"):
+        data["controller"]["params"]["nodes"] = nodes
+        layout = parse_scenario(yaml.safe_dump(data, sort_keys=False))
+        with tempfile.TemporaryDirectory() as tmp:
+            result = run_ros(layout, Path(tmp) / "run", progress=False)
+            if not result.ok:
+                raise RuntimeError(f"ROS hybrid run ({nodes}) failed: {result.exit_codes}")
+        out.update({f"elevator_hybrid_{nodes}_ros_wall_s_per_orbit": result.wall_time_s / orbits,
+                    f"elevator_hybrid_{nodes}_ros_steps_per_s": result.steps_per_s,
+                    f"elevator_hybrid_{nodes}_ros_over_inprocess": result.wall_time_s / inprocess_wall})
+    return out
 
 
 def main(argv=None) -> int:
@@ -112,6 +117,7 @@ def main(argv=None) -> int:
     out.update(elevator_inprocess())
     out.update(elevator_hybrid(1150.0 if args.quick else None))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
+    out.update(lqr_schedule.run(repeats=1 if args.quick else 3, duration_s=1150.0 if args.quick else None))
     out.update(codec.measure(loops=2000 if args.quick else 20000))
     out.update(wait_set.measure(1000 if args.quick else 3000))
     out.update(mcap_writer.measure(300 if args.quick else 2000))
@@ -119,6 +125,10 @@ def main(argv=None) -> int:
     out["bare_rclpy_round_trips_per_s"] = bare
     # per-step time of the lock-step loop over the bare round trip (target <= 1.3)
     out["lockstep_step_time_over_bare_round_trip"] = bare / out["ros_lockstep_steps_per_s"]
+    # the hybrid lock-step loop in both layouts against the bare round trip (target >= 0.5)
+    for nodes in ("one", "chain"):
+        out[f"hybrid_{nodes}_steps_over_bare_round_trips"] = (
+            out[f"elevator_hybrid_{nodes}_ros_steps_per_s"] / bare)
     out["python_loop_over_ros_lockstep"] = out["python_loop_steps_per_s"] / out["ros_lockstep_steps_per_s"]
     out["ros_lockstep_orbits_per_s"] = out["ros_lockstep_steps_per_s"] * out["control_period_s"] / out["orbit_period_s"]
     RESULTS.write_text(json.dumps(out, indent=2) + "\n")
