@@ -108,13 +108,16 @@ def cmd_run(args) -> int:
             print(f"  {scenario.run.n_steps / record.wall_time_s:,.0f} steps per wall second")
         else:
             from tether_sim.ros_runner import run_ros
+            from tether_sim.wiring import build_wiring
 
-            print(f"running {scenario.name} over ROS 2 (sim, {scenario.controller_name}, recorder "
-                  f"as separate processes): {scenario.run.n_steps} steps")
+            nodes = [n.name for n in build_wiring(scenario).nodes if n.started_by_runner]
+            print(f"running {scenario.name} over ROS 2 ({', '.join(nodes)} as separate "
+                  f"processes): {scenario.run.n_steps} steps")
             outcome = run_ros(partial / "scenario.yaml", partial, domain_id=args.domain_id,
                               timeout_s=args.timeout, progress=not args.quiet)
             if not outcome.ok:
-                raise RuntimeError(f"ROS run failed: exit codes {outcome.exit_codes}"
+                why = f" ({outcome.end_kind}: {outcome.end_detail})" if outcome.end_detail else ""
+                raise RuntimeError(f"ROS run failed{why}: exit codes {outcome.exit_codes}"
                                    f"{', timed out' if outcome.timed_out else ''}; node logs in "
                                    f"{partial / 'logs'}")
             mcap_path = outcome.mcap_path
