@@ -189,3 +189,16 @@ def test_dataclasses_share_the_rules():
     with pytest.raises(ParameterError, match=r"^station_inertia_xy_kg_m2 = nan .*\(kg m\^2\)"):
         ElevatorParams(station_inertia_xy_kg_m2=NAN)
     assert type(ElevatorParams(station_mass_kg=200000).station_mass_kg) is float
+
+
+def test_elevator_length_profile_records_reject_booleans_and_bad_lengths():
+    """The profile's records go through the same rules (YAML `true` is not 1 m)."""
+    from tether_base.errors import ParameterError
+    from tether_sim.models.elevator_config import build
+
+    record = [0.0, 500.0, 0.0, 0.0, 0.0, 500.0, 0.0, 0.0, 0.0]
+    build({"tether_length_m": 1000.0, "length_profile": {"phases": [record]}})  # valid
+    with pytest.raises(ParameterError, match=r"phases\[0\]"):
+        build({"tether_length_m": 1000.0, "length_profile": {"phases": [[True] + record[1:]]}})
+    with pytest.raises(ParameterError, match="length_profile.constant"):
+        build({"tether_length_m": 1000.0, "length_profile": {"constant": [500.0, -1.0]}})

@@ -7,6 +7,7 @@ from typing import Any
 from tether_base.errors import ScenarioError
 from tether_base.model import ModelPlug
 from tether_base.registry import construct
+from tether_base.validation import finite_vector
 from tether_sim.models.crawl_profile import CrawlProfile
 from tether_sim.models.elevator import (Elevator, ElevatorOrbitParams, ElevatorParams,
                                         LengthProfile, NutationDamperParams)
@@ -24,12 +25,15 @@ def length_profile(cfg: Any, tether_length_m: float) -> LengthProfile | None:
         raise ScenarioError("model.params.length_profile: give exactly one of constant, crawl, phases")
     kind, value = next(iter(cfg.items()))
     if kind == "constant":
-        return LengthProfile.constant(*value)
+        l1_m, l2_m = finite_vector("model.params.length_profile.constant", value, 2, gt=0, unit="m")
+        return LengthProfile.constant(l1_m, l2_m)
     if kind == "crawl":
         crawl = construct(CrawlProfile, {"tether_length_m": tether_length_m, **dict(value)},
                           "model.params.length_profile.crawl")
         return crawl.to_length_profile()
-    return LengthProfile(tuple(tuple(float(v) for v in rec) for rec in value))
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError("model.params.length_profile.phases: a list of phase records")
+    return LengthProfile(tuple(tuple(rec) for rec in value))  # its records are validated there
 
 
 def build(params: dict[str, Any]) -> Elevator:
