@@ -1,6 +1,7 @@
 """The compiled lock-step loop reproduces the Python loop (the reference sequence) exactly."""
 
 import numpy as np
+import pytest
 
 from tether_sim.core.batch import run_compiled
 from tether_sim.inprocess import run_inprocess
@@ -25,3 +26,14 @@ def test_compiled_loop_equals_python_loop():
     np.testing.assert_array_equal(batch.commands, values)
     # and the run moved: the separation shrank by more than a kilometre in 3000 s
     assert q[0, 2] - q[-1, 2] > 1e3
+
+
+def test_compiled_loop_refuses_a_model_with_impulsive_events():
+    """The elevator with a free trolley has end stops (a finite state-event margin) and its
+    crawl profile has rate jumps: only the Plant integrates through those."""
+    from tether_sim.models.elevator import Elevator, ElevatorParams
+    from tether_sim.core.batch import run_compiled
+
+    model = Elevator(ElevatorParams(offset="free"))
+    with pytest.raises(ValueError, match="impulsive events"):
+        run_compiled(model, None, model.initial_state(), 1.0, 10)

@@ -8,6 +8,8 @@ arrays; `tests/test_batch.py` checks it reproduces the Python loop.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -63,11 +65,22 @@ class BatchResult:
 
 def run_compiled(model, controller, x0, control_period_s: float, n_steps: int,
                  settings: IntegratorSettings | None = None, t0: float = 0.0) -> BatchResult:
-    """Run n_steps control periods fully compiled; raises SimulationError if integration fails."""
+    """Run n_steps control periods fully compiled; raises SimulationError if integration fails.
+
+    The compiled loop integrates the model's equations only: a model with impulsive events
+    (jumps of a prescribed motion, end stops: the Model hooks the Plant handles) is refused
+    rather than integrated through them without a word.
+    """
+    x0 = np.asarray(x0, float)
+    duration_s = control_period_s * n_steps
+    if (model.next_discontinuity(x0, duration_s) is not None
+            or math.isfinite(model.state_event_margin(x0, np.zeros(len(model.input_names))))):
+        raise ValueError(f"model {model.name} has impulsive events the compiled loop does not "
+                         "handle: run it with tether_sim.inprocess.run_inprocess (the Plant)")
     s = settings or IntegratorSettings()
     states, commands, saturated, status = _loop(
         model.rhs_kernel, model.observe_kernel, controller.law_kernel, model.packed,
-        controller.packed, np.asarray(x0, float), float(t0), float(control_period_s), int(n_steps),
+        controller.packed, x0, float(t0), float(control_period_s), int(n_steps),
         s.rtol, s.atol, s.max_step_s, s.max_steps_per_period, len(model.input_names),
         len(model.coordinate_names))
     if status != 0:
