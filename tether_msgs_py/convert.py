@@ -26,7 +26,8 @@ def stamp_dict(time_s: float) -> dict[str, int]:
 
 
 def _floats(a) -> list[float]:
-    return [float(v) for v in np.asarray(a, float).ravel()]
+    # tolist gives Python floats with the same values, ten times faster than float() per item
+    return np.asarray(a, float).ravel().tolist()
 
 
 def state_to_dict(s) -> dict[str, Any]:
