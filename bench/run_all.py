@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import (codec, inprocess_loop, lqr_gain_update, lqr_schedule, mcap_writer,
-                   rclpy_pingpong, wait_set)
+from bench import (codec, hybrid_controller_step, inprocess_loop, lqr_gain_update, lqr_schedule,
+                   mcap_writer, rclpy_pingpong, wait_set)
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -118,6 +118,8 @@ def main(argv=None) -> int:
     out.update(elevator_hybrid(1150.0 if args.quick else None))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
     out.update(lqr_schedule.run(repeats=1 if args.quick else 3, duration_s=1150.0 if args.quick else None))
+    # HybridLqrController.command per step, steady state, one BLAS thread (target <= 35 us)
+    out.update(hybrid_controller_step.run(repeats=2 if args.quick else 5))
     out.update(codec.measure(loops=2000 if args.quick else 20000))
     out.update(wait_set.measure(1000 if args.quick else 3000))
     out.update(mcap_writer.measure(300 if args.quick else 2000))

@@ -203,13 +203,27 @@ class ElevatorLqrController(StateFeedback):
                                      min_spacing=params.schedule_min_spacing_s)
         self._ksi_key = None  # (design, orbit rate) of the cached SI gain
         self._ksi = None
-        self._phase_starts = [float(r[0]) for r in model.params.profile.phases]
+        self._neg_ksi_key = None  # the same for -K_SI, the hot path's
+        self._neg_ksi = None
+        self._scale_w = None  # orbit rate of _neg_scale
+        self._neg_scale = None
+        self._phases = model.params.profile.phases
+        self._phase_starts = [float(r[0]) for r in self._phases]
+        self._seg_of_phase = {seg[0]: i for i, seg in enumerate(self._segments)}
         self._cols = [self.channel_names.index(c) for c in INPUT_SETS[params.input_set]]
+        # where u_set goes in the command: a slice when the set's channels are contiguous and
+        # in order (thruster), else an index array (converted once, not per command)
+        c0 = self._cols[0]
+        self._put = (slice(c0, c0 + len(self._cols)) if self._cols == list(range(c0, c0 + len(self._cols)))
+                     else np.array(self._cols, dtype=np.intp))
+        self._n_channels = len(self.channel_names)
         self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
+        self._neg_limits = -self._limits
         self._unlimited = bool(np.all(np.isinf(self._limits)))
+        self._z = np.empty(2 * self.n_att)  # [q, q_dot] of the attitude, filled per command
         self.step = 0
         self.design: LqrDesign | None = None
-        self._design_lengths: np.ndarray | None = None
+        self._design_lengths: tuple | None = None  # (l1, l2, l1', l2', l1'', l2'') of the design
 
     # ---- the profile path of the interpolated schedule ----------------------------------------
     def _profile_segments(self):
@@ -243,35 +257,44 @@ class ElevatorLqrController(StateFeedback):
         return theta_state_space(self.model, self.params.input_set, l1, l2, l1d / n, l2d / n,
                                  l1dd / n**2, l2dd / n**2)
 
-    def _path_point(self, q, q_dot, thd, time_s):
-        """(segment, t) of the table when the state is on the profile path, else None."""
+    def _path_point(self, q, q_dot, thd, time_s, on_profile=None):
+        """(segment, t) of the table when the state is on the profile path, else None.
+        on_profile: (phase k, its _record_lengths at time_s) when the caller has them."""
         if time_s is None or not self._segments or abs(thd - self._n_table) > 1e-9 * self._n_table:
             return None
         t = float(time_s)
-        for i, (_, t0, t1, rec) in enumerate(self._segments):
-            if t0 <= t < t1:
-                l1, l1d, _, l2, l2d, _ = self._record_lengths(rec, t)
-                tol = self.params.length_tolerance_m
-                if (abs(q[-2] - l1) <= tol and abs(q[-1] - l2) <= tol
-                        and abs(q_dot[-2] - l1d) <= tol and abs(q_dot[-1] - l2d) <= tol):
-                    return (i, t)
-                return None
+        if on_profile is None:
+            k = max(bisect.bisect_right(self._phase_starts, t) - 1, 0)
+            on_profile = (k, self._record_lengths(self._phases[k], t))
+        # the segment holding t is phase k's (segments are the moving phases, in order)
+        i = self._seg_of_phase.get(on_profile[0])
+        if i is None:
+            return None
+        _, t0, t1, _ = self._segments[i]
+        if not t0 <= t < t1:
+            return None
+        l1, l1d, _, l2, l2d, _ = on_profile[1]
+        tol = self.params.length_tolerance_m
+        if (abs(q[-2] - l1) <= tol and abs(q[-1] - l2) <= tol
+                and abs(q_dot[-2] - l1d) <= tol and abs(q_dot[-1] - l2d) <= tol):
+            return (i, t)
         return None
 
     def _lengths(self, q, q_dot, thd, time_s):
-        """(l1, l2, l1', l2', l1'', l2'') for the design (module docstring)."""
+        """((l1, l2, l1', l2', l1'', l2'') for the design (module docstring), as floats;
+        on_profile for _path_point or None). Scalar arithmetic: the same roundings as the
+        former array expressions, without five small arrays per command."""
+        l1, l2 = float(q[-2]), float(q[-1])
+        r1, r2 = float(q_dot[-2]) / thd, float(q_dot[-1]) / thd
         if self._segments and time_s is not None:  # interpolated schedule: the record's formula
-            phases = self.model.params.profile.phases
-            k = max(bisect.bisect_right(self._phase_starts, float(time_s)) - 1, 0)
-            _, _, a1, _, _, a2 = self._record_lengths(phases[k], float(time_s))
-            return np.array([float(q[-2]), float(q[-1]), q_dot[-2] / thd, q_dot[-1] / thd,
-                             a1 / thd**2, a2 / thd**2])
-        l, ld = np.asarray(q[-2:], float), np.asarray(q_dot[-2:], float)
-        ldd = np.zeros(2)
+            t = float(time_s)
+            k = max(bisect.bisect_right(self._phase_starts, t) - 1, 0)
+            rec = self._record_lengths(self._phases[k], t)
+            return (l1, l2, r1, r2, rec[2] / thd**2, rec[5] / thd**2), (k, rec)
+        a1 = a2 = 0.0
         if time_s is not None and not self.model.elastic:
             _, _, a1, _, _, a2 = self.model.params.profile.evaluate(float(time_s))
-            ldd = np.array([a1, a2])
-        return np.concatenate([l, ld / thd, ldd / thd**2])
+        return (l1, l2, r1, r2, a1 / thd**2, a2 / thd**2), None
 
     def gains_si(self, orbit_rate_rad_s: float) -> np.ndarray:
         """K_SI (m_set, 2 n_att) on [q, q_dot] of the last design at this orbit rate."""
@@ -282,6 +305,20 @@ class ElevatorLqrController(StateFeedback):
         self._ksi = np.hstack([w * w * k[:, :self.n_att], w * k[:, self.n_att:]])
         self._ksi_key = (self.design, w)
         return self._ksi
+
+    def _neg_gains_si(self, w: float) -> np.ndarray:
+        """-K_SI, bit for bit -gains_si(w): K times the column scales -[w^2 .., w ..] (IEEE
+        rounding is symmetric, so (-s) k = -(s k); one multiply instead of hstack and negate)."""
+        key = self._neg_ksi_key
+        if key is not None and key[0] is self.design and key[1] == w:
+            return self._neg_ksi
+        if self._scale_w != w:
+            n = self.n_att
+            self._neg_scale = np.array([-(w * w)] * n + [-w] * (self.design.K.shape[1] - n))
+            self._scale_w = w
+        self._neg_ksi = self.design.K * self._neg_scale
+        self._neg_ksi_key = (self.design, w)
+        return self._neg_ksi
 
     def closed_loop_poles(self) -> np.ndarray:
         """Poles of the last design in units of the orbit rate, slowest first."""
@@ -297,39 +334,49 @@ class ElevatorLqrController(StateFeedback):
         a, b = theta_state_space(self.model, self.params.input_set, *lengths)
         self.schedule.design = None  # force
         self.design = self.schedule.update(self.step, a, b)
-        self._design_lengths = np.asarray(lengths, float).copy()
+        self._design_lengths = tuple(float(v) for v in lengths)
         return self.design
 
     def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
         """q, q_dot in the model's coordinate order (lengths last), orbit rate in rad/s; time_s
         (optional) lets the design read l_ddot from the model's length profile."""
+        u, sat_set = self.set_command(q, q_dot, orbit_rate_rad_s, time_s)
+        values = np.zeros(self._n_channels)
+        values[self._put] = u
+        sat = np.zeros(self._n_channels, dtype=bool)
+        if sat_set is not None:
+            sat[self._put] = sat_set
+        return Command(self.channel_names, values, sat, self.params.input_set)
+
+    def set_command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None):
+        """command_at's law on the input set only: (u (m_set,), saturated (m_set,) or None when
+        no channel is limited), in INPUT_SETS order (channels: self._cols). For callers that
+        combine commands (HybridLqrController) without building a Command per controller."""
         thd = float(orbit_rate_rad_s)
         if not (math.isfinite(thd) and thd > 0):
             raise ParameterError("orbit_rate_rad_s", orbit_rate_rad_s, "a finite number > 0")
-        lengths = self._lengths(q, q_dot, thd, time_s)
+        lengths, on_profile = self._lengths(q, q_dot, thd, time_s)
         if self.design is None:
             self.redesign(lengths)
         else:
-            l1, l2, r1, r2 = lengths[:4].tolist()
-            d1, d2 = self._design_lengths[:2].tolist()
+            l1, l2, r1, r2 = lengths[:4]
+            d1, d2 = self._design_lengths[:2]
             tol = self.params.length_tolerance_m
             moving = abs(l1 - d1) > tol or abs(l2 - d2) > tol
             if moving or r1 != 0.0 or r2 != 0.0:
-                fine = lengths[0] <= self.fine_below_l1_m
+                fine = l1 <= self.fine_below_l1_m
                 if self.schedule.due(self.step, fine):
-                    at = self._path_point(q, q_dot, thd, time_s)
+                    at = self._path_point(q, q_dot, thd, time_s, on_profile)
                     plant = lambda: theta_state_space(self.model, self.params.input_set, *lengths)  # noqa: E731
-                    self.design = self.schedule.update(self.step, None, None, fine, at=at, plant=plant)
-                    self._design_lengths = lengths.copy()
+                    # due() just answered for this step: redesign without asking it again
+                    self.design = self.schedule.redesign_now(self.step, None, None, at=at, plant=plant)
+                    self._design_lengths = lengths
         self.step += 1
-        z = np.concatenate([np.asarray(q[:self.n_att], float), np.asarray(q_dot[:self.n_att], float)])
-        u_set = -self.gains_si(thd) @ z
-        values = np.zeros(len(self.channel_names))
-        sat = np.zeros(len(self.channel_names), dtype=bool)
+        n, z = self.n_att, self._z
+        z[:n] = q[:n]  # the buffer only feeds the product below; nothing keeps it
+        z[n:] = q_dot[:n]
+        u_set = self._neg_gains_si(thd) @ z  # = -K_SI z, the same (m, 2n) @ (2n,) product as before
         if self._unlimited:  # np.clip at +/-inf would return u_set unchanged
-            values[self._cols] = u_set
-        else:
-            clipped = np.clip(u_set, -self._limits, self._limits)
-            values[self._cols] = clipped
-            sat[self._cols] = clipped != u_set
-        return Command(self.channel_names, values, sat, self.params.input_set)
+            return u_set, None
+        clipped = np.clip(u_set, self._neg_limits, self._limits)
+        return clipped, clipped != u_set

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_base.controller import Command, StateFeedback
+from tether_base.controller import ORBIT_RATE_OUTPUT, Command, StateFeedback
 from tether_base.validation import check_fields
 
 __all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
@@ -60,17 +60,24 @@ class HybridSwitch:
         """(command, events): events holds (kind, detail, value_names, values) at the switch."""
         if tuple(thruster.channel_names) != tuple(offset.channel_names):
             raise ValueError(f"channel names differ: {thruster.channel_names} vs {offset.channel_names}")
-        events = ()
-        if self.switch_time_s is None and l1_m < self.params.threshold_l1_m:
-            self.switch_time_s = float(time_s)
-            events = (("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
-                       f"(threshold {self.params.threshold_l1_m:g} m), blending over "
-                       f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"), (float(l1_m), float(time_s))),)
+        events = self.advance(time_s, l1_m)
         w = self.weight(time_s)
         values = (1.0 - w) * np.asarray(thruster.values, float) + w * np.asarray(offset.values, float)
         saturated = np.asarray(thruster.saturated if w < 0.5 else offset.saturated, bool)
-        mode = "thruster" if w == 0.0 else ("offset" if w == 1.0 else "blend")
-        return Command(tuple(thruster.channel_names), values, saturated, mode), events
+        return Command(tuple(thruster.channel_names), values, saturated, self.mode(w)), events
+
+    def advance(self, time_s: float, l1_m: float) -> tuple:
+        """Latch the switch when l1 first drops below the threshold; its event, else ()."""
+        if self.switch_time_s is None and l1_m < self.params.threshold_l1_m:
+            self.switch_time_s = float(time_s)
+            return (("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
+                     f"(threshold {self.params.threshold_l1_m:g} m), blending over "
+                     f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"), (float(l1_m), float(time_s))),)
+        return ()
+
+    @staticmethod
+    def mode(w: float) -> str:
+        return "thruster" if w == 0.0 else ("offset" if w == 1.0 else "blend")
 
 
 class HybridLqrController(StateFeedback):
@@ -88,12 +95,46 @@ class HybridLqrController(StateFeedback):
         self.offset = offset
         self.channel_names = tuple(model.input_names)
         self._l1_index = list(model.coordinate_names).index("l1")
+        # select() checks this per command; here both controllers are fixed: check once
+        for c in (thruster, offset):
+            if tuple(c.channel_names) != self.channel_names:
+                raise ValueError(f"channel names differ: {c.channel_names} vs {self.channel_names}")
+        self._n = len(self.channel_names)
+        # per channel, (index in the thruster set's u, in the offset set's u); a set's length
+        # indexes the 0.0 appended to its u (a channel outside the set)
+        where = [{c: i for i, c in enumerate(ctrl._cols)} for ctrl in (thruster, offset)]
+        self._pairs = [(where[0].get(c, len(thruster._cols)), where[1].get(c, len(offset._cols)))
+                       for c in range(self._n)]
+        self._out_names = None  # output names of the last observation and the orbit rate's index
+        self._rate_index = None
+
+    def command(self, observation) -> Command:
+        # StateFeedback.command, with the orbit rate's index kept while the output names repeat
+        names = observation.output_names
+        if names != self._out_names:
+            self._rate_index = list(names).index(ORBIT_RATE_OUTPUT) if ORBIT_RATE_OUTPUT in names else None
+            self._out_names = names
+        if self._rate_index is None:
+            rate = observation.output(ORBIT_RATE_OUTPUT)  # raises the KeyError naming the outputs
+        else:
+            rate = float(observation.outputs[self._rate_index])
+        return self.command_at(observation.q, observation.q_dot, rate, time_s=observation.time_s)
 
     def command_at(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None) -> Command:
-        thr = self.thruster.command_at(q, q_dot, orbit_rate_rad_s, time_s=time_s)
-        off = self.offset.command_at(q, q_dot, orbit_rate_rad_s, time_s=time_s)
-        cmd, events = self.switch.select(0.0 if time_s is None else time_s, float(q[self._l1_index]),
-                                         thr, off)
-        if events:
-            cmd = Command(cmd.channel_names, cmd.values, cmd.saturated, cmd.mode, events)
-        return cmd
+        # the two laws on their input sets (no Command each) and HybridSwitch.select's blend
+        # in float arithmetic: (1 - w) a + w b per channel, the roundings numpy makes on arrays
+        u_t, s_t = self.thruster.set_command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+        u_o, s_o = self.offset.set_command(q, q_dot, orbit_rate_rad_s, time_s=time_s)
+        t = 0.0 if time_s is None else time_s
+        events = self.switch.advance(t, float(q[self._l1_index]))
+        w = self.switch.weight(t)
+        a = 1.0 - w
+        thr, off = u_t.tolist(), u_o.tolist()
+        thr.append(0.0)
+        off.append(0.0)
+        values = np.array([a * thr[i] + w * off[j] for i, j in self._pairs])
+        ctrl, sat_set = (self.thruster, s_t) if w < 0.5 else (self.offset, s_o)
+        saturated = np.zeros(self._n, dtype=bool)
+        if sat_set is not None:
+            saturated[ctrl._put] = sat_set
+        return Command(self.channel_names, values, saturated, self.switch.mode(w), events)

@@ -24,6 +24,7 @@ failing the criterion; `meets_criterion(..., dominance_ratio=inf)` checks all po
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -426,6 +427,8 @@ class GainTable:
         self.h = float(degree_of_stability)
         self.rtol, self.max_spacing, self.min_spacing = float(rtol), float(max_spacing), float(min_spacing)
         self._built: dict[int, tuple] = {}
+        self._lookup: dict[int, tuple] = {}  # per built segment, the hot path's form (gain)
+        self._knot_values: dict[int, tuple] = {}
         self.n_designs = 0          # exact designs (Schur) made for the table
         self.n_refined = 0          # knots obtained by Newton-Kleinman from a neighbour
         self.build_time_s = 0.0
@@ -492,16 +495,34 @@ class GainTable:
             polys.append(self._hermite(ka, da, kb, db, b - a))
             exact.append(ex)
         self._built[seg] = (edges, polys, exact)
+        # the knots themselves (K, dK/ds at every edge), for checks independent of polys
+        self._knot_values[seg] = (np.array([knots[e][0] for e in edges.tolist()]),
+                                  np.array([knots[e][1] for e in edges.tolist()]))
         self.build_time_s += time.perf_counter() - t0
         return self._built[seg]
 
     def knots(self, seg: int) -> np.ndarray:
         return self.build(seg)[0]
 
+    def knot_values(self, seg: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(edges, K at the edges (n_edges, m, n), dK/ds there): the data the polynomials
+        interpolate (tests evaluate the Hermite form from them independently)."""
+        edges = self.build(seg)[0]
+        return (edges, *self._knot_values[seg])
+
     def exact_intervals(self, seg: int) -> list[tuple[float, float]]:
         """Intervals of `seg` where the table defers to the exact design."""
         edges, _, exact = self.build(seg)
         return [(float(edges[i]), float(edges[i + 1])) for i, ex in enumerate(exact) if ex]
+
+    def _lookup_of(self, seg: int):
+        """(edges as floats, polys, exact) of a segment: bisect on a list is cheaper than
+        np.searchsorted on one float, and the same index (both: the rightmost edge <= s)."""
+        got = self._lookup.get(seg)
+        if got is None:
+            edges, polys, exact = self.build(seg)
+            got = self._lookup[seg] = (edges.tolist(), polys, exact)
+        return got
 
     def gain(self, seg: int, s: float):
         """Interpolated K at s on segment seg, or None (outside the segment, or an interval left
@@ -509,13 +530,21 @@ class GainTable:
         s0, s1 = self.segments[seg]
         if not s0 <= s <= s1:
             return None
-        edges, polys, exact = self.build(seg)
-        i = min(max(int(np.searchsorted(edges, s, side="right")) - 1, 0), len(polys) - 1)
+        edges, polys, exact = self._lookup_of(seg)
+        i = min(max(bisect.bisect_right(edges, s) - 1, 0), len(polys) - 1)
         if exact[i]:
             return None
         u = (s - edges[i]) / (edges[i + 1] - edges[i])
         c0, c1, c2, c3 = polys[i]
-        return c0 + u * (c1 + u * (c2 + u * c3))
+        # K = c0 + u (c1 + u (c2 + u c3)), in place: the same six roundings in the same order
+        # (IEEE + and * commute exactly), one array instead of six
+        k = c3 * u
+        k += c2
+        k *= u
+        k += c1
+        k *= u
+        k += c0
+        return k
 
 
 class GainSchedule:
@@ -604,18 +633,25 @@ class GainSchedule:
         `at` = (segment, s) when the table covers it, else exact for (A, B) (or plant() ->
         (A, B) when A is None, so an interpolated update never builds the plant)."""
         if self.due(step, fine):
-            t0 = time.perf_counter()
-            K = None if (self.table is None or at is None) else self.table.gain(*at)
-            if K is not None:
-                self.design = InterpolatedDesign(K, tuple(at), self.table.rtol,
-                                                 float(self.degree_of_stability), self.input_set)
-            else:
-                if A is None:
-                    A, B = plant()
-                self.design = self._design(A, B)
-                self.n_designs += 1
-            self.last_design_time_s = time.perf_counter() - t0
-            self.design_time_s += self.last_design_time_s
-            self.design_step = step
-            self.n_updates += 1
+            self.redesign_now(step, A, B, at, plant)
+        return self.design
+
+    def redesign_now(self, step: int, A, B, at: tuple | None = None,
+                     plant: Callable | None = None) -> LqrDesign | InterpolatedDesign:
+        """update's redesign, for a caller that has just asked due(step) (which latches the
+        fine mode and the step; asking twice changes nothing)."""
+        t0 = time.perf_counter()
+        K = None if (self.table is None or at is None) else self.table.gain(*at)
+        if K is not None:
+            self.design = InterpolatedDesign(K, tuple(at), self.table.rtol,
+                                             float(self.degree_of_stability), self.input_set)
+        else:
+            if A is None:
+                A, B = plant()
+            self.design = self._design(A, B)
+            self.n_designs += 1
+        self.last_design_time_s = time.perf_counter() - t0
+        self.design_time_s += self.last_design_time_s
+        self.design_step = step
+        self.n_updates += 1
         return self.design
