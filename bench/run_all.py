@@ -15,7 +15,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench import (codec, hybrid_controller_step, inprocess_loop, lqr_gain_update, lqr_schedule,
+from tether_base.threads import limit_math_threads
+
+limit_math_threads()  # as the nodes and the CLI run: one BLAS thread (before numpy loads)
+
+from bench import (codec, hybrid_controller_step, inprocess_loop, lqr_gain_update, lqr_schedule,  # noqa: E402
                    mcap_writer, rclpy_pingpong, wait_set)
 
 RESULTS = Path(__file__).with_name("results.json")

@@ -22,7 +22,14 @@ import sys
 import time
 from pathlib import Path
 
-from tether_base.errors import ParameterError, ScenarioError
+from tether_base.threads import limit_math_threads
+
+# One BLAS thread, as in every node (tether_base.threads): the matrices are 8 x 8, and a
+# spinning OpenBLAS pool on a loaded two-core machine turned a 20 us triangular solve of the
+# LQR design into 5-8 ms. Before numpy loads; a user's own setting wins.
+limit_math_threads()
+
+from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
 
 __all__ = ["main"]
 
