@@ -12,6 +12,7 @@ where rclpy internals are used live in tether_base/hot_loop.py.
 from __future__ import annotations
 
 import importlib
+import os
 import contextlib
 import signal
 import sys
@@ -169,19 +170,24 @@ def run_controller_node(name: str, node_class) -> None:
             finally:
                 ctl.loop.destroy()
 
-    run_main(name, body, signal_is_normal_stop=True)
+    run_main(name, body, signal_is_normal_stop=True, hard_exit=True)
 
 
-def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False) -> None:
+def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False,
+             hard_exit: bool = False) -> None:
     """Run a node body, map errors to exit codes, print errors as one line naming the node.
 
     signal_is_normal_stop: SIGINT/SIGTERM end the node with 0 (a controller or recorder is
     stopped that way); otherwise with 130/143 (a sim stopped mid-run did not complete).
+    hard_exit: leave with os._exit once the body is done (no atexit handlers, no finalisation:
+    only for nodes that hold no file a handler still has to close).
     """
-    from tether_base.errors import ParameterError, ScenarioError
+    import faulthandler
 
+    from tether_base.errors import ParameterError, ScenarioError
     from tether_base.hot_loop import ContextShutdown
 
+    faulthandler.enable()  # a crash in native code leaves the Python stack in the node's log
     try:
         code = body()
     except (KeyboardInterrupt, ContextShutdown):  # the second: the signal seen through rclpy
@@ -202,5 +208,11 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
         sys.stderr.write(f"{name}: error: {type(exc).__name__}: {exc}\n")
         traceback.print_exc()
         code = EXIT_ERROR
+    sys.stdout.flush()
     sys.stderr.flush()
+    if hard_exit:
+        # the node, its context and the log are closed by now; what is left is the interpreter's
+        # finalisation of native rclpy / Fast DDS objects, which crashed a controller with
+        # SIGSEGV about once in thirty stops after a run (never reproduced on demand), so skip it
+        os._exit(code)
     sys.exit(code)

@@ -445,7 +445,7 @@ def _main() -> int:
 
 
 def main() -> None:
-    run_main(NODE_NAME, _main)
+    run_main(NODE_NAME, _main, hard_exit=True)
 
 
 if __name__ == "__main__":
