@@ -16,6 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.inprocess_loop import _best_of
+
 
 def _states(n: int) -> list[dict]:
     from tether_sim.inprocess import run_inprocess
@@ -23,15 +25,6 @@ def _states(n: int) -> list[dict]:
 
     record = run_inprocess(load_scenario("config/scenarios/retrieval.yaml"), n_steps=n - 1)
     return record.states
-
-
-def _time(fn, repeats: int = 5) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
 
 
 def measure(n: int = 2000) -> dict:
@@ -60,7 +53,7 @@ def measure(n: int = 2000) -> dict:
                     w.write_message("/tether/state", schema, s, log_time=i, sequence=i)
                 w.finish()
 
-        t_ours, t_public = _time(ours), _time(public)
+        t_ours, t_public = _best_of(ours, 5), _best_of(public, 5)
         from mcap.reader import make_reader
 
         with open(Path(tmp) / "public.mcap", "rb") as f:

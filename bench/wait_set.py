@@ -21,14 +21,9 @@ import subprocess
 import sys
 import time
 
+from bench.rclpy_pingpong import PAYLOAD, _qos  # the same message and QoS as the bare round trip
+
 MODES = ("executor", "events_executor", "wait_set", "hot_loop_fallback")
-PAYLOAD = 13
-
-
-def _qos():
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def pong(max_wall_s: float = 300.0) -> None:
