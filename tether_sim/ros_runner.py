@@ -47,6 +47,7 @@ from tether_sim.wiring import build_wiring
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
            "ros_environment", "node_command"]
 
+
 @dataclass
 class RosRunResult:
     run_dir: Path
