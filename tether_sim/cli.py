@@ -4,6 +4,7 @@
     tethersim run config/scenarios/retrieval.yaml --inprocess # one process, no ROS
     tethersim analyze runs/retrieval-.../retrieval.mcap            # metrics + figures from a log
     tethersim replay runs/retrieval-.../retrieval.mcap --rate 10    # republish a log on its topics
+    tethersim export runs/retrieval-.../retrieval.mcap --csv retrieval.csv  # one row per step
     tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
 
 A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>.mcap, metrics.json,
@@ -96,6 +97,21 @@ def _new_run_dir(out_root: Path, name: str) -> tuple[Path, Path]:
     return partial, final
 
 
+def _move_run_dir(src: Path, dst: Path) -> None:
+    """Rename a run folder; its params files and metrics.json then name paths in `dst`."""
+    src.rename(dst)
+    from tether_sim.ros_runner import relocate_params_files
+
+    relocate_params_files(dst, src)
+    metrics = dst / "metrics.json"
+    if metrics.exists():
+        data = json.loads(metrics.read_text())
+        log = Path(data.get("log") or "")
+        if log.parent.resolve() == src.resolve():
+            data["log"] = str(dst / log.name)
+            metrics.write_text(json.dumps(data, indent=2) + "\n")
+
+
 def cmd_run(args) -> int:
     from tether_sim.scenario import load_scenario
 
@@ -133,10 +149,10 @@ def cmd_run(args) -> int:
         result = analyze_log(mcap_path, partial, scenario)
     except BaseException:
         failed = final.with_name(final.name + ".failed")
-        partial.rename(failed)
+        _move_run_dir(partial, failed)
         print(f"run failed; what it produced is in {failed}", file=sys.stderr)
         raise
-    partial.rename(final)
+    _move_run_dir(partial, final)
     print(f"run folder: {final}")
     ok = _print_summary(result)
     return 0 if ok or not args.check else 1
@@ -149,6 +165,23 @@ def cmd_analyze(args) -> int:
     print(f"metrics and figures in {out}")
     ok = _print_summary(result)
     return 0 if ok or not args.check else 1
+
+
+def cmd_export(args) -> int:
+    """One row per state step (tether_sim.analysis.dataframe) as CSV or Parquet."""
+    from tether_sim.analysis import RunData
+    from tether_sim.analysis.dataframe import MissingExtraError, require_table_format, write_table
+
+    fmt, out = ("csv", args.csv) if args.csv else ("parquet", args.parquet)
+    try:
+        require_table_format(fmt)  # before reading the log
+    except MissingExtraError as exc:
+        print(f"tethersim: error: {exc}", file=sys.stderr)
+        return 1
+    frame = RunData.from_log(args.log).to_dataframe()
+    write_table(frame, out, fmt)
+    print(f"{len(frame)} steps x {len(frame.columns)} columns in {out}")
+    return 0
 
 
 def cmd_replay(args) -> int:
@@ -248,6 +281,17 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--out", default=None)
     ana.add_argument("--check", action="store_true")
     ana.set_defaults(func=cmd_analyze)
+    exp = sub.add_parser("export", help="a log as a table: one row per state step, columns with units",
+                         description="Write a log's states, with the command answering each step, "
+                         "as one row per step (columns step, time_s, theta_rad, r_dot_m_s, "
+                         "tension_<tether>_N, energy_J, outputs, mode, cmd_<channel>, ...; "
+                         "see RunData.to_dataframe). Needs pandas: pip install 'tethersim[notebook]'.")
+    exp.add_argument("log", help="the run's MCAP log")
+    fmt = exp.add_mutually_exclusive_group(required=True)
+    fmt.add_argument("--csv", metavar="OUT.csv", help="write CSV (no index column) to this file")
+    fmt.add_argument("--parquet", metavar="OUT.parquet",
+                     help="write Parquet to this file (needs pyarrow: pip install 'tethersim[parquet]')")
+    exp.set_defaults(func=cmd_export)
     rep = sub.add_parser("replay", help="republish an MCAP log on its topics")
     rep.add_argument("log")
     rep.add_argument("--rate", type=float, default=0.0, help="real-time factor on the log clock; 0 = as fast as possible")

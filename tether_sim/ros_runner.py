@@ -7,8 +7,10 @@ The nodes, their parameters and their start order come from the run's wiring
 (tether_sim.wiring.build_wiring): the recorder, the controller's nodes (from its plug), the sim
 last. Layout of the run directory (everything a node needs to be started again by hand):
     scenario.yaml            the scenario text the run used
-    params/<node>.yaml       ROS 2 parameter files (`<node>: {ros__parameters: {...}}`), e.g.
+    params/<node>.yaml       ROS 2 parameter files (`<node>: {ros__parameters: {...}}`) with
+                             absolute paths into the run directory, e.g.
                              python -m tether_sim.nodes.sim_node --ros-args --params-file params/sim.yaml
+                             (a run directory moved afterwards: relocate_params_files)
     logs/<node>.log          stdout and stderr of each node (for people; the runner reads none)
     <scenario name>.mcap     the recording
 
@@ -45,7 +47,7 @@ from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 from tether_sim.wiring import build_wiring
 
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
-           "ros_environment", "node_command"]
+           "ros_environment", "node_command", "relocate_params_files"]
 
 
 @dataclass
@@ -89,6 +91,37 @@ def write_params_files(params: dict[str, dict], directory: Path) -> dict[str, Pa
         path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False))
         paths[node] = path
     return paths
+
+
+def relocate_params_files(run_dir: str | os.PathLike, old_dir: str | os.PathLike) -> list[Path]:
+    """Rewrite the params files of a run folder that was moved from `old_dir` to `run_dir`.
+
+    The runner writes params/<node>.yaml with the absolute paths of the folder it ran in
+    (tethersim run builds runs/<name>.partial and renames it when complete, or to
+    <name>.failed); every string parameter naming `old_dir` or a path below it is made to
+    name the same path below `run_dir`, so the files work with --params-file afterwards.
+    Returns the files rewritten (none when the folder has no params/).
+    """
+    new, old = Path(run_dir).resolve(), Path(old_dir).resolve()
+    old_s = str(old)
+
+    def moved(value):
+        if isinstance(value, str) and (value == old_s or value.startswith(old_s + os.sep)):
+            return str(new) + value[len(old_s):]
+        if isinstance(value, list):
+            return [moved(v) for v in value]
+        if isinstance(value, dict):
+            return {k: moved(v) for k, v in value.items()}
+        return value
+
+    rewritten = []
+    for path in sorted((new / "params").glob("*.yaml")):
+        data = yaml.safe_load(path.read_text())
+        fixed = moved(data)
+        if fixed != data:
+            path.write_text(yaml.safe_dump(fixed, sort_keys=False))
+            rewritten.append(path)
+    return rewritten
 
 
 # ---- processes ----------------------------------------------------------------------------
