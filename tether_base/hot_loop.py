@@ -67,7 +67,6 @@ def internals_usable() -> tuple[bool, str]:
         return False, f"rclpy {version}: the wait set was checked with {CHECKED_RCLPY_MAJOR}.x only"
     try:
         from rclpy.impl.implementation_singleton import rclpy_implementation
-        from rclpy.signals import SignalHandlerGuardCondition  # noqa: F401
     except ImportError as exc:
         return False, f"rclpy {version}: {exc}"
     if not hasattr(rclpy_implementation, "WaitSet"):
@@ -86,7 +85,6 @@ class _WaitSetTaker:
 
     def __init__(self, node, entries):
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-        from rclpy.signals import SignalHandlerGuardCondition
 
         self._entries = [(sub.handle, sub.msg_type, sub.raw, handler, with_info)
                          for sub, handler, with_info in entries]
@@ -94,8 +92,12 @@ class _WaitSetTaker:
             if not hasattr(handle, "take_message"):
                 raise AttributeError("subscription handle has no take_message")
         self._handles = [e[0] for e in self._entries]
-        self._wait_set = _rclpy.WaitSet(len(self._entries), 1, 0, 0, 0, 0, node.context.handle)
-        self._sigint = SignalHandlerGuardCondition(node.context)
+        # No guard condition for the signals: rclpy's signal thread triggers every registered
+        # one, and destroying ours at a stop while that thread walked them crashed a node in
+        # librcl (rcl_guard_condition_get_options, SIGSEGV). The callers wait 50 ms at most, so
+        # Python's KeyboardInterrupt comes within that without a wake-up.
+        self._wait_set = _rclpy.WaitSet(len(self._entries), 0, 0, 0, 0, 0, node.context.handle)
+        self._context = node.context
 
     def take_all(self) -> int:
         n = 0
@@ -117,22 +119,20 @@ class _WaitSetTaker:
         ws.clear_entities()
         for handle in self._handles:
             ws.add_subscription(handle)
-        ws.add_guard_condition(self._sigint.handle)  # rclpy's signal handler wakes it
-        ws.wait(max(int(timeout_s * 1e9), 0))
+        try:
+            ws.wait(max(int(timeout_s * 1e9), 0))
+        except RuntimeError:  # rcl refuses to wait once a signal shut the context down
+            if self._context.ok():
+                raise
+            raise ContextShutdown("ROS context shut down") from None
         return 0
 
     def destroy(self) -> None:
-        # the wait set first (it still holds the subscriptions and the guard condition it last
-        # waited on), then the guard condition: the other order leaves the wait set pointing at
-        # freed entities when it is finalised after the node and the context
+        # before the node: the wait set still holds the subscriptions it last waited on
         try:
             self._wait_set.clear_entities()
             self._wait_set.destroy_when_not_in_use()
         except Exception:  # already gone with the context
-            pass
-        try:
-            self._sigint.destroy()
-        except Exception:
             pass
 
 
