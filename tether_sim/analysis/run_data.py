@@ -108,3 +108,17 @@ class RunData:
 
     def output(self, name: str) -> np.ndarray:
         return self.outputs[:, self.output_names.index(name)]
+
+    def to_dataframe(self):
+        """pandas DataFrame, one row per state step, columns with units (theta_rad, r_dot_m_s,
+        tension_<tether>_N, energy_J, outputs, mode, cmd_<channel>, ...; the table is in
+        tether_sim.analysis.dataframe). Needs pandas: pip install 'tethersim[notebook]'."""
+        from tether_sim.analysis.dataframe import run_dataframe
+
+        return run_dataframe(self)
+
+    def events_dataframe(self):
+        """pandas DataFrame, one row per event: step, time_s, kind, source, detail."""
+        from tether_sim.analysis.dataframe import events_dataframe
+
+        return events_dataframe(self)

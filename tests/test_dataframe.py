@@ -1,0 +1,220 @@
+"""RunData as pandas tables (tether_sim.analysis.dataframe) and `tethersim export`."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tether_sim import cli
+from tether_sim.analysis import RunData
+from tether_sim.analysis.dataframe import MissingExtraError, coordinate_columns, write_table
+from tether_sim.inprocess import run_inprocess
+from tether_sim.recording import write_record_log
+from tether_sim.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "config" / "scenarios"
+
+
+def _run(name: str, n_steps: int):
+    scenario = load_scenario(SCENARIOS / name)
+    return scenario, run_inprocess(scenario, n_steps=n_steps)
+
+
+@pytest.fixture(scope="module")
+def retrieval_log(tmp_path_factory) -> Path:
+    """dumbbell3d retrieval (Lyapunov controller), 40 steps, written as the in-process runner does."""
+    scenario, record = _run("retrieval.yaml", 40)
+    return write_record_log(record, scenario, tmp_path_factory.mktemp("log") / "retrieval.mcap")
+
+
+@pytest.fixture(scope="module")
+def retrieval(retrieval_log) -> RunData:
+    return RunData.from_log(retrieval_log)
+
+
+@pytest.fixture(scope="module")
+def elevator() -> RunData:
+    """Elevator with the offset x free (six coordinates, two tethers, four command channels)."""
+    scenario, record = _run("elevator_stationkeeping_offset_500m.yaml", 15)
+    return RunData.from_record(record, scenario.source_yaml)
+
+
+def test_one_row_per_step_with_the_documented_columns(retrieval):
+    data = retrieval
+    df = data.to_dataframe()
+    assert len(df) == data.step.size == 41
+    assert list(df.columns) == [
+        "step", "time_s", "theta_rad", "phi_rad", "r_m", "theta_dot_rad_s", "phi_dot_rad_s",
+        "r_dot_m_s", "tension_tether_N", "length_tether_m", "unstretched_length_tether_m",
+        "energy_J", "angular_momentum_kg_m2_s", "orbit_rate_rad_s", "subsatellite_altitude_m",
+        "mode", "cmd_tension_N", "cmd_thrust_out_of_plane_N", "cmd_tension_N_saturated",
+        "cmd_thrust_out_of_plane_N_saturated"]
+    np.testing.assert_array_equal(df["step"], data.step)
+    np.testing.assert_array_equal(df["time_s"], data.time_s)
+    for name in data.coordinate_names:
+        col, rate = coordinate_columns(name)
+        np.testing.assert_array_equal(df[col], data.coordinate(name))
+        np.testing.assert_array_equal(df[rate], data.rate(name))
+    np.testing.assert_array_equal(df["r_m"], data.coordinate("r"))
+    np.testing.assert_array_equal(df["tension_tether_N"], data.tension_N[:, 0])
+    np.testing.assert_array_equal(df["length_tether_m"], data.length_m[:, 0])
+    np.testing.assert_array_equal(df["unstretched_length_tether_m"], data.unstretched_length_m[:, 0])
+    np.testing.assert_array_equal(df["energy_J"], data.energy_J)
+    np.testing.assert_array_equal(df["angular_momentum_kg_m2_s"], data.angular_momentum)
+    for name in data.output_names:
+        np.testing.assert_array_equal(df[name], data.output(name))
+    assert df.attrs["model"] == "dumbbell3d"
+
+
+def test_command_k_is_on_row_k(retrieval):
+    data = retrieval
+    df = data.to_dataframe()
+    np.testing.assert_array_equal(data.command_step, data.step)  # one command per state here
+    assert df["cmd_tension_N"].abs().max() > 0  # a real command, not a column of zeros
+    for channel in data.command_channels:
+        np.testing.assert_array_equal(df[f"cmd_{channel}"], data.channel(channel))
+        np.testing.assert_array_equal(df[f"cmd_{channel}_saturated"].to_numpy(bool),
+                                      data.command_saturated[:, data.command_channels.index(channel)])
+    assert list(df["mode"]) == data.command_modes
+
+
+def test_commands_are_joined_on_step_not_by_position(retrieval):
+    """Commands out of order, one missing (step 3), two for step 5 (the later counts)."""
+    data = retrieval
+    k = np.array([7, 6, 5, 4, 2, 1, 0, 5])
+    values = data.command_values[k].copy()
+    values[-1] = [-1.0, -2.0]
+    modes = [data.command_modes[i] for i in k[:-1]] + ["late"]
+    shuffled = dataclasses.replace(
+        data, command_step=data.command_step[k], command_values=values,
+        command_saturated=data.command_saturated[k], command_modes=modes)
+    df = shuffled.to_dataframe()
+    assert len(df) == data.step.size
+    np.testing.assert_array_equal(df["step"], data.step)
+    for row in (0, 1, 2, 4, 6, 7):
+        assert df.loc[row, "cmd_tension_N"] == data.command_values[row, 0]
+        assert df.loc[row, "mode"] == "retrieve"
+    assert df.loc[5, "cmd_tension_N"] == -1.0 and df.loc[5, "cmd_thrust_out_of_plane_N"] == -2.0
+    assert df.loc[5, "mode"] == "late"
+    for row in [3] + list(range(8, data.step.size)):  # no command for these steps
+        assert np.isnan(df.loc[row, "cmd_tension_N"]) and pd.isna(df.loc[row, "mode"])
+        assert pd.isna(df.loc[row, "cmd_tension_N_saturated"])
+
+
+def test_elevator_lengths_in_m_angles_in_rad(elevator):
+    data = elevator
+    assert data.coordinate_names == ("psi", "alpha", "gamma", "x", "l1", "l2")
+    df = data.to_dataframe()
+    assert len(df) == data.step.size == 16
+    expected = ["psi_rad", "alpha_rad", "gamma_rad", "x_m", "l1_m", "l2_m", "psi_dot_rad_s",
+                "alpha_dot_rad_s", "gamma_dot_rad_s", "x_dot_m_s", "l1_dot_m_s", "l2_dot_m_s",
+                "tension_l1_N", "tension_l2_N", "length_l1_m", "length_l2_m",
+                "unstretched_length_l1_m", "unstretched_length_l2_m", "energy_J",
+                "angular_momentum_kg_m2_s", "orbit_rate_rad_s", "T1_N", "T2_N",
+                "elevator_distance_from_station_m", "mode", "cmd_T_alpha_N", "cmd_T_gamma_N",
+                "cmd_M_psi_Nm", "cmd_F_x_N"]
+    assert [c for c in df.columns if c in expected] == expected
+    np.testing.assert_array_equal(df["x_m"], data.coordinate("x"))
+    np.testing.assert_array_equal(df["x_dot_m_s"], data.rate("x"))
+    np.testing.assert_array_equal(df["l2_m"], data.coordinate("l2"))
+    np.testing.assert_array_equal(df["tension_l2_N"], data.tension_N[:, 1])
+    np.testing.assert_array_equal(df["T1_N"], data.output("T1_N"))
+    assert df["x_m"].abs().max() > 0  # the offset moves in this run
+    np.testing.assert_array_equal(df["cmd_F_x_N"], data.channel("F_x_N"))
+
+
+def test_uncontrolled_run_has_no_command_columns():
+    scenario, record = _run("elevator_retrieval_uncontrolled_1ms.yaml", 5)
+    df = RunData.from_record(record).to_dataframe()
+    assert len(df) == 6
+    assert not [c for c in df.columns if c.startswith("cmd_")]
+    assert df["mode"].isna().all()
+
+
+def test_unknown_coordinate_keeps_its_bare_name_and_clashes_are_refused(retrieval):
+    assert coordinate_columns("eta") == ("eta", "eta_dot")
+    assert coordinate_columns("l1") == ("l1_m", "l1_dot_m_s")
+    df = dataclasses.replace(retrieval, coordinate_names=("theta", "eta", "r")).to_dataframe()
+    np.testing.assert_array_equal(df["eta"], retrieval.q[:, 1])
+    np.testing.assert_array_equal(df["eta_dot"], retrieval.q_dot[:, 1])
+    clash = dataclasses.replace(retrieval, output_names=("r_m", "subsatellite_altitude_m"))
+    with pytest.raises(ValueError, match="r_m"):
+        clash.to_dataframe()
+
+
+def test_events_dataframe(retrieval):
+    ev = retrieval.events_dataframe()
+    assert list(ev.columns) == ["step", "time_s", "kind", "source", "detail"]
+    assert len(ev) == len(retrieval.events) >= 2
+    assert ev.to_dict("records") == [
+        {k: e[k] for k in ("step", "time_s", "kind", "source", "detail")} for e in retrieval.events]
+    assert ev["kind"].iloc[0] == "run_started" and ev["kind"].iloc[-1] == "run_complete"
+
+
+def _assert_round_trip(df: pd.DataFrame, back: pd.DataFrame):
+    assert list(back.columns) == list(df.columns)
+    assert len(back) == len(df)
+    for col in df.columns:
+        if col == "mode" or col.endswith("_saturated"):
+            assert list(back[col].astype(object)) == list(df[col].astype(object)), col
+        else:
+            np.testing.assert_array_equal(back[col].to_numpy(), df[col].to_numpy(), err_msg=col)
+
+
+def test_csv_round_trips(retrieval, tmp_path):
+    df = retrieval.to_dataframe()
+    path = write_table(df, tmp_path / "sub" / "run.csv", "csv")
+    assert not (tmp_path / "sub" / "run.csv.partial").exists()
+    back = pd.read_csv(path)
+    _assert_round_trip(df, back)
+
+
+def test_missing_pandas_names_the_extra(retrieval, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # `import pandas` raises ImportError
+    with pytest.raises(MissingExtraError, match=r"tethersim\[notebook\]"):
+        retrieval.to_dataframe()
+    with pytest.raises(ImportError, match="pandas"):
+        retrieval.events_dataframe()
+
+
+def test_cli_export_csv(retrieval_log, retrieval, tmp_path):
+    out = tmp_path / "run.csv"
+    proc = subprocess.run([sys.executable, "-m", "tether_sim.cli", "export", str(retrieval_log),
+                           "--csv", str(out)], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "41 steps" in proc.stdout
+    _assert_round_trip(retrieval.to_dataframe(), pd.read_csv(out))
+
+
+def test_cli_export_parquet(retrieval_log, retrieval, tmp_path):
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "run.parquet"
+    assert cli.main(["export", str(retrieval_log), "--parquet", str(out)]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(out), retrieval.to_dataframe())  # dtypes too
+
+
+def test_cli_export_parquet_without_pyarrow(retrieval_log, tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    out = tmp_path / "run.parquet"
+    assert cli.main(["export", str(retrieval_log), "--parquet", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "pyarrow" in err and "tethersim[parquet]" in err
+    assert not out.exists()
+
+
+def test_cli_export_arguments(retrieval_log, tmp_path, capsys):
+    for argv in (["export", str(retrieval_log)],
+                 ["export", str(retrieval_log), "--csv", "a.csv", "--parquet", "a.parquet"]):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(argv)
+        assert exc.value.code == 2
+    assert cli.main(["export", str(tmp_path / "missing.mcap"), "--csv", str(tmp_path / "a.csv")]) == 2
+    assert "missing.mcap" in capsys.readouterr().err
+    assert not (tmp_path / "a.csv").exists()

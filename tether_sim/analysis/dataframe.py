@@ -1,0 +1,133 @@
+"""A run as pandas tables, for notebooks and for `tethersim export` (pandas is optional).
+
+`run_dataframe(data)` (`RunData.to_dataframe()`): one row per state step, in log order, columns
+
+    step, time_s                              lock-step counter; simulation time, s
+    <coord>_<unit>                            each generalized coordinate, e.g. theta_rad, r_m
+    <coord>_dot_<unit>_s                      its rate, e.g. theta_dot_rad_s, r_dot_m_s
+    tension_<tether>_N                        per tether (TetherState.tether_names)
+    length_<tether>_m                         stretched length, per tether
+    unstretched_length_<tether>_m             reeled-out natural length, per tether
+    energy_J, angular_momentum_kg_m2_s        the model's integrals
+    <output>                                  the model's named outputs (names carry units)
+    mode                                      mode of the command answering the step
+    cmd_<channel>                             its value per channel (names carry units, cmd_tension_N)
+    cmd_<channel>_saturated                   whether the controller saturated that channel
+
+The unit of a coordinate comes from its name through COORDINATE_UNITS (lengths r, l1, l2, x in
+m; angles theta, phi, psi, alpha, gamma in rad); a coordinate it does not know keeps its bare
+name (`eta`, `eta_dot`), so a plugin model's table still loads (add its names to the table to
+get units). Commands are joined on step: row k holds the command whose step is the state's
+step (the one that answered state k and was integrated over period k); a step without a
+command (an uncontrolled run, a lost command) has NaN values and a missing mode; of two
+commands for one step the later one counts. `events_dataframe(data)`: one row per event,
+columns step, time_s, kind, source, detail.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+__all__ = ["COORDINATE_UNITS", "MissingExtraError", "coordinate_columns", "events_dataframe",
+           "require_table_format", "run_dataframe", "write_table"]
+
+#: unit of each known generalized coordinate (its rate's unit is this per second)
+COORDINATE_UNITS: dict[str, str] = {
+    "theta": "rad", "phi": "rad", "psi": "rad", "alpha": "rad", "gamma": "rad",
+    "r": "m", "l1": "m", "l2": "m", "x": "m",
+}
+
+EVENT_COLUMNS = ("step", "time_s", "kind", "source", "detail")
+
+
+class MissingExtraError(ImportError):
+    """An optional dependency (pandas, pyarrow) is not installed."""
+
+
+def _require(module: str, what: str, extra: str):
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingExtraError(
+            f"{what} needs {module}, an optional dependency of tethersim that is not installed: "
+            f"pip install 'tethersim[{extra}]' (or pip install {module})") from exc
+
+
+def coordinate_columns(name: str) -> tuple[str, str]:
+    """The column names of a coordinate and of its rate: ("theta_rad", "theta_dot_rad_s")."""
+    unit = COORDINATE_UNITS.get(name)
+    if unit is None:
+        return name, f"{name}_dot"
+    return f"{name}_{unit}", f"{name}_dot_{unit}_s"
+
+
+def run_dataframe(data):
+    """One row per state step of a RunData, columns as in the module docstring."""
+    pd = _require("pandas", "RunData.to_dataframe", "notebook")
+    columns: list[tuple[str, object]] = [("step", data.step), ("time_s", data.time_s)]
+    for i, name in enumerate(data.coordinate_names):
+        columns.append((coordinate_columns(name)[0], data.q[:, i]))
+    for i, name in enumerate(data.coordinate_names):
+        columns.append((coordinate_columns(name)[1], data.q_dot[:, i]))
+    for prefix, values, unit in (("tension", data.tension_N, "N"), ("length", data.length_m, "m"),
+                                 ("unstretched_length", data.unstretched_length_m, "m")):
+        for i, tether in enumerate(data.tether_names):
+            columns.append((f"{prefix}_{tether}_{unit}", values[:, i]))
+    columns += [("energy_J", data.energy_J), ("angular_momentum_kg_m2_s", data.angular_momentum)]
+    for i, name in enumerate(data.output_names):
+        columns.append((name, data.outputs[:, i]))
+    names = [n for n, _ in columns] + ["mode"] + [f"cmd_{c}" for c in data.command_channels]
+    names += [f"cmd_{c}_saturated" for c in data.command_channels]
+    clashes = sorted({n for n in names if names.count(n) > 1})
+    if clashes:  # one column would silently replace the other
+        raise ValueError(f"column names clash in the {data.model} run: {', '.join(clashes)}")
+    frame = pd.DataFrame(dict(columns))
+
+    n_cmd = data.command_step.size
+    cmd = {"step": data.command_step,
+           "mode": pd.array(list(data.command_modes), dtype="string")}
+    for i, channel in enumerate(data.command_channels):
+        cmd[f"cmd_{channel}"] = data.command_values[:n_cmd, i]
+    for i, channel in enumerate(data.command_channels):
+        cmd[f"cmd_{channel}_saturated"] = pd.array(data.command_saturated[:n_cmd, i], dtype="boolean")
+    commands = pd.DataFrame(cmd).drop_duplicates(subset="step", keep="last")
+    frame = frame.merge(commands, on="step", how="left", validate="many_to_one", sort=False)
+    frame.attrs["model"] = data.model
+    return frame
+
+
+def events_dataframe(data):
+    """One row per event of a RunData: step, time_s, kind, source, detail."""
+    pd = _require("pandas", "RunData.events_dataframe", "notebook")
+    frame = pd.DataFrame([{k: e[k] for k in EVENT_COLUMNS} for e in data.events],
+                         columns=list(EVENT_COLUMNS))
+    return frame.astype({"step": "int64", "time_s": "float64"})
+
+
+def require_table_format(fmt: str) -> None:
+    """Raise MissingExtraError now, before any work, if writing `fmt` cannot succeed."""
+    if fmt not in ("csv", "parquet"):
+        raise ValueError(f"unknown table format {fmt!r} (csv or parquet)")
+    what = {"csv": "writing CSV", "parquet": "writing Parquet"}[fmt]
+    _require("pandas", what, "notebook")
+    if fmt == "parquet":
+        _require("pyarrow", what, "parquet")
+
+
+def write_table(frame, path: str | Path, fmt: str) -> Path:
+    """Write a DataFrame as "csv" or "parquet" (no index column), through a temporary file so
+    that a failed write leaves no half-written table under the final name; returns the path."""
+    require_table_format(fmt)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".partial")
+    try:
+        if fmt == "csv":
+            frame.to_csv(tmp, index=False)
+        else:
+            frame.to_parquet(tmp, engine="pyarrow", index=False)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
