@@ -185,9 +185,10 @@ def cmd_export(args) -> int:
 
 
 def cmd_replay(args) -> int:
-    from tether_sim.replay import replay
+    from tether_sim.replay import replay, wait_from_args
 
-    stats = replay(args.log, rate=args.rate, topics=args.topics, domain_id=args.domain_id)
+    stats = replay(args.log, rate=args.rate or 0.0, topics=args.topics, domain_id=args.domain_id,
+                   wait_for_subscribers_s=wait_from_args(args))
     print(f"replayed {stats.messages} messages in {stats.wall_time_s:.2f} s: "
           + ", ".join(f"{t} {n}" for t, n in sorted(stats.per_topic.items())))
     return 0
@@ -293,10 +294,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write Parquet to this file (needs pyarrow: pip install 'tethersim[parquet]')")
     exp.set_defaults(func=cmd_export)
     rep = sub.add_parser("replay", help="republish an MCAP log on its topics")
-    rep.add_argument("log")
-    rep.add_argument("--rate", type=float, default=0.0, help="real-time factor on the log clock; 0 = as fast as possible")
-    rep.add_argument("--topics", nargs="*", default=None)
-    rep.add_argument("--domain-id", type=int, default=None)
+    from tether_sim.replay import add_replay_arguments
+
+    add_replay_arguments(rep)  # log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait
     rep.set_defaults(func=cmd_replay)
     chk = sub.add_parser("check", help="validate a scenario file")
     chk.add_argument("scenario")

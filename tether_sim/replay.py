@@ -1,6 +1,8 @@
 """Replay an MCAP run log on its ROS 2 topics.
 
     python -m tether_sim.replay runs/retrieval/retrieval.mcap --rate 100
+    python -m tether_sim.replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
+    python -m tether_sim.replay --ros-args --params-file replay.yaml   # replay: {ros__parameters: ...}
     ros2 run tether_sim replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
 
 Every recorded message is published on its topic with its type, in the log's order, as the
@@ -13,6 +15,27 @@ start + (t - t_first) / rate. The stamp is the message's header stamp (the /cloc
 rosgraph_msgs/Clock), which the recorder also stores as the MCAP publish_time; messages
 without a readable stamp use their log time. /clock is replayed too, so nodes with
 use_sim_time follow the replayed time.
+
+The clock at rate 0: /clock is published as fast as everything else, so the log's whole sim
+time passes in the replay's wall time (the 4-orbit log of `make demo`, 63,880 messages of
+which 21,290 on /clock, went out in 0.63 s with nobody listening). A node with use_sim_time
+sees its clock run through the log's times at whatever speed the messages go out, with no
+fixed ratio to wall time, so its sim-time timers and sleeps tell nothing about pacing. Use
+rate > 0 for nodes that follow /clock; rate 0 is for subscribers that only take the
+messages (a recorder, an analysis script). The replay itself keeps wall time.
+
+Waiting for subscribers: DDS discovery matches a new publisher with the subscribers already
+running only after a while (tens to hundreds of ms); a replay at rate 0 would be over by
+then and nobody would receive anything. So by default at rate 0 the replay waits, before the
+first message, until at least one replayed topic has a matched subscriber, and then up to
+0.5 s more for the other topics to match too (the endpoints of one subscriber process are
+discovered together); at most `wait_for_subscribers_s` (DEFAULT_WAIT_S = 10 s), after which
+it says so on stderr and publishes anyway. At rate > 0 it does not wait unless asked.
+0 turns the wait off (`--no-wait`).
+
+ROS parameters (rclpy's own argument handling: `-p`, `--params-file`, remapping; node name
+`replay`): mcap_path, rate, topics, wait_for_subscribers_s (< 0: the default for the rate);
+command-line options win.
 
 The replay runs in a private rclpy context (safe inside a process that uses rclpy itself),
 with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless the caller's environment sets it.
@@ -30,6 +53,8 @@ from typing import Iterable
 __all__ = ["replay", "ReplayStats", "replay_node", "main"]
 
 NODE_NAME = "replay"
+DEFAULT_WAIT_S = 10.0  # default wait for a subscriber at rate 0 (module docstring)
+SETTLE_S = 0.5  # after the first matched topic, this long for the others
 
 
 @dataclass
@@ -37,6 +62,8 @@ class ReplayStats:
     messages: int = 0
     per_topic: dict[str, int] = field(default_factory=dict)
     wall_time_s: float = 0.0
+    matched_topics: list[str] = field(default_factory=list)  # topics with a subscriber at the start
+    waited_s: float = 0.0  # wall time spent waiting for subscribers
 
 
 def _publisher_qos(topic: str):
@@ -50,30 +77,57 @@ def _publisher_qos(topic: str):
     return hot_qos(spec, DEFAULT_HISTORY_DEPTH)
 
 
-def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str] | None = None,
-           domain_id: int | None = None, *, wait_for_subscribers_s: float = 0.0,
-           linger_s: float = 3.0, ros_args: list[str] | None = None) -> ReplayStats:
-    """Republish a log; see the module docstring.
+def _say(text: str) -> None:
+    sys.stderr.write(text + "\n")
+    sys.stderr.flush()
 
-    wait_for_subscribers_s: wait up to this long (wall) before the first message until every
-    replayed topic has a matched subscriber (0: do not wait).
 
-    Raises:
-        ValueError: rate < 0 or not finite, a topic not in the log, a type not importable.
-        tether_sim.logs.LogError: the file is not a readable log.
-    """
+def default_wait_s(rate: float) -> float:
+    """The wait for subscribers when none is given: DEFAULT_WAIT_S at rate 0, else none."""
+    return DEFAULT_WAIT_S if rate == 0 else 0.0
+
+
+def wait_for_subscribers(pubs: dict, timeout_s: float, say=_say) -> list[str]:
+    """Until at least one publisher has a matched subscriber, then up to SETTLE_S for the rest
+    (bounded by timeout_s overall). Returns the topics matched; says so when none matched."""
+    if timeout_s <= 0:
+        return [t for t, p in pubs.items() if p.get_subscription_count() > 0]
+    start = time.monotonic()
+    deadline, first = start + timeout_s, None
+    told = False
+    while True:
+        now = time.monotonic()
+        matched = [t for t, p in pubs.items() if p.get_subscription_count() > 0]
+        if matched and first is None:
+            first = now
+        if matched and (len(matched) == len(pubs) or now >= first + SETTLE_S):
+            return matched
+        if now >= deadline:
+            break
+        if not told and now - start >= 0.5:
+            say(f"replay: waiting up to {timeout_s:g} s for a subscriber on "
+                f"{', '.join(pubs)} (--no-wait: publish at once)")
+            told = True
+        time.sleep(0.02)
+    if not matched:
+        say(f"replay: no subscriber matched on {', '.join(pubs)} within {timeout_s:g} s; "
+            "publishing anyway (nothing receives these messages unless it matches meanwhile)")
+    return matched
+
+
+def _check_rate(rate) -> None:
     import math
-
-    import rclpy
-    from rclpy.duration import Duration
-
-    from tether_sim.logs import open_log
-    from tether_base.node_runtime import message_class
-    from tether_msgs_py.cdr import header_stamp_ns
 
     if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate >= 0):
         raise ValueError(f"rate = {rate!r} is not allowed: must be a finite number >= 0 "
                          "(0 = as fast as possible, else a real-time factor)")
+
+
+def _open(mcap_path, topics):
+    """(log, topics to replay, {topic: message class}); ValueError / LogError on bad input."""
+    from tether_base.node_runtime import message_class
+    from tether_sim.logs import open_log
+
     log = open_log(mcap_path)
     known = log.topics()
     wanted = list(known) if topics is None else list(topics)
@@ -87,105 +141,180 @@ def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str
         except (ImportError, ValueError) as exc:
             raise ValueError(f"topic {topic}: type {known[topic].type_name!r} is not importable "
                              f"here ({exc}); replay needs its generated Python package") from None
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    context = rclpy.Context()
-    rclpy.init(args=ros_args, context=context, domain_id=domain_id)
+    return log, wanted, classes
+
+
+class _Session:
+    """A private rclpy context and one node in it, torn down on exit."""
+
+    def __init__(self, name: str, ros_args: list[str] | None, domain_id: int | None):
+        import rclpy
+
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self.context = rclpy.Context()
+        rclpy.init(args=ros_args, context=self.context, domain_id=domain_id)
+        try:
+            self.node = rclpy.create_node(name, context=self.context,
+                                          start_parameter_services=False)
+        except BaseException:
+            rclpy.try_shutdown(context=self.context)
+            raise
+
+    def __enter__(self):
+        return self.node
+
+    def __exit__(self, *exc):
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def _publish(node, log, wanted, classes, rate, wait_s, linger_s, say) -> ReplayStats:
+    from rclpy.duration import Duration
+
+    from tether_msgs_py.cdr import header_stamp_ns
+
     stats = ReplayStats(per_topic=dict.fromkeys(wanted, 0))
-    node = None
-    try:
-        node = rclpy.create_node(NODE_NAME + f"_{os.getpid()}", context=context,
-                                 start_parameter_services=False)
-        pubs = {t: node.create_publisher(classes[t], t, _publisher_qos(t)) for t in wanted}
-        deadline = time.monotonic() + wait_for_subscribers_s
-        while wait_for_subscribers_s > 0 and time.monotonic() < deadline and \
-                not all(p.get_subscription_count() > 0 for p in pubs.values()):
-            time.sleep(0.02)
-        started = time.monotonic()
-        t_first = None
-        for m in log.raw_messages(wanted):
-            if rate > 0:
-                stamp = header_stamp_ns(m.data)
-                t_ns = stamp if stamp is not None else m.log_time_ns
-                if t_first is None:
-                    t_first = t_ns
-                delay = started + (t_ns - t_first) * 1e-9 / rate - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
-            pubs[m.topic].publish(bytes(m.data))
-            stats.per_topic[m.topic] += 1
-            stats.messages += 1
-        stats.wall_time_s = time.monotonic() - started
-        end = time.monotonic() + linger_s
-        for pub in pubs.values():
-            remaining = end - time.monotonic()
-            if remaining > 0:
-                pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    pubs = {t: node.create_publisher(classes[t], t, _publisher_qos(t)) for t in wanted}
+    t0 = time.monotonic()
+    stats.matched_topics = wait_for_subscribers(pubs, wait_s, say)
+    stats.waited_s = time.monotonic() - t0
+    started = time.monotonic()
+    t_first = None
+    for m in log.raw_messages(wanted):
+        if rate > 0:
+            stamp = header_stamp_ns(m.data)
+            t_ns = stamp if stamp is not None else m.log_time_ns
+            if t_first is None:
+                t_first = t_ns
+            delay = started + (t_ns - t_first) * 1e-9 / rate - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        pubs[m.topic].publish(bytes(m.data))
+        stats.per_topic[m.topic] += 1
+        stats.messages += 1
+    stats.wall_time_s = time.monotonic() - started
+    end = time.monotonic() + linger_s
+    for pub in pubs.values():
+        remaining = end - time.monotonic()
+        if remaining > 0:
+            pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9)))
     return stats
 
 
-def replay_node(argv: list[str] | None = None) -> int:
-    """Command line / ROS entry point.
+def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str] | None = None,
+           domain_id: int | None = None, *, wait_for_subscribers_s: float | None = None,
+           linger_s: float = 3.0, ros_args: list[str] | None = None, say=_say) -> ReplayStats:
+    """Republish a log; see the module docstring.
 
-    python -m tether_sim.replay LOG [--rate R] [--topics T ...] [--domain-id N]
-        [--ros-args -p mcap_path:=... -p rate:=... -p topics:=[...]]
-    ROS parameters (read from --ros-args without creating a node): mcap_path, rate, topics,
-    wait_for_subscribers_s; command-line options win.
+    wait_for_subscribers_s: wait up to this long (wall) before the first message for a matched
+    subscriber (module docstring); None: default_wait_s(rate); 0: do not wait.
+    say: where the replay's notices go (default: a line on stderr).
+
+    Raises:
+        ValueError: rate < 0 or not finite, a topic not in the log, a type not importable.
+        tether_sim.logs.LogError: the file is not a readable log.
     """
+    _check_rate(rate)
+    log, wanted, classes = _open(mcap_path, topics)
+    wait_s = default_wait_s(rate) if wait_for_subscribers_s is None else float(wait_for_subscribers_s)
+    with _Session(NODE_NAME + f"_{os.getpid()}", ros_args, domain_id) as node:
+        return _publish(node, log, wanted, classes, rate, wait_s, linger_s, say)
+
+
+def _node_parameters(node) -> dict:
+    """The replay's ROS parameters (declared on the node: -p and --params-file reach them)."""
+    from rclpy.parameter import Parameter
+
+    from tether_base.node_runtime import declare
+
+    return {
+        "mcap_path": declare(node, "mcap_path", "", "the MCAP log to replay"),
+        "rate": declare(node, "rate", 0.0, "real-time factor on the log's sim time; 0 = as "
+                        "fast as possible", low=0.0),
+        "topics": declare(node, "topics", [], "topics to replay (default: every topic of "
+                          "the log)", ptype=Parameter.Type.STRING_ARRAY),
+        "wait_for_subscribers_s": declare(
+            node, "wait_for_subscribers_s", -1.0, "s to wait for a matched subscriber before "
+            f"the first message; 0 = no wait; < 0 = {DEFAULT_WAIT_S:g} s at rate 0, else none"),
+    }
+
+
+def build_parser(prog: str = "python -m tether_sim.replay"):
+    """The replay's options (also those of `tethersim replay`, which adds its own)."""
     import argparse
 
+    parser = argparse.ArgumentParser(prog=prog, description="Republish a TetherSim MCAP log on "
+                                     "its topics (ROS parameters: see --ros-args in the module "
+                                     "docstring)")
+    add_replay_arguments(parser, positional_required=False)
+    return parser
+
+
+def add_replay_arguments(parser, positional_required: bool = True) -> None:
+    """log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait."""
+    parser.add_argument("log", nargs=None if positional_required else "?", default=None,
+                        help="the MCAP log to replay")
+    parser.add_argument("--rate", type=float, default=None,
+                        help="real-time factor on the log's sim time; 0 = as fast as possible "
+                             "(default 0)")
+    parser.add_argument("--topics", nargs="*", default=None,
+                        help="topics to replay (default: every topic of the log)")
+    parser.add_argument("--domain-id", type=int, default=None,
+                        help="ROS_DOMAIN_ID (default: the environment's)")
+    wait = parser.add_mutually_exclusive_group()
+    wait.add_argument("--wait-for-subscribers", type=float, default=None, metavar="S",
+                      help="before the first message, wait up to S s for a matched subscriber "
+                           f"(default: {DEFAULT_WAIT_S:g} s at --rate 0, no wait at rate > 0)")
+    wait.add_argument("--no-wait", action="store_true",
+                      help="publish at once, matched or not (same as --wait-for-subscribers 0)")
+
+
+def wait_from_args(args) -> float | None:
+    """The wait_for_subscribers_s of parsed add_replay_arguments options (None: default)."""
+    return 0.0 if args.no_wait else args.wait_for_subscribers
+
+
+def replay_node(argv: list[str] | None = None) -> int:
+    """Command line / ROS entry point (module docstring): options and ROS parameters."""
     from rclpy.utilities import remove_ros_args
 
+    from tether_base.node_runtime import NodeParameterError
+    from tether_sim.logs import LogError
+
     argv = list(sys.argv if argv is None else argv)
-    ros_params = _ros_args_parameters(argv)
-    parser = argparse.ArgumentParser(prog="python -m tether_sim.replay",
-                                     description="Republish a TetherSim MCAP log on its topics")
-    parser.add_argument("mcap_path", nargs="?", default=ros_params.get("mcap_path"))
-    parser.add_argument("--rate", type=float, default=float(ros_params.get("rate", 0.0)),
-                        help="real-time factor on the log's sim time; 0 = as fast as possible")
-    parser.add_argument("--topics", nargs="*", default=ros_params.get("topics"))
-    parser.add_argument("--domain-id", type=int, default=None)
-    parser.add_argument("--wait-for-subscribers", type=float,
-                        default=float(ros_params.get("wait_for_subscribers_s", 0.0)),
-                        help="s to wait for subscribers before the first message")
-    args = parser.parse_args(remove_ros_args(argv)[1:])
-    if not args.mcap_path:
-        sys.stderr.write("replay: error: parameter 'mcap_path' is required (positional or "
-                         "-p mcap_path:=...)\n")
+    args = build_parser().parse_args(remove_ros_args(argv)[1:])
+    try:
+        session = _Session(NODE_NAME, argv, args.domain_id)
+    except Exception as exc:  # rclpy's argument errors (a params file that cannot be read, ...)
+        sys.stderr.write(f"replay: error: ROS arguments: {exc}\n")
         return 1
     try:
-        stats = replay(Path(args.mcap_path), args.rate, args.topics, args.domain_id,
-                       wait_for_subscribers_s=args.wait_for_subscribers)
+        with session as node:
+            p = _node_parameters(node)
+            path = args.log or p["mcap_path"]
+            if not path:
+                sys.stderr.write("replay: error: parameter 'mcap_path' is required (positional "
+                                 "or -p mcap_path:=...)\n")
+                return 1
+            rate = args.rate if args.rate is not None else p["rate"]
+            topics = args.topics if args.topics is not None else (p["topics"] or None)
+            wait = wait_from_args(args)
+            if wait is None and p["wait_for_subscribers_s"] >= 0:
+                wait = p["wait_for_subscribers_s"]
+            _check_rate(rate)
+            log, wanted, classes = _open(Path(path), topics)
+            wait_s = default_wait_s(rate) if wait is None else float(wait)
+            stats = _publish(node, log, wanted, classes, rate, wait_s, 3.0, _say)
     except KeyboardInterrupt:
         return 130
-    except ValueError as exc:
+    except (ValueError, LogError, NodeParameterError) as exc:
         sys.stderr.write(f"replay: error: {exc}\n")
         return 1
     sys.stderr.write(f"replay: {stats.messages} messages in {stats.wall_time_s:.3f} s "
                      f"({', '.join(f'{t}: {n}' for t, n in stats.per_topic.items())})\n")
     return 0
-
-
-def _ros_args_parameters(argv: list[str]) -> dict:
-    """`-p name:=value` pairs after --ros-args (YAML values), without an rclpy node."""
-    import yaml
-
-    out, in_ros, i = {}, False, 0
-    while i < len(argv):
-        arg = argv[i]
-        if arg == "--ros-args":
-            in_ros = True
-        elif arg == "--":
-            in_ros = False
-        elif in_ros and arg in ("-p", "--param") and i + 1 < len(argv):
-            name, _, value = argv[i + 1].partition(":=")
-            out[name] = yaml.safe_load(value) if value else ""
-            i += 1
-        i += 1
-    return out
 
 
 def main() -> None:
