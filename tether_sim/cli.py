@@ -34,6 +34,9 @@ from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
 
 __all__ = ["main"]
 
+NO_CONTROLLER_WARNING = ("no controller: the sim integrates zero commands; commands published "
+                         "on /tether/command are ignored")
+
 
 def _json_safe(value):
     if isinstance(value, float) and not math.isfinite(value):
@@ -198,8 +201,11 @@ def cmd_check(args) -> int:
     from tether_sim.scenario import load_scenario
 
     s = load_scenario(args.scenario)
-    print(f"{s.name}: model {s.model_name}, controller {s.controller_name}, "
+    controller = f"controller {s.controller_name}" if s.controller_name is not None else "no controller"
+    print(f"{s.name}: model {s.model_name}, {controller}, "
           f"{s.run.n_steps} steps of {s.run.control_period_s} s, {len(s.expect)} expectations")
+    if s.controller_name is None:
+        print(f"tethersim: warning: {NO_CONTROLLER_WARNING}", file=sys.stderr)
     return 0
 
 
@@ -267,20 +273,22 @@ def cmd_poles(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                help="what to do (tethersim COMMAND -h: its options)")
     run = sub.add_parser("run", help="run a scenario (over ROS 2 unless --inprocess)")
-    run.add_argument("scenario")
+    run.add_argument("scenario", help="scenario YAML file (e.g. config/scenarios/retrieval.yaml)")
     run.add_argument("--out", default="runs", help="folder that receives the run folder (default runs/)")
     run.add_argument("--inprocess", action="store_true", help="one process, no ROS")
     run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a private one)")
     run.add_argument("--timeout", type=float, default=None, help="wall-time limit of the run, s")
     run.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
-    run.add_argument("--quiet", action="store_true")
+    run.add_argument("--quiet", action="store_true", help="no progress line while the run steps")
     run.set_defaults(func=cmd_run)
     ana = sub.add_parser("analyze", help="metrics and figures from an MCAP log")
-    ana.add_argument("log")
-    ana.add_argument("--out", default=None)
-    ana.add_argument("--check", action="store_true")
+    ana.add_argument("log", help="MCAP log of a run (runs/<run>/<scenario>.mcap)")
+    ana.add_argument("--out", default=None,
+                     help="folder for metrics.json and figures/ (default: <log name>-analysis beside the log)")
+    ana.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
     ana.set_defaults(func=cmd_analyze)
     exp = sub.add_parser("export", help="a log as a table: one row per state step, columns with units",
                          description="Write a log's states, with the command answering each step, "
@@ -299,10 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_replay_arguments(rep)  # log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait
     rep.set_defaults(func=cmd_replay)
     chk = sub.add_parser("check", help="validate a scenario file")
-    chk.add_argument("scenario")
+    chk.add_argument("scenario", help="scenario YAML file to validate")
     chk.set_defaults(func=cmd_check)
     wir = sub.add_parser("wiring", help="print the nodes and topics of a scenario's run")
-    wir.add_argument("scenario")
+    wir.add_argument("scenario", help="scenario YAML file")
     wir.add_argument("--parameters", action="store_true", help="also every node's parameters")
     wir.add_argument("--json", action="store_true", help="the wiring as JSON (the launch file reads it)")
     wir.add_argument("--output-path", default="", help="with --json: the recorder's MCAP file")
@@ -310,7 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     pol = sub.add_parser("poles", help="elevator model: linearised poles for given lengths and masses")
     pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0], help="station-elevator segment(s), m")
     pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0], help="elevator-platform segment(s), m")
-    pol.add_argument("--offset", choices=("locked", "free", "both"), default="both")
+    pol.add_argument("--offset", choices=("locked", "free", "both"), default="both",
+                     help="trolley offset x locked, free, or both (default both)")
     pol.add_argument("--elevator-mass-kg", type=float, default=None, help="default: the paper's 5000 kg")
     pol.add_argument("--platform-mass-kg", type=float, default=None, help="default: the paper's 10000 kg")
     pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,

@@ -206,6 +206,9 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as exc:
+        for mark in (getattr(exc, "context_mark", None), getattr(exc, "problem_mark", None)):
+            if mark is not None:  # name the file, not "<unicode string>"
+                mark.name = where
         raise ScenarioError(f"{where}: malformed YAML: {exc}") from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where}: a scenario must be a YAML mapping")
