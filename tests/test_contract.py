@@ -37,7 +37,8 @@ def _snapshot(**extra):
         tension=np.array([350.0]), length=np.array([1.0e5]), unstretched_length=np.array([99990.0]),
         length_rate=np.array([-5.0]), orbit_radius=6.878e6, true_anomaly=0.25,
         semi_major_axis=6.878e6, eccentricity=0.0, energy=-1.0, angular_momentum=2.0,
-        output_names=("orbit_rate_rad_s",), outputs=np.array([0.00113]), **extra)
+        output_names=("orbit_rate_rad_s",), outputs=np.array([0.00113]),
+        input_names=("tension_N", "thrust_out_of_plane_N"), **extra)
 
 
 def _rosbags_decode(data: bytes, msg_dir: Path | None):

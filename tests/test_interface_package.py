@@ -53,6 +53,7 @@ TETHER_STATE_FIELDS = {
     "angular_momentum": "double",
     "output_names": "sequence<string>",
     "outputs": "sequence<double>",
+    "input_names": "sequence<string>",
 }
 ACTUATOR_COMMAND_FIELDS = {
     "header": "std_msgs/Header",
@@ -118,6 +119,7 @@ def _full_state() -> TetherState:
     m.angular_momentum = 5e-324
     m.output_names = ["orbit_rate_rad_s"]
     m.outputs = AWKWARD_DOUBLES
+    m.input_names = ["tension_N", "thrust_out_of_plane_N"]
     return m
 
 

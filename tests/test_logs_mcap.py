@@ -83,6 +83,7 @@ def state_msg(step: int) -> dict:
         "angular_momentum": 3.5e12,
         "output_names": ["orbit_rate_rad_s", "slack_flag"],
         "outputs": [0.0011313, -0.0],
+        "input_names": ["tension_N", "thrust_out_of_plane_N"],
     }
 
 

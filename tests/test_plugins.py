@@ -114,7 +114,8 @@ TOY_SOURCE = textwrap.dedent('''
                                  length_rate=np.zeros(1), orbit_radius=7.0e6,
                                  true_anomaly=float(x[2]), semi_major_axis=7.0e6,
                                  eccentricity=0.0, energy=energy, angular_momentum=h,
-                                 output_names=self.output_names, outputs=np.array([n]))
+                                 output_names=self.output_names, outputs=np.array([n]),
+                                 input_names=self.input_names)
 
 
     MODEL = ModelPlug(name="toy_pitch",

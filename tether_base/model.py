@@ -42,6 +42,7 @@ class StateSnapshot:
     angular_momentum: float
     output_names: Sequence[str] = field(default_factory=tuple)
     outputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    input_names: Sequence[str] = field(default_factory=tuple)  # the channels a command carries
 
     def output(self, name: str) -> float:
         """Value of one named extra output (KeyError naming the known names if absent)."""

@@ -52,6 +52,7 @@ def state_to_dict(s) -> dict[str, Any]:
         "angular_momentum": float(s.angular_momentum),
         "output_names": list(s.output_names),
         "outputs": _floats(s.outputs),
+        "input_names": list(s.input_names),
     }
 
 

@@ -44,7 +44,8 @@ from tether_base.model_file import initial_state_kwargs
 from tether_base.registry import build_model, controller_plug
 from tether_base.wiring import WiringContext
 
-__all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario"]
+__all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario",
+           "with_external_controller"]
 
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect"}
@@ -60,6 +61,9 @@ class Expectation:
     tolerance: float
     source: str
     comparison: str = "abs"  # abs: |m - v| <= tol; max: m <= v + tol; min: m >= v - tol
+    # the controller whose run the number describes (None: the scenario's own); a run by
+    # another controller (e.g. `tethersim run --controller-node`) reports it as not applicable
+    controller: str | None = None
 
 
 @dataclass(frozen=True)
@@ -182,7 +186,8 @@ def _parse_expect(raw) -> tuple[Expectation, ...]:
     for i, item in enumerate(raw):
         where = f"expect[{i}]"
         item = _mapping(item, where)
-        unknown = sorted(set(item) - {"metric", "value", "tolerance", "source", "comparison"})
+        unknown = sorted(set(item) - {"metric", "value", "tolerance", "source", "comparison",
+                                      "controller"})
         if unknown:
             raise ScenarioError(f"{where}: unknown field(s) {unknown}")
         if not item.get("source"):
@@ -196,6 +201,7 @@ def _parse_expect(raw) -> tuple[Expectation, ...]:
             tolerance=_number(item, "tolerance", where, minimum=0.0, exclusive=False),
             source=str(item["source"]),
             comparison=comparison,
+            controller=None if item.get("controller") is None else str(item["controller"]),
         ))
     return tuple(out)
 
@@ -237,8 +243,16 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
                                 {str(k): number(f"impulses[{i}].deltas.{k}", v)
                                  for k, v in deltas.items()}))
     controller_raw = _mapping(raw.get("controller"), "controller")
+    unknown = sorted(set(controller_raw) - {"name", "params", "node"})
+    if unknown:
+        raise ScenarioError(f"controller: unknown field(s) {unknown}; known: ['name', 'node', 'params']")
     controller_name = controller_raw.get("name")
     controller_params = _mapping(controller_raw.get("params"), "controller.params")
+    if "node" in controller_raw:  # `controller: {name: external, node: my_controller}`
+        if controller_name != "external" or controller_params:
+            raise ScenarioError("controller.node names the node of controller 'external' "
+                                "(give name: external and no params)")
+        controller_params = {"node_name": controller_raw["node"]}
     run = _parse_run(_mapping(raw.get("run"), "run"), model.orbit_period_s)
     record = _mapping(raw.get("record"), "record")
     topics = tuple(record.get("topics") or _DEFAULT_TOPICS)
@@ -265,6 +279,25 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     elif plug is not None:  # a ROS-only controller: its node parameters hold the errors
         plug.nodes(dict(controller_params), model, WiringContext("", run.control_period_s))
     return scenario
+
+
+def with_external_controller(scenario: Scenario, node_name: str) -> Scenario:
+    """The scenario with its controller replaced by `external` node `node_name`.
+
+    Its expectations stay, each marked as belonging to the scenario's own controller, so the
+    analysis of the new run reports them as not applicable instead of grading a controller
+    that did not run. The text records what was replaced (it is embedded in the log).
+    """
+    data = yaml.safe_load(scenario.source_yaml)
+    original = scenario.controller_name or "none"
+    data["controller"] = {"name": "external", "node": node_name}
+    for item in data.get("expect") or []:
+        if isinstance(item, dict):
+            item.setdefault("controller", original)
+    text = (f"# tethersim run --controller-node {node_name}: controller {original!r} of "
+            f"{scenario.path or scenario.name} replaced by the external node\n"
+            + yaml.safe_dump(data, sort_keys=False))
+    return parse_scenario(text, scenario.path)
 
 
 def load_scenario(path: str | Path) -> Scenario:

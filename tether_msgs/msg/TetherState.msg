@@ -29,3 +29,8 @@ float64 angular_momentum        # kg m^2/s, the model's angular-momentum-like qu
 # Model-specific extras, names carry their units (e.g. "orbit_rate_rad_s").
 string[] output_names
 float64[] outputs
+
+# The model's actuator channels (SI units in the names): exactly what an ActuatorCommand
+# answering this state must carry in channel_names (any order). Added so a controller can
+# discover what to send from the state alone.
+string[] input_names

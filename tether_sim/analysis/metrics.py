@@ -56,6 +56,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     metrics: dict[str, Any] = {
         "n_states": int(data.step.size),
         "n_commands": int(data.command_step.size),
+        "controllers": list(data.controllers),  # who answered (ActuatorCommand.controller)
         "duration_s": float(t[-1] - t[0]),
         "events": {},
     }
@@ -141,11 +142,23 @@ def dumbbell3d_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     return out
 
 
-def check_expectations(metrics: dict[str, Any], expectations) -> list[dict[str, Any]]:
-    """One row per expectation: metric, measured, expected, tolerance, ok, source."""
+def check_expectations(metrics: dict[str, Any], expectations,
+                       controller: str | None = None) -> list[dict[str, Any]]:
+    """One row per expectation: metric, measured, expected, tolerance, ok, source.
+
+    An expectation that names another controller than the run's (`controller`, the scenario's
+    controller.name) is not graded: ok is None and `not_applicable` says why.
+    """
     rows = []
     for e in expectations:
         measured = metrics.get(e.metric)
+        if e.controller is not None and e.controller != controller:
+            rows.append({"metric": e.metric, "measured": measured, "expected": e.value,
+                         "tolerance": e.tolerance, "comparison": e.comparison, "ok": None,
+                         "source": e.source, "not_applicable":
+                         f"the number belongs to controller {e.controller!r}; this run's is "
+                         f"{controller!r}"})
+            continue
         if measured is None or (isinstance(measured, float) and math.isnan(measured)):
             ok = False
         elif e.comparison == "max":

@@ -12,8 +12,14 @@ from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 __all__ = ["RunData"]
 
 
-def _get(msg: Any, name: str):
-    return msg[name] if isinstance(msg, dict) else getattr(msg, name)
+_REQUIRED = object()
+
+
+def _get(msg: Any, name: str, default: Any = _REQUIRED):
+    """A field of a message object or dict; `default` for fields an older log may lack."""
+    if isinstance(msg, dict):
+        return msg[name] if default is _REQUIRED else msg.get(name, default)
+    return getattr(msg, name) if default is _REQUIRED else getattr(msg, name, default)
 
 
 def _stamp_s(msg: Any) -> float:
@@ -44,6 +50,10 @@ class RunData:
     command_saturated: np.ndarray
     command_modes: list[str]
     events: list[dict] = field(default_factory=list)  # kind, source, detail, step, time_s
+    # which controller(s) answered (ActuatorCommand.controller, in order of appearance) and the
+    # model's input channels (TetherState.input_names; empty in logs older than that field)
+    controllers: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
@@ -80,6 +90,8 @@ class RunData:
             command_modes=[_get(m, "mode") for m in commands],
             events=[{"kind": _get(e, "kind"), "source": _get(e, "source"), "detail": _get(e, "detail"),
                      "step": int(_get(e, "step")), "time_s": _stamp_s(e)} for e in events],
+            controllers=tuple(dict.fromkeys(str(_get(m, "controller")) for m in commands)),
+            input_names=tuple(_get(first, "input_names", ())),
         )
 
     @classmethod

@@ -402,5 +402,6 @@ class Dumbbell3D(ModelDefaults):
             semi_major_axis=o.semi_major_axis_m, eccentricity=o.eccentricity,
             energy=energy, angular_momentum=h_z,
             output_names=self.output_names, outputs=np.array([f_dot, altitude]),
+            input_names=self.input_names,
         )
 

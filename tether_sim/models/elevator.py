@@ -790,7 +790,7 @@ class Elevator(ModelDefaults):
             length_rate=ld.copy(), orbit_radius=rc, true_anomaly=float(x[2 * nc]),
             semi_major_axis=o.semi_major_axis_m, eccentricity=o.eccentricity,
             energy=energy, angular_momentum=hz, output_names=self.output_names,
-            outputs=np.array([thd, t1, t2, r2]))
+            outputs=np.array([thd, t1, t2, r2]), input_names=self.input_names)
 
     # ---- linearization ---------------------------------------------------------------------
 
