@@ -40,6 +40,37 @@ on_error() {
 }
 trap on_error ERR
 
+# One line per set-up step, "[setup] requirements ... 41 s"; the tools' full output goes to
+# $SETUP_LOG (the output of the last run that had work to do: the first step empties it).
+# When a step fails: its last lines on stderr, the path of the full log, and the tool's exit
+# code as the script's.   step NAME COMMAND [ARG...]
+SETUP_LOG="$VENV/setup.log"
+SETUP_LOG_STARTED=""
+SETUP_TAIL_LINES=30
+step() {
+    local name="$1" rc=0 t0=$SECONDS
+    shift
+    CURRENT_STEP="$name"
+    mkdir -p "$(dirname "$SETUP_LOG")"
+    if [[ -z "$SETUP_LOG_STARTED" ]]; then
+        printf '[setup] %s\n' "$(date -u '+%Y-%m-%d %H:%M:%S UTC')" >"$SETUP_LOG"
+        SETUP_LOG_STARTED=1
+    fi
+    printf '\n[setup] ---- %s: %s\n' "$name" "$*" >>"$SETUP_LOG"
+    printf '[setup] %s ... ' "$name"
+    "$@" >>"$SETUP_LOG" 2>&1 </dev/null || rc=$?
+    if ((rc != 0)); then
+        printf 'FAILED after %s s\n' "$((SECONDS - t0))"
+        {
+            printf '[setup] ERROR: step "%s" failed (exit %s); its last lines:\n' "$name" "$rc"
+            tail -n "$SETUP_TAIL_LINES" "$SETUP_LOG" | sed 's/^/    /'
+            printf '[setup] full log: %s\n' "$SETUP_LOG"
+        } >&2
+        exit "$rc"
+    fi
+    printf '%s s\n' "$((SECONDS - t0))"
+}
+
 # Quieter, non-interactive pip for this script only.
 export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
 
@@ -97,10 +128,9 @@ if [[ ! -x "$VPY" ]]; then
         die "$VENV exists but has no bin/python; remove it (rm -rf .venv) and run again"
     fi
     BASE_PY="$(pick_python)" || die "Python 3.11 not found (tried \$PYTHON, python3.11, python3); install it or set PYTHON=/path/to/python3.11"
-    log "creating $VENV with $BASE_PY ($("$BASE_PY" --version 2>&1))"
-    "$BASE_PY" -m venv "$VENV"
-    log "upgrading pip"
-    "$VPY" -m pip install --upgrade pip
+    mkdir -p "$VENV"  # for the log; venv fills it
+    step "venv ($BASE_PY, $("$BASE_PY" --version 2>&1))" "$BASE_PY" -m venv "$VENV"
+    step "pip upgrade" "$VPY" -m pip install --upgrade pip
     PIP_UPGRADED=1
 else
     "$VPY" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' \
@@ -145,11 +175,9 @@ if stamp_ok requirements "$H_REQ" && installed ros-rclpy ros-rmw-fastrtps-cpp nu
     log "requirements: up to date"
 else
     if [[ -z "${PIP_UPGRADED:-}" ]]; then
-        log "upgrading pip"
-        "$VPY" -m pip install --upgrade pip
+        step "pip upgrade" "$VPY" -m pip install --upgrade pip
     fi
-    log "installing requirements.txt"
-    "$VPY" -m pip install -r requirements.txt
+    step "requirements" "$VPY" -m pip install -r requirements.txt
     stamp_write requirements "$H_REQ"
 fi
 
@@ -162,10 +190,8 @@ else
     command -v cmake >/dev/null 2>&1 || die "cmake not found: it is needed to build tether_msgs (apt-get install cmake)"
     command -v c++ >/dev/null 2>&1 || command -v g++ >/dev/null 2>&1 \
         || die "no C++ compiler found: it is needed to build tether_msgs (apt-get install g++)"
-    log "building and installing tether_msgs (rosidl via pip, about half a minute)"
-    t0=$SECONDS
-    "$VPY" -m pip install --no-deps --force-reinstall ./tether_msgs
-    log "tether_msgs: built and installed in $((SECONDS - t0)) s"
+    step "tether_msgs (rosidl build, about half a minute)" \
+        "$VPY" -m pip install --no-deps --force-reinstall ./tether_msgs
     stamp_write tether_msgs "$H_MSGS"
 fi
 
@@ -174,10 +200,9 @@ CURRENT_STEP="project"
 if stamp_ok project "$H_PROJ" && installed tethersim; then
     log "project: up to date"
 else
-    log "installing the project (pip install --no-deps .)"
-    "$VPY" -m pip install --no-deps --force-reinstall .
+    step "project" "$VPY" -m pip install --no-deps --force-reinstall .
     stamp_write project "$H_PROJ"
 fi
 
 printf '%s\n' "$H_ALL" >"$STAMP"
-log "done: $VENV is ready (python: $VPY)"
+log "done: $VENV is ready (python: $VPY; the tools' output: $SETUP_LOG)"
