@@ -13,7 +13,7 @@
 #                     (tether_msgs/*)
 #   4. project        pip install --no-deps . (not editable: the ROS data files
 #                     must be installed)  (pyproject.toml, tether_sim, tether_control,
-#                     tether_msgs_py)
+#                     tether_msgs_py, and the data files in ros/, launch/, config/)
 # Environment knobs: PYTHON=/path/to/python3.11 to choose the interpreter;
 # SETUP_FORCE=1 to redo every step. Nothing is exported beyond this script.
 set -Eeuo pipefail
@@ -137,6 +137,12 @@ else
         || die "$VENV is not a Python 3.11 venv ($("$VPY" --version 2>&1)); remove it (rm -rf .venv) and run again"
 fi
 
+# The ROS 2 shell set-up .venv/setup.bash (from ros/setup.bash) puts this folder on PYTHONPATH
+# for a ros2 CLI of another environment: it holds only the tether_msgs Python package, a link
+# into site-packages (installed by step 3). Cheap, so made on every run.
+mkdir -p "$VENV/lib/tethersim_ros_python"
+ln -sfn ../python3.11/site-packages/tether_msgs "$VENV/lib/tethersim_ros_python/tether_msgs"
+
 # ---------------------------------------------------------------- hashes
 [[ -f requirements.txt ]] || die "requirements.txt missing in $ROOT"
 [[ -f tether_msgs/package.xml && -f tether_msgs/pyproject.toml ]] || die "tether_msgs/ is incomplete (package.xml, pyproject.toml)"
@@ -145,7 +151,7 @@ fi
 H_REQ="$(hash_paths requirements.txt)"
 H_MSGS="$(hash_paths tether_msgs)"
 mapfile -t PY_DIRS < <(py_sources)
-H_PROJ="$(hash_paths pyproject.toml "${PY_DIRS[@]}")"
+H_PROJ="$(hash_paths pyproject.toml "${PY_DIRS[@]}" ros launch config)"  # + the ROS data files
 H_ALL="$(printf '%s %s %s\n' "$H_REQ" "$H_MSGS" "$H_PROJ" | sha256sum | cut -d' ' -f1)"
 
 # What is installed, without importing rclpy (one cheap interpreter start).

@@ -173,10 +173,18 @@ def _run_node(tmp_path, request, module: str, *ros_args: str, timeout_s: float =
         return code, procs.log("node")
 
 
-def test_sim_without_scenario_file_names_the_parameter(tmp_path, request):
-    code, out = _run_node(tmp_path, request, SIM_MODULE)
-    assert code == 1
-    assert "parameter 'scenario_file'" in out and "required" in out
+def test_sim_without_scenario_file_takes_the_installed_one_or_names_the_parameter(monkeypatch):
+    from tether_base.node_runtime import NodeParameterError
+    from tether_sim.nodes import sim_node
+
+    installed = sim_node._installed_default_scenario()  # scripts/setup.sh installed the share
+    assert installed.endswith("share/tether_sim/config/scenarios/retrieval.yaml")
+    p = {"scenario_file": ""}
+    monkeypatch.setattr(sim_node, "_installed_default_scenario", lambda: "")
+    with pytest.raises(NodeParameterError) as err:
+        sim_node._effective_scenario("sim", p)
+    assert "parameter 'scenario_file'" in str(err.value) and "required" in str(err.value)
+    # running it with no arguments: tests/test_installed_executables.py
 
 
 @pytest.mark.parametrize("content", [None, "name: [unclosed\n", "name: x\nmodel: {name: nope}\n"],
@@ -320,26 +328,8 @@ def test_replay_rejects_unknown_topics_and_bad_rate(tmp_path):
         replay(log_path, rate=-1.0)
 
 
-# ---- the ROS-native launchers (ros/bin/<pkg>/<exe>, installed to lib/<pkg>/) ----------------
-
-@pytest.mark.parametrize("exe, needle", [
-    ("tether_sim/sim_node", "parameter 'scenario_file'"),
-    ("tether_sim/recorder", "parameter 'output_path'"),
-    ("tether_sim/replay", "parameter 'mcap_path'"),
-    ("tether_control/lyapunov_controller", "parameter 'target_length_m'"),
-])
-def test_launchers_run_their_node(tmp_path, request, exe, needle):
-    import os
-    import subprocess
-    import sys
-
-    path = REPO / "ros" / "bin" / exe
-    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
-    env = ros_env(domain_for(request.node.nodeid))
-    proc = subprocess.run([sys.executable, str(path)], env=env, capture_output=True, text=True,
-                          timeout=60, start_new_session=True)
-    assert proc.returncode == 1 and needle in proc.stderr, proc.stderr
-
+# ---- the ROS-native launchers (ros/bin/<pkg>/<exe>, installed to lib/<pkg>/): run installed,
+# from a foreign environment, by tests/test_installed_executables.py -------------------------
 
 def test_package_manifests_and_index_markers():
     import xml.etree.ElementTree as ET

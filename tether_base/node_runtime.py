@@ -187,10 +187,15 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
     from tether_base.errors import ParameterError, ScenarioError
     from tether_base.hot_loop import ContextShutdown
 
+    try:  # what an executor raises when SIGINT shut the context down outside the hot loop
+        from rclpy.executors import ExternalShutdownException
+    except ImportError:
+        ExternalShutdownException = ContextShutdown
+
     faulthandler.enable()  # a crash in native code leaves the Python stack in the node's log
     try:
         code = body()
-    except (KeyboardInterrupt, ContextShutdown):  # the second: the signal seen through rclpy
+    except (KeyboardInterrupt, ContextShutdown, ExternalShutdownException):  # the signal (rclpy)
         code = EXIT_OK if signal_is_normal_stop else EXIT_SIGINT
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else EXIT_ERROR

@@ -85,7 +85,9 @@ def _declare_parameters(node):
     from rclpy.parameter import Parameter
 
     p = {}
-    p["scenario_file"] = declare(node, "scenario_file", "", "scenario YAML file (required)")
+    p["scenario_file"] = declare(node, "scenario_file", "", "scenario YAML file; '' = the "
+                                 "installed retrieval scenario (share/tether_sim/config/"
+                                 "scenarios/retrieval.yaml)")
     p["mode"] = declare(node, "mode", "", "'' = the scenario's, 'lockstep' or 'free_run'")
     p["control_period_s"] = declare(node, "control_period_s", 0.0,
                                     "s, control period; 0 = the scenario's", low=0.0)
@@ -118,12 +120,32 @@ def _declare_parameters(node):
     return p
 
 
+DEFAULT_SCENARIO = "retrieval.yaml"
+
+
+def _installed_default_scenario() -> str:
+    """share/tether_sim/config/scenarios/retrieval.yaml of the ament prefix the project is
+    installed in (scripts/setup.sh installs it), or '' when there is none (source tree)."""
+    import os
+
+    from ament_index_python.packages import get_package_share_directory
+    try:
+        path = os.path.join(get_package_share_directory("tether_sim"), "config", "scenarios",
+                            DEFAULT_SCENARIO)
+    except (LookupError, OSError, ValueError):  # not installed, or no AMENT_PREFIX_PATH
+        return ""
+    return path if os.path.isfile(path) else ""
+
+
 def _effective_scenario(node_name: str, p: dict) -> Scenario:
     """The scenario with the node's overrides applied (errors name the node parameter)."""
     path = p["scenario_file"]
     if not path:
-        raise NodeParameterError(node_name, "scenario_file", path,
-                                 "required: the path of a scenario YAML file")
+        path = p["scenario_file"] = _installed_default_scenario()
+    if not path:
+        raise NodeParameterError(node_name, "scenario_file", "",
+                                 "required here: no installed share/tether_sim/config/scenarios/"
+                                 f"{DEFAULT_SCENARIO} to default to; give a scenario YAML file")
     try:
         scenario = load_scenario(path)
     except (ValueError, OSError) as exc:
