@@ -40,7 +40,7 @@ def _foreign_env(domain_id: int, tmp_path: Path) -> dict:
     """What a ros2 CLI of another environment hands its child, and nothing of ours."""
     fake = tmp_path / "other_ros" / "site-packages"  # another installation's rclpy
     (fake / "rclpy").mkdir(parents=True, exist_ok=True)
-    (fake / "rclpy" / "__init__.py").write_text("raise ImportError('the other installation's rclpy')\n")
+    (fake / "rclpy" / "__init__.py").write_text("raise ImportError('rclpy of another installation')\n")
     (fake / "my_plugins").mkdir(exist_ok=True)  # a user's own package directory: must stay
     return {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", str(tmp_path)),
             "AMENT_PREFIX_PATH": str(PREFIX), "ROS_DOMAIN_ID": str(domain_id),
