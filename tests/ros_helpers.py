@@ -86,9 +86,13 @@ class NodeProcesses:
         log_dir.mkdir(parents=True, exist_ok=True)
 
     def start(self, name: str, module: str, *ros_args: str) -> subprocess.Popen:
+        return self.start_command(name, [sys.executable, "-m", module, "--ros-args", *ros_args])
+
+    def start_command(self, name: str, argv: list[str]) -> subprocess.Popen:
+        """Start any command (e.g. a user's script) under the same clean-up."""
         log = (self.log_dir / f"{name}.log").open("wb")
         try:
-            proc = subprocess.Popen([sys.executable, "-m", module, "--ros-args", *ros_args],
+            proc = subprocess.Popen(argv,
                                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                     env=self.env, start_new_session=True, cwd=str(self.log_dir))
         finally:

@@ -59,7 +59,8 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
         scenario = parse_scenario(data.scenario_yaml, f"{mcap_path} (embedded scenario)")
     metrics = compute_metrics(data, scenario)
     result = {"log": str(mcap_path), "metrics": metrics,
-              "expectations": check_expectations(metrics, scenario.expect) if scenario else []}
+              "expectations": (check_expectations(metrics, scenario.expect, scenario.controller_name)
+                               if scenario else [])}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(_json_safe(result), indent=2) + "\n")
     title = f"{scenario.name}: {scenario.description[:90]}" if scenario else str(mcap_path)
@@ -69,6 +70,7 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
 
 def _print_summary(result: dict) -> bool:
     m = result["metrics"]
+    print(f"  controllers              {', '.join(m.get('controllers') or []) or '(none: uncontrolled)'}")
     keys = [k for k in ("n_states", "n_commands", "duration_orbits", "time_to_target_orbits",
                         "settling_time_orbits", "min_tension_N", "max_tension_N",
                         "max_abs_theta_deg", "max_abs_phi_deg", "final_length_m") if k in m]
@@ -79,10 +81,13 @@ def _print_summary(result: dict) -> bool:
         print("  events                   " + ", ".join(f"{k}×{v}" for k, v in sorted(m["events"].items())))
     ok = True
     for row in result["expectations"]:
-        ok &= row["ok"]
         rel = {"abs": "±", "max": "≤ +", "min": "≥ -"}[row["comparison"]]
         measured = row["measured"]
         shown = f"{measured:.4g}" if isinstance(measured, (int, float)) else str(measured)
+        if row["ok"] is None:
+            print(f"  expect {row['metric']}: {shown}, not graded: {row['not_applicable']}")
+            continue
+        ok &= row["ok"]
         print(f"  expect {row['metric']}: {shown} vs {row['expected']:g} {rel}{row['tolerance']:g} "
               f"{'ok' if row['ok'] else 'NOT MET'}  ({row['source']})")
     return ok
@@ -119,6 +124,13 @@ def cmd_run(args) -> int:
     from tether_sim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)  # bad input fails here, before any folder exists
+    if args.controller_node:
+        if args.inprocess:
+            raise ParameterError("--controller-node", args.controller_node,
+                                 "a run over ROS 2 (your node is a ROS 2 node), not --inprocess")
+        from tether_sim.scenario import with_external_controller
+
+        scenario = with_external_controller(scenario, args.controller_node)
     partial, final = _new_run_dir(Path(args.out), scenario.name)
     (partial / "scenario.yaml").write_text(scenario.source_yaml)
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
@@ -279,6 +291,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario YAML file (e.g. config/scenarios/retrieval.yaml)")
     run.add_argument("--out", default="runs", help="folder that receives the run folder (default runs/)")
     run.add_argument("--inprocess", action="store_true", help="one process, no ROS")
+    run.add_argument("--controller-node", metavar="NAME", default=None,
+                     help="close the loop on your own ROS 2 node NAME instead of the scenario's "
+                          "controller (controller external; the scenario's expectations are "
+                          "reported as not applicable)")
     run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a private one)")
     run.add_argument("--timeout", type=float, default=None, help="wall-time limit of the run, s")
     run.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")

@@ -220,6 +220,7 @@ class SimNode:
         self._state_encoder = None
         self.clock_bytes = b""
         self.events_published = 0
+        self.ignored_commands = 0  # commands received while the scenario has no controller
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -238,11 +239,24 @@ class SimNode:
 
     # ---- commands (the policy decides; the node only waits and decodes) -------------------
     def _on_command(self, data: bytes) -> None:
+        if not self.controlled:
+            self._ignore_command()
+            return
         try:
             cmd = decode_command(data)  # (step, channel_names, values)
         except CdrError:
             cmd = None
         self.policy.offer(cmd)
+
+    def _ignore_command(self) -> None:
+        """A command while the scenario names no controller: say so once (it is not integrated)."""
+        self.ignored_commands += 1
+        if self.ignored_commands == 1:
+            detail = ("a command arrived but the scenario has no controller: the sim integrates "
+                      "zero inputs and ignores /tether/command (choose `controller: {name: "
+                      "external, node: <your node>}` or `tethersim run --controller-node`)")
+            self._log(f"warning: {detail}")
+            self.publish_event(self.plant.step, self.plant.t, "ignored_command", detail)
 
     def _await_command(self, k: int, timeout_s: float) -> None:
         """Lock-step: wait (wall clock) until the command answering step k is in, or timeout_s."""
@@ -358,6 +372,7 @@ class SimNode:
             clock_pub.publish(self.clock_bytes)
             state_pub.publish(state_bytes)
             if not self.controlled:
+                self.loop.take_all()  # only to notice (and report) commands nobody asked for
                 decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
             elif self.lockstep:
                 self._await_command(k, timeout_s)

@@ -1,0 +1,172 @@
+"""The examples of examples/: a user's own controller, over ROS 2 and in process.
+
+- In process, the PD tension law runs through its plug (named by import path in the scenario).
+- Over ROS 2, the same law in a plain rclpy node (examples/pd_tension_controller.py, started by
+  the test as a user would) closes the loop as controller `external`; every state k+1 is the
+  integration of the logged state k under the logged command k, and the run equals the
+  in-process one.
+- A scenario without a controller says so when a command arrives, instead of running open loop
+  silently.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from tether_sim.inprocess import run_inprocess
+from tether_sim.scenario import load_scenario, parse_scenario, with_external_controller
+
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "examples"
+RETRIEVAL = REPO / "config" / "scenarios" / "retrieval.yaml"
+DURATION_S = 400.0
+
+
+def _short_retrieval(controller: dict | None) -> str:
+    data = yaml.safe_load(RETRIEVAL.read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = DURATION_S
+    if controller is None:
+        data.pop("controller")
+        data.pop("expect")  # they describe the controlled retrieval
+    else:
+        data["controller"] = controller
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+@pytest.fixture
+def examples_on_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    monkeypatch.setenv("PYTHONPATH", str(EXAMPLES))  # for the nodes the runner starts
+    yield
+    for name in ("pd_tension_plug", "pd_tension_controller"):
+        sys.modules.pop(name, None)
+
+
+def test_pd_law_in_process_retrieves_toward_its_target(examples_on_path):
+    from pd_tension_controller import KD, KP, MASS_KG, TARGET_M
+
+    scenario = parse_scenario(_short_retrieval({"name": "pd_tension_plug:CONTROLLER"}))
+    record = run_inprocess(scenario)
+    r = np.array([s["q"][2] for s in record.states])
+    r_dot = np.array([s["q_dot"][2] for s in record.states])
+    tension = np.array([c["values"][0] for c in record.commands])
+    assert {c["controller"] for c in record.commands} == {"pd_tension"}
+    assert np.all(tension >= 0.0)
+    # the first command is the law at the initial state (closed form, at rest: r_dot = 0)
+    n = scenario.build_model().params.orbit.mean_motion_rad_s
+    r0 = r[0]
+    assert tension[0] == pytest.approx(MASS_KG * n * n * (3 * r0 + KP * (r0 - TARGET_M)), rel=1e-12)
+    # the spring pulls the subsatellite in: the separation falls and its rate is negative
+    assert r[-1] < r0 and r_dot[-1] < 0.0 and KD > 0
+
+
+@pytest.mark.ros
+def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path, tmp_path, request):
+    pytest.importorskip("rclpy")
+    from ros_helpers import NodeProcesses, domain_for, group_alive, ros_env
+
+    from tether_sim.analysis import RunData
+    from tether_sim.cli import analyze_log
+    from tether_sim.core.plant import Plant
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    base = load_scenario(RETRIEVAL)
+    scenario = with_external_controller(parse_scenario(_short_retrieval(base_controller(base))),
+                                        "pd_controller")
+    path = tmp_path / "pd.yaml"
+    path.write_text(scenario.source_yaml)
+    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
+        procs.start_command("pd_controller_user",
+                            [sys.executable, str(EXAMPLES / "pd_tension_controller.py")])
+        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
+    assert result.ok, (result.exit_codes, result.end_detail, result.log_text("sim")[-1500:],
+                       procs.log("pd_controller_user")[-1500:])
+    assert set(result.exit_codes) == {"sim", "recorder"}  # the runner started no controller
+    n_steps = int(DURATION_S / scenario.run.control_period_s)
+    assert (result.end_kind, result.steps) == ("run_complete", n_steps)
+    data = RunData.from_log(result.mcap_path)
+    assert data.controllers == ("pd_tension",)
+    assert data.input_names == ("tension_N", "thrust_out_of_plane_N")
+    assert list(data.command_step) == list(range(n_steps + 1))
+
+    # state k+1 is state k integrated one period under command k (the sim's own plant)
+    model = scenario.build_model()
+    anomaly = _true_anomalies(result.mcap_path)
+    for k in (0, 1, 57, n_steps - 1):
+        x_k = np.concatenate([data.q[k], data.q_dot[k], [anomaly[k]]])  # theta, phi, r, rates, f
+        plant = Plant(model, x_k, scenario.run.control_period_s, scenario.run.integrator,
+                      t0=float(data.time_s[k]))
+        plant.advance(data.command_values[k])
+        np.testing.assert_allclose(plant.x[:3], data.q[k + 1], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(plant.x[3:6], data.q_dot[k + 1], rtol=1e-12, atol=1e-12)
+
+    # the same law in process, through its plug: the same numbers
+    reference = run_inprocess(parse_scenario(_short_retrieval({"name": "pd_tension_plug:CONTROLLER"})))
+    np.testing.assert_allclose(data.q, [s["q"] for s in reference.states], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(data.command_values, [c["values"] for c in reference.commands],
+                               rtol=0, atol=1e-9)
+    # the retrieval scenario's numbers belong to its Lyapunov controller: not graded here
+    rows = analyze_log(result.mcap_path, tmp_path / "analysis")["expectations"]
+    assert rows and all(row["ok"] is None and "lyapunov" in row["not_applicable"] for row in rows)
+    assert not [n for n, pid in result.pids.items() if group_alive(pid)]
+
+
+@pytest.mark.ros
+def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path, tmp_path, request):
+    pytest.importorskip("rclpy")
+    from ros_helpers import NodeProcesses, domain_for, ros_env
+
+    from tether_sim.analysis import RunData
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    path = tmp_path / "open_loop.yaml"
+    path.write_text(_short_retrieval(None))
+    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
+        procs.start_command("pd_controller_user",
+                            [sys.executable, str(EXAMPLES / "pd_tension_controller.py")])
+        time.sleep(3.0)  # the sim waits for no controller here: let the user's node come up
+        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
+    assert result.ok, (result.exit_codes, result.log_text("sim")[-1500:])
+    data = RunData.from_log(result.mcap_path)
+    kinds = [e["kind"] for e in data.events]
+    assert kinds.count("ignored_command") == 1, kinds  # said once, not per command
+    assert "warning: a command arrived but the scenario has no controller" in result.log_text("sim")
+    assert np.all(data.tension_N == 0.0)  # tension mode, zero input: nothing was integrated
+
+
+def base_controller(scenario) -> dict:
+    """The scenario's own controller section (the one --controller-node replaces)."""
+    return {"name": scenario.controller_name, "params": dict(scenario.controller_params)}
+
+
+def _true_anomalies(mcap_path) -> dict[int, float]:
+    from tether_sim.logs import open_log
+
+    return {int(m.message.step): float(m.message.true_anomaly)
+            for m in open_log(mcap_path).messages("/tether/state")}
+
+
+def test_analyze_script_runs_on_an_in_process_log(examples_on_path, tmp_path):
+    pytest.importorskip("pandas")
+    from tether_sim.recording import write_record_log
+
+    scenario = parse_scenario(_short_retrieval({"name": "pd_tension_plug:CONTROLLER"}))
+    log = tmp_path / "pd.mcap"
+    write_record_log(run_inprocess(scenario), scenario, log)
+    env = {**os.environ, "PYTHONPATH": str(REPO)}  # this source tree, not the installed copy
+    out = subprocess.run([sys.executable, str(EXAMPLES / "analyze_run.py"), str(log)],
+                         capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "controlled by pd_tension" in out.stdout
+    assert (tmp_path / "pd.mcap.r.png").exists()
