@@ -7,7 +7,7 @@
 The sim waits for `node_name` on /tether/state and /tether/command and accepts its commands;
 the runner starts only the sim and the recorder, and the user starts their node (in any
 language) with `use_sim_time` true. There is no in-process form: run such scenarios over ROS 2.
-The protocol the node must follow is in docs/controller_protocol.md.
+The protocol the node must follow is in docs/protocol.md.
 """
 
 from __future__ import annotations
