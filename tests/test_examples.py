@@ -170,3 +170,16 @@ def test_analyze_script_runs_on_an_in_process_log(examples_on_path, tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     assert "controlled by pd_tension" in out.stdout
     assert (tmp_path / "pd.mcap.r.png").exists()
+
+
+def test_protocol_page_lists_the_channels_of_every_model():
+    """docs/protocol.md is the contract a user's node is written from: every model's input
+    channels (and outputs) must be on it, for each reel mode."""
+    from tether_base.registry import MODELS, build_model
+
+    page = (REPO / "docs" / "protocol.md").read_text()
+    models = [build_model("dumbbell3d", {"reel_mode": mode}) for mode in ("tension", "rate")]
+    models += [build_model(name, {}) for name in MODELS if name != "dumbbell3d"]
+    for model in models:
+        for name in (*model.input_names, *model.output_names, *model.coordinate_names):
+            assert f"`{name}`" in page, f"{model.name}: {name} is not on docs/protocol.md"
