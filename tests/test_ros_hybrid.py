@@ -133,7 +133,9 @@ def test_launcher_and_command_decoder():
     from tether_msgs_py.cdr import decode_command
 
     path = REPO / "ros" / "bin" / "tether_control" / "hybrid_switch"
-    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
+    # the launcher runs the project's interpreter on its module (tests/test_installed_executables.py
+    # starts the installed copies from a clean environment)
+    assert os.access(path, os.X_OK) and "tether_control.nodes.hybrid_switch" in path.read_text()
     msg = ActuatorCommand(step=7, controller="lqr_offset", mode="offset_thruster",
                           channel_names=["a", "b", "c"], values=[1.5, -2.0, 0.25],
                           saturated=[False, True, False])

@@ -95,9 +95,9 @@ def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request, source):
 
 def test_lqr_node_without_scenario_file_names_the_parameter(tmp_path, request):
     path = REPO / "ros" / "bin" / "tether_control" / "lqr_controller"
-    assert os.access(path, os.X_OK) and path.read_text().startswith("#!/usr/bin/env python3\n")
+    assert os.access(path, os.X_OK) and LQR_MODULE in path.read_text()  # its launcher
     env = ros_env(domain_for(request.node.nodeid))
-    proc = subprocess.Popen([sys.executable, str(path)], env=env, stdout=subprocess.DEVNULL,
+    proc = subprocess.Popen([sys.executable, "-m", LQR_MODULE], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
         _, stderr = proc.communicate(timeout=60)
