@@ -15,6 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from tether_base.dds import apply_dds_defaults
 from tether_base.threads import limit_math_threads
 
 limit_math_threads()  # as the nodes and the CLI run: one BLAS thread (before numpy loads)
@@ -109,7 +110,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the benchmarks)")
     args = parser.parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    apply_dds_defaults()  # loopback discovery and loopback-only sockets (tether_base.dds)
     os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
     out = {"date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), "cpus": os.cpu_count()}
     out["bare_rclpy_round_trips_per_s_before"] = rclpy_pingpong.measure(1000 if args.quick else 3000)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 
+from tether_base.dds import apply_dds_defaults
 from tether_sim.ros_runner import stop_process
 
 REPO = Path(__file__).resolve().parents[1]
@@ -51,6 +52,7 @@ def domain_for(name: str) -> int:
 def ros_env(domain_id: int) -> dict:
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    apply_dds_defaults(env)  # and loopback-only sockets, as the runner gives its nodes
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     env["PYTHONUNBUFFERED"] = "1"

@@ -41,6 +41,7 @@ from pathlib import Path
 
 import yaml
 
+from tether_base.dds import apply_dds_defaults
 from tether_base.threads import limit_math_threads
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
@@ -131,7 +132,7 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> t
     import importlib.util
 
     env = dict(os.environ if base is None else base)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    apply_dds_defaults(env)  # loopback discovery and loopback-only sockets (tether_base.dds)
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     elif not env.get("ROS_DOMAIN_ID"):

@@ -11,9 +11,9 @@ progress and outcome from the contract, not from the text of a node's log.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 
+from tether_base.dds import apply_dds_defaults
 from tether_base.wiring import SIM_NODE
 from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
 from tether_msgs_py.topics import EVENTS_TOPIC
@@ -42,7 +42,7 @@ class RunMonitor:
         from rclpy.signals import SignalHandlerOptions
         from tether_msgs.msg import Event
 
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # loopback only
+        apply_dds_defaults()  # this participant too: loopback only (tether_base.dds)
         self.sim_node = sim_node
         self.started = False
         self.n_steps = 0
