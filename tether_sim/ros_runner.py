@@ -18,8 +18,9 @@ The runner follows the run on /tether/events (tether_sim.run_monitor): run_start
 run_progress, and run_complete or run_aborted with its reason; the logs are for people.
 
 Environment of the children: the caller's, plus ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless
-the caller set it, ROS_DOMAIN_ID = `domain_id`, else the caller's, else 1 + pid % 100 (never 0,
-so a run does not land in the default domain of a ROS system next door), and PYTHONPATH
+the caller set it, the loopback-only Fast DDS profile (tether_base.dds), ROS_DOMAIN_ID =
+`domain_id`, else the caller's, else one that no other run on this machine holds
+(tether_sim.domains: a lock per id in 1-232, held for the run), and PYTHONPATH
 starting with the directories that hold the imported project packages (the children run this
 code). Every child gets its own session (process group); the runner stops them with
 SIGINT -> SIGTERM -> SIGKILL on that group, and only those it started: after the sim exits it
@@ -30,6 +31,7 @@ is waited for by the sim, never started or stopped by the runner.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -44,6 +46,8 @@ import yaml
 from tether_base.dds import apply_dds_defaults
 from tether_base.threads import limit_math_threads
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
+from tether_sim.domains import claim_domain
+from tether_sim.run_folders import write_runner_file
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 from tether_sim.wiring import build_wiring
 
@@ -66,10 +70,42 @@ class RosRunResult:
     end_kind: str = ""  # run_complete, run_aborted or '' (no end event seen)
     end_detail: str = ""  # the end event's detail (why a run was aborted)
     wiring: RunWiring | None = None
+    # what the closed log holds: /tether/state messages (-1: no readable log) and the sim's
+    # end event as the recorder saw it; None where the scenario does not record that topic
+    recorded_states: int | None = -1
+    recorded_end: str | None = ""
+    stopped_early: str = ""  # why the runner stopped the run before the sim ended
+
+    @property
+    def problems(self) -> list[str]:
+        """Why the run failed (empty: it completed and the log holds all of it)."""
+        out = []
+        if self.timed_out:
+            out.append("timed out")
+        if self.stopped_early:
+            out.append(self.stopped_early)
+        bad = {n: c for n, c in self.exit_codes.items() if c != 0}
+        if bad:
+            out.append("not finished normally: " + ", ".join(
+                f"{n} {'still running' if c is None else f'killed by signal {-c}' if c < 0 else f'exit code {c}'}"
+                for n, c in bad.items()))
+        if self.end_kind != "run_complete":
+            out.append(f"the sim ended with {self.end_kind or 'no end event'}"
+                       + (f" ({self.end_detail})" if self.end_detail else ""))
+        if self.recorded_states == -1:
+            out.append(f"no readable log {self.mcap_path.name}")
+        else:
+            if self.recorded_end is not None and self.recorded_end != "run_complete":
+                out.append("the log does not hold the sim's run_complete "
+                           f"({self.recorded_end or 'no end event recorded'})")
+            if self.recorded_states is not None and self.recorded_states != self.steps + 1:
+                out.append(f"the log holds {self.recorded_states} states, the run had "
+                           f"{self.steps + 1} (steps 0..{self.steps})")
+        return out
 
     @property
     def ok(self) -> bool:
-        return not self.timed_out and all(c == 0 for c in self.exit_codes.values())
+        return not self.problems
 
     def log_text(self, node: str) -> str:
         path = self.logs.get(node)
@@ -135,7 +171,7 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> t
     apply_dds_defaults(env)  # loopback discovery and loopback-only sockets (tether_base.dds)
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
-    elif not env.get("ROS_DOMAIN_ID"):
+    elif not env.get("ROS_DOMAIN_ID"):  # run_ros claims a free one first (tether_sim.domains)
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
     roots = []
     for pkg in ("tether_base", "tether_sim", "tether_control", "tether_msgs_py"):
@@ -202,23 +238,63 @@ class _ProgressLine:
 def _end_from_log(mcap_path: Path) -> tuple[str, dict]:
     """(kind, values) of the sim's end event as recorded: when the runner's own subscription
     missed it (the runner stopped listening early), the log still holds it."""
+    kind, values, _ = _recorded(mcap_path)
+    return kind, values
+
+
+def _recorded(mcap_path: Path) -> tuple[str, dict, int]:
+    """(end kind, its values, number of /tether/state messages) of a closed log; ("", {}, -1)
+    when there is no readable log."""
     import warnings
 
     from tether_sim.logs import open_log
     from tether_sim.run_monitor import END_KINDS
 
     if not mcap_path.exists():
-        return "", {}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        log = open_log(mcap_path)
-        if "/tether/events" not in log.topics():
-            return "", {}
-        for m in log.messages("/tether/events"):
-            msg = m.message
-            if msg.kind in END_KINDS and msg.source == SIM_NODE:
-                return msg.kind, dict(zip(msg.value_names, msg.values))
-    return "", {}
+        return "", {}, -1
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            log = open_log(mcap_path)
+            topics = log.topics()
+            states = topics["/tether/state"].message_count if "/tether/state" in topics else 0
+            if "/tether/events" in topics:
+                for m in log.messages("/tether/events"):
+                    msg = m.message
+                    if msg.kind in END_KINDS and msg.source == SIM_NODE:
+                        return msg.kind, dict(zip(msg.value_names, msg.values)), states
+    except Exception:  # a log the recorder could not close
+        return "", {}, -1
+    return "", {}, states
+
+
+def _parent_death_setup(parent_pid: int):
+    """preexec_fn of a node: SIGTERM when the runner dies (Linux prctl PR_SET_PDEATHSIG), and
+    exit at once when it died before that was set (the child is re-parented then), so there is
+    no window in which a node outlives its runner. None where prctl is unavailable.
+
+    PR_SET_PDEATHSIG fires when the *thread* that started the child ends: run_ros starts and
+    stops its children from one thread, so that is the runner's lifetime. The function only
+    calls a prepared foreign function and os.getppid (the child of a threaded parent must not
+    take locks before exec)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong]
+    prctl.restype = ctypes.c_int
+    pr_set_pdeathsig, sigterm = 1, int(signal.SIGTERM)
+
+    def setup() -> None:
+        prctl(pr_set_pdeathsig, sigterm, 0, 0, 0)
+        if os.getppid() != parent_pid:
+            os._exit(143)  # the runner is gone already
+
+    return setup
 
 
 def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, *,
@@ -232,7 +308,6 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
     Raises:
         ScenarioError / ParameterError: the scenario is invalid (before anything starts).
     """
-    from tether_sim.run_monitor import RunMonitor
 
     if isinstance(scenario, Scenario):
         text = scenario.source_yaml
@@ -251,11 +326,24 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
     started_here = [n for n in wiring.nodes if n.started_by_runner]
     param_files = write_params_files({n.name: dict(n.parameters) for n in started_here},
                                      run_dir / "params")
+    with contextlib.ExitStack() as held:
+        if domain_id is None and not os.environ.get("ROS_DOMAIN_ID"):
+            domain_id = held.enter_context(claim_domain())  # no other run on this machine has it
+        return _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path,
+                          domain_id, timeout_s, progress, recorder_wait_s)
+
+
+def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, domain_id,
+               timeout_s, progress, recorder_wait_s) -> RosRunResult:
+    """Start the wiring's nodes in `domain_id`, follow the run, stop them (run_ros's body)."""
+    from tether_sim.run_monitor import RunMonitor
+
     env, domain = ros_environment(domain_id)
     procs: dict[str, subprocess.Popen] = {}
     logs = {n.name: run_dir / "logs" / f"{n.name}.log" for n in started_here}
     exit_codes: dict[str, int | None] = {}
     timed_out = False
+    stopped_early = ""
     started = time.monotonic()
     deadline = started + timeout_s if timeout_s is not None else math.inf
     meter = _ProgressLine(progress)
@@ -266,13 +354,16 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
         previous_term = None
     try:
         monitor = RunMonitor(domain)
+        setup = _parent_death_setup(os.getpid())
         for spec in started_here:  # wiring order: recorder, controllers, sim
             with logs[spec.name].open("wb") as log:
                 procs[spec.name] = subprocess.Popen(
                     node_command(spec, param_files[spec.name]),
                     stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    env=env, cwd=str(run_dir), start_new_session=True)
+                    env=env, cwd=str(run_dir), start_new_session=True, preexec_fn=setup)
+            write_runner_file(run_dir, {n: p.pid for n, p in procs.items()})
         sim = procs[SIM_NODE]
+        recorder_gone_at = None
         while sim.poll() is None:
             if time.monotonic() > deadline:
                 timed_out = True
@@ -280,14 +371,21 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
             peer_failed = [n for n, p in procs.items() if n != SIM_NODE and p.poll() not in (None, 0)]
             if peer_failed and not monitor.started:
                 break  # a peer died during start-up: the sim would only time out
+            if recorder_gone_at is None and procs[RECORDER_NODE].poll() is not None:
+                recorder_gone_at = time.monotonic()
+            if recorder_gone_at is not None and monitor.end is None and \
+                    time.monotonic() - recorder_gone_at > 3.0:  # not the end of the run
+                stopped_early = (f"the recorder exited (code {procs[RECORDER_NODE].returncode}) "
+                                 "before the sim's end: stopped the run")
+                break
             monitor.poll(0.1)
             meter.update(monitor)
-        if not timed_out:
+        if not timed_out and not stopped_early:
             end_by = time.monotonic() + 2.0  # the end event may trail the sim's exit
             while monitor.end is None and time.monotonic() < min(end_by, deadline):
                 monitor.poll(0.05)
             meter.update(monitor)
-        if sim.poll() is not None and not timed_out:
+        if sim.poll() is not None and not timed_out and not stopped_early:
             recorder = procs[RECORDER_NODE]
             try:
                 recorder.wait(max(0.0, min(recorder_wait_s, deadline - time.monotonic())))
@@ -305,17 +403,24 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
         if previous_term is not None:
             signal.signal(signal.SIGTERM, previous_term)
     runner_wall = time.monotonic() - started
+    log_kind, log_values, log_states = _recorded(mcap_path)
     if monitor is not None and monitor.end is not None:
         kind, values, detail = monitor.end.kind, monitor.end.values, monitor.end.detail
     else:
-        (kind, values), detail = _end_from_log(mcap_path), ""
+        kind, values, detail = log_kind, log_values, ""
+    recorded = next((n for n in wiring.nodes if n.name == RECORDER_NODE), None)
+    recorded_topics = set(recorded.parameters.get("topics") or ()) if recorded else set()
     steps = int(values.get("steps", 0))
     wall = float(values.get("wall_time_s", runner_wall))
     return RosRunResult(
         run_dir=run_dir, mcap_path=mcap_path, exit_codes=exit_codes, wall_time_s=wall,
         steps=steps, steps_per_s=steps / wall if wall > 0 else 0.0, domain_id=domain,
         logs=logs, pids={n: p.pid for n, p in procs.items()}, timed_out=timed_out,
-        end_kind=kind, end_detail=detail, wiring=wiring)
+        end_kind=kind, end_detail=detail, wiring=wiring,
+        recorded_states=(log_states if log_states == -1 or "/tether/state" in recorded_topics
+                         else None),
+        recorded_end=log_kind if "/tether/events" in recorded_topics else None,
+        stopped_early=stopped_early)
 
 
 def _raise_exit(signum, frame):
