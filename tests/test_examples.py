@@ -131,11 +131,15 @@ def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path
 
     domain = domain_for(request.node.nodeid)
     path = tmp_path / "open_loop.yaml"
-    path.write_text(_short_retrieval(None))
+    data = yaml.safe_load(_short_retrieval(None))
+    # paced (400 s of sim time in about 4 s), so the user's node is matched and answering
+    # while the run goes on, even on a loaded machine (uncontrolled, the sim waits for nobody)
+    data["run"].update(mode="free_run", real_time_factor=100.0)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
     with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
         procs.start_command("pd_controller_user",
                             [sys.executable, str(EXAMPLES / "pd_tension_controller.py")])
-        time.sleep(3.0)  # the sim waits for no controller here: let the user's node come up
+        time.sleep(2.0)  # let the user's node come up
         result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
     assert result.ok, (result.exit_codes, result.log_text("sim")[-1500:])
     data = RunData.from_log(result.mcap_path)
