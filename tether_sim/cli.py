@@ -131,7 +131,12 @@ def cmd_run(args) -> int:
         from tether_sim.scenario import with_external_controller
 
         scenario = with_external_controller(scenario, args.controller_node)
+    from tether_sim.run_folders import mark_stale_partials, write_runner_file
+
+    for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
+        print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
     partial, final = _new_run_dir(Path(args.out), scenario.name)
+    write_runner_file(partial)  # a .partial whose runner is gone is recognised as stale
     (partial / "scenario.yaml").write_text(scenario.source_yaml)
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
@@ -153,16 +158,15 @@ def cmd_run(args) -> int:
                   f"processes): {scenario.run.n_steps} steps")
             outcome = run_ros(partial / "scenario.yaml", partial, domain_id=args.domain_id,
                               timeout_s=args.timeout, progress=not args.quiet)
-            if not outcome.ok:
-                why = f" ({outcome.end_kind}: {outcome.end_detail})" if outcome.end_detail else ""
-                raise RuntimeError(f"ROS run failed{why}: exit codes {outcome.exit_codes}"
-                                   f"{', timed out' if outcome.timed_out else ''}; node logs in "
-                                   f"{partial / 'logs'}")
+            if not outcome.ok:  # never metrics from part of the data
+                raise RuntimeError(f"ROS run failed: {'; '.join(outcome.problems)}; exit codes "
+                                   f"{outcome.exit_codes}; node logs in {partial / 'logs'}")
             mcap_path = outcome.mcap_path
             print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} lock-step steps per wall "
                   f"second (ROS_DOMAIN_ID {outcome.domain_id})")
         result = analyze_log(mcap_path, partial, scenario)
-    except BaseException:
+    except BaseException as exc:
+        _write_failure(partial, mcap_path, exc)
         failed = final.with_name(final.name + ".failed")
         _move_run_dir(partial, failed)
         print(f"run failed; what it produced is in {failed}", file=sys.stderr)
@@ -173,8 +177,38 @@ def cmd_run(args) -> int:
     return 0 if ok or not args.check else 1
 
 
+def _write_failure(folder: Path, mcap_path: Path, exc: BaseException) -> None:
+    """metrics.json of a failed run: the reason, no metrics (they would be of part of a run)."""
+    from tether_sim.run_folders import write_failure
+
+    reason = ("interrupted" if isinstance(exc, KeyboardInterrupt)
+              else f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__)
+    try:
+        write_failure(folder, reason)
+        (folder / "metrics.json").write_text(json.dumps(
+            {"log": str(mcap_path), "failed": True, "reason": reason}, indent=2) + "\n")
+    except OSError:
+        pass
+
+
 def cmd_analyze(args) -> int:
     path = Path(args.log)
+    is_dir = path.is_dir()
+    stale = path if is_dir else path.parent
+    if stale.name.endswith(".partial"):  # a run folder: still running, or left by a dead runner
+        from tether_sim.run_folders import mark_failed, stale_reason
+
+        why = stale_reason(stale)
+        if why is not None:
+            moved = mark_failed(stale, why)
+            print(f"tethersim: marked {stale.name} failed ({why}): {moved}", file=sys.stderr)
+            path = moved if is_dir else moved / path.name
+    if is_dir:  # a run folder: its log
+        logs = sorted(path.glob("*.mcap"))
+        if len(logs) != 1:
+            print(f"tethersim: error: {path} holds {len(logs)} .mcap logs; name one", file=sys.stderr)
+            return 2
+        path = logs[0]
     out = Path(args.out) if args.out else path.parent / f"{path.stem}-analysis"
     result = analyze_log(path, out)
     print(f"metrics and figures in {out}")

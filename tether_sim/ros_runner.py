@@ -27,6 +27,16 @@ SIGINT -> SIGTERM -> SIGKILL on that group, and only those it started: after the
 waits for the recorder (bounded), then stops the controllers; on Ctrl-C, an exception or the
 timeout it stops every child still running. A node the user starts (controller `external`)
 is waited for by the sim, never started or stopped by the runner.
+
+A runner that dies without stopping them (SIGKILL) takes its children along: each is started
+with a parent-death signal (SIGTERM, Linux prctl PR_SET_PDEATHSIG, set before exec; a child
+whose runner died before that exits at once), and the controllers also stop by themselves
+once the sim's run is over (tether_base.node_runtime.RunEndWatch). The runner writes its pid
+and its children's into runner.pid of the run directory (tether_sim.run_folders).
+
+A run is `ok` only when every node finished normally, the sim sent run_complete, and the
+closed log holds that event and steps + 1 states; `problems` says what is missing. A recorder
+that exits while the sim still steps ends the run at once (stopped_early).
 """
 
 from __future__ import annotations
@@ -47,7 +57,6 @@ from tether_base.dds import apply_dds_defaults
 from tether_base.threads import limit_math_threads
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
 from tether_sim.domains import claim_domain
-from tether_sim.run_folders import write_runner_file
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 from tether_sim.wiring import build_wiring
 
@@ -353,6 +362,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     except ValueError:  # not the main thread: Ctrl-C and exceptions still stop them
         previous_term = None
     try:
+        from tether_sim.run_folders import write_runner_file
+
         monitor = RunMonitor(domain)
         setup = _parent_death_setup(os.getpid())
         for spec in started_here:  # wiring order: recorder, controllers, sim

@@ -1,0 +1,181 @@
+"""A run's processes live and die with its runner, and a run that lost a node is a failed run.
+
+(a) `tethersim run` killed with SIGKILL mid-run: every node it started exits within seconds
+(parent-death signal), and the `.partial` folder it left is marked failed by the next
+`tethersim run` into the same --out folder; (b) the recorder stopped with SIGTERM mid-run:
+`tethersim run` exits non-zero, the folder is `.failed`, metrics.json names the reason.
+The node processes are found through /proc (their working directory is the run folder), so
+the tests do not depend on the runner's own pid file. Each test uses private domains.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+try:
+    from tether_msgs.msg import TetherState  # noqa: F401
+except ImportError:  # the interface package is built by scripts/setup.sh
+    pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
+if not Path("/proc/self/cwd").exists():
+    pytest.skip("needs /proc", allow_module_level=True)
+
+from ros_helpers import REPO, domain_in, ros_env, write_scenario  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+
+def _state(pid: int) -> str | None:
+    """The process's state letter, None when it is gone (a zombie counts as gone: 'Z')."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat[stat.rfind(")") + 2:].split()[0]
+
+
+def _alive(pid: int) -> bool:
+    return _state(pid) not in (None, "Z", "X")
+
+
+def _processes_in(folder: Path) -> dict[int, str]:
+    """pid -> command line of every live process whose working directory is `folder`."""
+    found = {}
+    target = str(folder.resolve())
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            if os.readlink(entry / "cwd") != target:
+                continue
+            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if _alive(int(entry.name)):
+            found[int(entry.name)] = cmd
+    return found
+
+
+def _start_cli(args: list[str], env: dict, log: Path) -> subprocess.Popen:
+    with log.open("wb") as out:
+        return subprocess.Popen([sys.executable, "-m", "tether_sim.cli", *args], stdout=out,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
+                                cwd=str(REPO), start_new_session=True)
+
+
+def _wait_for_stepping(out: Path, runner: subprocess.Popen, log: Path,
+                       timeout_s: float = 90.0) -> tuple[Path, dict[int, str]]:
+    """Until the run's sim steps (its log file grows past 50 kB); the .partial folder and the
+    node processes in it (recorder, controller, sim)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        assert runner.poll() is None, log.read_text(errors="replace")
+        partial = next(iter(out.glob("*.partial")), None)
+        if partial is not None:
+            parts = list(partial.glob("*.mcap.part"))
+            nodes = _processes_in(partial)
+            if parts and parts[0].stat().st_size > 50_000 and len(nodes) >= 3:
+                return partial, nodes
+        time.sleep(0.1)
+    raise AssertionError(f"the run did not start stepping: {log.read_text(errors='replace')}")
+
+
+def _kill_left_over(pids) -> None:
+    """SIGKILL the groups of node processes a failed test left (each is its group's leader)."""
+    for pid in pids:
+        if _alive(pid):
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    proc.wait(10)
+
+
+def test_killed_runner_takes_its_nodes_along_and_the_next_run_marks_its_folder_failed(
+        tmp_path, request):
+    domain = domain_in(190, request.node.nodeid, 10)
+    env = ros_env(domain)
+    out = tmp_path / "runs"
+    long_run = write_scenario(tmp_path / "long.yaml", 200000.0)
+    log = tmp_path / "first.log"
+    runner = _start_cli(["run", str(long_run), "--out", str(out), "--domain-id", str(domain),
+                         "--quiet"], env, log)
+    nodes: dict[int, str] = {}
+    try:
+        partial, nodes = _wait_for_stepping(out, runner, log)
+        assert any("sim_node" in c for c in nodes.values()), nodes
+        os.kill(runner.pid, signal.SIGKILL)  # the runner only, not its children's groups
+        runner.wait(10)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and any(_alive(p) for p in nodes):
+            time.sleep(0.1)
+        left = {p: c for p, c in nodes.items() if _alive(p)}
+        assert not left, f"node processes outlived their runner: {left}"
+        assert partial.exists()  # nobody renamed it: the runner died
+
+        # the next run into the same folder recognises the dead runner's folder
+        short = write_scenario(tmp_path / "short.yaml", 20.0)
+        second_domain = 190 + (domain - 190 + 5) % 10
+        second = subprocess.run(
+            [sys.executable, "-m", "tether_sim.cli", "run", str(short), "--out", str(out),
+             "--domain-id", str(second_domain), "--timeout", "120", "--quiet"],
+            env=ros_env(second_domain), cwd=str(REPO), capture_output=True, text=True,
+            timeout=180, start_new_session=True)
+        assert second.returncode == 0, second.stdout + second.stderr
+        assert not partial.exists(), list(out.iterdir())
+        failed = partial.with_name(partial.name[:-len(".partial")] + ".failed")
+        assert failed.is_dir(), list(out.iterdir())
+        reason = (failed / "failure.txt").read_text()
+        assert "runner" in reason and str(runner.pid) in reason, reason
+        assert "marked" in second.stderr and failed.name in second.stderr, second.stderr
+        finals = [p for p in out.iterdir() if not p.name.endswith((".partial", ".failed"))]
+        assert len(finals) == 1 and (finals[0] / "metrics.json").exists(), list(out.iterdir())
+    finally:
+        _stop(runner)
+        _kill_left_over(nodes)
+
+
+def test_recorder_stopped_mid_run_fails_the_run(tmp_path, request):
+    domain = domain_in(190, request.node.nodeid, 10)
+    env = ros_env(domain)
+    out = tmp_path / "runs"
+    scenario = write_scenario(tmp_path / "stopped.yaml", 30000.0)
+    log = tmp_path / "run.log"
+    runner = _start_cli(["run", str(scenario), "--out", str(out), "--domain-id", str(domain),
+                         "--timeout", "240", "--quiet"], env, log)
+    nodes: dict[int, str] = {}
+    try:
+        partial, nodes = _wait_for_stepping(out, runner, log)
+        (recorder,) = [p for p, c in nodes.items() if "recorder_node" in c]
+        os.kill(recorder, signal.SIGTERM)  # closes its log and exits 0: a normal stop for it
+        code = runner.wait(240)
+        text = log.read_text(errors="replace")
+        assert code != 0, text
+        assert not list(out.glob("*.partial")), list(out.iterdir())
+        finals = [p for p in out.iterdir() if not p.name.endswith(".failed")]
+        assert not finals, f"a final folder from part of a run: {finals}"
+        (failed,) = list(out.glob("*.failed"))
+        metrics = json.loads((failed / "metrics.json").read_text())
+        assert metrics["failed"] is True and "metrics" not in metrics, metrics
+        assert "recorder" in metrics["reason"], metrics
+        assert "recorder" in text and "run failed" in text, text
+        assert not [p for p in nodes if _alive(p)]
+    finally:
+        _stop(runner)
+        _kill_left_over(nodes)

@@ -1,0 +1,145 @@
+"""Run folders of `tethersim run`: who is running one, and what a dead runner left behind.
+
+A run is built in `<out>/<name>-<UTC>.partial` and renamed when it ends (tether_sim.cli). The
+runner writes `runner.pid` into that folder as soon as it exists: JSON with its pid, the start
+time of that process (field 22 of /proc/<pid>/stat, clock ticks since boot, so a pid taken by
+another process later is told apart), the host, and the pids of the node processes it started
+(`nodes`, filled in by tether_sim.ros_runner as they start).
+
+A `.partial` folder whose runner is gone (killed with SIGKILL, the machine restarted) is never
+going to be finished: `stale_reason` says so, and `mark_stale_partials` (called by the next
+`tethersim run` into the same --out folder, and by `tethersim analyze` of a log in such a
+folder) renames it to `.failed` and writes `failure.txt` with the reason. Folders without a
+runner.pid (a run just being created, or one by an older tethersim) and folders of another host
+are left alone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+from pathlib import Path
+
+__all__ = ["RUNNER_FILE", "FAILURE_FILE", "write_runner_file", "read_runner_file",
+           "process_start_ticks", "stale_reason", "mark_failed", "mark_stale_partials",
+           "write_failure"]
+
+RUNNER_FILE = "runner.pid"
+FAILURE_FILE = "failure.txt"
+
+
+def process_start_ticks(pid: int) -> int | None:
+    """Start time of process `pid` (clock ticks since boot), None if unknown or not running."""
+    try:
+        stat = Path(f"/proc/{int(pid)}/stat").read_text()
+    except (OSError, ValueError):
+        return None
+    fields = stat[stat.rfind(")") + 2:].split()  # after "pid (comm) "
+    try:
+        if fields[0] == "Z":  # a zombie has finished; only its exit status is left
+            return None
+        return int(fields[19])  # field 22 of stat: starttime
+    except (IndexError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def write_runner_file(folder: str | os.PathLike, nodes: dict[str, int] | None = None) -> Path:
+    """Record this process as the runner of `folder` (atomically; `nodes`: node -> pid)."""
+    folder = Path(folder)
+    pid = os.getpid()
+    info = {"pid": pid, "start_ticks": process_start_ticks(pid), "host": socket.gethostname(),
+            "nodes": dict(nodes or {})}
+    path = folder / RUNNER_FILE
+    tmp = folder / f".{RUNNER_FILE}.{pid}.tmp"
+    tmp.write_text(json.dumps(info) + "\n")
+    os.replace(tmp, path)
+    return path
+
+
+def read_runner_file(folder: str | os.PathLike) -> dict | None:
+    try:
+        info = json.loads((Path(folder) / RUNNER_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    return info if isinstance(info, dict) and isinstance(info.get("pid"), int) else None
+
+
+def stale_reason(folder: str | os.PathLike) -> str | None:
+    """Why `folder` (a .partial run folder) will never be finished, or None if it may be."""
+    info = read_runner_file(folder)
+    if info is None:
+        return None  # being created right now, or an older tethersim's: not ours to judge
+    if info.get("host") not in (None, socket.gethostname()):
+        return None  # a runner on another machine (a shared file system)
+    pid = info["pid"]
+    if pid == os.getpid():
+        return None
+    if not _alive(pid):
+        return f"its runner (pid {pid}) is no longer running: the run never finished"
+    ticks = info.get("start_ticks")
+    now = process_start_ticks(pid)
+    if ticks is not None and now is None and Path("/proc/self/stat").exists():
+        return f"its runner (pid {pid}) is no longer running: the run never finished"
+    if ticks is not None and now is not None and now != ticks:
+        return (f"its runner (pid {pid}) is no longer running (that pid is another process "
+                f"now): the run never finished")
+    return None
+
+
+def write_failure(folder: str | os.PathLike, reason: str) -> Path:
+    path = Path(folder) / FAILURE_FILE
+    path.write_text(reason.rstrip("\n") + "\n")
+    return path
+
+
+def mark_failed(folder: str | os.PathLike, reason: str) -> Path:
+    """Rename `<name>.partial` to `<name>.failed` (a free name), write the reason; return it."""
+    from tether_sim.ros_runner import relocate_params_files
+
+    folder = Path(folder)
+    base = folder.name[:-len(".partial")] if folder.name.endswith(".partial") else folder.name
+    dst = folder.with_name(base + ".failed")
+    i = 1
+    while dst.exists():
+        dst = folder.with_name(f"{base}-{i}.failed")
+        i += 1
+    folder.rename(dst)
+    try:
+        relocate_params_files(dst, folder)
+    except Exception:  # a params file the dead run left half-written: the reason still counts
+        pass
+    write_failure(dst, reason)
+    return dst
+
+
+def mark_stale_partials(out_root: str | os.PathLike) -> list[tuple[Path, Path, str]]:
+    """Mark every stale .partial folder directly below `out_root` failed.
+
+    Returns (old path, new path, reason) of each folder renamed.
+    """
+    root = Path(out_root)
+    if not root.is_dir():
+        return []
+    done = []
+    for folder in sorted(root.glob("*.partial")):
+        if not folder.is_dir():
+            continue
+        reason = stale_reason(folder)
+        if reason is None:
+            continue
+        try:
+            done.append((folder, mark_failed(folder, reason), reason))
+        except OSError:  # another tethersim renamed it first
+            continue
+    return done
