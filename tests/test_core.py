@@ -46,6 +46,58 @@ def test_bad_policy_named():
         CommandGate(NAMES, "panic")
 
 
+@pytest.mark.parametrize("model_name, field, params", [
+    ("dumbbell3d", "tension_max_N", {}),
+    ("dumbbell3d", "thrust_max_N", {}),
+    ("dumbbell3d", "reel_rate_max_m_s", {"reel_mode": "rate"}),
+    ("elevator", "thrust_max_N", {}),
+    ("elevator", "wheel_torque_max_Nm", {}),
+    ("elevator", "offset_force_max_N", {}),
+])
+def test_input_limits_are_model_parameters_checked_by_the_validation_rules(model_name, field,
+                                                                           params):
+    model = build_model(model_name, {**params, field: 7.0})
+    low, high = model.input_limits()
+    assert len(low) == len(high) == len(model.input_names)
+    assert 7.0 in high.tolist() and np.all(low < high) and np.all(np.isfinite(high))
+    for bad in (0.0, -1.0, math.inf, math.nan, True, "1e3"):
+        with pytest.raises(ParameterError, match=rf"^{field} = .*a finite number > 0"):
+            build_model(model_name, {**params, field: bad})
+
+
+def test_input_limits_per_channel():
+    tension = build_model("dumbbell3d", {})
+    assert [v.tolist() for v in tension.input_limits()] == [[0.0, -200.0], [1000.0, 200.0]]
+    rate = build_model("dumbbell3d", {"reel_mode": "rate"})
+    assert [v.tolist() for v in rate.input_limits()] == [[-100.0, -200.0], [100.0, 200.0]]
+    elevator = build_model("elevator", {})
+    assert elevator.input_names == ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N")
+    assert elevator.input_limits()[1].tolist() == [5000.0, 5000.0, 1000.0, 1000.0]
+    assert elevator.input_limits()[0].tolist() == [-5000.0, -5000.0, -1000.0, -1000.0]
+
+
+def test_models_without_limits_declare_none():
+    from tether_base.model import ModelDefaults
+
+    class Bare(ModelDefaults):
+        input_names = ("a_N", "b_N")
+
+    low, high = Bare().input_limits()
+    assert low.tolist() == [-math.inf] * 2 and high.tolist() == [math.inf] * 2
+    gate = CommandGate(Bare.input_names, "hold_last", limits=(low, high))
+    d = gate.accept(Bare.input_names, [1e300, -1e300])
+    assert d.from_command and d.u.tolist() == [1e300, -1e300] and d.events == ()
+
+
+def test_gate_refuses_inconsistent_limits_and_bounds():
+    with pytest.raises(ParameterError, match="input_limits"):
+        CommandGate(NAMES, "hold_last", limits=([1.0, 0.0], [0.0, 1.0]))
+    with pytest.raises(ParameterError, match="input_limits"):
+        CommandGate(NAMES, "hold_last", limits=([0.0], [1.0]))
+    with pytest.raises(ParameterError, match="run.command_bounds"):
+        CommandGate(NAMES, "hold_last", bounds="ignore")
+
+
 def test_impulse_applied_at_its_step_and_reported():
     model = build_model("dumbbell3d", {})
     x0 = model.initial_state(r_m=1e5)

@@ -179,3 +179,54 @@ def test_recorder_stopped_mid_run_fails_the_run(tmp_path, request):
     finally:
         _stop(runner)
         _kill_left_over(nodes)
+
+
+def test_controller_stops_by_itself_once_the_sim_has_ended(tmp_path, request):
+    """No runner to stop it: the controller exits 0 after the sim's run_complete."""
+    from ros_helpers import CONTROLLER_MODULE, RECORDER_MODULE, SIM_MODULE, NodeProcesses
+
+    from tether_sim.ros_runner import node_parameters, write_params_files
+    from tether_sim.scenario import load_scenario
+
+    path = write_scenario(tmp_path / "short.yaml", 30.0)
+    params = node_parameters(load_scenario(path), str(path), str(tmp_path / "run.mcap"))
+    files = write_params_files(params, tmp_path / "params")
+    with NodeProcesses(ros_env(domain_in(190, request.node.nodeid, 10)), tmp_path / "logs") as procs:
+        procs.start("recorder", RECORDER_MODULE, "--params-file", str(files["recorder"]))
+        procs.start("lyapunov_controller", CONTROLLER_MODULE, "--params-file",
+                    str(files["lyapunov_controller"]))
+        procs.start("sim", SIM_MODULE, "--params-file", str(files["sim"]))
+        assert procs.wait("sim", 90) == 0, procs.log("sim")
+        assert procs.wait("lyapunov_controller", 10) == 0, procs.log("lyapunov_controller")
+        assert "run over" in procs.log("lyapunov_controller")
+
+
+def test_stale_partial_folders_are_told_from_live_ones_and_analyze_marks_them(tmp_path, capsys):
+    from tether_sim.cli import main
+    from tether_sim.run_folders import (RUNNER_FILE, mark_stale_partials, stale_reason,
+                                        write_runner_file)
+
+    out = tmp_path / "runs"
+    live, dead, reused, unknown = (out / f"{n}-20260101-000000.partial"
+                                   for n in ("live", "dead", "reused", "unknown"))
+    for folder in (live, dead, reused, unknown):
+        (folder / "params").mkdir(parents=True)
+    write_runner_file(live)  # this process: alive
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    for folder, pid, ticks in ((dead, gone.pid, None), (reused, os.getppid(), 1)):
+        info = json.loads((live / RUNNER_FILE).read_text())
+        info.update(pid=pid, start_ticks=ticks)
+        (folder / RUNNER_FILE).write_text(json.dumps(info))
+    assert stale_reason(live) is None and stale_reason(unknown) is None
+    assert str(gone.pid) in stale_reason(dead) and "another process" in stale_reason(reused)
+    marked = mark_stale_partials(out)
+    assert sorted(p.name for _, p, _ in marked) == ["dead-20260101-000000.failed",
+                                                    "reused-20260101-000000.failed"]
+    assert live.exists() and unknown.exists()
+    assert "no longer running" in (out / "dead-20260101-000000.failed" / "failure.txt").read_text()
+    # tethersim analyze of a dead runner's folder marks it too (it has no log: error 2)
+    (live / RUNNER_FILE).write_text((out / "dead-20260101-000000.failed" / RUNNER_FILE).read_text())
+    assert main(["analyze", str(live)]) == 2
+    assert not live.exists() and (out / "live-20260101-000000.failed" / "failure.txt").exists()
+    assert "marked live-20260101-000000.partial failed" in capsys.readouterr().err

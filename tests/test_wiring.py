@@ -203,6 +203,130 @@ def test_free_run_holds_the_latest_and_falls_back_after_the_timeout():
     assert list(d.u) == [0.0, 0.0] and d.events == ()  # once per streak
 
 
+# ---- command bounds (issue 9, defect 3: a rogue 1e12 N tension was integrated) --------------
+
+def _dumbbell_policy(fallback="hold_last", bounds="clip"):
+    from tether_sim.models import build_model
+
+    model = build_model("dumbbell3d", {})  # tension mode: tension_N in [0, tension_max_N]
+    gate = CommandGate(model.input_names, fallback, limits=model.input_limits(), bounds=bounds)
+    return model, CommandPolicy(gate, True, timeout_s=0.5)
+
+
+def _step(policy, k, values, names=("tension_N", "thrust_out_of_plane_N")):
+    policy.expect(k)
+    policy.offer((k, names, values))
+    return policy.decide(k)
+
+
+def test_absurd_tension_is_clipped_to_the_model_limit_once_per_streak():
+    model, p = _dumbbell_policy()
+    limit = model.params.tension_max_N
+    assert limit == 1000.0  # Dumbbell3DParams default (3.7 x the 273 N retrieval tension)
+    d = _step(p, 0, (1e12, 1.0))
+    assert d.from_command and d.u.tolist() == [limit, 1.0]
+    assert [e.kind for e in d.events] == ["command_clipped"]
+    ev = d.events[0]
+    assert ev.value_names == ("tension_N", "tension_N_limit") and ev.values == (1e12, limit)
+    assert "tension_N" in ev.detail and "1e+12" in ev.detail
+    for k in (1, 2):  # the streak goes on: integrated clipped, not reported again
+        d = _step(p, k, (1e12, 1.0))
+        assert d.u.tolist() == [limit, 1.0] and d.events == ()
+    d = _step(p, 3, (-5.0, 250.0))  # a tether cannot push; and a new channel joins the streak
+    assert d.u.tolist() == [0.0, model.params.thrust_max_N]
+    assert [e.value_names for e in d.events] == [("tension_N", "tension_N_limit",
+                                                  "thrust_out_of_plane_N",
+                                                  "thrust_out_of_plane_N_limit")]
+    assert _step(p, 4, (200.0, 1.0)).events == ()  # in range: the streak ends
+    d = _step(p, 5, (2e3, 1.0))
+    assert [e.kind for e in d.events] == ["command_clipped"] and d.events[0].values == (2e3, limit)
+    assert p.gate.clipped_commands == 5 and p.fallback_steps == 0
+
+
+@pytest.mark.parametrize("fallback, held", [("hold_last", [200.0, 1.0]), ("zero", [0.0, 0.0])])
+def test_rejected_command_applies_the_fallback_once_per_streak(fallback, held):
+    _, p = _dumbbell_policy(fallback, bounds="reject")
+    assert _step(p, 0, (200.0, 1.0)).u.tolist() == [200.0, 1.0]
+    d = _step(p, 1, (1e12, 1.0))
+    assert not d.from_command and d.u.tolist() == held
+    assert [e.kind for e in d.events] == ["command_rejected", "fallback"]
+    assert d.events[0].values == (1e12, 1000.0)
+    d = _step(p, 2, (1e12, 1.0))
+    assert d.u.tolist() == held and d.events == ()
+    assert p.fallback_steps == 2 and p.gate.rejected_commands == 2
+    d = _step(p, 3, (100.0, 0.0))
+    assert d.from_command and d.u.tolist() == [100.0, 0.0] and d.events == ()
+    _, p = _dumbbell_policy("abort", bounds="reject")
+    d = _step(p, 0, (1e12, 0.0))
+    assert d.u is None and [e.kind for e in d.events] == ["command_rejected", "fallback"]
+
+
+class _Rogue:
+    """The issue's controller: 1e12 N of tension at every step."""
+
+    name = "rogue"
+
+    def command(self, obs):
+        from tether_base.controller import Command
+
+        return Command(("tension_N", "thrust_out_of_plane_N"), np.array([1e12, 0.0]),
+                       np.zeros(2, bool), "rogue")
+
+
+@pytest.mark.parametrize("bounds", ["clip", "reject"])
+def test_rogue_tension_in_process_is_never_integrated_as_sent(monkeypatch, bounds):
+    """Issue 9: 172 steps of a 1e12 N command took r to 2.8e12 m with no event."""
+    from tether_sim.scenario import Scenario
+
+    text = (SCENARIOS / "retrieval.yaml").read_text()
+    data = yaml.safe_load(text)
+    data["run"]["command_bounds"] = bounds
+    scenario = parse_scenario(yaml.safe_dump(data))
+    assert scenario.run.command_bounds == bounds
+    monkeypatch.setattr(Scenario, "build_controller", lambda self, model=None: _Rogue())
+    record = run_inprocess(scenario, n_steps=172)
+    kinds = [e["kind"] for e in record.events]
+    expected = {"clip": ["command_clipped"], "reject": ["command_rejected", "fallback"]}[bounds]
+    assert [k for k in kinds if k.startswith("command_") or k == "fallback"] == expected
+    # clipped: 1 kN on the 500 kg subsatellite for 172 s moves r by at most 1/2 a t^2 = 30 km;
+    # rejected: hold_last of no good command holds the initial zero input (tension 0)
+    r = [s["q"][2] for s in record.states]
+    assert max(abs(x - r[0]) for x in r) < 0.5 * (1000.0 / 500.0) * 172.0**2
+    tension = [s["tension"][0] for s in record.states[1:]]
+    assert set(tension) == ({1000.0} if bounds == "clip" else {0.0})
+
+
+def test_command_bounds_setting_is_checked():
+    data = yaml.safe_load((SCENARIOS / "retrieval.yaml").read_text())
+    assert parse_scenario(yaml.safe_dump(data)).run.command_bounds == "clip"  # the default
+    data["run"]["command_bounds"] = "ignore"
+    with pytest.raises(ScenarioError, match="run.command_bounds"):
+        parse_scenario(yaml.safe_dump(data))
+
+
+def _scenario_params():
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        # the *_thesis variants take 15-25 s each (0.1 s control period over 4 orbits)
+        marks = (pytest.mark.slow,) if path.stem.endswith("_thesis") else ()
+        yield pytest.param(path, id=path.stem, marks=marks)
+
+
+@pytest.mark.parametrize("path", list(_scenario_params()))
+def test_no_shipped_scenario_command_reaches_the_model_limits(path):
+    """The limits are physical, not tuned: every paper scenario stays well inside them (at most
+    half of each limit), so none is clipped and every in-process run is unchanged."""
+    scenario = load_scenario(path)
+    model = scenario.build_model()
+    low, high = model.input_limits()
+    record = run_inprocess(scenario)
+    assert not [e for e in record.events if e["kind"] in ("command_clipped", "command_rejected")]
+    names = list(model.input_names)
+    for cmd in record.commands:
+        u = np.array([cmd["values"][list(cmd["channel_names"]).index(n)] for n in names])
+        assert np.all(u >= low) and np.all(u <= high), (cmd["header"], u)
+        assert np.all(np.abs(u) <= 0.5 * high), (cmd["header"], u)
+
+
 # ---- boundaries -----------------------------------------------------------------------------
 
 def _imports(package: str) -> set[tuple[str, str]]:

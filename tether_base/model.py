@@ -88,6 +88,11 @@ class Model(Protocol):
 
     def linearize(self, x0: np.ndarray, u0: np.ndarray, t: float = 0.0): ...
 
+    def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of every input channel, `input_names` order, SI units: the physical
+        range of the actuators (model parameters). The command gate clips or rejects commands
+        outside it (`run.command_bounds`); ModelDefaults: (-inf, +inf), no limits."""
+
     # impulsive events the plant integrates through (ModelDefaults: none)
     def next_discontinuity(self, x: np.ndarray, span_s: float):
         """(time to it s, packed vector to integrate up to it, token) of the next jump of the
@@ -105,7 +110,8 @@ class Model(Protocol):
 
 class ModelDefaults:
     """The members of `Model` that most models share: the Python wrappers of the kernels, the
-    linearization, and no impulsive events. A model subclasses it and overrides what it has."""
+    linearization, no input limits and no impulsive events. A model subclasses it and overrides
+    what it has."""
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         xdot = np.empty(len(self.state_names))
@@ -115,6 +121,10 @@ class ModelDefaults:
     def linearize(self, x0, u0, t: float = 0.0, eps: float = 1e-6):
         """(A, B) of x_dot = f(t, x, u) by central differences (tether_base.model.linearize)."""
         return linearize(self.rhs, x0, u0, t, eps)
+
+    def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.input_names)
+        return np.full(n, -math.inf), np.full(n, math.inf)
 
     def next_discontinuity(self, x, span_s: float):
         return None

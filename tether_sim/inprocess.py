@@ -41,7 +41,8 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
     model = scenario.build_model()
     plant = scenario.build_plant(model)
     controller = scenario.build_controller(model)
-    gate = CommandGate(model.input_names, scenario.run.fallback)
+    gate = CommandGate(model.input_names, scenario.run.fallback, limits=model.input_limits(),
+                       bounds=scenario.run.command_bounds)
     # lock-step semantics: the command answering state k is the one integrated over period k
     policy = CommandPolicy(gate, lockstep=True, timeout_s=scenario.run.command_timeout_s)
     total = scenario.run.n_steps if n_steps is None else n_steps

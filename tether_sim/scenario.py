@@ -19,6 +19,7 @@ Layout (every key is checked; unknown keys are errors, so a typo never passes si
       real_time_factor: 0           # free_run only; 0 = as fast as possible
       command_timeout_s: 2.0        # wall time the sim waits for a command in lock-step
       fallback: hold_last           # hold_last | zero | abort
+      command_bounds: clip          # clip | reject: a command outside the model's input limits
       startup_timeout_s: 30         # wall time to wait for the controller and recorder
       integrator: {rtol: 1e-10, atol: 1e-10, max_step_s: 10}
     record: {topics: [/clock, /tether/state, /tether/command, /tether/events]}
@@ -50,7 +51,7 @@ __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_sce
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect"}
 _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
-             "command_timeout_s", "fallback", "startup_timeout_s", "integrator"}
+             "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator"}
 _DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events"]
 
 
@@ -74,6 +75,7 @@ class RunSettings:
     real_time_factor: float = 0.0
     command_timeout_s: float = 2.0
     fallback: str = "hold_last"
+    command_bounds: str = "clip"  # outside Model.input_limits: clip, or reject (the fallback)
     startup_timeout_s: float = 30.0
     integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
 
@@ -159,6 +161,9 @@ def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
     fallback = raw.get("fallback", "hold_last")
     if fallback not in ("hold_last", "zero", "abort"):
         raise ScenarioError(f"run.fallback = {fallback!r}: must be one of hold_last, zero, abort")
+    command_bounds = raw.get("command_bounds", "clip")
+    if command_bounds not in ("clip", "reject"):
+        raise ScenarioError(f"run.command_bounds = {command_bounds!r}: must be clip or reject")
     integ = _mapping(raw.get("integrator"), "run.integrator")
     try:
         integrator = IntegratorSettings(**integ)
@@ -172,6 +177,7 @@ def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
                                  exclusive=False),
         command_timeout_s=_number(raw, "command_timeout_s", "run", default=2.0, minimum=0.0),
         fallback=fallback,
+        command_bounds=command_bounds,
         startup_timeout_s=_number(raw, "startup_timeout_s", "run", default=30.0, minimum=0.0),
         integrator=integrator,
     )

@@ -130,12 +130,28 @@ class Dumbbell3DParams:
     reel_mode: str = "tension"  # "tension" or "rate", see module docstring
     orbit: OrbitParams = field(default_factory=OrbitParams)
     drag: DragParams | None = None
+    # Actuator limits (ours: Abel 2006 states none). The command gate clips or rejects commands
+    # outside them (run.command_bounds), so a rogue command is never integrated as it is.
+    # Abel's tensions are O(100-300 N): "about 4" (288 N) at the start of the retrieval, 216 N
+    # at the end of the deployment (sec. 4.1.2); the largest any shipped scenario commands is
+    # 273.2 N (retrieval), so 1 kN leaves a margin of 3.7. Tension >= 0 always (a tether cannot
+    # push). Measured commands per scenario: docs/dumbbell3d.md "Actuator limits".
+    tension_max_N: float = 1000.0
+    # out-of-plane thrust: at most 34.0 N commanded (stationkeeping, from the 5 deg phi
+    # disturbance), 12.9 N in the retrieval; 200 N leaves a margin of 5.9
+    thrust_max_N: float = 200.0
+    # reel speed, either way (rate mode): the tension-mode reel of the shipped scenarios pays
+    # out at up to 32.3 m/s (deployment, |r_dot|), 29.6 m/s reeling in (retrieval); 100 m/s
+    # leaves a margin of 3.1
+    reel_rate_max_m_s: float = 100.0
 
     def __post_init__(self):
         c = check_fields(self)
         c.number("subsatellite_mass_kg", gt=0, unit="kg")
         c.number("tether_axial_stiffness_N", gt=0, unit="N")
         c.choice("reel_mode", options=("tension", "rate"))
+        c.number("tension_max_N", "thrust_max_N", gt=0, unit="N")
+        c.number("reel_rate_max_m_s", gt=0, unit="m/s")
 
 
 # ---- packed parameter vector (what the compiled kernels see) ------------------------------
@@ -353,6 +369,14 @@ class Dumbbell3D(ModelDefaults):
         return x
 
     # ---- evaluation --------------------------------------------------------------------
+    def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high): tension in [0, tension_max_N] or reel rate within +/- reel_rate_max_m_s,
+        thrust within +/- thrust_max_N (Dumbbell3DParams)."""
+        pr = self.params
+        reel = ((-pr.reel_rate_max_m_s, pr.reel_rate_max_m_s) if self.rate_mode
+                else (0.0, pr.tension_max_N))
+        return (np.array([reel[0], -pr.thrust_max_N]), np.array([reel[1], pr.thrust_max_N]))
+
     def observe(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(q, q_dot, orbit_rate_rad_s) as a controller sees them."""
         q, q_dot = np.empty(3), np.empty(3)

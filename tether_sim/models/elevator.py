@@ -219,9 +219,24 @@ class ElevatorParams:
     orbit: ElevatorOrbitParams = field(default_factory=ElevatorOrbitParams)
     nutation_damper: NutationDamperParams | None = None
     length_profile: LengthProfile | None = None  # None: constant l1 = l2 = tether_length / 2
+    # Actuator limits (ours: the paper states none, it keeps thrust, torque and offset force
+    # "reasonable" through the LQR weights: paper sec. 3.2, notes 1.3). The command gate clips or
+    # rejects commands outside them (run.command_bounds). Largest commands of the shipped
+    # scenarios (measured in process, docs/elevator.md "Actuator limits"):
+    # T_alpha, T_gamma: 1.42 kN (stationkeeping_thruster_5km, the first step from the 5/10 deg
+    # disturbances; 225 N in the Fig. 12 retrieval, O(10-100 N) elsewhere, the Coriolis force
+    # 2 m2 n V being 11-57 N, notes 7.2); 5 kN leaves a margin of 3.5 and still admits the
+    # 2.6-2.7 kN peaks of the stiffer designs docs/elevator.md reports
+    thrust_max_N: float = 5000.0
+    # M_psi: 187 N m (hybrid_1km), 137 N m (stationkeeping_thruster_5km); 1 kN m: margin 5.3
+    wheel_torque_max_Nm: float = 1000.0
+    # F_x: 104 N (stationkeeping_offset_5km); 1 kN: margin 9.6
+    offset_force_max_N: float = 1000.0
 
     def __post_init__(self):
         c = check_fields(self)
+        c.number("thrust_max_N", "offset_force_max_N", gt=0, unit="N")
+        c.number("wheel_torque_max_Nm", gt=0, unit="N m")
         c.number("station_mass_kg", "trolley_mass_kg", "elevator_mass_kg", "platform_mass_kg",
                  gt=0, unit="kg")
         c.number("station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
@@ -545,6 +560,14 @@ class Elevator(ModelDefaults):
         self.rhs_kernel = rhs_kernel
         self.observe_kernel = observe_kernel
         self._rate_jumps = self._find_rate_jumps()
+
+    def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high), symmetric: T_alpha, T_gamma within +/- thrust_max_N, M_psi within
+        +/- wheel_torque_max_Nm, F_x within +/- offset_force_max_N (ElevatorParams)."""
+        pr = self.params
+        high = np.array([pr.thrust_max_N, pr.thrust_max_N, pr.wheel_torque_max_Nm,
+                         pr.offset_force_max_N])
+        return -high, high
 
     @staticmethod
     def _pack(pr: ElevatorParams) -> np.ndarray:

@@ -9,7 +9,9 @@ in-process run bit for bit:
     for k = 0..N: publish /clock and state k; get command k; gate it; if k < N advance.
 
 What happens to the commands is decided by the pure `tether_sim.core.command_policy`
-(tested without ROS); the node only waits, decodes and publishes.
+(tested without ROS); the node only waits, decodes and publishes. The gate is built from the
+model's input limits and `run.command_bounds` exactly as in process, so a command outside them
+is clipped or rejected the same way on both paths (docs/protocol.md).
 Lock-step: after state k the node waits (wall clock, `command_timeout_s`) for the
 ActuatorCommand whose `step` is k; commands for other steps are ignored and counted
 (`stale_commands`). On a timeout the gate's fallback is applied (`command_timeout` and
@@ -198,7 +200,8 @@ class SimNode:
         run = scenario.run
         self.model = scenario.build_model()
         self.plant = scenario.build_plant(self.model)
-        self.gate = CommandGate(self.model.input_names, run.fallback)
+        self.gate = CommandGate(self.model.input_names, run.fallback,
+                                limits=self.model.input_limits(), bounds=run.command_bounds)
         self.policy = CommandPolicy(self.gate, run.mode == "lockstep", run.command_timeout_s)
         self.n_steps = run.n_steps
         self.lockstep = run.mode == "lockstep"
