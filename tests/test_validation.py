@@ -151,15 +151,29 @@ def _parse(edit):
      "controller.params.gains.k3", "a finite number >= 0"),
     (lambda d: d["controller"]["params"].update(target_length_m=INF),
      "controller.params.target_length_m", "a finite number > 0 m"),
-    (lambda d: d["run"].update(control_period_s=True), "run.control_period_s", "a finite number > 0 s"),
+    (lambda d: d["run"].update(control_period_s=True), "run.control_period_s",
+     "a finite number in (0, 1e+12] s"),
     (lambda d: d["run"].update(integrator={"max_steps_per_period": 10.5}),
      "run.integrator.max_steps_per_period", "an integer > 0"),
     (lambda d: d["initial_state"].update(r_m="100000"), "initial_state.r_m",
      "a finite number (text, not a number: write it without quotes)"),
     (lambda d: d.update(impulses=[{"time_s": 10.0, "deltas": {"theta_dot": INF}}]),
      "impulses[0].deltas.theta_dot", "a finite number"),
+    (lambda d: d.update(impulses=[{"time_s": 10.0, "deltas": {"theta_dot": NAN}}]),
+     "impulses[0].deltas.theta_dot", "a finite number"),
+    (lambda d: d["controller"]["params"].update(tension_max_N=1e20),
+     "controller.params.tension_max_N", "a finite number of magnitude <= 1e+12 (parameter "
+     "'tension_max_N' of node 'lyapunov_controller' takes no more)"),
+    (lambda d: d["run"].update(max_steps=0), "run.max_steps",
+     "an integer in [1, 4611686018427387904]: control periods per run"),
+    (lambda d: d["run"].update(real_time_factor=1e-7), "run.real_time_factor",
+     "a finite number in [1e-06, 1e+12]: sim s per wall s; or 0 = as fast as possible"),
+    (lambda d: d.update(record={"topics": "/clock"}), "record.topics",
+     "a non-empty list of topic names from ['/clock', '/tether/command', '/tether/events', "
+     "'/tether/state'] or /tether/command/<controller>"),
 ], ids=["mass-true", "eccentricity-nan", "k3-nan", "target-inf", "period-true", "steps-float",
-        "r-string", "impulse-inf"])
+        "r-string", "impulse-inf", "impulse-nan", "node-range", "max-steps-zero", "rtf-tiny",
+        "topics-string"])
 def test_scenario_names_the_field(edit, field, allowed):
     with pytest.raises(ParameterError) as err:
         _parse(edit)
@@ -202,3 +216,29 @@ def test_elevator_length_profile_records_reject_booleans_and_bad_lengths():
         build({"tether_length_m": 1000.0, "length_profile": {"phases": [[True] + record[1:]]}})
     with pytest.raises(ParameterError, match="length_profile.constant"):
         build({"tether_length_m": 1000.0, "length_profile": {"constant": [500.0, -1.0]}})
+
+
+@pytest.mark.parametrize("text, problem", [
+    ("name: a\nname: b\n", "line 2, column 1: duplicate key 'name'"),
+    ("name: x\nrun: {mode: lockstep, mode: free_run}\n", "duplicate key 'mode'"),
+    ("a: &x [1, 2]\nb: *x\n", "anchor &x is not allowed"),
+    ("a: " + "[" * 60 + "]" * 60 + "\n", "nested deeper than 50 levels"),
+    ("a: " + "[" * 100000 + "]" * 100000 + "\n", "nested deeper than 50 levels"),
+], ids=["duplicate", "duplicate-nested", "alias", "nested", "very-nested"])
+def test_strict_yaml_loader(text, problem):
+    from tether_base.errors import ScenarioError
+    from tether_base.scenario_yaml import load_yaml
+    from tether_sim.scenario import parse_scenario
+
+    with pytest.raises(ScenarioError) as err:
+        load_yaml(text, "s.yaml")
+    assert str(err.value).startswith("s.yaml: malformed YAML at ") and problem in str(err.value)
+    assert "\n" not in str(err.value)
+    with pytest.raises(ScenarioError, match="malformed YAML"):
+        parse_scenario(text, "s.yaml")
+
+
+def test_record_topics_accept_a_list_of_known_topics():
+    s = _parse(lambda d: d.update(record={"topics": ["/tether/state", "/tether/command/lyapunov"]}))
+    assert s.record_topics == ("/tether/state", "/tether/command/lyapunov")
+    assert _parse(lambda d: None).run.max_steps == 10_000_000

@@ -35,7 +35,9 @@ EXIT_ERROR = 4
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 
-_BIG = 1.0e12  # upper bound of the numeric parameter ranges ("no practical limit")
+# bounds of the numeric parameter ranges ("no practical limit"); the scenario loader checks
+# the same ones (tether_base.validation)
+from tether_base.validation import NODE_FLOAT_MAX as _BIG, NODE_INT_MAX as _BIG_INT  # noqa: E402
 
 
 class NodeParameterError(ValueError):
@@ -68,7 +70,8 @@ def declare(node, name: str, default: Any, description: str, *, low: float | int
         if isinstance(default, bool):
             raise TypeError("no range for a bool parameter")
         if isinstance(default, int):
-            lo, hi = int(low if low is not None else -2**62), int(high if high is not None else 2**62)
+            lo = int(low if low is not None else -_BIG_INT)
+            hi = int(high if high is not None else _BIG_INT)
             descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
         else:
             lo, hi = float(low if low is not None else -_BIG), float(high if high is not None else _BIG)

@@ -26,7 +26,14 @@ import numpy as np
 from tether_base.errors import ParameterError
 
 __all__ = ["number", "integer", "choice", "boolean", "finite_vector", "check_fields",
-           "FieldChecker", "field_prefix", "describe_range"]
+           "FieldChecker", "field_prefix", "describe_range", "NODE_FLOAT_MAX", "NODE_INT_MAX"]
+
+# The range of every numeric ROS node parameter without a bound of its own ("no practical
+# limit"): tether_base.node_runtime.declare gives the descriptors these bounds, and the scenario
+# loader refuses a scenario whose node parameters leave them, so `tethersim check` says no
+# before a node would (one source for the bound).
+NODE_FLOAT_MAX = 1.0e12
+NODE_INT_MAX = 2**62
 
 
 def _fmt(x) -> str:

@@ -120,10 +120,21 @@ def _move_run_dir(src: Path, dst: Path) -> None:
             metrics.write_text(json.dumps(data, indent=2) + "\n")
 
 
-def cmd_run(args) -> int:
+def _load_scenario(path: str):
+    """The scenario of `path`; its errors name the file (one line, exit 2 in `main`)."""
     from tether_sim.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)  # bad input fails here, before any folder exists
+    try:
+        return load_scenario(path)
+    except (ScenarioError, ParameterError) as exc:
+        shown = path if len(path) <= 200 else path[:200] + "..."
+        if shown not in str(exc):
+            exc.args = (f"{shown}: {exc}",)  # str() of both error types is args[0]
+        raise
+
+
+def cmd_run(args) -> int:
+    scenario = _load_scenario(args.scenario)  # bad input fails here, before any folder exists
     if args.controller_node:
         if args.inprocess:
             raise ParameterError("--controller-node", args.controller_node,
@@ -244,9 +255,7 @@ def cmd_replay(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from tether_sim.scenario import load_scenario
-
-    s = load_scenario(args.scenario)
+    s = _load_scenario(args.scenario)
     controller = f"controller {s.controller_name}" if s.controller_name is not None else "no controller"
     print(f"{s.name}: model {s.model_name}, {controller}, "
           f"{s.run.n_steps} steps of {s.run.control_period_s} s, {len(s.expect)} expectations")

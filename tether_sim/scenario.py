@@ -16,13 +16,14 @@ Layout (every key is checked; unknown keys are errors, so a typo never passes si
       duration_orbits: 4            # or duration_s
       control_period_s: 1.0
       mode: lockstep                # or free_run (paced by real_time_factor)
-      real_time_factor: 0           # free_run only; 0 = as fast as possible
+      real_time_factor: 0           # free_run only; 0 = as fast as possible, else >= 1e-6
       command_timeout_s: 2.0        # wall time the sim waits for a command in lock-step
       fallback: hold_last           # hold_last | zero | abort
       command_bounds: clip          # clip | reject: a command outside the model's input limits
       startup_timeout_s: 30         # wall time to wait for the controller and recorder
       integrator: {rtol: 1e-10, atol: 1e-10, max_step_s: 10}
-    record: {topics: [/clock, /tether/state, /tether/command, /tether/events]}
+      max_steps: 10000000           # at most this many control periods (a bound on the work)
+    record: {topics: [/clock, /tether/state, /tether/command, /tether/events]}  # a list
     expect:                         # metrics checked by the test suite, each with its source
       - {metric: time_to_target_orbits, value: 1.5, tolerance: 0.3, source: "Abel 2006, fig. 4.1"}
 """
@@ -39,8 +40,10 @@ import yaml
 
 from tether_sim.core.integrator import IntegratorSettings
 from tether_sim.core.plant import Impulse, Plant
-from tether_base.errors import ScenarioError
-from tether_base.validation import field_prefix, number
+from tether_base.errors import ParameterError, ScenarioError
+from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text
+from tether_base.validation import NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer, number
+from tether_msgs_py.topics import COMMAND_TOPIC, TOPIC_TYPES
 from tether_base.model_file import initial_state_kwargs
 from tether_base.registry import build_model, controller_plug
 from tether_base.wiring import WiringContext
@@ -51,8 +54,11 @@ __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_sce
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect"}
 _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
-             "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator"}
+             "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator",
+             "max_steps"}
 _DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events"]
+DEFAULT_MAX_STEPS = 10_000_000  # control periods per run unless run.max_steps says more
+MIN_REAL_TIME_FACTOR = 1e-6  # a slower free-run pace than this is a hang, not a run
 
 
 @dataclass(frozen=True)
@@ -78,6 +84,7 @@ class RunSettings:
     command_bounds: str = "clip"  # outside Model.input_limits: clip, or reject (the fallback)
     startup_timeout_s: float = 30.0
     integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
+    max_steps: int = DEFAULT_MAX_STEPS
 
     @property
     def n_steps(self) -> int:
@@ -127,11 +134,13 @@ class Scenario:
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
-            exclusive=True) -> float:
+            exclusive=True, maximum=None) -> float:
     value = section.get(key, default)
     if value is None:
         raise ScenarioError(f"{where}.{key} is required")
     bound = {} if minimum is None else {"gt" if exclusive else "ge": minimum}
+    if maximum is not None:
+        bound["le"] = maximum
     unit = "s" if key.endswith("_s") else "orbits" if key.endswith("_orbits") else ""
     return number(f"{where}.{key}", value, unit=unit, **bound)
 
@@ -148,13 +157,28 @@ def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
     unknown = sorted(set(raw) - _RUN_KEYS)
     if unknown:
         raise ScenarioError(f"run: unknown field(s) {unknown}; known: {sorted(_RUN_KEYS)}")
-    period = _number(raw, "control_period_s", "run", minimum=0.0)
+    # the upper bounds are the sim node's parameter ranges (tether_base.validation)
+    period = _number(raw, "control_period_s", "run", minimum=0.0, maximum=NODE_FLOAT_MAX)
     if "duration_s" in raw and "duration_orbits" in raw:
         raise ScenarioError("run: give duration_s or duration_orbits, not both")
     if "duration_orbits" in raw:
-        duration = _number(raw, "duration_orbits", "run", minimum=0.0) * orbit_period_s
+        duration = _number(raw, "duration_orbits", "run", minimum=0.0,
+                           maximum=float(f"{NODE_FLOAT_MAX / orbit_period_s:.6g}")) * orbit_period_s
     else:
-        duration = _number(raw, "duration_s", "run", minimum=0.0)
+        duration = _number(raw, "duration_s", "run", minimum=0.0, maximum=NODE_FLOAT_MAX)
+    max_steps = integer("run.max_steps", raw.get("max_steps", DEFAULT_MAX_STEPS), ge=1,
+                        le=NODE_INT_MAX, note="control periods per run")
+    steps = duration / period  # a float: 1e12 / 5e-324 is inf, not an int of 10^336 digits
+    if not steps <= max_steps:
+        key = "duration_orbits" if "duration_orbits" in raw else "duration_s"
+        raise ScenarioError(
+            f"run.control_period_s = {period:g} s and run.{key} give {steps:.3g} steps: at "
+            f"most run.max_steps = {max_steps:,} are allowed (a longer period, a shorter "
+            "duration, or a larger run.max_steps)")
+    rtf = raw.get("real_time_factor", 0.0)
+    if rtf != 0 or isinstance(rtf, bool):
+        rtf = number("run.real_time_factor", rtf, ge=MIN_REAL_TIME_FACTOR, le=NODE_FLOAT_MAX,
+                     note="sim s per wall s; or 0 = as fast as possible")
     mode = raw.get("mode", "lockstep")
     if mode not in ("lockstep", "free_run"):
         raise ScenarioError(f"run.mode = {mode!r}: must be 'lockstep' or 'free_run'")
@@ -173,14 +197,58 @@ def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
         duration_s=duration,
         control_period_s=period,
         mode=mode,
-        real_time_factor=_number(raw, "real_time_factor", "run", default=0.0, minimum=0.0,
-                                 exclusive=False),
-        command_timeout_s=_number(raw, "command_timeout_s", "run", default=2.0, minimum=0.0),
+        real_time_factor=float(rtf),
+        command_timeout_s=_number(raw, "command_timeout_s", "run", default=2.0, minimum=0.0,
+                                  maximum=NODE_FLOAT_MAX),
         fallback=fallback,
         command_bounds=command_bounds,
-        startup_timeout_s=_number(raw, "startup_timeout_s", "run", default=30.0, minimum=0.0),
+        startup_timeout_s=_number(raw, "startup_timeout_s", "run", default=30.0, minimum=0.0,
+                                  maximum=NODE_FLOAT_MAX),
         integrator=integrator,
+        max_steps=max_steps,
     )
+
+
+def _parse_topics(record: dict) -> tuple[str, ...]:
+    """record.topics: a non-empty list of the TetherSim topics (or /tether/command/<controller>)."""
+    topics = record.get("topics")
+    if topics is None:
+        return tuple(_DEFAULT_TOPICS)
+    allowed = (f"a non-empty list of topic names from {sorted(TOPIC_TYPES)} or "
+               f"{COMMAND_TOPIC}/<controller>")
+    if not isinstance(topics, list) or not topics:
+        raise ParameterError("record.topics", topics, allowed)
+    for i, topic in enumerate(topics):
+        known = isinstance(topic, str) and (
+            topic in TOPIC_TYPES or re.fullmatch(re.escape(COMMAND_TOPIC) + r"/[A-Za-z_][A-Za-z0-9_]*",
+                                                 topic))
+        if not known:
+            raise ParameterError(f"record.topics[{i}]", topic, allowed)
+    return tuple(dict.fromkeys(topics))
+
+
+def _check_node_parameters(scenario: "Scenario", model) -> None:
+    """Every numeric parameter the run's nodes would get within the range a node parameter can
+    take (node_runtime.declare), so a node never refuses what `tethersim check` accepted."""
+    from tether_sim.wiring import build_wiring
+
+    for node in build_wiring(scenario, model=model).nodes:
+        for key, value in node.parameters.items():
+            for v in (value if isinstance(value, (list, tuple)) else [value]):
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    continue
+                limit = NODE_INT_MAX if isinstance(v, int) else NODE_FLOAT_MAX
+                if math.isfinite(v) and -limit <= v <= limit:
+                    continue
+                allowed = (f"a finite number of magnitude <= {limit:g} (parameter {key!r} "
+                           f"of node {node.name!r} takes no more)")
+                for section, params in (("controller.params", scenario.controller_params),
+                                        ("model.params", scenario.model_params)):
+                    if key in (params or {}):
+                        raise ParameterError(f"{section}.{key}", params[key], allowed)
+                raise ScenarioError(f"node {node.name!r} parameter {key!r} = {v!r}, derived from "
+                                    f"the scenario, is not allowed: must be {allowed}; change "
+                                    "the scenario values it comes from")
 
 
 def _parse_expect(raw) -> tuple[Expectation, ...]:
@@ -216,12 +284,20 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
     """Validate scenario YAML text; ScenarioError / ParameterError name the offending field."""
     where = path or "<scenario>"
     try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        for mark in (getattr(exc, "context_mark", None), getattr(exc, "problem_mark", None)):
-            if mark is not None:  # name the file, not "<unicode string>"
-                mark.name = where
-        raise ScenarioError(f"{where}: malformed YAML: {exc}") from None
+        return _parse_scenario(text, path, where)
+    except (ScenarioError, ParameterError):
+        raise
+    except (ValueError, TypeError, ArithmeticError, RecursionError, LookupError) as exc:
+        # a check some builder lacks: still an error about the file, never a traceback
+        raise ScenarioError(f"{where}: invalid scenario: {type(exc).__name__}: "
+                            f"{' '.join(str(exc).split())}") from None
+
+
+def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f"{where}: the scenario is longer than {MAX_SCENARIO_BYTES:,} "
+                            "characters")
+    raw = load_yaml(text, where)  # no aliases, no duplicate keys, bounded nesting
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where}: a scenario must be a YAML mapping")
     unknown = sorted(set(raw) - _TOP_KEYS)
@@ -261,7 +337,7 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
         controller_params = {"node_name": controller_raw["node"]}
     run = _parse_run(_mapping(raw.get("run"), "run"), model.orbit_period_s)
     record = _mapping(raw.get("record"), "record")
-    topics = tuple(record.get("topics") or _DEFAULT_TOPICS)
+    topics = _parse_topics(record)
     scenario = Scenario(
         name=name,
         description=str(raw.get("description") or ""),
@@ -284,6 +360,7 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
         plug.build(dict(controller_params), model)
     elif plug is not None:  # a ROS-only controller: its node parameters hold the errors
         plug.nodes(dict(controller_params), model, WiringContext("", run.control_period_s))
+    _check_node_parameters(scenario, model)
     return scenario
 
 
@@ -307,9 +384,5 @@ def with_external_controller(scenario: Scenario, node_name: str) -> Scenario:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
-    return parse_scenario(text, str(path))
+    # a regular UTF-8 file of at most MAX_SCENARIO_BYTES (not /dev/zero, not a directory)
+    return parse_scenario(read_scenario_text(path), str(path))

@@ -30,6 +30,14 @@ def _scales(data: RunData, scenario):
     return ref, model.params.subsatellite_mass_kg * n * n * ref
 
 
+def _command_points(data: RunData, x: np.ndarray):
+    """(x of the state each command answers, the mask of the commands that have one): commands
+    are plotted at their state's time, matched by step, never by position."""
+    k = data.command_state_index()
+    matched = k >= 0
+    return x[k[matched]], matched
+
+
 def write_generic_figures(data: RunData, out: Path, scenario, period, title: str) -> list[Path]:
     """Any model: angles, tensions, lengths and commands vs orbits (Modi et al. 1993 figs. layout)."""
     from tether_sim.analysis.metrics import ANGLE_COORDINATES
@@ -48,9 +56,9 @@ def write_generic_figures(data: RunData, out: Path, scenario, period, title: str
     axes[1].set_ylabel("tension (N)")
     axes[2].set_ylabel("length / offset (m)")
     if data.command_values.size:
-        cx = x[: data.command_step.size]
+        cx, matched = _command_points(data, x)
         for i, name in enumerate(data.command_channels):
-            axes[3].plot(cx, data.command_values[:, i], label=name)
+            axes[3].plot(cx, data.command_values[matched, i], label=name)
     else:
         axes[3].text(0.5, 0.5, "uncontrolled: no commands", ha="center", va="center",
                      transform=axes[3].transAxes)
@@ -122,8 +130,8 @@ def write_dumbbell3d_figures(data: RunData, out: Path, scenario, period, title: 
     ax = axes[0, 1]
     ax.plot(x, np.radians(phi), label="out-of-plane φ (rad)")
     if data.command_values.size and "thrust_out_of_plane_N" in data.command_channels:
-        cx = data.command_step * (data.time_s[1] - data.time_s[0]) / (period or 1.0) if data.step.size > 1 else data.command_step
-        thrust = data.channel("thrust_out_of_plane_N")
+        cx, matched = _command_points(data, x)
+        thrust = data.channel("thrust_out_of_plane_N")[matched]
         if ref:
             ax.plot(cx, thrust / t_scale, label="thrust F/(m n² L)")
     ax.set_xlabel(xlabel)
@@ -162,8 +170,8 @@ def write_dumbbell3d_figures(data: RunData, out: Path, scenario, period, title: 
     if data.command_values.size:
         for i, name in enumerate(data.command_channels):
             if name != "tension_N":
-                axes[3].plot(data.time_s[: data.command_step.size] / (period or 1.0),
-                             data.command_values[:, i], label=name)
+                cx, matched = _command_points(data, x)
+                axes[3].plot(cx, data.command_values[matched, i], label=name)
         axes[3].legend()
     axes[3].set_ylabel("command (SI)")
     axes[3].set_xlabel(xlabel)

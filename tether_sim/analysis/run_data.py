@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable
 
@@ -54,6 +55,9 @@ class RunData:
     # model's input channels (TetherState.input_names; empty in logs older than that field)
     controllers: tuple[str, ...] = ()
     input_names: tuple[str, ...] = ()
+    # commands dropped because no state of the log has their step (a command is matched to
+    # the state it answers by step; one for a step the log holds no state of has no time)
+    unmatched_commands: int = 0
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
@@ -61,6 +65,14 @@ class RunData:
         states, commands = list(states), list(commands)
         if not states:
             raise ValueError("the run holds no /tether/state message")
+        state_steps = {int(_get(m, "step")) for m in states}
+        matched = [m for m in commands if int(_get(m, "step")) in state_steps]
+        unmatched = len(commands) - len(matched)
+        if unmatched:
+            warnings.warn(f"{unmatched} of {len(commands)} commands answer a step with no "
+                          "state in the log; they are left out of the analysis", RuntimeWarning,
+                          stacklevel=2)
+        commands = matched
 
         def stack(msgs, name, dtype=float):
             return np.array([list(_get(m, name)) for m in msgs], dtype=dtype)
@@ -92,6 +104,7 @@ class RunData:
                      "step": int(_get(e, "step")), "time_s": _stamp_s(e)} for e in events],
             controllers=tuple(dict.fromkeys(str(_get(m, "controller")) for m in commands)),
             input_names=tuple(_get(first, "input_names", ())),
+            unmatched_commands=unmatched,
         )
 
     @classmethod
@@ -108,6 +121,14 @@ class RunData:
         for topic, _, msg in log.messages(topics=list(sink)):
             sink[topic].append(msg)
         return cls.from_messages(states, commands, events, log.scenario_yaml())
+
+    def command_state_index(self) -> np.ndarray:
+        """Per command, the index of the state whose step it answers (-1: no such state)."""
+        order = np.argsort(self.step, kind="stable")
+        steps = self.step[order]
+        pos = np.clip(np.searchsorted(steps, self.command_step), 0, max(steps.size - 1, 0))
+        found = steps.size > 0 and steps[pos] == self.command_step
+        return np.where(found, order[pos], -1).astype(np.int64)
 
     def coordinate(self, name: str) -> np.ndarray:
         return self.q[:, self.coordinate_names.index(name)]
