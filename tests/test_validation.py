@@ -242,3 +242,17 @@ def test_record_topics_accept_a_list_of_known_topics():
     s = _parse(lambda d: d.update(record={"topics": ["/tether/state", "/tether/command/lyapunov"]}))
     assert s.record_topics == ("/tether/state", "/tether/command/lyapunov")
     assert _parse(lambda d: None).run.max_steps == 10_000_000
+
+
+def test_nodes_read_the_model_by_the_same_rules(tmp_path):
+    """load_model_from_scenario (what controller nodes use) refuses what the loader refuses."""
+    from tether_base.errors import ScenarioError
+    from tether_base.model_file import load_model_from_scenario
+
+    path = tmp_path / "dup.yaml"
+    path.write_text(RETRIEVAL.read_text().replace("model:\n", "model:\n  name: elevator\n", 1))
+    with pytest.raises(ScenarioError, match=r"dup\.yaml: malformed YAML at line \d+, column 3: "
+                                            r"duplicate key 'name'"):
+        load_model_from_scenario(path)
+    with pytest.raises(ScenarioError, match="not a regular file"):
+        load_model_from_scenario("/dev/zero")

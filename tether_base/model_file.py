@@ -10,9 +10,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from tether_base.errors import ScenarioError
+from tether_base.scenario_yaml import load_yaml, read_scenario_text
 from tether_base.validation import number
 from tether_base.registry import build_model
 
@@ -35,12 +34,8 @@ def initial_state_kwargs(spec: dict[str, Any]) -> dict[str, float]:
 
 def load_model_from_scenario(path: str | Path):
     """(model, initial state vector) of a scenario file's model and initial_state sections."""
-    try:
-        raw = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: malformed YAML: {exc}") from None
+    # the simulator's rules for the file: regular, UTF-8, <= 1 MB, no aliases or duplicate keys
+    raw = load_yaml(read_scenario_text(path), str(path))
     if not isinstance(raw, dict) or not isinstance(raw.get("model"), dict):
         raise ScenarioError(f"{path}: no model section")
     model = build_model(raw["model"].get("name"), raw["model"].get("params") or {})
