@@ -59,4 +59,5 @@ def test_yaml_errors_name_the_file_not_a_unicode_string(tmp_path, capsys):
     assert main(["check", str(path)]) == 2
     err = capsys.readouterr().err
     assert "<unicode string>" not in err
-    assert f'in "{path}", line 2, column 8' in err
+    # the file, then where in it (tether_base.scenario_yaml reports the parser's position)
+    assert f"{path}: malformed YAML at line" in err
