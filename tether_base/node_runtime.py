@@ -149,12 +149,20 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         rclpy.init(args=sys.argv)
     else:
         rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    from tether_base.hot_loop import ContextShutdown
+
     node = None
     try:
         node = rclpy.create_node(name)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         yield node, executor
+    except Exception as exc:
+        # a signal during start-up shuts the context down under whatever rclpy call runs then
+        # ("rcl node's context is invalid"): that is the stop, not a node error
+        if not isinstance(exc, ContextShutdown) and not rclpy.ok():
+            raise ContextShutdown(f"stopped during start-up ({type(exc).__name__}: {exc})") from None
+        raise
     finally:
         if node is not None:
             node.destroy_node()
