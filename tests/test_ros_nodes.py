@@ -5,6 +5,8 @@ replay. Every process a test starts is stopped and checked gone (tests/ros_helpe
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -341,3 +343,35 @@ def test_package_manifests_and_index_markers():
         marker = REPO / "ros" / "ament_index" / pkg
         assert marker.exists() and marker.stat().st_size == 0
     compile((REPO / "launch" / "retrieval.launch.py").read_text(), "retrieval.launch.py", "exec")
+
+
+def test_replay_refuses_a_foreign_type_on_a_tethersim_topic(tmp_path):
+    """A std_msgs/String on /tether/state would be republished as if it were a state."""
+    from tether_sim.logs import McapLogWriter
+    from tether_sim.replay import replay
+
+    path = tmp_path / "foreign.mcap"
+    with McapLogWriter(path) as w:
+        w.add_topic("/tether/state", "std_msgs/msg/String")
+        w.write_message("/tether/state", {"data": "not a state"}, 1)
+    with pytest.raises(ValueError, match="not 'tether_msgs/msg/TetherState'"):
+        replay(path, wait_for_subscribers_s=0.0)
+
+
+def test_replay_of_a_truncated_log_says_so_and_fails(tmp_path, request):
+    from tether_sim.replay import replay
+
+    whole = tmp_path / "small.mcap"
+    _small_log(whole)
+    data = whole.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    said = []
+    stats = replay(cut, wait_for_subscribers_s=0.0, linger_s=0.0, say=said.append,
+                   domain_id=domain_for(request.node.nodeid))
+    # the messages before the cut still go out; the replay says the log was not whole
+    assert not stats.complete and any("truncated" in line for line in said)
+    proc = subprocess.run([sys.executable, "-m", "tether_sim.cli", "replay", str(cut), "--no-wait"],
+                          capture_output=True, text=True, timeout=60,
+                          env=ros_env(domain_for(request.node.nodeid)))
+    assert proc.returncode == 1 and "truncated" in proc.stderr, proc.stderr

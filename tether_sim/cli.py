@@ -251,6 +251,10 @@ def cmd_replay(args) -> int:
                    wait_for_subscribers_s=wait_from_args(args))
     print(f"replayed {stats.messages} messages in {stats.wall_time_s:.2f} s: "
           + ", ".join(f"{t} {n}" for t, n in sorted(stats.per_topic.items())))
+    if not stats.complete:
+        print("tethersim: error: the log is truncated: only the messages before the damage were "
+              "replayed", file=sys.stderr)
+        return 1
     return 0
 
 

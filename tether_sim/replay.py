@@ -64,6 +64,7 @@ class ReplayStats:
     wall_time_s: float = 0.0
     matched_topics: list[str] = field(default_factory=list)  # topics with a subscriber at the start
     waited_s: float = 0.0  # wall time spent waiting for subscribers
+    complete: bool = True  # False: the log was truncated, only what precedes the damage went out
 
 
 def _publisher_qos(topic: str):
@@ -141,7 +142,25 @@ def _open(mcap_path, topics):
         except (ImportError, ValueError) as exc:
             raise ValueError(f"topic {topic}: type {known[topic].type_name!r} is not importable "
                              f"here ({exc}); replay needs its generated Python package") from None
+        _check_contract_type(mcap_path, topic, known[topic].type_name)
     return log, wanted, classes
+
+
+def _check_contract_type(mcap_path, topic: str, type_name: str) -> None:
+    """A TetherSim topic must carry its contract type: a foreign std_msgs/String on
+    /tether/state would otherwise be republished as if it were a state."""
+    from tether_msgs_py.msg_definitions import normalize_type_name
+    from tether_msgs_py.topics import COMMAND_TOPIC, TOPIC_TYPES
+
+    expected = TOPIC_TYPES.get(topic) or (TOPIC_TYPES[COMMAND_TOPIC]
+                                          if topic.startswith(COMMAND_TOPIC + "/") else None)
+    try:
+        same = expected is None or normalize_type_name(type_name) == normalize_type_name(expected)
+    except ValueError:
+        same = False
+    if not same:
+        raise ValueError(f"{mcap_path}: topic {topic} carries {type_name!r}, not {expected!r}: "
+                         "not a TetherSim log of that topic, refused")
 
 
 class _Session:
@@ -195,6 +214,9 @@ def _publish(node, log, wanted, classes, rate, wait_s, linger_s, say) -> ReplayS
         stats.per_topic[m.topic] += 1
         stats.messages += 1
     stats.wall_time_s = time.monotonic() - started
+    stats.complete = bool(log.complete)
+    if not stats.complete:
+        say(f"the log is truncated: replayed the {stats.messages} message(s) before the damage")
     end = time.monotonic() + linger_s
     for pub in pubs.values():
         remaining = end - time.monotonic()
@@ -314,7 +336,7 @@ def replay_node(argv: list[str] | None = None) -> int:
         return 1
     sys.stderr.write(f"replay: {stats.messages} messages in {stats.wall_time_s:.3f} s "
                      f"({', '.join(f'{t}: {n}' for t, n in stats.per_topic.items())})\n")
-    return 0
+    return 0 if stats.complete else 1  # a truncated log was not replayed whole
 
 
 def main() -> None:
