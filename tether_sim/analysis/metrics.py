@@ -57,6 +57,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         "n_states": int(data.step.size),
         "n_commands": int(data.command_step.size),
         "controllers": list(data.controllers),  # who answered (ActuatorCommand.controller)
+        "unmatched_commands": int(data.unmatched_commands),  # for no state of the log: dropped
         "duration_s": float(t[-1] - t[0]),
         "events": {},
     }
