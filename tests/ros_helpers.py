@@ -146,3 +146,24 @@ def read_log(mcap_path: Path) -> dict[str, list]:
     for m in open_log(mcap_path).messages():
         out.setdefault(m.topic, []).append(m.message)
     return out
+
+
+def write_small_log(path: Path, n_steps: int = 20) -> dict:
+    """An in-process retrieval of n_steps written as a ROS-style log (/clock, /tether/state,
+    /tether/command, stamps as publish times); returns the run's record."""
+    from tether_msgs_py.convert import clock_to_dict
+    from tether_msgs_py.topics import TOPIC_TYPES
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.logs import McapLogWriter
+    from tether_sim.scenario import load_scenario
+
+    record = run_inprocess(load_scenario(RETRIEVAL), n_steps=n_steps)
+    with McapLogWriter(path) as w:
+        for topic, type_name in TOPIC_TYPES.items():
+            w.add_topic(topic, type_name)
+        for i, (s, c) in enumerate(zip(record.states, record.commands)):
+            t_ns = s["header"]["stamp"]["sec"] * 10**9 + s["header"]["stamp"]["nanosec"]
+            w.write_message("/clock", clock_to_dict(t_ns * 1e-9), 1000 + 3 * i)
+            w.write_message("/tether/state", s, 1001 + 3 * i, t_ns)
+            w.write_message("/tether/command", c, 1002 + 3 * i, t_ns)
+    return record

@@ -19,7 +19,7 @@ try:
 except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
-from ros_helpers import RETRIEVAL, domain_in, group_alive, ros_env  # noqa: E402
+from ros_helpers import domain_in, group_alive, ros_env, write_small_log  # noqa: E402
 
 from tether_sim.ros_runner import stop_process  # noqa: E402
 
@@ -65,21 +65,7 @@ rclpy.try_shutdown()
 
 def _small_log(path: Path) -> dict[str, int]:
     """A log of 21 steps (/clock, /tether/state, /tether/command); {topic: messages}."""
-    from tether_msgs_py.convert import clock_to_dict
-    from tether_msgs_py.topics import TOPIC_TYPES
-    from tether_sim.inprocess import run_inprocess
-    from tether_sim.logs import McapLogWriter
-    from tether_sim.scenario import load_scenario
-
-    record = run_inprocess(load_scenario(RETRIEVAL), n_steps=20)
-    with McapLogWriter(path) as w:
-        for topic, type_name in TOPIC_TYPES.items():
-            w.add_topic(topic, type_name)
-        for i, (s, c) in enumerate(zip(record.states, record.commands)):
-            t_ns = s["header"]["stamp"]["sec"] * 10**9 + s["header"]["stamp"]["nanosec"]
-            w.write_message("/clock", clock_to_dict(t_ns * 1e-9), 1000 + 3 * i)
-            w.write_message("/tether/state", s, 1001 + 3 * i, t_ns)
-            w.write_message("/tether/command", c, 1002 + 3 * i, t_ns)
+    record = write_small_log(path)
     return {t: len(record.states) for t in TOPICS}
 
 

@@ -22,7 +22,7 @@ except ImportError:
 
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, REPO, RETRIEVAL, SIM_MODULE,  # noqa: E402
-                         NodeProcesses, domain_for, ros_env, write_scenario)
+                         NodeProcesses, domain_for, ros_env, write_scenario, write_small_log)
 
 from tether_msgs_py import cdr  # noqa: E402
 from tether_msgs_py.cdr import header_stamp_ns  # noqa: E402
@@ -261,22 +261,7 @@ def test_shipped_params_files_load(tmp_path, request):
 # ---- replay --------------------------------------------------------------------------------
 
 def _small_log(path: Path) -> dict:
-    from tether_sim.inprocess import run_inprocess
-    from tether_sim.logs import McapLogWriter
-    from tether_msgs_py.convert import clock_to_dict
-    from tether_msgs_py.topics import TOPIC_TYPES
-
-    scenario = load_scenario(RETRIEVAL)
-    record = run_inprocess(scenario, n_steps=20)
-    with McapLogWriter(path) as w:
-        for topic, type_name in TOPIC_TYPES.items():
-            w.add_topic(topic, type_name)
-        for i, (s, c) in enumerate(zip(record.states, record.commands)):
-            t_ns = s["header"]["stamp"]["sec"] * 10**9 + s["header"]["stamp"]["nanosec"]
-            w.write_message("/clock", clock_to_dict(t_ns * 1e-9), 1000 + 3 * i)
-            w.write_message("/tether/state", s, 1001 + 3 * i, t_ns)
-            w.write_message("/tether/command", c, 1002 + 3 * i, t_ns)
-    return {"states": record.states}
+    return {"states": write_small_log(path).states}
 
 
 def test_replay_republishes_every_message_in_order(tmp_path, request):
