@@ -61,20 +61,29 @@ def ping(round_trips: int, warmup: int = 200, timeout_s: float = 30.0) -> float:
         if time.monotonic() > deadline:
             raise RuntimeError("pong process did not appear")
     try:
-        start = None
-        for i in range(warmup + round_trips):
-            if i == warmup:
-                start = time.perf_counter()
-            n = len(got)
-            pub.publish(msg)
-            while len(got) == n:
-                rclpy.spin_once(node, timeout_sec=1.0)
-                if time.monotonic() > deadline + 60:
-                    raise RuntimeError("round trip timed out")
-        return round_trips / (time.perf_counter() - start)
+        return time_round_trips(lambda: pub.publish(msg),
+                                lambda: rclpy.spin_once(node, timeout_sec=1.0),
+                                got, warmup, round_trips, deadline + 60)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def time_round_trips(send, wait, got: list, warmup: int, round_trips: int,
+                     give_up_at: float) -> float:
+    """Round trips per second: send, then wait until the reply lands in `got`, repeated;
+    the first `warmup` are not timed (shared by bench.wait_set)."""
+    start = None
+    for i in range(warmup + round_trips):
+        if i == warmup:
+            start = time.perf_counter()
+        n = len(got)
+        send()
+        while len(got) == n:
+            wait()
+            if time.monotonic() > give_up_at:
+                raise RuntimeError("round trip timed out")
+    return round_trips / (time.perf_counter() - start)
 
 
 def measure(round_trips: int = 3000) -> float:

@@ -21,7 +21,7 @@ import subprocess
 import sys
 import time
 
-from bench.rclpy_pingpong import PAYLOAD, _qos  # the same message and QoS as the bare round trip
+from bench.rclpy_pingpong import PAYLOAD, _qos, time_round_trips  # the same message and QoS as the bare round trip
 
 MODES = ("executor", "events_executor", "wait_set", "hot_loop_fallback")
 
@@ -89,17 +89,8 @@ def ping(mode: str, round_trips: int, warmup: int = 300, timeout_s: float = 60.0
         if time.monotonic() > deadline:
             raise RuntimeError("pong process did not appear")
     try:
-        start = None
-        for i in range(warmup + round_trips):
-            if i == warmup:
-                start = time.perf_counter()
-            n = len(got)
-            pub.publish(data)
-            while len(got) == n:
-                wait(1.0)
-                if time.monotonic() > deadline + 120:
-                    raise RuntimeError("round trip timed out")
-        return round_trips / (time.perf_counter() - start)
+        return time_round_trips(lambda: pub.publish(data), lambda: wait(1.0), got, warmup,
+                                round_trips, deadline + 120)
     finally:
         executor.shutdown()
         node.destroy_node()
