@@ -23,7 +23,7 @@ from tether_base.hot_loop import HotLoop
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "node_session", "run_controller_node", "RunEndWatch", "message_class", "install_sigterm_exit", "run_main", "hot_qos",
+    "HotLoop", "node_session", "run_controller_node", "RunEndWatch", "message_class", "install_sigterm_exit", "stop_signals_held", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -121,15 +121,48 @@ def message_class(type_name: str):
         raise ValueError(f"message type {type_name!r}: no {parts[2]} in {parts[0]}.{parts[1]}") from None
 
 
-def install_sigterm_exit() -> None:
-    """SIGTERM raises SystemExit(143) so `finally` blocks run (rclpy alone only shuts down).
+_held_signals: list[int] | None = None  # stop signals held by `stop_signals_held` (else None)
 
-    Call before rclpy.init(): rclpy's handler then wakes the wait sets and chains to this one.
-    """
-    def on_sigterm(signum, frame):
+
+def _raise_for_stop_signal(signum: int) -> None:
+    if signum == signal.SIGTERM:
         raise SystemExit(EXIT_SIGTERM)
+    raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, on_sigterm)
+
+def _on_stop_signal(signum, frame) -> None:
+    if _held_signals is not None:
+        _held_signals.append(signum)
+        return
+    _raise_for_stop_signal(signum)
+
+
+def install_sigterm_exit() -> None:
+    """SIGTERM raises SystemExit(143) so `finally` blocks run (rclpy alone only shuts down);
+    SIGINT raises KeyboardInterrupt; both can be held by `stop_signals_held`.
+
+    Call before rclpy.init(): rclpy's handler then wakes the wait sets and chains to these.
+    """
+    signal.signal(signal.SIGTERM, _on_stop_signal)
+    signal.signal(signal.SIGINT, _on_stop_signal)
+
+
+@contextlib.contextmanager
+def stop_signals_held():
+    """Hold SIGINT/SIGTERM's Python exception while native code calls back into Python.
+
+    numba's compiler (llvmlite) runs Python callbacks under ctypes; an exception raised there
+    is printed as "Exception ignored ... KeyboardInterrupt" and lost. Inside this block the
+    signal is noted and raised when the block ends (rclpy has shut the context down already).
+    """
+    global _held_signals
+    _held_signals = []
+    try:
+        yield
+    finally:
+        held, _held_signals = _held_signals, None
+        if held:
+            _raise_for_stop_signal(held[0])
 
 
 @contextlib.contextmanager

@@ -28,7 +28,7 @@ from tether_control.nodes.answer import StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, declare, hot_qos,
-                                     run_controller_node)
+                                     run_controller_node, stop_signals_held)
 from tether_base.wiring import ControllerPlug
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
@@ -179,8 +179,9 @@ class LyapunovControllerNode(StateAnswerer):
         """Compile (or load) the numba law now, not on state 0, whose answer the sim awaits
         within its command timeout. A throwaway controller, so no one-shot event is used up."""
         scratch = controller_from_parameters(self.node.get_name(), p)
-        scratch.command_at((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
-                        scratch.params.mean_motion_rad_s)
+        with stop_signals_held():  # numba compiles here
+            scratch.command_at((0.0, 0.0, scratch.params.reference_length_m), (0.0, 0.0, 0.0),
+                               scratch.params.mean_motion_rad_s)
 
 
 def main() -> None:

@@ -56,7 +56,8 @@ import numpy as np
 from tether_base.errors import SimulationError
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                       HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
-                                      StartupTimeout, declare, hot_qos, node_session, run_main)
+                                      StartupTimeout, declare, hot_qos, node_session, run_main,
+                                      stop_signals_held)
 from tether_base.wiring import SIM_NODE
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_msgs_py.convert import time_to_ns
@@ -234,9 +235,10 @@ class SimNode:
         seconds, which would otherwise stall step 0 (and count as run time).
         """
         try:
-            scratch = self.scenario.build_plant(self.model)
-            scratch.snapshot()
-            scratch.advance(np.zeros(len(self.model.input_names)))
+            with stop_signals_held():  # numba compiles here
+                scratch = self.scenario.build_plant(self.model)
+                scratch.snapshot()
+                scratch.advance(np.zeros(len(self.model.input_names)))
         except Exception:  # a scenario the zero input does not suit: compile on the first step
             pass
 
