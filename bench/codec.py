@@ -1,10 +1,11 @@
 """CDR codec of the hot path: µs per message, encode and decode, in one run.
 
-Three ways to turn a TetherState / ActuatorCommand into bytes and back:
+Two ways to turn a TetherState / ActuatorCommand into bytes and back:
 - `rclpy`: the generated message object (tether_msgs_py.convert.*_to_msg) and rclpy's
   serialize_message / deserialize_message, then reading the fields a controller needs;
-- `handwritten`: the codec as it was hand-written per message (bench/cdr_handwritten.py);
 - `generated`: tether_msgs_py/cdr.py, layouts and decoders derived from the .msg files.
+(The hand-written codec it replaced was compared here until the messages gained run_id and
+applied_inputs; its numbers are in the history of bench/results.json.)
 The state is the retrieval scenario's (dumbbell3d: 3 coordinates, 1 tether, 2 outputs) and the
 elevator's (6 coordinates, 2 segments), the command a two-channel one.
 
@@ -43,7 +44,6 @@ def _snapshot(path: str):
 
 
 def measure(loops: int = 20000) -> dict:
-    from bench import cdr_handwritten as old
     from tether_base.controller import Command
     from tether_msgs_py import cdr as new
     from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns
@@ -58,15 +58,12 @@ def measure(loops: int = 20000) -> dict:
     for label, path in SCENARIOS.items():
         snap = _snapshot(path)
         sec, nsec = divmod(time_to_ns(snap.time_s), 1_000_000_000)
-        enc_old, enc_new = old.StateEncoder(snap), new.StateEncoder(snap)
+        enc_new = new.StateEncoder(snap)
         data = enc_new.encode(snap, sec, nsec)
-        if enc_old.encode(snap, sec, nsec) != data:  # same bytes, or the comparison is moot
-            raise RuntimeError(f"{label}: the two codecs encode different bytes")
-        if old.decode_state_inputs(data) != new.decode_state_inputs(data):
-            raise RuntimeError(f"{label}: the two codecs decode differently")
-        out[f"codec_state_{label}_encode_us_handwritten"] = _best_us(lambda: enc_old.encode(snap, sec, nsec), loops)
+        # field by field, not bytes: rclpy leaves the CDR alignment padding uninitialised
+        if serialize_message is not None and deserialize_message(data, TetherState) != state_to_msg(snap):
+            raise RuntimeError(f"{label}: the codec's bytes are not the state rclpy encodes")
         out[f"codec_state_{label}_encode_us_generated"] = _best_us(lambda: enc_new.encode(snap, sec, nsec), loops)
-        out[f"codec_state_{label}_decode_us_handwritten"] = _best_us(lambda: old.decode_state_inputs(data), loops)
         out[f"codec_state_{label}_decode_us_generated"] = _best_us(lambda: new.decode_state_inputs(data), loops)
         if serialize_message is not None:
             def rclpy_encode():
@@ -74,7 +71,7 @@ def measure(loops: int = 20000) -> dict:
 
             def rclpy_decode():
                 m = deserialize_message(data, TetherState)
-                return (m.header.stamp.sec, m.header.stamp.nanosec, m.step, tuple(m.q),
+                return (m.header.stamp.sec, m.header.stamp.nanosec, m.step, m.run_id, tuple(m.q),
                         tuple(m.q_dot), list(m.output_names), tuple(m.outputs))
 
             out[f"codec_state_{label}_encode_us_rclpy"] = _best_us(rclpy_encode, loops // 10)
@@ -82,17 +79,12 @@ def measure(loops: int = 20000) -> dict:
 
     names = ("tension_N", "thrust_out_of_plane_N")
     values, saturated = np.array([12.5, -0.03125]), np.array([False, True])
-    cold, cnew = old.CommandEncoder("lyapunov", names), new.CommandEncoder("lyapunov", names)
-    data = cnew.encode(42, 5, 42, "retrieve", values, saturated)
-    if cold.encode(42, 5, 42, "retrieve", values, saturated) != data:
-        raise RuntimeError("command: the two codecs encode different bytes")
-    out["codec_command_encode_us_handwritten"] = _best_us(
-        lambda: cold.encode(42, 5, 42, "retrieve", values, saturated), loops)
+    run_id = "5f2b9c4e0a1d4e7f9a3b6c8d0e2f4a6b"
+    cnew = new.CommandEncoder("lyapunov", names)
+    data = cnew.encode(42, 5, 42, "retrieve", values, saturated, run_id)
     out["codec_command_encode_us_generated"] = _best_us(
-        lambda: cnew.encode(42, 5, 42, "retrieve", values, saturated), loops)
-    out["codec_command_decode_us_handwritten"] = _best_us(lambda: old.decode_command(data), loops)
+        lambda: cnew.encode(42, 5, 42, "retrieve", values, saturated, run_id), loops)
     out["codec_command_decode_us_generated"] = _best_us(lambda: new.decode_command(data), loops)
-    out["codec_clock_encode_us_handwritten"] = _best_us(lambda: old.encode_clock(7, 123), loops)
     out["codec_clock_encode_us_generated"] = _best_us(lambda: new.encode_clock(7, 123), loops)
     if serialize_message is not None:
         cmd = Command(names, values, saturated, "retrieve")
@@ -101,7 +93,7 @@ def measure(loops: int = 20000) -> dict:
 
         def rclpy_command_decode():
             m = deserialize_message(data, ActuatorCommand)
-            return m.step, list(m.channel_names), tuple(m.values)
+            return m.step, m.run_id, list(m.channel_names), tuple(m.values)
 
         out["codec_command_decode_us_rclpy"] = _best_us(rclpy_command_decode, loops // 10)
     return out

@@ -34,8 +34,13 @@ class PdTensionNode(Node):
         self.pub = self.create_publisher(ActuatorCommand, "/tether/command",
                                          QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(TetherState, "/tether/state", self.on_state, qos)
+        self.run_id = None  # the run this node serves: the first one it hears of
 
     def on_state(self, state: TetherState) -> None:
+        if self.run_id is None:
+            self.run_id = state.run_id
+        elif state.run_id != self.run_id:
+            return  # another run in this domain: not ours to answer
         r = state.coordinate_names.index("r")
         n = state.outputs[state.output_names.index("orbit_rate_rad_s")]
         tension, clipped = pd_tension(state.q[r], state.q_dot[r], n)
@@ -43,6 +48,7 @@ class PdTensionNode(Node):
         cmd = ActuatorCommand()
         cmd.header.stamp = state.header.stamp  # the stamp and step of the state it answers
         cmd.step = state.step
+        cmd.run_id = state.run_id  # the sim integrates only commands carrying its run's id
         cmd.controller, cmd.mode = "pd_tension", "retrieve"
         cmd.channel_names = list(state.input_names)  # what the model takes, from the state
         cmd.values = [values[name][0] for name in state.input_names]

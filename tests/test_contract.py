@@ -38,7 +38,8 @@ def _snapshot(**extra):
         length_rate=np.array([-5.0]), orbit_radius=6.878e6, true_anomaly=0.25,
         semi_major_axis=6.878e6, eccentricity=0.0, energy=-1.0, angular_momentum=2.0,
         output_names=("orbit_rate_rad_s",), outputs=np.array([0.00113]),
-        input_names=("tension_N", "thrust_out_of_plane_N"), **extra)
+        input_names=("tension_N", "thrust_out_of_plane_N"), run_id="0123abcd",
+        applied_inputs=np.array([340.0, 0.0]), **extra)
 
 
 def _rosbags_decode(data: bytes, msg_dir: Path | None):
@@ -86,10 +87,13 @@ def test_the_shipped_definition_matches_an_independent_decoder():
     decoded = _rosbags_decode(data, None)
     assert (decoded.header.stamp.sec, decoded.header.stamp.nanosec, decoded.header.frame_id) == (3, 500, "lvlh")
     assert decoded.tension.tolist() == [350.0] and decoded.true_anomaly == 0.25
-    assert cdr.decode_state_inputs(data) == (3, 500, 12, tuple(snap.q.tolist()),
+    assert decoded.run_id == "0123abcd" and decoded.applied_inputs.tolist() == [340.0, 0.0]
+    assert cdr.decode_state_inputs(data) == (3, 500, 12, "0123abcd", tuple(snap.q.tolist()),
                                              tuple(snap.q_dot.tolist()), ["orbit_rate_rad_s"],
                                              (0.00113,))
     assert cdr.header_stamp_ns(data) == 3_000_000_500
+    assert cdr.run_id_of(data, "tether_msgs/msg/TetherState") == "0123abcd"
+    assert cdr.run_id_of(data[:20], "tether_msgs/msg/TetherState") is None
 
 
 def test_decoders_reject_foreign_and_short_bytes():

@@ -145,7 +145,7 @@ def test_sim_controller_recorder_and_replay_from_the_installed_executables(tmp_p
         procs.start_exe("sim", "tether_sim/sim_node", "--ros-args", "-p", f"scenario_file:={scenario}")
         sim_code = procs.wait("sim", 120)
         recorder_code = procs.wait("recorder", 60)
-        # the controller stops by itself after the sim's end (RunEndWatch), else on SIGINT
+        # the controller stops by itself after the sim's end (RunPeer), else on SIGINT
         if procs.procs["controller"].poll() is None:
             procs.signal("controller", signal.SIGINT)
         controller_code = procs.wait("controller", 20)

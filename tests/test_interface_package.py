@@ -36,6 +36,7 @@ MSG_SRC = REPO / "tether_msgs" / "msg"
 TETHER_STATE_FIELDS = {
     "header": "std_msgs/Header",
     "step": "uint64",
+    "run_id": "string",
     "model": "string",
     "coordinate_names": "sequence<string>",
     "q": "sequence<double>",
@@ -54,10 +55,12 @@ TETHER_STATE_FIELDS = {
     "output_names": "sequence<string>",
     "outputs": "sequence<double>",
     "input_names": "sequence<string>",
+    "applied_inputs": "sequence<double>",
 }
 ACTUATOR_COMMAND_FIELDS = {
     "header": "std_msgs/Header",
     "step": "uint64",
+    "run_id": "string",
     "controller": "string",
     "mode": "string",
     "channel_names": "sequence<string>",
@@ -67,6 +70,7 @@ ACTUATOR_COMMAND_FIELDS = {
 EVENT_FIELDS = {
     "header": "std_msgs/Header",
     "step": "uint64",
+    "run_id": "string",
     "kind": "string",
     "source": "string",
     "detail": "string",
@@ -120,6 +124,8 @@ def _full_state() -> TetherState:
     m.output_names = ["orbit_rate_rad_s"]
     m.outputs = AWKWARD_DOUBLES
     m.input_names = ["tension_N", "thrust_out_of_plane_N"]
+    m.run_id = "9f86d081884c7d659a2feaa0c55ad015"
+    m.applied_inputs = AWKWARD_DOUBLES[:2]
     return m
 
 
@@ -210,13 +216,16 @@ def test_tether_state_roundtrip_is_bit_exact():
     data = serialize_message(m)
     back = deserialize_message(data, TetherState)
     _assert_same_state(m, back)
-    assert serialize_message(back) == data
+    # again from the copy; not byte equality: the middleware leaves CDR alignment padding
+    # (e.g. the 6 bytes after header.frame_id "orbit") uninitialised, it differed once
+    _assert_same_state(m, deserialize_message(serialize_message(back), TetherState))
 
 
 def test_actuator_command_and_event_roundtrip():
     c = ActuatorCommand(
         header=Header(stamp=Time(sec=7, nanosec=1), frame_id=""),
         step=42,
+        run_id="r-1",
         controller="lyapunov",
         mode="retrieve",
         channel_names=["tension_N", "thrust_out_of_plane_N"],
@@ -224,7 +233,7 @@ def test_actuator_command_and_event_roundtrip():
         saturated=[False, True],
     )
     c2 = deserialize_message(serialize_message(c), ActuatorCommand)
-    assert (c2.step, c2.controller, c2.mode) == (42, "lyapunov", "retrieve")
+    assert (c2.step, c2.run_id, c2.controller, c2.mode) == (42, "r-1", "lyapunov", "retrieve")
     assert list(c2.channel_names) == ["tension_N", "thrust_out_of_plane_N"]
     assert _bits(c2.values) == _bits(c.values)
     assert list(c2.saturated) == [False, True]

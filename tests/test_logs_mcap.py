@@ -66,6 +66,7 @@ def state_msg(step: int) -> dict:
     return {
         "header": stamp(step, base_sec=-2),  # negative seconds: int32 sec must survive
         "step": step if step != 3 else 2**64 - 1,
+        "run_id": "5f2b9c4e0a1d4e7f9a3b6c8d0e2f4a6b",
         "model": "dumbbell3d",
         "coordinate_names": ["theta", "phi", "r"],
         "q": [0.1 - 1e-3 * step, -0.05, 2.0e4 + step],
@@ -84,6 +85,7 @@ def state_msg(step: int) -> dict:
         "output_names": ["orbit_rate_rad_s", "slack_flag"],
         "outputs": [0.0011313, -0.0],
         "input_names": ["tension_N", "thrust_out_of_plane_N"],
+        "applied_inputs": [1.5e3 * max(step - 1, 0), -0.0],
     }
 
 
@@ -91,6 +93,7 @@ def command_msg(step: int) -> dict:
     return {
         "header": stamp(step),
         "step": step,
+        "run_id": "5f2b9c4e0a1d4e7f9a3b6c8d0e2f4a6b",
         "controller": "lyapunov",
         "mode": "retrieve",
         "channel_names": ["tension_N", "thrust_out_of_plane_N"],
@@ -103,6 +106,7 @@ def event_msg(step: int) -> dict:
     return {
         "header": stamp(step),
         "step": step,
+        "run_id": "5f2b9c4e0a1d4e7f9a3b6c8d0e2f4a6b",
         "kind": "slack",
         "source": "sim",
         "detail": "tether 'main' went slack",

@@ -136,8 +136,8 @@ def test_launcher_and_command_decoder():
     # the launcher runs the project's interpreter on its module (tests/test_installed_executables.py
     # starts the installed copies from a clean environment)
     assert os.access(path, os.X_OK) and "tether_control.nodes.hybrid_switch" in path.read_text()
-    msg = ActuatorCommand(step=7, controller="lqr_offset", mode="offset_thruster",
+    msg = ActuatorCommand(step=7, run_id="r7", controller="lqr_offset", mode="offset_thruster",
                           channel_names=["a", "b", "c"], values=[1.5, -2.0, 0.25],
                           saturated=[False, True, False])
     decoded = decode_command(serialize_message(msg), with_saturated=True)
-    assert decoded == (7, ["a", "b", "c"], (1.5, -2.0, 0.25), (False, True, False))
+    assert decoded == (7, "r7", ["a", "b", "c"], (1.5, -2.0, 0.25), (False, True, False))

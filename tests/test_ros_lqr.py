@@ -148,7 +148,7 @@ def test_cdr_codec_handles_the_elevator_messages():
         else:
             assert (list(a) == list(b)) if not isinstance(a, (str, int, float)) else a == b, name
     got = cdr.decode_state_inputs(serialize_message(ref))
-    assert got == (sec, nsec, s.step, tuple(s.q.tolist()), tuple(s.q_dot.tolist()),
+    assert got == (sec, nsec, s.step, s.run_id, tuple(s.q.tolist()), tuple(s.q_dot.tolist()),
                    list(s.output_names), tuple(s.outputs.tolist()))
     cmd = ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s)
     assert len(cmd.channel_names) == 4
@@ -159,7 +159,7 @@ def test_cdr_codec_handles_the_elevator_messages():
         assert getattr(m, name) == getattr(refc, name)
     for name in ("channel_names", "values", "saturated"):
         assert list(getattr(m, name)) == list(getattr(refc, name)), name
-    assert cdr.decode_command(serialize_message(refc)) == (s.step, list(refc.channel_names),
+    assert cdr.decode_command(serialize_message(refc)) == (s.step, "", list(refc.channel_names),
                                                           tuple(refc.values))
 
 

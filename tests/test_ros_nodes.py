@@ -35,9 +35,11 @@ pytestmark = pytest.mark.ros
 @pytest.fixture(scope="module")
 def snapshot():
     scenario = load_scenario(RETRIEVAL)
-    plant = scenario.build_plant()
+    plant = scenario.build_plant(run_id="3b1f0c")
     plant.advance(np.array([3000.0, 0.25]))
-    return plant.snapshot()
+    snap = plant.snapshot()
+    assert snap.run_id == "3b1f0c" and snap.applied_inputs.tolist() == [3000.0, 0.25]
+    return snap
 
 
 # ---- the CDR codec against rclpy's own serialization (decoded fields, not bytes: the padding
@@ -57,9 +59,9 @@ def test_state_encoder_matches_rclpy(snapshot):
 
 def test_state_decoder_matches_rclpy(snapshot):
     data = serialize_message(state_to_msg(snapshot))
-    sec, nsec, step, q, q_dot, names, outputs = cdr.decode_state_inputs(data)
+    sec, nsec, step, run_id, q, q_dot, names, outputs = cdr.decode_state_inputs(data)
     ns = time_to_ns(snapshot.time_s)
-    assert (sec, nsec, step) == (ns // 10**9, ns % 10**9, snapshot.step)
+    assert (sec, nsec, step, run_id) == (ns // 10**9, ns % 10**9, snapshot.step, snapshot.run_id)
     assert list(q) == snapshot.q.tolist() and list(q_dot) == snapshot.q_dot.tolist()
     assert names == list(snapshot.output_names) and list(outputs) == snapshot.outputs.tolist()
     assert header_stamp_ns(data) == ns
@@ -71,14 +73,16 @@ def test_command_codec_matches_rclpy():
     cmd = Command(("tension_N", "thrust_out_of_plane_N"), np.array([12.5, -0.03125]),
                   np.array([False, True]), "retrieve")
     ref = command_to_msg(42, 42.5, "lyapunov", cmd)
+    ref.run_id = "run-7"
     mine = deserialize_message(cdr.CommandEncoder("lyapunov", cmd.channel_names).encode(
-        42, 500_000_000, 42, "retrieve", cmd.values, cmd.saturated), ActuatorCommand)
-    for name in ("step", "controller", "mode"):
+        42, 500_000_000, 42, "retrieve", cmd.values, cmd.saturated, "run-7"), ActuatorCommand)
+    for name in ("step", "run_id", "controller", "mode"):
         assert getattr(mine, name) == getattr(ref, name)
     assert (mine.header.stamp.sec, mine.header.stamp.nanosec) == (42, 500_000_000)
     assert list(mine.channel_names) == list(ref.channel_names)
     assert list(mine.values) == list(ref.values) and list(mine.saturated) == list(ref.saturated)
-    assert cdr.decode_command(serialize_message(ref)) == (42, list(ref.channel_names), tuple(ref.values))
+    assert cdr.decode_command(serialize_message(ref)) == (42, "run-7", list(ref.channel_names),
+                                                          tuple(ref.values))
 
 
 def test_clock_encoding_matches_rclpy():

@@ -43,6 +43,9 @@ class StateSnapshot:
     output_names: Sequence[str] = field(default_factory=tuple)
     outputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
     input_names: Sequence[str] = field(default_factory=tuple)  # the channels a command carries
+    # set by the Plant, not the model: the run's id and the input integrated up to this state
+    run_id: str = ""
+    applied_inputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def output(self, name: str) -> float:
         """Value of one named extra output (KeyError naming the known names if absent)."""

@@ -23,7 +23,7 @@ from tether_base.hot_loop import HotLoop
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "node_session", "run_controller_node", "RunEndWatch", "message_class", "install_sigterm_exit", "stop_signals_held", "run_main", "hot_qos",
+    "HotLoop", "node_session", "run_controller_node", "message_class", "install_sigterm_exit", "stop_signals_held", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -202,60 +202,19 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         rclpy.try_shutdown()
 
 
-class RunEndWatch:
-    """When a controller's run is over: `done()` is true `grace_s` after the sim's
-    run_complete or run_aborted on /tether/events, or `lost_s` after the last publisher of
-    /tether/state (seen once) left the graph (a sim killed without an end event). The graph is
-    looked at every `check_period_s`. So a controller whose runner is gone cannot sit in the
-    domain and answer the next run's states."""
-
-    def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
-                 check_period_s: float = 0.5, sim_node: str = "sim"):
-        import time
-
-        from tether_msgs.msg import Event
-        from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
-        from tether_msgs_py.topics import EVENTS_TOPIC, STATE_TOPIC
-
-        self._node, self._time = node, time.monotonic
-        self.grace_s, self.lost_s, self.check_period_s = grace_s, lost_s, check_period_s
-        self.sim_node, self.state_topic = sim_node, STATE_TOPIC
-        self.end_at = None
-        self.reason = ""
-        self._seen_at = None  # when a state publisher was last in the graph
-        self._next_check = 0.0
-        self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
-                                             to_rclpy(EVENTS_QOS))
-
-    def _on_event(self, msg) -> None:
-        if msg.source == self.sim_node and msg.kind in ("run_complete", "run_aborted") \
-                and self.end_at is None:
-            self.end_at = self._time()
-            self.reason = f"the sim's {msg.kind}"
-
-    def done(self) -> bool:
-        now = self._time()
-        if self.end_at is not None and now - self.end_at >= self.grace_s:
-            return True
-        if now < self._next_check:
-            return False
-        self._next_check = now + self.check_period_s
-        if self._node.count_publishers(self.state_topic) > 0:
-            self._seen_at = now
-        elif self._seen_at is not None and now - self._seen_at >= self.lost_s:
-            self.reason = f"no publisher of {self.state_topic} for {self.lost_s:g} s"
-            return True
-        return False
-
-
 def run_controller_node(name: str, node_class) -> None:
     """`main` of a controller node: it only reacts to states, so it waits on its wait set until
-    stopped (SIGINT/SIGTERM are a normal stop, exit 0) or its run is over (RunEndWatch: the
-    sim's end event, or the sim gone from the graph; exit 0)."""
+    stopped (SIGINT/SIGTERM are a normal stop, exit 0) or its run is over (RunPeer: the sim's
+    end event of the served run, or the sim gone from the graph; exit 0).
+
+    The node object gets `run` (tether_base.run_identity.RunPeer: the run it serves, which it
+    checks on every message) once its subscriptions exist, before any message is taken."""
+    from tether_base.run_identity import RunPeer
+
     def body() -> int:
         with node_session(name) as (node, executor):
             ctl = node_class(node, executor)
-            watch = RunEndWatch(node)
+            watch = ctl.run = RunPeer(node)
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)

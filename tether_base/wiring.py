@@ -94,6 +94,14 @@ class RunWiring:
     def node_names(self) -> tuple[str, ...]:
         return tuple(n.name for n in self.nodes)
 
+    @property
+    def ready_peers(self) -> tuple[str, ...]:
+        """Nodes the sim waits for a peer_ready of its run from (tether_base.run_identity):
+        the state subscribers the runner starts. A node you start yourself (`external`) is
+        waited for on the graph only; its commands still need the run's id."""
+        return tuple(n.name for n in self.nodes
+                     if n.started_by_runner and n.name in self.state_subscribers)
+
     def parameters(self) -> dict[str, dict]:
         """{node name: ros__parameters}, as written to the run's params files."""
         return {n.name: dict(n.parameters) for n in self.nodes}
@@ -112,6 +120,7 @@ class RunWiring:
         """Plain data (JSON-ready): what the launch file turns into launch_ros Node actions."""
         return {"scenario_name": self.scenario_name, "command_node": self.command_node,
                 "state_subscribers": list(self.state_subscribers),
+                "ready_peers": list(self.ready_peers),
                 "nodes": [{"name": n.name, "package": n.package, "executable": n.executable,
                            "module": n.module, "parameters": dict(n.parameters),
                            "publishes": list(n.publishes), "subscribes": list(n.subscribes),

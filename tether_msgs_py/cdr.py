@@ -35,7 +35,7 @@ from tether_msgs_py.msg_definitions import load_msg_text, normalize_type_name, p
 from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, STATE_TYPE
 
 __all__ = ["CdrError", "WireField", "Layout", "MessageCodec", "codec", "StateEncoder",
-           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_command",
+           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_command", "run_id_of",
            "header_stamp_ns", "ENCAPSULATION_LE"]
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
@@ -501,22 +501,26 @@ class CommandEncoder:
                  msg_dirs: Iterable[os.PathLike | str] = ()):
         self._codec = codec(COMMAND_TYPE, msg_dirs)
         self._controller, self._channels, self._frame_id = controller, tuple(channel_names), frame_id
-        self._by_mode: dict[str, tuple[struct.Struct, list, int, int, int, int, int]] = {}
+        self._by_mode: dict[tuple[str, str], tuple[struct.Struct, list, int, int, int, int, int]] = {}
 
-    def _layout(self, mode: str):
+    def _layout(self, mode: str, run_id: str):
         n = len(self._channels)
         lay = self._codec.layout(
             {"header.frame_id": self._frame_id, "controller": self._controller, "mode": mode,
-             "channel_names": list(self._channels)},
+             "run_id": run_id, "channel_names": list(self._channels)},
             {_STAMP[0]: 1, _STAMP[1]: 1, "step": 1, "values": n, "saturated": n})
         s = lay.slots
         entry = (lay.struct, lay.template, s[_STAMP[0]][0], s[_STAMP[1]][0], s["step"][0],
                  s["values"][0], s["saturated"][0])
-        self._by_mode[mode] = entry
+        if len(self._by_mode) > 64:  # a layout per (mode, run): a node serves one run at a time
+            self._by_mode.clear()
+        self._by_mode[(mode, run_id)] = entry
         return entry
 
-    def encode(self, sec: int, nanosec: int, step: int, mode: str, values, saturated) -> bytes:
-        entry = self._by_mode.get(mode) or self._layout(mode)
+    def encode(self, sec: int, nanosec: int, step: int, mode: str, values, saturated,
+               run_id: str = "") -> bytes:
+        """run_id: TetherState.run_id of the state answered (the sim drops other runs')."""
+        entry = self._by_mode.get((mode, run_id)) or self._layout(mode, run_id)
         st, a, i_sec, i_nsec, i_step, i_val, i_sat = entry
         n = len(self._channels)
         if len(values) != n or len(saturated) != n:
@@ -547,8 +551,8 @@ def encode_clock(sec: int, nanosec: int) -> bytes:
     return (_clock_pack or _build_clock_pack())(ENCAPSULATION_LE, sec, nanosec)
 
 
-_STATE_INPUTS = (*_STAMP, "step", "q", "q_dot", "output_names", "outputs")
-_COMMAND = ("step", "channel_names", "values")
+_STATE_INPUTS = (*_STAMP, "step", "run_id", "q", "q_dot", "output_names", "outputs")
+_COMMAND = ("step", "run_id", "channel_names", "values")
 _COMMAND_SATURATED = (*_COMMAND, "saturated")
 
 
@@ -561,7 +565,7 @@ def _decoder(type_name: str, names: tuple):
 
 
 def decode_state_inputs(data: bytes):
-    """(sec, nanosec, step, q, q_dot, output_names, outputs) of TetherState bytes.
+    """(sec, nanosec, step, run_id, q, q_dot, output_names, outputs) of TetherState bytes.
 
     Raises:
         CdrError: not little-endian CDR or too short.
@@ -570,14 +574,24 @@ def decode_state_inputs(data: bytes):
 
 
 def decode_command(data: bytes, with_saturated: bool = False):
-    """(step, channel_names, values) of ActuatorCommand bytes, plus the saturated flags as a
-    fourth item when `with_saturated` (the hybrid switch passes them on).
+    """(step, run_id, channel_names, values) of ActuatorCommand bytes, plus the saturated
+    flags as a fifth item when `with_saturated` (the hybrid switch passes them on).
 
     Raises:
         CdrError: not little-endian CDR or too short.
     """
     names = _COMMAND_SATURATED if with_saturated else _COMMAND
     return (_decoders.get(names) or _decoder(COMMAND_TYPE, names))(data)
+
+
+def run_id_of(data: bytes, type_name: str) -> str | None:
+    """The run_id field of TetherState, ActuatorCommand or Event bytes (`type_name` such as
+    "tether_msgs/msg/Event"); None when the bytes are not a decodable message of that type."""
+    try:
+        (run_id,) = codec(type_name).decoder(("run_id",))(data)
+    except CdrError:
+        return None
+    return run_id
 
 
 def header_stamp_ns(cdr: bytes) -> int | None:

@@ -35,6 +35,7 @@ def state_to_dict(s) -> dict[str, Any]:
     return {
         "header": {"stamp": stamp_dict(s.time_s), "frame_id": "lvlh"},
         "step": int(s.step),
+        "run_id": s.run_id,
         "model": s.model,
         "coordinate_names": list(s.coordinate_names),
         "q": _floats(s.q),
@@ -53,14 +54,17 @@ def state_to_dict(s) -> dict[str, Any]:
         "output_names": list(s.output_names),
         "outputs": _floats(s.outputs),
         "input_names": list(s.input_names),
+        "applied_inputs": _floats(s.applied_inputs),
     }
 
 
-def command_to_dict(step: int, time_s: float, controller: str, cmd) -> dict[str, Any]:
+def command_to_dict(step: int, time_s: float, controller: str, cmd,
+                    run_id: str = "") -> dict[str, Any]:
     """ActuatorCommand fields of a tether_control Command answering state `step`."""
     return {
         "header": {"stamp": stamp_dict(time_s), "frame_id": ""},
         "step": int(step),
+        "run_id": run_id,
         "controller": controller,
         "mode": cmd.mode,
         "channel_names": list(cmd.channel_names),
@@ -70,10 +74,12 @@ def command_to_dict(step: int, time_s: float, controller: str, cmd) -> dict[str,
 
 
 def event_to_dict(step: int, time_s: float, kind: str, source: str, detail: str,
-                  value_names: Sequence[str] = (), values: Sequence[float] = ()) -> dict[str, Any]:
+                  value_names: Sequence[str] = (), values: Sequence[float] = (),
+                  run_id: str = "") -> dict[str, Any]:
     return {
         "header": {"stamp": stamp_dict(time_s), "frame_id": ""},
         "step": int(step),
+        "run_id": run_id,
         "kind": kind,
         "source": source,
         "detail": detail,

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from tether_base.controller import Observation
+from tether_base.run_identity import new_run_id
 from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
@@ -33,24 +34,28 @@ class RunRecord:
     aborted: bool = False
     wall_time_s: float = 0.0
     integrator_steps: int = 0
+    run_id: str = ""
 
 
 def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
-                  n_steps: int | None = None) -> RunRecord:
-    """Run a scenario's lock-step loop in this process; `n_steps` overrides the duration."""
+                  n_steps: int | None = None, run_id: str = "") -> RunRecord:
+    """Run a scenario's lock-step loop in this process; `n_steps` overrides the duration.
+    run_id: stamped on every message as over ROS 2 ('' = a new random one)."""
+    run_id = run_id or new_run_id()
     model = scenario.build_model()
-    plant = scenario.build_plant(model)
+    plant = scenario.build_plant(model, run_id=run_id)
     controller = scenario.build_controller(model)
     gate = CommandGate(model.input_names, scenario.run.fallback, limits=model.input_limits(),
                        bounds=scenario.run.command_bounds)
     # lock-step semantics: the command answering state k is the one integrated over period k
     policy = CommandPolicy(gate, lockstep=True, timeout_s=scenario.run.command_timeout_s)
     total = scenario.run.n_steps if n_steps is None else n_steps
-    record = RunRecord()
+    record = RunRecord(run_id=run_id)
     started = time.perf_counter()
 
     def sim_event(step, t, kind, detail, names=(), values=()):
-        record.events.append(event_to_dict(step, t, kind, SIM_NODE, detail, names, values))
+        record.events.append(event_to_dict(step, t, kind, SIM_NODE, detail, names, values,
+                                           run_id=run_id))
 
     for ev in plant.initial_events:
         sim_event(0, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
@@ -64,10 +69,11 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
             decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
         else:
             cmd = controller.command(Observation.of(snap))
-            record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd))
+            record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd,
+                                                   run_id=run_id))
             for kind, detail, *values in cmd.events:
                 record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,
-                                                   detail, *values))
+                                                   detail, *values, run_id=run_id))
             policy.expect(snap.step)
             policy.offer((snap.step, cmd.channel_names, cmd.values))
             decision = policy.decide(snap.step)

@@ -31,7 +31,7 @@ is waited for by the sim, never started or stopped by the runner.
 A runner that dies without stopping them (SIGKILL) takes its children along: each is started
 with a parent-death signal (SIGTERM, Linux prctl PR_SET_PDEATHSIG, set before exec; a child
 whose runner died before that exits at once), and the controllers also stop by themselves
-once the sim's run is over (tether_base.node_runtime.RunEndWatch). The runner writes its pid
+once the sim's run is over (tether_base.run_identity.RunPeer). The runner writes its pid
 and its children's into runner.pid of the run directory (tether_sim.run_folders).
 
 A run is `ok` only when every node finished normally, the sim sent run_complete, and the
@@ -54,6 +54,7 @@ from pathlib import Path
 import yaml
 
 from tether_base.dds import apply_dds_defaults
+from tether_base.run_identity import RUN_ID_PARAMETER, new_run_id
 from tether_base.threads import limit_math_threads
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
 from tether_sim.domains import claim_domain
@@ -84,6 +85,7 @@ class RosRunResult:
     recorded_states: int | None = -1
     recorded_end: str | None = ""
     stopped_early: str = ""  # why the runner stopped the run before the sim ended
+    run_id: str = ""  # the run's id (TetherState.run_id), given to every node
 
     @property
     def problems(self) -> list[str]:
@@ -244,14 +246,7 @@ class _ProgressLine:
             sys.stderr.flush()
 
 
-def _end_from_log(mcap_path: Path) -> tuple[str, dict]:
-    """(kind, values) of the sim's end event as recorded: when the runner's own subscription
-    missed it (the runner stopped listening early), the log still holds it."""
-    kind, values, _ = _recorded(mcap_path)
-    return kind, values
-
-
-def _recorded(mcap_path: Path) -> tuple[str, dict, int]:
+def _recorded(mcap_path: Path, run_id: str = "") -> tuple[str, dict, int]:
     """(end kind, its values, number of /tether/state messages) of a closed log; ("", {}, -1)
     when there is no readable log."""
     import warnings
@@ -270,7 +265,8 @@ def _recorded(mcap_path: Path) -> tuple[str, dict, int]:
             if "/tether/events" in topics:
                 for m in log.messages("/tether/events"):
                     msg = m.message
-                    if msg.kind in END_KINDS and msg.source == SIM_NODE:
+                    if msg.kind in END_KINDS and msg.source == SIM_NODE and \
+                            (not run_id or msg.run_id == run_id):
                         return msg.kind, dict(zip(msg.value_names, msg.values)), states
     except Exception:  # a log the recorder could not close
         return "", {}, -1
@@ -333,17 +329,19 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
         stale.unlink(missing_ok=True)  # a run directory holds one run
     wiring: RunWiring = build_wiring(scenario, str(scenario_file), str(mcap_path))
     started_here = [n for n in wiring.nodes if n.started_by_runner]
-    param_files = write_params_files({n.name: dict(n.parameters) for n in started_here},
-                                     run_dir / "params")
+    run_id = new_run_id()  # every node serves this run only (tether_base.run_identity)
+    param_files = write_params_files(
+        {n.name: {**n.parameters, RUN_ID_PARAMETER: run_id} for n in started_here},
+        run_dir / "params")
     with contextlib.ExitStack() as held:
         if domain_id is None and not os.environ.get("ROS_DOMAIN_ID"):
             domain_id = held.enter_context(claim_domain())  # no other run on this machine has it
         return _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path,
-                          domain_id, timeout_s, progress, recorder_wait_s)
+                          domain_id, timeout_s, progress, recorder_wait_s, run_id)
 
 
 def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, domain_id,
-               timeout_s, progress, recorder_wait_s) -> RosRunResult:
+               timeout_s, progress, recorder_wait_s, run_id) -> RosRunResult:
     """Start the wiring's nodes in `domain_id`, follow the run, stop them (run_ros's body)."""
     from tether_sim.run_monitor import RunMonitor
 
@@ -364,7 +362,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     try:
         from tether_sim.run_folders import write_runner_file
 
-        monitor = RunMonitor(domain)
+        monitor = RunMonitor(domain, run_id=run_id)
         setup = _parent_death_setup(os.getpid())
         for spec in started_here:  # wiring order: recorder, controllers, sim
             with logs[spec.name].open("wb") as log:
@@ -414,7 +412,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         if previous_term is not None:
             signal.signal(signal.SIGTERM, previous_term)
     runner_wall = time.monotonic() - started
-    log_kind, log_values, log_states = _recorded(mcap_path)
+    log_kind, log_values, log_states = _recorded(mcap_path, run_id)
     if monitor is not None and monitor.end is not None:
         kind, values, detail = monitor.end.kind, monitor.end.values, monitor.end.detail
     else:
@@ -427,7 +425,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         run_dir=run_dir, mcap_path=mcap_path, exit_codes=exit_codes, wall_time_s=wall,
         steps=steps, steps_per_s=steps / wall if wall > 0 else 0.0, domain_id=domain,
         logs=logs, pids={n: p.pid for n, p in procs.items()}, timed_out=timed_out,
-        end_kind=kind, end_detail=detail, wiring=wiring,
+        end_kind=kind, end_detail=detail, wiring=wiring, run_id=run_id,
         recorded_states=(log_states if log_states == -1 or "/tether/state" in recorded_topics
                          else None),
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,

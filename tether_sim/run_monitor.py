@@ -33,9 +33,12 @@ class RunEnd:
 
 
 class RunMonitor:
-    """Subscribes to the sim's run events; `poll()` handles what arrived."""
+    """Subscribes to the sim's run events; `poll()` handles what arrived.
 
-    def __init__(self, domain_id: int, sim_node: str = SIM_NODE):
+    run_id: only the events of that run count (another run in the domain has its own sim);
+    '' = any run's (a monitor of a sim it did not start)."""
+
+    def __init__(self, domain_id: int, sim_node: str = SIM_NODE, run_id: str = ""):
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -44,6 +47,7 @@ class RunMonitor:
 
         apply_dds_defaults()  # this participant too: loopback only (tether_base.dds)
         self.sim_node = sim_node
+        self.run_id = run_id
         self.started = False
         self.n_steps = 0
         self.step = 0
@@ -61,7 +65,7 @@ class RunMonitor:
         self._executor.add_node(self._node)
 
     def _on_event(self, msg) -> None:
-        if msg.source != self.sim_node:
+        if msg.source != self.sim_node or (self.run_id and msg.run_id != self.run_id):
             return
         values = dict(zip(msg.value_names, msg.values))
         if msg.kind == STARTED:

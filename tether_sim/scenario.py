@@ -111,11 +111,11 @@ class Scenario:
     def build_model(self):
         return build_model(self.model_name, self.model_params)
 
-    def build_plant(self, model=None) -> Plant:
+    def build_plant(self, model=None, run_id: str = "") -> Plant:
         model = model or self.build_model()
         x0 = model.initial_state(**initial_state_kwargs(self.initial_state))
         return Plant(model, x0, self.run.control_period_s, self.run.integrator,
-                     impulses=self.impulses)
+                     impulses=self.impulses, run_id=run_id)
 
     @property
     def controller_plug(self):

@@ -19,7 +19,9 @@ __all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]
 
 class StateAnswerer:
     """Mixin: the node sets node, controller, encoder, command_pub, events_pub, _Event and
-    source_name before states arrive, then subscribes `on_state` (raw CDR bytes)."""
+    source_name before states arrive, then subscribes `on_state` (raw CDR bytes).
+    `run` (tether_base.run_identity.RunPeer) is set by run_controller_node: states of other
+    runs are not answered, and the command and events carry the state's run_id."""
 
     _output_names = None
     states_handled = 0
@@ -27,9 +29,14 @@ class StateAnswerer:
     def on_state(self, data: bytes) -> None:
         log = self.node.get_logger()
         try:
-            sec, nanosec, step, q, q_dot, output_names, outputs = decode_state_inputs(data)
+            sec, nanosec, step, run_id, q, q_dot, output_names, outputs = decode_state_inputs(data)
         except CdrError as exc:
             log.error(f"state not decodable, no command: {exc}")
+            return
+        if not self.run.accepts(run_id):
+            if self.run.membership.dropped == 1:
+                log.warning(f"a state of run {run_id!r} ignored: this node serves run "
+                            f"{self.run.run_id!r} (said once)")
             return
         if output_names != self._output_names:  # the names of a run's states do not change
             self._output_names = tuple(output_names)
@@ -43,10 +50,11 @@ class StateAnswerer:
             log.error(f"state step {step}: no command: {exc}")
             return
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
-                                                     cmd.saturated))
+                                                     cmd.saturated, run_id))
         self.states_handled += 1
         for kind, detail, *values in cmd.events:
             event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.source_name,
                                                              detail, *values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
+            event.run_id = run_id
             self.events_pub.publish(event)

@@ -126,9 +126,11 @@ class HybridSwitchNode:
 
     def on_state(self, data: bytes) -> None:
         try:
-            sec, nsec, step, q, _, _, _ = decode_state_inputs(data)
+            sec, nsec, step, run_id, q, _, _, _ = decode_state_inputs(data)
         except CdrError as exc:
             self.node.get_logger().error(f"state not decodable: {exc}")
+            return
+        if not self.run.accepts(run_id):  # another run's state (self.run: run_controller_node)
             return
         if self._hold(self.states, step, (sec, nsec, (sec * 1_000_000_000 + nsec) / 1e9,
                                           float(q[self._l1_index]))):
@@ -136,10 +138,12 @@ class HybridSwitchNode:
 
     def on_command(self, key: str, data: bytes) -> None:
         try:
-            step, names, values, saturated = decode_command(data, with_saturated=True)
+            step, run_id, names, values, saturated = decode_command(data, with_saturated=True)
             names = tuple(names)
         except CdrError as exc:
             self.node.get_logger().error(f"{key} command not decodable: {exc}")
+            return
+        if not self.run.accepts(run_id):  # another run's controller on the same topic
             return
         if names != self.channel_names:
             self.node.get_logger().error(f"{key} command step {step}: channels {list(names)}, "
@@ -160,7 +164,7 @@ class HybridSwitchNode:
             C(self.channel_names, np.asarray(thr[0], float), np.asarray(thr[1], bool), "thruster"),
             C(self.channel_names, np.asarray(off[0], float), np.asarray(off[1], bool), "offset"))
         self.command_pub.publish(self.encoder.encode(sec, nsec, step, cmd.mode, cmd.values,
-                                                     cmd.saturated))
+                                                     cmd.saturated, self.run.run_id))
         self.steps_published += 1
         self.next_step = step + 1
         for table in (self.states, *self.commands.values()):
@@ -170,6 +174,7 @@ class HybridSwitchNode:
             event = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, self.name, detail,
                                                              names, values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nsec
+            event.run_id = self.run.run_id
             self.events_pub.publish(event)
             self.node.get_logger().info(f"step {step}: {detail}")
 

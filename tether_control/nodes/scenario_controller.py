@@ -17,7 +17,8 @@ history_depth. use_sim_time is rclpy's own.
 from __future__ import annotations
 
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
-                                      NodeParameterError, declare, hot_qos, run_controller_node)
+                                      NodeParameterError, declare, hot_qos, run_controller_node,
+                                      stop_signals_held)
 from tether_base.wiring import NodeSpec, controller_node
 from tether_base.controller import Observation
 from tether_control.nodes.answer import StateAnswerer
@@ -78,7 +79,8 @@ class ScenarioControllerNode(StateAnswerer):
         # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
         scratch, _, _ = load_controller(node.get_name(), scenario_file)
         snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
-        scratch.command(Observation.of(snap))
+        with stop_signals_held():  # numba may compile here
+            scratch.command(Observation.of(snap))
         self.name = name or getattr(self.controller, "name", node.get_name())
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))

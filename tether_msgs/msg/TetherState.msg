@@ -3,6 +3,7 @@
 
 std_msgs/Header header          # stamp = simulation time of this state
 uint64 step                     # lock-step counter, 0 for the initial state
+string run_id                   # the run's unguessable id: a command answering this state copies it
 string model                    # model name, e.g. "dumbbell3d"
 
 # Generalized coordinates and their rates, in the model's order.
@@ -34,3 +35,7 @@ float64[] outputs
 # answering this state must carry in channel_names (any order). Added so a controller can
 # discover what to send from the state alone.
 string[] input_names
+
+# The input integrated over the control period that ended at this state, in input_names order
+# (zeros at step 0): what the sim took, after its gate, so a log can be re-integrated.
+float64[] applied_inputs

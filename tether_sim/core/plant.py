@@ -50,9 +50,10 @@ class PlantEvent:
 class Plant:
     def __init__(self, model, x0: np.ndarray, control_period_s: float,
                  settings: IntegratorSettings | None = None, t0: float = 0.0,
-                 impulses: Sequence[Impulse] = ()):
+                 impulses: Sequence[Impulse] = (), run_id: str = ""):
         control_period_s = number("run.control_period_s", control_period_s, gt=0, unit="s")
         self.model = model
+        self.run_id = run_id  # stamped on every snapshot (TetherState.run_id)
         self.x = np.asarray(x0, float).copy()
         if self.x.size != len(model.state_names):
             raise ParameterError("initial_state", self.x.size,
@@ -79,8 +80,14 @@ class Plant:
         return self.t0 + self.step * self.dt
 
     def snapshot(self):
-        """State message content for the current step (tension uses the input now held)."""
-        return self.model.snapshot(self.step, self.t, self.x, self.u)
+        """State message content for the current step (tension uses the input now held).
+
+        applied_inputs is that held input: the one integrated over the period that ended here
+        (zeros at step 0, before any was integrated)."""
+        snap = self.model.snapshot(self.step, self.t, self.x, self.u)
+        snap.run_id = self.run_id
+        snap.applied_inputs = self.u.copy()
+        return snap
 
     def apply_due_impulses(self) -> list[PlantEvent]:
         events = []

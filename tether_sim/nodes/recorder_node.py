@@ -22,6 +22,13 @@ batch, not per message: a third less CPU taken from the lock-step loop on a two-
 (measured: 3.3 s instead of 5.1 s for 20,000 steps), nothing lost (the reader history holds
 the 5 ms of messages).
 
+One run only (tether_base.run_identity): the `run_id` parameter (the runner sets it), or the
+first run heard of. States, commands and events of other runs are not written (counted, said
+once); /clock, which carries no id, is written only from the participant (process) that
+published the run's first state (the first 12 bytes of a DDS publisher id are its
+participant's), and held until that state is seen. The recorder answers the sim's start-up
+handshake with peer_ready once its subscriptions exist.
+
 Stops by itself once it has seen the sim's run_complete or run_aborted Event and no message
 arrived for `quiet_s` (at most `linger_s` after the event); on SIGINT/SIGTERM it closes the
 file (tether_sim.logs.install_signal_close), which is then valid, and exits 0.
@@ -36,10 +43,11 @@ import warnings
 
 from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      message_class, run_main)
-from tether_msgs_py.cdr import header_stamp_ns
+from tether_base.run_identity import RunPeer
+from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
-from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENT_TYPE, COMMAND_TYPE,
-                                   EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
+from tether_msgs_py.topics import (CLOCK_TOPIC, CLOCK_TYPE, COMMAND_TOPIC, EVENT_TYPE,
+                                   COMMAND_TYPE, EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
 
 __all__ = ["RecorderNode", "main", "NODE_NAME", "topic_type", "END_EVENT_KINDS"]
 
@@ -119,6 +127,10 @@ class RecorderNode:
         if scenario_yaml is not None:
             self.writer.add_scenario(scenario_yaml)
         self.counts = dict.fromkeys(self.topics, 0)
+        self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
+        self._sim_participant = None  # GUID prefix of the run's sim (for /clock)
+        self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
+        self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
         self.end_seen_at = None
         self.end_kind = None
         entries = []
@@ -129,27 +141,71 @@ class RecorderNode:
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                                          else DurabilityPolicy.VOLATILE))
-            handler = self._handler(topic, types[topic] == EVENT_TYPE)
+            handler = self._handler(topic, types[topic])
             sub = node.create_subscription(message_class(types[topic]), topic, handler, qos, raw=True)
             entries.append((sub, handler, True))
         self.loop = HotLoop(node, entries, executor)
+        self.run = RunPeer(node)  # after the subscriptions: peer_ready means "recording"
 
-    def _handler(self, topic: str, is_events: bool):
+    def _handler(self, topic: str, type_name: str):
         write = self.writer.write
-        counts = self.counts
+        counts, foreign = self.counts, self.foreign
         now_ns = time.time_ns
+        is_events, is_state = type_name == EVENT_TYPE, topic == STATE_TOPIC
+        has_run_id = type_name != CLOCK_TYPE
 
         def on_message(data: bytes, info) -> None:
             log_ns = info.get("received_timestamp", 0) if isinstance(info, dict) else 0
             if not log_ns:
                 log_ns = now_ns()
             stamp = header_stamp_ns(data)
-            write(topic, data, log_ns, log_ns if stamp is None else stamp)
+            stamp = log_ns if stamp is None else stamp
+            if has_run_id:
+                if not self.run.accepts(run_id_of(data, type_name) or ""):
+                    self._foreign(topic)
+                    return
+                if is_state and self._sim_participant is None:
+                    self._sim_participant = _participant(info)
+                    self._flush_held_clock()
+            elif not self._clock_of_run(data, info, log_ns, stamp):
+                return
+            write(topic, data, log_ns, stamp)
             counts[topic] += 1
             if is_events:
                 self._check_end(data)
 
         return on_message
+
+    def _foreign(self, topic: str) -> None:
+        self.foreign[topic] += 1
+        if sum(self.foreign.values()) == 1:
+            self.node.get_logger().warning(
+                f"a message of another run on {topic} not recorded: this recorder records run "
+                f"{self.run.run_id!r} (said once; counts at the end)")
+
+    def _clock_of_run(self, data: bytes, info, log_ns: int, stamp: int) -> bool:
+        """True to write this /clock message now; held (False) before the run's first state."""
+        if self._clock_unfiltered:
+            return True
+        if self._sim_participant is None:
+            if len(self._held_clock) < 100_000:
+                self._held_clock.append((data, _participant(info), log_ns, stamp))
+            return False
+        if _participant(info) in (self._sim_participant, None):
+            return True
+        self._foreign(CLOCK_TOPIC)
+        return False
+
+    def _flush_held_clock(self) -> None:
+        held, self._held_clock = self._held_clock, []
+        if CLOCK_TOPIC not in self.counts:
+            return
+        for data, participant, log_ns, stamp in held:
+            if participant in (self._sim_participant, None):
+                self.writer.write(CLOCK_TOPIC, data, log_ns, stamp)
+                self.counts[CLOCK_TOPIC] += 1
+            else:
+                self.foreign[CLOCK_TOPIC] += 1
 
     def _check_end(self, data: bytes) -> None:
         from rclpy.serialization import deserialize_message
@@ -179,10 +235,22 @@ class RecorderNode:
         self.writer.close()
         self._restore_signals()
         total = sum(self.counts.values())
-        sys.stderr.write(f"{self.node.get_name()}: wrote {total} messages to {self.writer.path} "
+        foreign = sum(self.foreign.values())
+        sys.stderr.write(f"{self.node.get_name()}: wrote {total} messages of run "
+                         f"{self.run.run_id} to {self.writer.path} "
                          f"({', '.join(f'{t}: {n}' for t, n in self.counts.items())})"
-                         f"{', run ended: ' + self.end_kind if self.end_kind else ''}\n")
+                         f"{', run ended: ' + self.end_kind if self.end_kind else ''}"
+                         + (f"; {foreign} message(s) of other runs not recorded "
+                            f"({', '.join(f'{t}: {n}' for t, n in self.foreign.items() if n)})"
+                            if foreign else "") + "\n")
         sys.stderr.flush()
+
+
+def _participant(info) -> bytes | None:
+    """GUID prefix (first 12 bytes of the publisher id) of a message's publisher, if given."""
+    gid = info.get("publisher_gid") if isinstance(info, dict) else None
+    data = gid.get("data") if isinstance(gid, dict) else None
+    return bytes(data)[:12] if data is not None else None
 
 
 def _main() -> int:

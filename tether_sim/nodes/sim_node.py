@@ -63,6 +63,9 @@ from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_cl
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_base.run_identity import (PEER_READY, RUN_ID_PARAMETER, RUN_WAITING, check_run_id,
+                                      new_run_id)
+from tether_sim.core.command_admission import CommandAdmission
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
 from tether_sim.run_monitor import PROGRESS, STARTED
@@ -120,6 +123,12 @@ def _declare_parameters(node):
                                  HISTORY_DEPTH_DESCRIPTION, low=1, high=10_000_000)
     p["linger_s"] = declare(node, "linger_s", 3.0, "s wall time to wait at the end for the "
                             "subscribers to acknowledge the last messages", low=0.0, high=600.0)
+    p[RUN_ID_PARAMETER] = declare(node, RUN_ID_PARAMETER, "", "this run's id, stamped on every "
+                                  "state and event ('' = a new random one; the runner sets it)")
+    p["wait_for_ready"] = declare(
+        node, "wait_for_ready", None, "node names whose peer_ready Event of this run must "
+        "arrive before step 0 (default: the wiring's nodes started by the runner)",
+        ptype=Parameter.Type.STRING_ARRAY)
     return p
 
 
@@ -138,6 +147,45 @@ def _installed_default_scenario() -> str:
     except (LookupError, OSError, ValueError):  # not installed, or no AMENT_PREFIX_PATH
         return ""
     return path if os.path.isfile(path) else ""
+
+
+def _run_id(node_name: str, value: str) -> str:
+    if not value:
+        return new_run_id()
+    try:
+        return check_run_id(value)
+    except ValueError as exc:
+        raise NodeParameterError(node_name, RUN_ID_PARAMETER, value, str(exc)) from None
+
+
+class _PublisherNames:
+    """Node name of a command's publisher, from the middleware's publisher gid and the graph.
+
+    The graph is asked again when a gid is not known yet, at most every `refresh_period_s`
+    (a flood from an unknown publisher costs one graph query per period, not per message).
+    """
+
+    def __init__(self, node, topic: str, refresh_period_s: float = 0.1):
+        self._node, self._topic, self._period = node, topic, refresh_period_s
+        self._names: dict[bytes, str] = {}
+        self._next_refresh = 0.0
+
+    def refresh(self) -> None:
+        self._names = {bytes(i.endpoint_gid): i.node_name
+                       for i in self._node.get_publishers_info_by_topic(self._topic)}
+        self._next_refresh = time.monotonic() + self._period
+
+    def node_of(self, info) -> str | None:
+        gid = info.get("publisher_gid") if isinstance(info, dict) else None
+        data = gid.get("data") if isinstance(gid, dict) else None
+        if data is None:
+            return None
+        data = bytes(data)
+        name = self._names.get(data)
+        if name is None and time.monotonic() >= self._next_refresh:
+            self.refresh()
+            name = self._names.get(data)
+        return name
 
 
 def _effective_scenario(node_name: str, p: dict) -> Scenario:
@@ -199,19 +247,26 @@ class SimNode:
             node.get_logger().warning("use_sim_time is ignored by the sim: it owns time")
         self.scenario = scenario = _effective_scenario(node.get_name(), p)
         run = scenario.run
+        self.run_id = _run_id(node.get_name(), p[RUN_ID_PARAMETER])
         self.model = scenario.build_model()
-        self.plant = scenario.build_plant(self.model)
+        self.plant = scenario.build_plant(self.model, run_id=self.run_id)
         self.gate = CommandGate(self.model.input_names, run.fallback,
                                 limits=self.model.input_limits(), bounds=run.command_bounds)
         self.policy = CommandPolicy(self.gate, run.mode == "lockstep", run.command_timeout_s)
         self.n_steps = run.n_steps
         self.lockstep = run.mode == "lockstep"
         self.controlled = scenario.controller_name is not None
-        command_node, subscribers = default_peers(scenario, p["scenario_file"])
+        wiring = build_wiring(scenario, p["scenario_file"])
         self.controller_node = (p["controller_node"] if p["controller_node"] is not None
-                                else command_node)
+                                else wiring.command_node)
         subs = p["wait_for_subscribers"]
-        self.required_subscribers = [n for n in (subs if subs is not None else subscribers) if n]
+        self.required_subscribers = [n for n in (subs if subs is not None
+                                                 else wiring.state_subscribers) if n]
+        ready = p["wait_for_ready"]
+        self.required_ready = [n for n in (ready if ready is not None else wiring.ready_peers) if n]
+        self.ready_peers: set[str] = set()  # nodes whose peer_ready of this run arrived
+        self.admission = CommandAdmission(self.run_id, self.controller_node)
+        self.publishers = _PublisherNames(node, COMMAND_TOPIC)
         self._Event = Event
         depth = p["history_depth"]
         self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
@@ -219,7 +274,9 @@ class SimNode:
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
                                                 to_rclpy(qos_for_topic(COMMAND_TOPIC)), raw=True)
-        self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, False)], executor)
+        self.events_sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
+                                                   to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+        self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, True)], executor)
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
@@ -243,15 +300,27 @@ class SimNode:
             pass
 
     # ---- commands (the policy decides; the node only waits and decodes) -------------------
-    def _on_command(self, data: bytes) -> None:
+    def _on_command(self, data: bytes, info=None) -> None:
         if not self.controlled:
             self._ignore_command()
             return
         try:
-            cmd = decode_command(data)  # (step, channel_names, values)
+            step, run_id, names, values = decode_command(data)
         except CdrError:
-            cmd = None
-        self.policy.offer(cmd)
+            self.policy.offer(None)
+            return
+        admission = self.admission
+        if not admission.admit(run_id, self.publishers.node_of(info)):
+            while admission.pending_events:
+                self._publish_gate_events(self.plant.step, self.plant.t,
+                                          [admission.pending_events.pop(0)])
+            return
+        self.policy.offer((step, names, values))
+
+    def _on_event(self, msg) -> None:
+        """The start-up handshake: a peer says which run it serves (tether_base.run_identity)."""
+        if msg.kind == PEER_READY and msg.run_id == self.run_id:
+            self.ready_peers.add(msg.source)
 
     def _ignore_command(self) -> None:
         """A command while the scenario names no controller: say so once (it is not integrated)."""
@@ -298,6 +367,7 @@ class SimNode:
 
         msg = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, SIM_NODE, detail,
                                                        names, values))
+        msg.run_id = self.run_id
         self.events_pub.publish(msg)
         self.events_published += 1
 
@@ -308,7 +378,8 @@ class SimNode:
     # ---- start-up ------------------------------------------------------------------------
     def _startup_missing(self) -> list[str]:
         node = self.node
-        missing = []
+        missing = [f"no peer_ready of run {self.run_id} from node '{name}'"
+                   for name in self.required_ready if name not in self.ready_peers]
         subscribers = {i.node_name for i in node.get_subscriptions_info_by_topic(STATE_TOPIC)}
         for name in self.required_subscribers:
             if name not in subscribers:
@@ -329,6 +400,8 @@ class SimNode:
         """Block until the peers are matched; StartupTimeout names what did not appear."""
         timeout_s = self.scenario.run.startup_timeout_s
         deadline = time.monotonic() + timeout_s
+        self.publish_event(0, self.plant.t, RUN_WAITING, f"run {self.run_id} waits for "
+                           f"{sorted(set(self.required_ready) | set(self.required_subscribers))}")
         while True:
             missing = self._startup_missing()
             if not missing:
@@ -342,6 +415,7 @@ class SimNode:
         settle_end = time.monotonic() + self.params["startup_settle_s"]
         while time.monotonic() < settle_end:
             self.executor.spin_once(timeout_sec=max(0.0, min(0.05, settle_end - time.monotonic())))
+        self.publishers.refresh()  # the controller's publisher is in the graph by now
         self.loop.take_all()  # nothing is expected yet; anything here is stale
         self.policy.discard_pending()
 
@@ -419,8 +493,12 @@ class SimNode:
         plant = self.plant
         steps = plant.step
         policy = self.policy
-        values = (float(steps), wall_s, float(policy.fallback_steps), float(policy.stale_commands))
-        names = ("steps", "wall_time_s", "fallback_steps", "stale_commands")
+        dropped = self.admission.dropped
+        names = ("steps", "wall_time_s", "fallback_steps", "stale_commands", "clipped_commands",
+                 "rejected_commands", *(f"{kind}s" for kind in dropped))
+        values = (float(steps), wall_s, float(policy.fallback_steps), float(policy.stale_commands),
+                  float(self.gate.clipped_commands), float(self.gate.rejected_commands),
+                  *(float(n) for n in dropped.values()))
         rate = steps / wall_s if wall_s > 0 else 0.0
         if sim_error is not None:
             kind, detail, code = "run_aborted", f"simulation error: {sim_error}", EXIT_ERROR
@@ -434,7 +512,9 @@ class SimNode:
             kind, code = "run_complete", EXIT_OK
             detail = (f"{steps} control steps, {plant.total_steps} integrator steps, "
                       f"{wall_s:.3f} s wall ({rate:.0f} steps/s), {policy.fallback_steps} fallback "
-                      f"step(s), {policy.stale_commands} stale command(s)")
+                      f"step(s), {policy.stale_commands} stale, {self.gate.clipped_commands} "
+                      f"clipped, {self.gate.rejected_commands} rejected, "
+                      f"{sum(dropped.values())} dropped command(s) (other runs or publishers)")
         self.publish_event(steps, plant.t, kind, detail, names, values)
         self._log(f"{kind}: {detail}")
         self._linger()

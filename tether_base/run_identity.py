@@ -1,0 +1,157 @@
+"""Run identity: which run a node serves, and the start-up handshake (docs/protocol.md).
+
+Several runs may share one DDS domain (a user's choice, or two runners forced into one); a
+run's messages must never steer another. Every run has an unguessable id (`new_run_id`, 128
+random bits). The sim stamps it on every TetherState and Event (`run_id`); a command is
+integrated only if it carries it (copied from the state it answers) and comes from the node
+the wiring names. The peers (controllers, the recorder) serve one run each:
+    - with the `run_id` parameter (the runner sets it on every node): that run only;
+    - without it (a node started by hand): the first run they hear of, from the sim's
+      `run_waiting` Event or the first state; other runs' messages are then dropped.
+Start-up handshake, on /tether/events (reliable, transient-local, so the order of starting
+does not matter):
+    sim   -> run_waiting  (source "sim", run_id)      until step 0
+    peer  -> peer_ready   (source = its node name, run_id = the run it serves)
+The sim publishes step 0 only when every node it waits for said peer_ready with its id (and is
+matched on the topics), so another run's nodes of the same names cannot start it.
+"""
+
+from __future__ import annotations
+
+import re
+import secrets
+import time
+from typing import Callable
+
+__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "new_run_id",
+           "check_run_id", "RunMembership", "RunPeer"]
+
+RUN_ID_PARAMETER = "run_id"
+RUN_WAITING = "run_waiting"
+PEER_READY = "peer_ready"
+RUN_END_KINDS = ("run_complete", "run_aborted")
+_RUN_ID = re.compile(r"[A-Za-z0-9_.-]{1,64}")
+
+
+def new_run_id() -> str:
+    """32 hex digits from the OS's random source: not guessable from the pid or the time."""
+    return secrets.token_hex(16)
+
+
+def check_run_id(value: str) -> str:
+    """The id if it is 1-64 characters of [A-Za-z0-9_.-], else ValueError (the allowed form)."""
+    if not isinstance(value, str) or not _RUN_ID.fullmatch(value):
+        raise ValueError("1-64 characters of A-Z a-z 0-9 _ . -")
+    return value
+
+
+class RunMembership:
+    """Which run a peer serves (pure: no ROS).
+
+    run_id: the run to serve; "" = the first run offered to `accepts` or `adopt`.
+    on_join(run_id) is called once, when the run becomes known (at once for a given id).
+    `dropped` counts the messages of other runs (and of none: an empty id) that were refused.
+    """
+
+    def __init__(self, run_id: str = "", on_join: Callable[[str], None] | None = None):
+        self.run_id: str | None = check_run_id(run_id) if run_id else None
+        self.dropped = 0
+        self._on_join = on_join
+        if self.run_id is not None and on_join is not None:
+            on_join(self.run_id)
+
+    def adopt(self, run_id: str) -> bool:
+        """Serve `run_id` if no run is served yet; True if it is (now) the served run."""
+        if self.run_id is None and run_id:
+            self.run_id = run_id
+            if self._on_join is not None:
+                self._on_join(run_id)
+        return run_id == self.run_id
+
+    def accepts(self, run_id: str) -> bool:
+        """True for a message of the served run (adopting the first one seen, if free)."""
+        if run_id and (run_id == self.run_id or self.adopt(run_id)):
+            return True
+        self.dropped += 1
+        return False
+
+
+class RunPeer:
+    """A peer node's side of a run: its RunMembership (the `run_id` parameter), the
+    peer_ready answer of the handshake, and when the run is over.
+
+    `done()` is true `grace_s` after the sim's run_complete or run_aborted *of the served run*,
+    or `lost_s` after the last publisher of /tether/state (seen once) left the graph (a sim
+    killed without an end event), looked at every `check_period_s`. So a node whose runner is
+    gone cannot sit in the domain and serve the next run. Create it after the node's own
+    subscriptions, so that peer_ready means "I am listening".
+    """
+
+    def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
+                 check_period_s: float = 0.5, sim_node: str = "sim"):
+        from tether_msgs.msg import Event
+        from tether_msgs_py.convert import dict_to_msg, event_to_dict
+        from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
+        from tether_msgs_py.topics import EVENTS_TOPIC, STATE_TOPIC
+
+        from tether_base.node_runtime import NodeParameterError, declare
+
+        self._node, self._time = node, time.monotonic
+        self._Event, self._dict_to_msg, self._event_to_dict = Event, dict_to_msg, event_to_dict
+        self.grace_s, self.lost_s, self.check_period_s = grace_s, lost_s, check_period_s
+        self.sim_node, self.state_topic = sim_node, STATE_TOPIC
+        self.end_at = None
+        self.end_kind = ""
+        self.reason = ""
+        self._seen_at = None  # when a state publisher was last in the graph
+        self._next_check = 0.0
+        run_id = declare(node, RUN_ID_PARAMETER, "", "the run to serve (the runner sets it); "
+                         "'' = the first run heard of (the sim's run_waiting or first state)")
+        if run_id:
+            try:
+                check_run_id(run_id)
+            except ValueError as exc:
+                raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id, str(exc)) from None
+        self._pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
+                                             to_rclpy(EVENTS_QOS))
+        self.membership = RunMembership(run_id, on_join=self._say_ready)
+
+    @property
+    def run_id(self) -> str | None:
+        return self.membership.run_id
+
+    def accepts(self, run_id: str) -> bool:
+        """True for a message of the served run (see RunMembership.accepts)."""
+        return self.membership.accepts(run_id)
+
+    def _say_ready(self, run_id: str) -> None:
+        msg = self._dict_to_msg(self._Event(), self._event_to_dict(
+            0, 0.0, PEER_READY, self._node.get_name(), f"serving run {run_id}"))
+        msg.run_id = run_id
+        self._pub.publish(msg)
+
+    def _on_event(self, msg) -> None:
+        if msg.source != self.sim_node:
+            return
+        if msg.kind == RUN_WAITING:
+            self.membership.adopt(msg.run_id)
+        elif (msg.kind in RUN_END_KINDS and self.end_at is None
+              and msg.run_id and msg.run_id == self.membership.run_id):
+            self.end_at = self._time()
+            self.end_kind = msg.kind
+            self.reason = f"the sim's {msg.kind}"
+
+    def done(self) -> bool:
+        now = self._time()
+        if self.end_at is not None and now - self.end_at >= self.grace_s:
+            return True
+        if now < self._next_check:
+            return False
+        self._next_check = now + self.check_period_s
+        if self._node.count_publishers(self.state_topic) > 0:
+            self._seen_at = now
+        elif self._seen_at is not None and now - self._seen_at >= self.lost_s:
+            self.reason = f"no publisher of {self.state_topic} for {self.lost_s:g} s"
+            return True
+        return False
