@@ -48,7 +48,7 @@ def build_wiring(scenario, scenario_file: str = "", mcap_path: str = "", model=N
         name=RECORDER_NODE, package="tether_sim", executable="recorder",
         module="tether_sim.nodes.recorder_node",
         parameters={"output_path": str(mcap_path), "topics": list(scenario.record_topics),
-                    "scenario_file": str(scenario_file)},
+                    "scenario_file": str(scenario_file), "command_node": command_node},
         subscribes=tuple(scenario.record_topics))
     waits_for = tuple(n.name for n in controllers if STATE_TOPIC in n.subscribes) + (RECORDER_NODE,)
     sim = NodeSpec(

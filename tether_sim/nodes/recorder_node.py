@@ -24,7 +24,8 @@ the 5 ms of messages).
 
 One run only (tether_base.run_identity): the `run_id` parameter (the runner sets it), or the
 first run heard of. States, commands and events of other runs are not written (counted, said
-once); /clock, which carries no id, is written only from the participant (process) that
+once), and so are commands on /tether/command from another node than `command_node` (the
+wiring's controller; '' = any); /clock, which carries no id, is written only from the participant (process) that
 published the run's first state (the first 12 bytes of a DDS publisher id are its
 participant's), and held until that state is seen. The recorder answers the sim's start-up
 handshake with peer_ready once its subscriptions exist.
@@ -43,6 +44,7 @@ import warnings
 
 from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      message_class, run_main)
+from tether_base.publisher_names import PublisherNames
 from tether_base.run_identity import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
@@ -79,6 +81,8 @@ class RecorderNode:
                          ptype=Parameter.Type.STRING_ARRAY)
         scenario_file = declare(node, "scenario_file", "", "scenario YAML embedded as metadata")
         overwrite = declare(node, "overwrite", False, "replace an existing output file")
+        command_node = declare(node, "command_node", "", "the only node whose /tether/command "
+                               "messages are recorded (the sim's controller); '' = any node")
         depth = declare(node, "queue_depth", 10000, "reader history per topic (messages)",
                         low=1, high=10_000_000)
         self.quiet_s = declare(node, "quiet_s", 0.3, "s without messages after the run's end "
@@ -130,6 +134,9 @@ class RecorderNode:
         self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
         self._sim_participant = None  # GUID prefix of the run's sim (for /clock)
         self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
+        self.command_node = command_node or None
+        self.publishers = PublisherNames(node, COMMAND_TOPIC)
+        self._held_commands: list[tuple[object, bytes, int, int]] = []  # publisher not named yet
         self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
         self.end_seen_at = None
         self.end_kind = None
@@ -152,6 +159,7 @@ class RecorderNode:
         counts, foreign = self.counts, self.foreign
         now_ns = time.time_ns
         is_events, is_state = type_name == EVENT_TYPE, topic == STATE_TOPIC
+        check_publisher = topic == COMMAND_TOPIC and self.command_node is not None
         has_run_id = type_name != CLOCK_TYPE
 
         def on_message(data: bytes, info) -> None:
@@ -163,6 +171,8 @@ class RecorderNode:
             if has_run_id:
                 if not self.run.accepts(run_id_of(data, type_name) or ""):
                     self._foreign(topic)
+                    return
+                if check_publisher and not self._from_command_node(data, info, log_ns, stamp):
                     return
                 if is_state and self._sim_participant is None:
                     self._sim_participant = _participant(info)
@@ -176,12 +186,41 @@ class RecorderNode:
 
         return on_message
 
+    def _from_command_node(self, data: bytes, info, log_ns: int, stamp: int) -> bool:
+        """True for a command of `command_node`. One from a publisher the graph does not
+        name yet is held (written or dropped once it is named, see _resolve_held_commands);
+        one from another node is dropped like another run's (the sim does not integrate it)."""
+        name = self.publishers.node_of(info)
+        if name == self.command_node:
+            return True
+        if name is None and len(self._held_commands) < 100_000:
+            self._held_commands.append((info, data, log_ns, stamp))
+        else:
+            self._foreign(COMMAND_TOPIC)
+        return False
+
+    def _resolve_held_commands(self, final: bool = False) -> None:
+        if not self._held_commands:
+            return
+        if final:
+            self.publishers.refresh()
+        held, self._held_commands = self._held_commands, []
+        for info, data, log_ns, stamp in held:
+            name = self.publishers.node_of(info)
+            if name == self.command_node:
+                self.writer.write(COMMAND_TOPIC, data, log_ns, stamp)
+                self.counts[COMMAND_TOPIC] += 1
+            elif name is None and not final:
+                self._held_commands.append((info, data, log_ns, stamp))
+            else:
+                self._foreign(COMMAND_TOPIC)
+
     def _foreign(self, topic: str) -> None:
         self.foreign[topic] += 1
         if sum(self.foreign.values()) == 1:
             self.node.get_logger().warning(
-                f"a message of another run on {topic} not recorded: this recorder records run "
-                f"{self.run.run_id!r} (said once; counts at the end)")
+                f"a message of another run or publisher on {topic} not recorded: this recorder "
+                f"records run {self.run.run_id!r} (said once; counts at the end)")
 
     def _clock_of_run(self, data: bytes, info, log_ns: int, stamp: int) -> bool:
         """True to write this /clock message now; held (False) before the run's first state."""
@@ -223,6 +262,7 @@ class RecorderNode:
         while True:
             n = loop.wait(0.05)
             now = time.monotonic()
+            self._resolve_held_commands()
             if n:
                 last_message = now
                 if batch_s:
@@ -232,6 +272,10 @@ class RecorderNode:
                 return EXIT_OK
 
     def close(self) -> None:
+        try:
+            self._resolve_held_commands(final=True)
+        except Exception:  # the context is gone (a signal): what is held is not written
+            pass
         self.writer.close()
         self._restore_signals()
         total = sum(self.counts.values())
@@ -240,7 +284,7 @@ class RecorderNode:
                          f"{self.run.run_id} to {self.writer.path} "
                          f"({', '.join(f'{t}: {n}' for t, n in self.counts.items())})"
                          f"{', run ended: ' + self.end_kind if self.end_kind else ''}"
-                         + (f"; {foreign} message(s) of other runs not recorded "
+                         + (f"; {foreign} message(s) of other runs or publishers not recorded "
                             f"({', '.join(f'{t}: {n}' for t, n in self.foreign.items() if n)})"
                             if foreign else "") + "\n")
         sys.stderr.flush()

@@ -63,6 +63,7 @@ from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_cl
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_base.publisher_names import PublisherNames
 from tether_base.run_identity import (PEER_READY, RUN_ID_PARAMETER, RUN_WAITING, check_run_id,
                                       new_run_id)
 from tether_sim.core.command_admission import CommandAdmission
@@ -158,36 +159,6 @@ def _run_id(node_name: str, value: str) -> str:
         raise NodeParameterError(node_name, RUN_ID_PARAMETER, value, str(exc)) from None
 
 
-class _PublisherNames:
-    """Node name of a command's publisher, from the middleware's publisher gid and the graph.
-
-    The graph is asked again when a gid is not known yet, at most every `refresh_period_s`
-    (a flood from an unknown publisher costs one graph query per period, not per message).
-    """
-
-    def __init__(self, node, topic: str, refresh_period_s: float = 0.1):
-        self._node, self._topic, self._period = node, topic, refresh_period_s
-        self._names: dict[bytes, str] = {}
-        self._next_refresh = 0.0
-
-    def refresh(self) -> None:
-        self._names = {bytes(i.endpoint_gid): i.node_name
-                       for i in self._node.get_publishers_info_by_topic(self._topic)}
-        self._next_refresh = time.monotonic() + self._period
-
-    def node_of(self, info) -> str | None:
-        gid = info.get("publisher_gid") if isinstance(info, dict) else None
-        data = gid.get("data") if isinstance(gid, dict) else None
-        if data is None:
-            return None
-        data = bytes(data)
-        name = self._names.get(data)
-        if name is None and time.monotonic() >= self._next_refresh:
-            self.refresh()
-            name = self._names.get(data)
-        return name
-
-
 def _effective_scenario(node_name: str, p: dict) -> Scenario:
     """The scenario with the node's overrides applied (errors name the node parameter)."""
     path = p["scenario_file"]
@@ -266,14 +237,18 @@ class SimNode:
         self.required_ready = [n for n in (ready if ready is not None else wiring.ready_peers) if n]
         self.ready_peers: set[str] = set()  # nodes whose peer_ready of this run arrived
         self.admission = CommandAdmission(self.run_id, self.controller_node)
-        self.publishers = _PublisherNames(node, COMMAND_TOPIC)
+        self.publishers = PublisherNames(node, COMMAND_TOPIC)
         self._Event = Event
         depth = p["history_depth"]
         self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
         self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+        # a deep reader history: commands dropped by admission still occupy it until taken, and
+        # a flood from another publisher overflowed the contract's 100 and pushed out the
+        # controller's command (a fallback step, measured with a rogue answering every state)
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
-                                                to_rclpy(qos_for_topic(COMMAND_TOPIC)), raw=True)
+                                                hot_qos(qos_for_topic(COMMAND_TOPIC), depth),
+                                                raw=True)
         self.events_sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
                                                    to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, True)], executor)
@@ -300,7 +275,9 @@ class SimNode:
             pass
 
     # ---- commands (the policy decides; the node only waits and decodes) -------------------
-    def _on_command(self, data: bytes, info=None) -> None:
+    def _on_command(self, data: bytes, info) -> None:
+        # `info` has no default: rclpy passes the message info (the publisher's gid) only to a
+        # callback that cannot be called with the message alone (the executor path, too)
         if not self.controlled:
             self._ignore_command()
             return

@@ -1,0 +1,40 @@
+"""Which node published a message: the middleware's publisher gid, named by the ROS graph."""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["PublisherNames"]
+
+
+class PublisherNames:
+    """Node name of a command's publisher, from the middleware's publisher gid and the graph.
+
+    The graph is asked again when a gid is not known yet, at most every `refresh_period_s`
+    (a flood from an unknown publisher costs one graph query per period, not per message).
+    """
+
+    def __init__(self, node, topic: str, refresh_period_s: float = 0.1):
+        self._node, self._topic, self._period = node, topic, refresh_period_s
+        self._names: dict[bytes, str] = {}
+        self._next_refresh = 0.0
+
+    def refresh(self) -> None:
+        # a participant whose ROS discovery info has not arrived yet is listed under the
+        # placeholder name: not known yet, asked again later
+        self._names = {bytes(i.endpoint_gid): i.node_name
+                       for i in self._node.get_publishers_info_by_topic(self._topic)
+                       if i.node_name != "_NODE_NAME_UNKNOWN_"}
+        self._next_refresh = time.monotonic() + self._period
+
+    def node_of(self, info) -> str | None:
+        gid = info.get("publisher_gid") if isinstance(info, dict) else None
+        data = gid.get("data") if isinstance(gid, dict) else None
+        if data is None:
+            return None
+        data = bytes(data)
+        name = self._names.get(data)
+        if name is None and time.monotonic() >= self._next_refresh:
+            self.refresh()
+            name = self._names.get(data)
+        return name
