@@ -1,0 +1,329 @@
+"""Fault kind `scenarios`: a valid scenario (config/scenarios/*.yaml) mutated at random.
+
+Documented (README "Bad input", docs/architecture.md "Validation", tethersim --help): bad
+input stops before anything is written, exit code 2, one line `tethersim: error: ...` naming
+the file, the field and its allowed range; never a traceback. Each fault writes one bad
+scenario (or names a path that is not a scenario file) and runs `tethersim check` and
+`tethersim run` on it (over ROS 2 or --inprocess, drawn); both must refuse it that way and
+leave --out empty.
+
+Mutations (each always invalid, so a refusal is the only right answer):
+  value        a number of the scenario replaced by nan, a string, a boolean, a list, a mapping
+               or YAML-1.1 text "1e5" (never numbers); or, for fields that must be > 0
+               (FIELDS_POSITIVE), by -1, 0, 1e308 or -1e308
+  section      a mapping (run, model, model.params, ...) replaced by a scalar or a list
+  missing      a required field removed (FIELDS_REQUIRED)
+  unknown      a misspelt key added to a section
+  yaml         malformed text: an unclosed bracket, deep nesting, an anchor and alias, an
+               alias bomb, a duplicate key, non-UTF-8 bytes, a file over 1 MB, a non-mapping
+               document, an empty file
+  path         /dev/zero, a directory, a FIFO, a missing file, a 300-character file name, a
+               path longer than PATH_MAX
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import random
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from bench.faults_base import FaultContext, Outcome, exit_code_in, no_traceback, one_error_line
+from bench.faults_procs import REPO, cli_argv, fault_env, run_bounded
+
+__all__ = ["KIND", "BadScenarios", "build_bad_input", "check_refusal"]
+
+SCENARIO_DIR = REPO / "config" / "scenarios"
+CLI_TIMEOUT_S = 60.0
+
+# values that are never a number, whatever the field (docs/architecture.md, "Validation")
+NEVER_NUMBERS = {"nan": math.nan, "string": "abc", "boolean": True, "list": [1.0, 2.0],
+                 "mapping": {"x": 1.0}, "yaml11_text": "1e5"}
+# values out of range for a field that must be > 0
+NOT_POSITIVE = {"minus_one": -1.0, "zero": 0.0, "huge": 1e308, "minus_huge": -1e308}
+_NO_HUGE = ("minus_one", "zero", "minus_huge")  # where 1e308 is a legal (if odd) value
+# field -> the NOT_POSITIVE values it refuses (from the validation of each field; 1e308 only
+# where a node parameter or the run's bounds refuse it)
+FIELDS_POSITIVE = {
+    **{f"run.{k}": tuple(NOT_POSITIVE) for k in ("control_period_s", "duration_s",
+                                                 "duration_orbits", "command_timeout_s",
+                                                 "startup_timeout_s")},
+    "model.params.subsatellite_mass_kg": tuple(NOT_POSITIVE),
+    "model.params.tether_axial_stiffness_N": _NO_HUGE,
+    "model.params.tension_max_N": _NO_HUGE,
+    "model.params.thrust_max_N": _NO_HUGE,
+    "model.params.orbit.semi_major_axis_m": tuple(NOT_POSITIVE),
+    "controller.params.target_length_m": tuple(NOT_POSITIVE),
+    "controller.params.reference_length_m": tuple(NOT_POSITIVE),
+    "controller.params.threshold_l1_m": _NO_HUGE,
+    "model.params.tether_length_m": _NO_HUGE,
+}
+FIELDS_REQUIRED = ("name", "model", "model.name", "run", "run.control_period_s")
+SECTIONS = ("model", "model.params", "run", "controller", "initial_state", "record",
+            "run.integrator")
+YAML_FAULTS = ("unclosed", "deep_nesting", "alias", "alias_bomb", "duplicate_key", "not_utf8",
+               "too_large", "not_a_mapping", "empty")
+PATH_FAULTS = ("dev_zero", "directory", "fifo", "missing", "long_name", "long_path")
+MUTATIONS = {"value": 5, "section": 1, "missing": 1, "unknown": 1, "yaml": 2, "path": 1}
+
+
+def _base_files() -> list[str]:
+    return sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _numeric_leaves(data: Any, prefix: str = "") -> list[str]:
+    """Dotted paths (list items as [i]) of every number of a parsed scenario."""
+    out = []
+    if isinstance(data, dict):
+        for key, value in data.items():
+            out += _numeric_leaves(value, f"{prefix}.{key}" if prefix else str(key))
+    elif isinstance(data, list):
+        for i, value in enumerate(data):
+            out += _numeric_leaves(value, f"{prefix}[{i}]")
+    elif isinstance(data, (int, float)) and not isinstance(data, bool):
+        out.append(prefix)
+    return out
+
+
+def _split(path: str) -> list[str | int]:
+    """'expect[0].value' -> ['expect', 0, 'value']."""
+    parts: list[str | int] = []
+    for piece in path.split("."):
+        name, *indices = piece.split("[")
+        if name:
+            parts.append(name)
+        parts += [int(i.rstrip("]")) for i in indices]
+    return parts
+
+
+def _get(data, path: str):
+    node = data
+    for part in _split(path):
+        node = node[part]
+    return node
+
+
+def _has(data, path: str) -> bool:
+    try:
+        _get(data, path)
+        return True
+    except (KeyError, IndexError, TypeError):
+        return False
+
+
+def _set(data, path: str, value) -> None:
+    *parents, last = _split(path)
+    node = data
+    for part in parents:
+        node = node[part]
+    node[last] = value
+
+
+def _delete(data, path: str) -> None:
+    *parents, last = _split(path)
+    node = data
+    for part in parents:
+        node = node[part]
+    del node[last]
+
+
+# ---- drawing ---------------------------------------------------------------------------------
+
+def draw(rng: random.Random) -> dict:
+    base = rng.choice(_base_files())
+    data = yaml.safe_load((SCENARIO_DIR / base).read_text())
+    mutation = rng.choices(list(MUTATIONS), weights=list(MUTATIONS.values()))[0]
+    params: dict[str, Any] = {"base": base, "mutation": mutation,
+                              "via": rng.choice(["ros", "inprocess"])}
+    if mutation == "value":
+        positive = [f for f in FIELDS_POSITIVE if _has(data, f)]
+        if positive and rng.random() < 0.4:
+            params["field"] = rng.choice(positive)
+            params["value"] = rng.choice(FIELDS_POSITIVE[params["field"]])
+        else:
+            params["field"] = rng.choice(_numeric_leaves(data))
+            params["value"] = rng.choice(sorted(NEVER_NUMBERS))
+    elif mutation == "section":
+        params["field"] = rng.choice([s for s in SECTIONS if s == "run.integrator" or s.count(".") == 0
+                                      or _has(data, s)])
+        params["value"] = rng.choice(["string", "list", "number"])
+    elif mutation == "missing":
+        params["field"] = rng.choice([f for f in FIELDS_REQUIRED if _has(data, f)])
+    elif mutation == "unknown":
+        params["field"] = rng.choice(["run", "model", "controller", "record", "initial_state", ""])
+        params["key"] = rng.choice(["control_perod_s", "durationorbits", "X", "fallbak"])
+    elif mutation == "yaml":
+        params["fault"] = rng.choice(YAML_FAULTS)
+        params["position"] = round(rng.random(), 4)  # where in the text (not_utf8)
+    else:
+        params["fault"] = rng.choice(PATH_FAULTS)
+    return params
+
+
+# ---- building the bad input ----------------------------------------------------------------
+
+_SECTION_VALUES = {"string": "oops", "list": [1, 2], "number": 3.0}
+
+
+def _mutated_text(params: dict) -> tuple[str | bytes, list[str]]:
+    """(file content, what the error line must name besides the file) of a drawn mutation."""
+    text = (SCENARIO_DIR / params["base"]).read_text()
+    data = yaml.safe_load(text)
+    kind = params["mutation"]
+    if kind == "value":
+        table = NOT_POSITIVE if params["value"] in NOT_POSITIVE else NEVER_NUMBERS
+        _set(data, params["field"], table[params["value"]])
+        # an item of a list of numbers is named by its list ("...constant = [...]")
+        return yaml.safe_dump(data, sort_keys=False), [re.sub(r"\[\d+\]$", "", params["field"])]
+    if kind == "section":
+        field = params["field"]
+        if field.count(".") and not _has(data, field.rsplit(".", 1)[0]):
+            data[field.split(".")[0]] = {}
+        _set(data, field, _SECTION_VALUES[params["value"]])
+        return yaml.safe_dump(data, sort_keys=False), [field]
+    if kind == "missing":
+        _delete(data, params["field"])
+        return yaml.safe_dump(data, sort_keys=False), [params["field"]]
+    if kind == "unknown":
+        section = data if not params["field"] else data.setdefault(params["field"], {})
+        section[params["key"]] = 1.0
+        return yaml.safe_dump(data, sort_keys=False), [params["key"]]
+    return _broken_yaml(text, params)
+
+
+_RUN_LINE = re.compile(r"^run:[ \t]*$", re.M)  # the run: section (not "run:" in a description)
+
+
+def _broken_yaml(text: str, params: dict) -> tuple[str | bytes, list[str]]:
+    fault = params["fault"]
+    if fault == "unclosed":
+        return _RUN_LINE.sub("run: [", text, count=1), ["malformed YAML"]
+    if fault == "deep_nesting":
+        return "name: x\nmodel: " + "[" * 3000 + "]" * 3000 + "\n", ["nested deeper"]
+    if fault == "alias":
+        return _RUN_LINE.sub("run: &r", text, count=1) + "extra: *r\n", ["anchor"]
+    if fault == "alias_bomb":
+        lines = ["a: &a [x, x, x, x, x, x, x, x, x]"]
+        lines += [f"{chr(98 + i)}: &{chr(98 + i)} [" + ", ".join([f"*{chr(97 + i)}"] * 9) + "]"
+                  for i in range(9)]
+        return "\n".join(lines) + "\n", ["anchor"]
+    if fault == "duplicate_key":
+        return _RUN_LINE.sub("run:\n  control_period_s: 7.0", text, count=1), ["duplicate key"]
+    if fault == "not_utf8":
+        raw = text.encode()
+        at = int(params["position"] * (len(raw) - 1))
+        return raw[:at] + b"\xff\xfe" + raw[at:], ["not UTF-8"]
+    if fault == "too_large":
+        return text + "#" + "x" * 1_100_000 + "\n", ["1,000,000"]
+    if fault == "not_a_mapping":
+        return "- name: x\n- model: y\n", ["mapping"]
+    if fault == "empty":
+        return "", ["mapping"]
+    raise ValueError(f"unknown yaml fault {fault!r}")
+
+
+def build_bad_input(params: dict, folder: Path) -> tuple[str, list[str]]:
+    """Write the bad input of a drawn fault under `folder`; (the path to pass, what the error
+    line must name besides that path)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if params["mutation"] == "path":
+        return _bad_path(params["fault"], folder)
+    content, needles = _mutated_text(params)
+    path = folder / f"bad_{params['base']}"
+    (path.write_bytes if isinstance(content, bytes) else path.write_text)(content)
+    return str(path), needles
+
+
+def _bad_path(fault: str, folder: Path) -> tuple[str, list[str]]:
+    if fault == "dev_zero":
+        return "/dev/zero", ["not a regular file"]
+    if fault == "directory":
+        return str(folder), ["directory"]
+    if fault == "fifo":
+        fifo = folder / "fifo.yaml"
+        if not fifo.exists():
+            os.mkfifo(fifo)
+        return str(fifo), ["not a regular file"]
+    if fault == "missing":
+        return str(folder / "no_such_scenario.yaml"), ["cannot read scenario"]
+    if fault == "long_name":
+        return str(folder / ("a" * 300 + ".yaml")), ["File name too long"]
+    if fault == "long_path":
+        return str(folder) + "/" + "/".join(["d" * 200] * 25) + "/s.yaml", ["too long"]
+    raise ValueError(f"unknown path fault {fault!r}")
+
+
+# ---- checking ------------------------------------------------------------------------------
+
+def check_refusal(outcome: Outcome, finished, path: str, needles: list[str], who: str) -> None:
+    """Exit 2, one error line naming the file (the CLI shows at most 200 characters of a path)
+    and each needle, no traceback."""
+    no_traceback(outcome, finished, who)
+    exit_code_in(outcome, finished, {2}, who)
+    line = one_error_line(finished)
+    if not outcome.check(f"{who}: one line 'tethersim: error: ...'", line is not None,
+                         finished.stderr.strip()[-400:]):
+        return
+    shown = path if len(path) <= 200 else path[:200]
+    outcome.check(f"{who}: names the file", shown in line, line[:300])
+    for needle in needles:
+        outcome.check(f"{who}: names {needle!r}", needle in line, line[:300])
+
+
+# ---- defects found by this kind (issue 9 follow-ups), so the campaign names them -------------
+
+def known_defect(params: dict) -> str:
+    """The defect a drawn fault runs into today ('' = none known): the fault still fails, and
+    the table says which defect it is."""
+    field = params.get("field", "")
+    if params["mutation"] == "unknown" and field in ("model", "record"):
+        return "S1: unknown keys in model: and record: are ignored, not refused"
+    if field == "model.params.orbit.semi_major_axis_m" and params.get("value") == "huge":
+        return "S2: semi_major_axis_m = 1e308 gives 'invalid scenario: OverflowError', no field"
+    if params["base"] == "elevator_retrieval_hybrid_1km.yaml" and \
+            field.startswith(("controller.params.offset.", "controller.params.thruster.")):
+        return "S3: hybrid sub-controller errors name controller.params.<field>, not its section"
+    if params["base"] == "elevator_retrieval_hybrid_1km.yaml" and field == "model.params.tether_length_m":
+        return "S4: tether_length_m errors name model.params.length_profile.crawl.tether_length_m"
+    return ""
+
+
+class BadScenarios:
+    name = "scenarios"
+
+    def draw(self, rng: random.Random) -> dict:
+        return draw(rng)
+
+    def unavailable(self, ctx: FaultContext) -> str:
+        return ""
+
+    def known_defect(self, params: dict) -> str:
+        return known_defect(params)
+
+    def run(self, params: dict, ctx: FaultContext, fault_dir: Path, marker: str,
+            domain: int) -> Outcome:
+        path, needles = build_bad_input(params, fault_dir / "input")
+        out = fault_dir / "runs"
+        env = fault_env(marker, domain)  # nothing may start; if something does, it is ours
+        outcome = Outcome("refused")
+        check = run_bounded(cli_argv("check", path), env, fault_dir, "check", CLI_TIMEOUT_S)
+        check_refusal(outcome, check, path, needles, "check")
+        if check.returncode == 0:  # a whole run of what check accepted tells nothing more
+            outcome.label = "accepted"
+            return outcome
+        extra = ["--inprocess"] if params["via"] == "inprocess" else []
+        run = run_bounded(cli_argv("run", path, "--out", out, "--quiet", *extra), env, fault_dir,
+                          "run", CLI_TIMEOUT_S)
+        check_refusal(outcome, run, path, needles, "run")
+        left = sorted(p.name for p in out.iterdir()) if out.exists() else []
+        outcome.check("run: nothing written to --out", not left, f"{out}: {left}")
+        if outcome.failures:
+            outcome.label = "accepted" if run.returncode == 0 else "refused badly"
+        return outcome
+
+
+KIND = BadScenarios()
