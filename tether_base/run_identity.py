@@ -23,13 +23,14 @@ import secrets
 import time
 from typing import Callable
 
-__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "new_run_id",
+__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR", "new_run_id",
            "check_run_id", "RunMembership", "RunPeer"]
 
 RUN_ID_PARAMETER = "run_id"
 RUN_WAITING = "run_waiting"
 PEER_READY = "peer_ready"
 RUN_END_KINDS = ("run_complete", "run_aborted")
+NODE_ERROR = "node_error"  # a peer's own failure, e.g. the recorder's OS error (disk full)
 _RUN_ID = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 
@@ -130,6 +131,18 @@ class RunPeer:
             0, 0.0, PEER_READY, self._node.get_name(), f"serving run {run_id}"))
         msg.run_id = run_id
         self._pub.publish(msg)
+
+    def report_error(self, detail: str, linger_s: float = 1.0) -> None:
+        """A node_error Event of the served run (the runner shows it and files it with the
+        run): for a failure whose log file may not be writable, such as a full disk. Waits up
+        to `linger_s` for the subscribers to acknowledge it."""
+        from rclpy.duration import Duration
+
+        msg = self._dict_to_msg(self._Event(), self._event_to_dict(
+            0, 0.0, NODE_ERROR, self._node.get_name(), detail))
+        msg.run_id = self.membership.run_id or ""
+        self._pub.publish(msg)
+        self._pub.wait_for_all_acked(Duration(nanoseconds=int(linger_s * 1e9)))
 
     def _on_event(self, msg) -> None:
         if msg.source != self.sim_node:

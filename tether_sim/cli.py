@@ -142,13 +142,15 @@ def cmd_run(args) -> int:
         from tether_sim.scenario import with_external_controller
 
         scenario = with_external_controller(scenario, args.controller_node)
-    from tether_sim.run_folders import mark_stale_partials, write_runner_file
+    from tether_sim.run_folders import (mark_stale_partials, release_space, reserve_space,
+                                        write_runner_file)
 
     for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
         print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
     partial, final = _new_run_dir(Path(args.out), scenario.name)
     write_runner_file(partial)  # a .partial whose runner is gone is recognised as stale
     (partial / "scenario.yaml").write_text(scenario.source_yaml)
+    reserve_space(partial)  # room for the failure reason should the disk fill up
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
         if args.inprocess:
@@ -175,8 +177,10 @@ def cmd_run(args) -> int:
             mcap_path = outcome.mcap_path
             print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} lock-step steps per wall "
                   f"second (ROS_DOMAIN_ID {outcome.domain_id})")
+        release_space(partial)
         result = analyze_log(mcap_path, partial, scenario)
     except BaseException as exc:
+        release_space(partial)
         _write_failure(partial, mcap_path, exc)
         failed = final.with_name(final.name + ".failed")
         _move_run_dir(partial, failed)
@@ -198,8 +202,9 @@ def _write_failure(folder: Path, mcap_path: Path, exc: BaseException) -> None:
         write_failure(folder, reason)
         (folder / "metrics.json").write_text(json.dumps(
             {"log": str(mcap_path), "failed": True, "reason": reason}, indent=2) + "\n")
-    except OSError:
-        pass
+    except OSError as exc:  # e.g. the disk that stopped the run is still full
+        print(f"tethersim: could not write the failure reason into {folder}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
 
 
 def cmd_analyze(args) -> int:

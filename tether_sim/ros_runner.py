@@ -86,11 +86,12 @@ class RosRunResult:
     recorded_end: str | None = ""
     stopped_early: str = ""  # why the runner stopped the run before the sim ended
     run_id: str = ""  # the run's id (TetherState.run_id), given to every node
+    node_errors: list[str] = field(default_factory=list)  # "node: error" from node_error Events
 
     @property
     def problems(self) -> list[str]:
         """Why the run failed (empty: it completed and the log holds all of it)."""
-        out = []
+        out = list(self.node_errors)  # first: the cause (e.g. the recorder's "No space left")
         if self.timed_out:
             out.append("timed out")
         if self.stopped_early:
@@ -389,6 +390,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                 break
             monitor.poll(0.1)
             meter.update(monitor)
+        monitor.poll(0.0)  # what arrived meanwhile, e.g. a node_error that explains the stop
         if not timed_out and not stopped_early:
             end_by = time.monotonic() + 2.0  # the end event may trail the sim's exit
             while monitor.end is None and time.monotonic() < min(end_by, deadline):
@@ -429,7 +431,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         recorded_states=(log_states if log_states == -1 or "/tether/state" in recorded_topics
                          else None),
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
-        stopped_early=stopped_early)
+        stopped_early=stopped_early,
+        node_errors=list(monitor.node_errors) if monitor is not None else [])
 
 
 def _raise_exit(signum, frame):

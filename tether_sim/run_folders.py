@@ -97,6 +97,28 @@ def stale_reason(folder: str | os.PathLike) -> str | None:
     return None
 
 
+RESERVE_FILE = ".reserve"
+RESERVE_BYTES = 64 * 1024
+
+
+def reserve_space(folder: str | os.PathLike, n_bytes: int = RESERVE_BYTES) -> None:
+    """Hold `n_bytes` of the run's filesystem in `.reserve`: if the disk fills during the run,
+    releasing it leaves room for failure.txt and metrics.json (the reason must be written
+    where the run is). Best effort: no reserve when even that does not fit."""
+    path = Path(folder) / RESERVE_FILE
+    try:
+        with open(path, "wb") as f:
+            f.write(b"\0" * n_bytes)  # written, not sparse: the blocks are really taken
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError:
+        path.unlink(missing_ok=True)
+
+
+def release_space(folder: str | os.PathLike) -> None:
+    (Path(folder) / RESERVE_FILE).unlink(missing_ok=True)
+
+
 def write_failure(folder: str | os.PathLike, reason: str) -> Path:
     path = Path(folder) / FAILURE_FILE
     path.write_text(reason.rstrip("\n") + "\n")

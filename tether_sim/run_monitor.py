@@ -18,7 +18,9 @@ from tether_base.wiring import SIM_NODE
 from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
 from tether_msgs_py.topics import EVENTS_TOPIC
 
-__all__ = ["RunMonitor", "RunEnd", "END_KINDS", "STARTED", "PROGRESS"]
+__all__ = ["RunMonitor", "RunEnd", "END_KINDS", "STARTED", "PROGRESS", "NODE_ERROR"]
+
+from tether_base.run_identity import NODE_ERROR  # noqa: E402
 
 STARTED = "run_started"
 PROGRESS = "run_progress"
@@ -53,6 +55,7 @@ class RunMonitor:
         self.step = 0
         self.steps_per_s = 0.0
         self.end: RunEnd | None = None
+        self.node_errors: list[str] = []  # "node: what went wrong", from node_error Events
         self._context = Context()
         # the runner keeps its own SIGINT/SIGTERM handling (it must stop the children)
         rclpy.init(args=[], context=self._context, domain_id=int(domain_id),
@@ -65,7 +68,12 @@ class RunMonitor:
         self._executor.add_node(self._node)
 
     def _on_event(self, msg) -> None:
-        if msg.source != self.sim_node or (self.run_id and msg.run_id != self.run_id):
+        if self.run_id and msg.run_id != self.run_id:
+            return
+        if msg.kind == NODE_ERROR:  # a peer's own failure (e.g. the recorder's disk full)
+            self.node_errors.append(f"{msg.source}: {msg.detail}")
+            return
+        if msg.source != self.sim_node:
             return
         values = dict(zip(msg.value_names, msg.values))
         if msg.kind == STARTED:

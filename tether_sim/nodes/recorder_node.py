@@ -42,7 +42,7 @@ import sys
 import time
 import warnings
 
-from tether_base.node_runtime import (EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
+from tether_base.node_runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      message_class, run_main)
 from tether_base.publisher_names import PublisherNames
 from tether_base.run_identity import RunPeer
@@ -140,6 +140,7 @@ class RecorderNode:
         self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
         self.end_seen_at = None
         self.end_kind = None
+        self.write_error = ""  # the OS error that stopped the recording
         entries = []
         for topic in self.topics:
             spec = qos_for_topic(topic)  # what the publishers offer (the contract's table)
@@ -256,6 +257,22 @@ class RecorderNode:
             self.end_kind = event.kind
 
     def spin(self) -> int:
+        """Record until the run is over; an OS error of the log file (a full disk) ends the
+        recording with exit 1, said on stderr and in a node_error Event (the node's own log
+        may be on the same full disk: the runner shows the event and files it)."""
+        try:
+            return self._record()
+        except OSError as exc:
+            self.write_error = f"cannot write {self.writer.path}: {exc.strerror or exc} " \
+                               f"(errno {exc.errno})"
+            try:  # first the event: stderr may be a file on the same full disk
+                self.run.report_error(self.write_error)
+            except Exception:  # the context is gone too: the exit code still tells
+                pass
+            _say(f"{self.node.get_name()}: error: {self.write_error}")
+            return EXIT_ERROR
+
+    def _record(self) -> int:
         loop = self.loop
         batch_s = self.batch_s
         last_message = time.monotonic()
@@ -276,18 +293,32 @@ class RecorderNode:
             self._resolve_held_commands(final=True)
         except Exception:  # the context is gone (a signal): what is held is not written
             pass
-        self.writer.close()
+        try:
+            self.writer.close()
+        except OSError as exc:  # the footer did not fit either: the .part stays, readable
+            # up to its last complete record (tethersim analyze / replay say so)
+            if not self.write_error:
+                self.write_error = f"cannot close {self.writer.path}: {exc.strerror or exc}"
+                _say(f"{self.node.get_name()}: error: {self.write_error}")
         self._restore_signals()
         total = sum(self.counts.values())
         foreign = sum(self.foreign.values())
-        sys.stderr.write(f"{self.node.get_name()}: wrote {total} messages of run "
+        _say(f"{self.node.get_name()}: wrote {total} messages of run "
                          f"{self.run.run_id} to {self.writer.path} "
                          f"({', '.join(f'{t}: {n}' for t, n in self.counts.items())})"
                          f"{', run ended: ' + self.end_kind if self.end_kind else ''}"
                          + (f"; {foreign} message(s) of other runs or publishers not recorded "
                             f"({', '.join(f'{t}: {n}' for t, n in self.foreign.items() if n)})"
-                            if foreign else "") + "\n")
+                            if foreign else ""))
+
+
+def _say(line: str) -> None:
+    """A line on stderr, which may be a log file on a full disk: then it is lost, not raised."""
+    try:
+        sys.stderr.write(line + "\n")
         sys.stderr.flush()
+    except OSError:
+        pass
 
 
 def _participant(info) -> bytes | None:
