@@ -6,13 +6,12 @@ SHELL := /bin/bash
 VENV := .venv
 PY   := $(VENV)/bin/python
 
-# DDS stays on loopback, always; the domain id is private to this make run
-# (derived from the process id, 100-199) unless the caller sets ROS_DOMAIN_ID.
+# DDS stays on loopback, always. `make demo` leaves the domain id to the runner, which
+# claims one no other run on this machine holds (tether_sim/domains.py); the tests and the
+# benchmarks get one private to this make run (from the process id, 100-199) unless the
+# caller sets ROS_DOMAIN_ID (tests that start nodes pick their own, tests/ros_helpers.py).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
-ifeq ($(strip $(ROS_DOMAIN_ID)),)
-ROS_DOMAIN_ID := $(shell echo $$(( 100 + $$$$ % 100 )))
-endif
-export ROS_DOMAIN_ID
+PRIVATE_DOMAIN := $(if $(strip $(ROS_DOMAIN_ID)),$(ROS_DOMAIN_ID),$(shell echo $$(( 100 + $$$$ % 100 ))))
 
 .PHONY: setup demo test bench
 
@@ -23,7 +22,7 @@ demo: setup
 	$(VENV)/bin/tethersim run config/scenarios/retrieval.yaml
 
 test: setup
-	$(PY) -m pytest -q
+	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q
 
 bench: setup
-	$(PY) -m bench.run_all
+	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m bench.run_all

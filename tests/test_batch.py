@@ -37,3 +37,27 @@ def test_compiled_loop_refuses_a_model_with_impulsive_events():
     model = Elevator(ElevatorParams(offset="free"))
     with pytest.raises(ValueError, match="impulsive events"):
         run_compiled(model, None, model.initial_state(), 1.0, 10)
+
+
+def test_compiled_loop_clips_to_the_model_limits_as_the_gate_does():
+    """tension_max_N = 200 N, below the retrieval's first commands (about 270 N, Abel eq. 4.25
+    scaled: 3.92 m n^2 L): both loops integrate the clipped value and agree to the bit."""
+    import yaml
+
+    data = yaml.safe_load(open("config/scenarios/retrieval.yaml"))
+    data["model"]["params"]["tension_max_N"] = 200.0
+    from tether_sim.scenario import parse_scenario
+
+    scenario = parse_scenario(yaml.safe_dump(data))
+    model = scenario.build_model()
+    controller = scenario.build_controller(model)
+    steps = 500
+    record = run_inprocess(scenario, n_steps=steps)
+    batch = run_compiled(model, controller, scenario.build_plant(model).x,
+                         scenario.run.control_period_s, steps, scenario.run.integrator)
+    applied = np.array([s["applied_inputs"] for s in record.states])
+    np.testing.assert_array_equal(batch.applied_inputs, applied)
+    np.testing.assert_array_equal(batch.states[:, :3], np.array([s["q"] for s in record.states]))
+    assert applied[1:, 0].max() == 200.0 and batch.commands[:, 0].max() > 200.0
+    # the gate's count of commands integrated clipped, from the recorded commands
+    assert batch.clipped_commands == int((batch.commands[:-1, 0] > 200.0).sum()) > 0

@@ -163,8 +163,14 @@ FILE_CASES = [
      r"malformed YAML at line \d+, column 3: duplicate key 'control_period_s'"),
     ("rtol text", lambda: _base_with(set_in(["run", "integrator"], {"rtol": "abc"})),
      r"run\.integrator\.rtol = 'abc' is not allowed: must be a finite number > 0"),
-    ("a builder without its own check", lambda: _base_with(
-        set_in(["model", "params", "orbit", "semi_major_axis_m"], 1e308)), r"invalid scenario: OverflowError"),
+    ("semi-major axis 1e308", lambda: _base_with(
+        set_in(["model", "params", "orbit", "semi_major_axis_m"], 1e308)),
+     r"model\.params\.orbit\.semi_major_axis_m = 1e\+308 is not allowed: must be a finite number "
+     r"in \(0, 1e\+12\] m"),
+    ("mu 1e300", lambda: _base_with(
+        set_in(["model", "params", "orbit", "gravitational_parameter_m3_s2"], 1e300)),
+     r"gravitational_parameter_m3_s2 = 1e\+300 is not allowed: must be a finite number in "
+     r"\(0, 1e\+21\] m\^3/s\^2"),
 ]
 
 

@@ -61,7 +61,7 @@ import numba
 import numpy as np
 
 from tether_base.errors import ParameterError
-from tether_base.validation import check_fields, number
+from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, number
 from tether_base.model import ModelDefaults, StateSnapshot
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]
@@ -82,8 +82,9 @@ class OrbitParams:
 
     def __post_init__(self):
         c = check_fields(self, "orbit.")
-        c.number("gravitational_parameter_m3_s2", gt=0, unit="m^3/s^2")
-        c.number("earth_radius_m", "semi_major_axis_m", gt=0, unit="m")
+        # upper bounds: any planet's mu (the Sun's is 1.3e20), lengths the nodes take (1e12 m)
+        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
+        c.number("earth_radius_m", "semi_major_axis_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
         c.number("eccentricity", ge=0, lt=1)
         e = self.eccentricity
         perigee = self.semi_major_axis_m * (1.0 - e)

@@ -61,7 +61,7 @@ import numba
 import numpy as np
 
 from tether_base.errors import ParameterError
-from tether_base.validation import check_fields, finite_vector
+from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, finite_vector
 from tether_base.model import ModelDefaults, StateSnapshot
 from tether_sim.models.elevator_generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
@@ -152,8 +152,8 @@ class ElevatorOrbitParams:
 
     def __post_init__(self):
         c = check_fields(self, "orbit.")
-        c.number("altitude_m", "earth_radius_m", gt=0, unit="m")
-        c.number("gravitational_parameter_m3_s2", gt=0, unit="m^3/s^2")
+        c.number("altitude_m", "earth_radius_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
+        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
         c.number("eccentricity", ge=0, lt=1)
         e = self.eccentricity
         if self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
