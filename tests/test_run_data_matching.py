@@ -61,3 +61,37 @@ def test_a_clean_log_drops_nothing(run):
     data = RunData.from_record(record)
     assert data.unmatched_commands == 0
     np.testing.assert_array_equal(data.command_state_index(), np.arange(11))
+
+
+def test_a_log_with_two_runs_states_is_refused_and_foreign_commands_are_left_out():
+    """Before run identity a recorder in a shared domain logged both runs (issue 9, defect 1:
+    plots crashed on 3002 vs 5976 rows); now RunData names the runs, or drops what is not the
+    states' run."""
+    from types import SimpleNamespace as NS
+
+    import pytest
+
+    from tether_sim.analysis.run_data import RunData
+
+    def state(step, run_id):
+        return NS(step=step, run_id=run_id, header=NS(stamp=NS(sec=step, nanosec=0)),
+                  model="dumbbell3d", coordinate_names=["r"], tether_names=["main"], q=[1.0],
+                  q_dot=[0.0], tension=[1.0], length=[1.0], unstretched_length=[1.0],
+                  energy=0.0, angular_momentum=0.0, output_names=[], outputs=[],
+                  input_names=["tension_N"])
+
+    def command(step, run_id, value):
+        return NS(step=step, run_id=run_id, header=NS(stamp=NS(sec=step, nanosec=0)),
+                  channel_names=["tension_N"], values=[value], saturated=[False],
+                  mode="m", controller="c")
+
+    with pytest.raises(ValueError, match=r"states of 2 runs \(run_id 'a', 'b'\)"):
+        RunData.from_messages([state(0, "a"), state(0, "b")], [], [])
+    with pytest.warns(RuntimeWarning, match="2 commands or events of another run"):
+        data = RunData.from_messages(
+            [state(0, "a"), state(1, "a")],
+            [command(0, "a", 1.0), command(0, "x", 1e12), command(1, "a", 2.0)],
+            [NS(kind="slack", source="sim", detail="", step=0, run_id="x",
+                header=NS(stamp=NS(sec=0, nanosec=0)))])
+    assert data.run_id == "a" and data.foreign_messages == 2
+    assert data.command_values[:, 0].tolist() == [1.0, 2.0] and data.events == []

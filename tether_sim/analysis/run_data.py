@@ -58,6 +58,8 @@ class RunData:
     # commands dropped because no state of the log has their step (a command is matched to
     # the state it answers by step; one for a step the log holds no state of has no time)
     unmatched_commands: int = 0
+    run_id: str = ""  # TetherState.run_id ('' in logs older than that field)
+    foreign_messages: int = 0  # commands and events of another run in the log, left out
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
@@ -65,6 +67,21 @@ class RunData:
         states, commands = list(states), list(commands)
         if not states:
             raise ValueError("the run holds no /tether/state message")
+        run_ids = list(dict.fromkeys(str(_get(m, "run_id", "")) for m in states))
+        if len(run_ids) > 1:  # a recorder that took two runs' states (before run identity)
+            raise ValueError(f"the log holds the states of {len(run_ids)} runs (run_id "
+                             f"{', '.join(repr(r) for r in run_ids[:4])}): two runs shared a "
+                             "domain and a recorder; analyse a log of one run")
+        run_id = run_ids[0]
+        events = list(events)
+        n_before = len(commands) + len(events)
+        commands = [m for m in commands if str(_get(m, "run_id", "")) == run_id]
+        events = [e for e in events if str(_get(e, "run_id", "")) == run_id]
+        foreign = n_before - len(commands) - len(events)
+        if foreign:
+            warnings.warn(f"{foreign} commands or events of another run than the states' "
+                          f"({run_id!r}) are left out of the analysis", RuntimeWarning,
+                          stacklevel=2)
         state_steps = {int(_get(m, "step")) for m in states}
         matched = [m for m in commands if int(_get(m, "step")) in state_steps]
         unmatched = len(commands) - len(matched)
@@ -105,6 +122,8 @@ class RunData:
             controllers=tuple(dict.fromkeys(str(_get(m, "controller")) for m in commands)),
             input_names=tuple(_get(first, "input_names", ())),
             unmatched_commands=unmatched,
+            run_id=run_id,
+            foreign_messages=foreign,
         )
 
     @classmethod
