@@ -55,9 +55,8 @@ def _kinds() -> dict:
 
 
 KINDS = _kinds()
-# weights of the kinds; `ci` is cheap (mostly no ROS) and leaves out the kind known to fail
-# today (disk: issue 9 defect 10, a full disk is not reported; its own strict-xfail test
-# in tests/faults/ says when that is fixed)
+# weights of the kinds; `ci` is cheap (mostly no ROS) and leaves out the full disk, which needs
+# root for its tmpfs and fails today below 100 kB (D10b): tests/faults/ runs it on its own
 MIXES = {
     "default": {"signals": 3, "scenarios": 3, "logs": 2, "rogue": 2, "disk": 1},
     "ci": {"signals": 2, "scenarios": 5, "logs": 4, "rogue": 2},
@@ -137,7 +136,7 @@ def run_fault(fault: Fault, ctx: FaultContext) -> FaultResult:
     left = reap_marked(marker, LEFTOVER_WAIT_S)
     outcome.check("no process of the fault left alive", not left,
                   "; ".join(f"pid {p.pid} {p.command}" for p in left) + " (killed)")
-    known = getattr(kind, "known_defect", lambda p: "")(fault.params)
+    known = outcome.known_defect or getattr(kind, "known_defect", lambda p: "")(fault.params)
     return FaultResult(fault, outcome, time.monotonic() - started, known if outcome.failures else "",
                        [f"{p.pid} {p.command}" for p in left])
 
@@ -178,8 +177,9 @@ def run_campaign(config: CampaignConfig, say=print) -> list[FaultResult]:
     mix_text = ",".join(f"{k}={v:g}" for k, v in sorted(config.mix.items()))
     say(f"fault campaign: seed {config.seed}, {len(indices)} of {config.faults} faults, "
         f"mix {mix_text}, work {work}")
+    log = f" --log {config.log}" if config.log is not None else ""
     say(f"  one fault alone: python -m bench.faults --seed {config.seed} --faults "
-        f"{config.faults} --mix {mix_text} --only INDEX")
+        f"{config.faults} --mix {mix_text}{log} --only INDEX")
     results = []
     for index in indices:
         fault = draw_fault(config.seed, index, config.mix)
@@ -255,6 +255,20 @@ def write_table(results: list[FaultResult], config: CampaignConfig, table: Path 
     return text
 
 
+def make_log(path: Path) -> int:
+    """Write the log of one short run over ROS 2 to `path` (a fixed baseline for --log: the
+    damaged-log faults of a draw then damage the same bytes every time)."""
+    from bench.faults_logs import make_baseline_log
+
+    with tempfile.TemporaryDirectory(prefix="tethersim-faults-") as work:
+        ctx = FaultContext(Path(work), marker_prefix=f"{os.getpid()}-log")
+        source = make_baseline_log(ctx)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, path)
+    print(f"baseline log: {path} ({path.stat().st_size:,} bytes)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.faults", description=__doc__.split("\n\n")[0])
     parser.add_argument("--faults", type=int, default=100, help="faults in the draw (default 100)")
@@ -272,7 +286,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--keep", action="store_true", help="keep the folders of passed faults")
     parser.add_argument("--log", type=Path, default=None,
                         help="baseline MCAP for the logs kind (default: one short run, made once)")
+    parser.add_argument("--make-log", type=Path, default=None, metavar="PATH",
+                        help="only make a baseline MCAP (a short run over ROS 2) and copy it to PATH")
     args = parser.parse_args(argv)
+    if args.make_log is not None:
+        return make_log(args.make_log)
     try:
         mix = parse_mix(args.mix)
     except ValueError as exc:

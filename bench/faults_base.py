@@ -44,6 +44,7 @@ class Outcome:
     label: str  # what happened, e.g. "refused", "exit 1, .failed"
     checks: list[Check] = field(default_factory=list)
     skipped: str = ""  # why the fault was not run ('' = it ran)
+    known_defect: str = ""  # the known defect a failure is (set by the kind when it can tell)
 
     @property
     def failures(self) -> list[Check]:

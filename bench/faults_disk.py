@@ -5,8 +5,10 @@ fault is skipped and the table says why. The run is the 2000 s retrieval over RO
 (about 0.5 MB) cannot fit. Documented (issue 9, "Disk and log faults"): a non-zero exit, and
 the OS error ("No space left on device") in the terminal and in the run folder; the folder
 `.failed`; the MCAP (if any) readable or refused with a message; no process left.
-Known to fail today: issue 9 defect 10 (the recorder exits 1 with an empty log and the error
-is shown nowhere), being fixed elsewhere; the campaign reports it as that defect.
+Issue 9 defect 10 (the error was shown nowhere) is fixed for 200 kB (commit 563dc18: the
+recorder's error as an Event, a 64 KiB reserve released on failure); on 16 and 64 kB file
+systems the reason is still not in the run folder (failure.txt empty, no metrics.json): the
+campaign reports those faults as defect D10b.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ __all__ = ["KIND", "FullDisk", "can_mount_tmpfs"]
 SIZES_KB = (16, 64, 200)
 RUN_S = 2000.0
 ENOSPC = "No space left on device"
-DEFECT = "issue 9 defect 10: a full disk is not reported (being fixed elsewhere)"
+SMALL_DEFECT = ("D10b: on a file system below ~100 kB the reason is not written into the run "
+                "folder (failure.txt empty, no metrics.json); the terminal shows it")
 
 
 def _mount(folder: Path, size_kb: int) -> subprocess.CompletedProcess:
@@ -65,7 +68,7 @@ class FullDisk:
         return can_mount_tmpfs(ctx)
 
     def known_defect(self, params: dict) -> str:
-        return DEFECT
+        return SMALL_DEFECT if params["size_kB"] < 100 else ""
 
     def run(self, params: dict, ctx: FaultContext, fault_dir: Path, marker: str,
             domain: int) -> Outcome:

@@ -31,7 +31,7 @@ from bench.faults_base import FaultContext, Outcome, SHORT_RUN_S, exit_code_in, 
 from bench.faults_procs import Finished, claimed_domain, cli_argv, fault_env, run_bounded
 from bench.faults_runs import RunFolder, read_log, start_run
 
-__all__ = ["KIND", "DamagedLogs", "damage", "baseline"]
+__all__ = ["KIND", "DamagedLogs", "damage", "baseline", "make_baseline_log"]
 
 OPS = {"truncate": 3, "flip": 3, "zero": 2, "schema": 2}
 SCHEMA_TOPICS = ("/tether/state", "/tether/command", "/tether/events")
@@ -39,11 +39,13 @@ SCHEMA_FAULTS = ("foreign_type", "garbled_definition", "wrong_encoding")
 ANALYZE_TIMEOUT_S = 120.0
 REPLAY_TIMEOUT_S = 60.0
 DAMAGE_WORDS = re.compile(r"truncat|damag|incomplete|refus", re.I)
+CRC_DEFECT = ("L1: the log reader does not check chunk CRCs, so a damaged chunk that still "
+              "decompresses is analysed silently")
 
 
 # ---- the baseline log ----------------------------------------------------------------------
 
-def _make_baseline(ctx: FaultContext) -> Path:
+def make_baseline_log(ctx: FaultContext) -> Path:
     """The MCAP of one short run over ROS 2 (made once per campaign)."""
     folder = ctx.work / "baseline"
     scenario = ctx.short_scenario(SHORT_RUN_S)
@@ -61,7 +63,7 @@ def _make_baseline(ctx: FaultContext) -> Path:
 def baseline(ctx: FaultContext) -> dict:
     """{path, sha256, messages, metrics}: the undamaged log and what analyze makes of it."""
     def build() -> dict:
-        path = ctx.cache.get("baseline log path") or _make_baseline(ctx)
+        path = ctx.cache.get("baseline log path") or make_baseline_log(ctx)
         reading = read_log(path)
         if reading.verdict != "readable":
             raise RuntimeError(f"the baseline log {path} is not readable: {reading.detail}")
@@ -170,6 +172,22 @@ def _analyze(log: Path, out: Path, marker: str) -> tuple[Finished, dict | None]:
     return finished, metrics
 
 
+def _crc_mismatch(log: Path) -> bool:
+    """True when a chunk of the log fails its CRC (what the project's reader does not check)."""
+    from mcap.stream_reader import CRCValidationError
+    from mcap.reader import SeekingReader
+
+    try:
+        with log.open("rb") as f:
+            for _ in SeekingReader(f, validate_crcs=True).iter_messages():
+                pass
+    except CRCValidationError:
+        return True
+    except Exception:  # noqa: BLE001 - damaged otherwise: not this defect
+        return False
+    return False
+
+
 def _replayed_count(finished: Finished) -> int | None:
     match = re.search(r"replayed (\d+) messages", finished.stdout)
     return int(match.group(1)) if match else None
@@ -233,6 +251,8 @@ class DamagedLogs:
         outcome = Outcome("")
         analysis, metrics = _analyze(log, fault_dir / "analysis", marker)
         verdict_a = check_analyze(outcome, analysis, metrics, base)
+        if outcome.failures and _crc_mismatch(log):  # the reader could have told
+            outcome.known_defect = CRC_DEFECT
         replay = run_bounded(cli_argv("replay", log, "--no-wait", "--domain-id", domain),
                              fault_env(marker, domain), fault_dir, "replay", REPLAY_TIMEOUT_S)
         verdict_r = check_replay(outcome, replay, base)

@@ -282,8 +282,6 @@ def known_defect(params: dict) -> str:
     field = params.get("field", "")
     if params["mutation"] == "unknown" and field in ("model", "record"):
         return "S1: unknown keys in model: and record: are ignored, not refused"
-    if field == "model.params.orbit.semi_major_axis_m" and params.get("value") == "huge":
-        return "S2: semi_major_axis_m = 1e308 gives 'invalid scenario: OverflowError', no field"
     if params["base"] == "elevator_retrieval_hybrid_1km.yaml" and \
             field.startswith(("controller.params.offset.", "controller.params.thruster.")):
         return "S3: hybrid sub-controller errors name controller.params.<field>, not its section"

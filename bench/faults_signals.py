@@ -1,6 +1,6 @@
 """Fault kind `signals`: SIGINT, SIGTERM or SIGKILL to the runner or to one node of a run.
 
-A short lock-step run (`tethersim run <2000 s retrieval> --out DIR` over ROS 2) is started;
+A short lock-step run (`tethersim run <4000 s retrieval> --out DIR` over ROS 2) is started;
 the target's pid is read from the run folder's runner.pid (tether_sim.run_folders: the
 runner's pid, and the nodes' as they start); after a random delay the signal goes to that pid
 alone. Documented outcome (tethersim --help, README "Run folders", tether_sim/ros_runner.py,
@@ -34,10 +34,10 @@ __all__ = ["KIND", "Signals"]
 
 TARGETS = ("runner", "sim", "lyapunov_controller", "recorder")
 SIGNALS = ("SIGINT", "SIGTERM", "SIGKILL")
-RUN_S = 2000.0  # sim s of the run (2000 lock-steps: about 1-2 s of stepping after start-up)
+RUN_S = 4000.0  # sim s of the run (4000 lock-steps: about 2-4 s of stepping after start-up)
 # a node stopped during start-up leaves the sim waiting for it: 10 s, not the default 30 s
 STARTUP_TIMEOUT_S = 10.0
-MAX_DELAY_S = 5.0  # the signal comes 0..this long after the target's pid is known
+MAX_DELAY_S = 7.0  # the signal comes 0..this long after the target's pid is known (start-up takes 2-4 s)
 STARTUP_WAIT_S = 60.0
 NODES_GONE_WAIT_S = 10.0  # the nodes' parent-death signal and RunEndWatch act within seconds
 RUNNER_EXIT = {"SIGINT": 130, "SIGTERM": 143, "SIGKILL": -9}
