@@ -71,3 +71,48 @@ def test_sigint_ignored_by_the_parent_still_stops_a_node():
     out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60,
                          preexec_fn=lambda: __import__("signal").signal(2, __import__("signal").SIG_IGN))
     assert out.stdout.strip() == "raised", out.stdout + out.stderr
+
+
+@pytest.mark.ros
+def test_a_run_started_from_a_script_in_the_background_stops_cleanly(tmp_path, request):
+    """`tethersim run S &` in a script: the runner and its nodes start with SIGINT ignored.
+    SIGTERM to the runner must stop every node by its own handler (the recorder once ignored
+    the runner's SIGINT, was killed by the SIGTERM that followed: exit -15)."""
+    import json
+    import os
+    import signal
+    import time
+
+    pytest.importorskip("rclpy")
+    pytest.importorskip("tether_msgs.msg")
+    from ros_helpers import REPO, domain_for, group_alive, ros_env, write_scenario
+
+    scenario = write_scenario(tmp_path / "long.yaml", 30000.0, real_time_factor=0.0)
+    pid_file, out = tmp_path / "runner.pid", tmp_path / "runs"
+    script = (f"{sys.executable} -m tether_sim.cli run {scenario} --out {out} --quiet "
+              f"> {tmp_path / 'runner.log'} 2>&1 & echo $! > {pid_file}; wait")
+    shell = subprocess.Popen(["bash", "-c", script], cwd=str(REPO),
+                             env=ros_env(domain_for(request.node.nodeid)), start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:  # until the sim is stepping
+            logs = list(out.glob("*.partial/logs/sim.log"))
+            if logs and "step " in logs[0].read_text(errors="replace"):
+                break
+            time.sleep(0.2)
+        else:
+            pytest.fail("the run did not start stepping")
+        with open(f"/proc/{int(pid_file.read_text())}/status") as f:
+            ignored = int(next(line for line in f if line.startswith("SigIgn")).split()[1], 16)
+        assert ignored & (1 << (signal.SIGINT - 1)), "the runner does not ignore SIGINT here"
+        os.kill(int(pid_file.read_text()), signal.SIGTERM)
+        assert shell.wait(60) == 0
+    finally:
+        if shell.poll() is None or group_alive(shell.pid):
+            os.killpg(shell.pid, signal.SIGKILL)
+            shell.wait()
+    (folder,) = out.glob("*.failed")
+    codes = json.loads((folder / "logs" / "exit_codes.json").read_text())
+    assert codes == {"recorder": 0, "lyapunov_controller": 0, "sim": 130}, codes
+    assert "stopped by SIGTERM (exit 143)" in (folder / "failure.txt").read_text()
+    assert (folder / "retrieval.mcap").exists()  # closed, not a .part

@@ -181,6 +181,10 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         install_sigterm_exit()
         rclpy.init(args=sys.argv)
     else:
+        # the caller's handlers chain to these; a SIGINT ignored by the parent (`cmd &` in a
+        # script) must still stop a node: the runner stops its nodes with SIGINT
+        if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     from tether_base.hot_loop import ContextShutdown
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -196,8 +197,12 @@ def _write_failure(folder: Path, mcap_path: Path, exc: BaseException) -> None:
     """metrics.json of a failed run: the reason, no metrics (they would be of part of a run)."""
     from tether_sim.run_folders import write_failure
 
-    reason = ("interrupted" if isinstance(exc, KeyboardInterrupt)
-              else f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__)
+    if isinstance(exc, KeyboardInterrupt):
+        reason = "interrupted (SIGINT)"
+    elif isinstance(exc, SystemExit) and isinstance(exc.code, int) and exc.code > 128:
+        reason = f"stopped by {signal.Signals(exc.code - 128).name} (exit {exc.code})"
+    else:
+        reason = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     try:
         write_failure(folder, reason)
         (folder / "metrics.json").write_text(json.dumps(

@@ -409,6 +409,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                 stop_process(procs[name])
         for name, proc in procs.items():
             exit_codes[name] = proc.wait() if proc.poll() is None else proc.returncode
+        _write_exit_codes(run_dir, exit_codes)
         if monitor is not None:
             monitor.close()
         if previous_term is not None:
@@ -433,6 +434,17 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
         stopped_early=stopped_early,
         node_errors=list(monitor.node_errors) if monitor is not None else [])
+
+
+def _write_exit_codes(run_dir: Path, exit_codes: dict) -> None:
+    """logs/exit_codes.json: how each node ended (negative: the signal that killed it), also
+    when the runner itself is being stopped and returns no result."""
+    import json
+
+    try:
+        (run_dir / "logs" / "exit_codes.json").write_text(json.dumps(exit_codes) + "\n")
+    except OSError:  # a full disk: the codes are in the runner's message when it returns
+        pass
 
 
 def _raise_exit(signum, frame):
