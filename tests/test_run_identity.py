@@ -191,9 +191,10 @@ def test_a_rogue_publisher_changes_nothing_and_is_reported_once_per_kind(tmp_pat
     from tether_sim.ros_runner import run_ros
 
     domain = domain_for(request.node.nodeid)
-    # about a second of wall time; a long command timeout: a late answer (the rogue takes CPU)
-    # must not count as a fallback, only a lost one would
-    scenario = write_scenario(tmp_path / "short.yaml", 2000.0, command_timeout_s=20.0)
+    # a few seconds of wall time, so the rogue (matched by discovery, some time into the run)
+    # answers many states; a long command timeout: a late answer (the rogue takes CPU) must
+    # not count as a fallback, only a lost one would
+    scenario = write_scenario(tmp_path / "short.yaml", 8000.0, command_timeout_s=20.0)
     rogue = tmp_path / "rogue.py"
     rogue.write_text(_ROGUE)
     with NodeProcesses(ros_env(domain), tmp_path / "rogue_logs") as procs:
@@ -213,3 +214,57 @@ def test_a_rogue_publisher_changes_nothing_and_is_reported_once_per_kind(tmp_pat
     assert 0 < counts[f"{FOREIGN_RUN}s"] <= n_states
     assert 0 < counts[f"{UNEXPECTED_PUBLISHER}s"] <= n_states
     assert counts["clipped_commands"] == 0 and counts["rejected_commands"] == 0
+
+
+_ROGUE_STATES = textwrap.dedent("""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from tether_msgs.msg import TetherState
+    rclpy.init()
+    node = rclpy.create_node("rogue_states")
+    pub = node.create_publisher(TetherState, "/tether/state", QoSProfile(depth=1000))
+    def on_state(s):
+        if s.header.frame_id == "rogue":
+            return
+        if s.step % 1000 == 0:
+            print("answered state", s.step, flush=True)
+        for step in (s.step, s.step + 1):  # the state the sim just sent, and the next one
+            fake = TetherState()
+            for name in TetherState.get_fields_and_field_types():
+                setattr(fake, name, getattr(s, name))
+            fake.header.frame_id, fake.step = "rogue", step
+            fake.q = [v * 0.5 for v in s.q]  # half the separation: another command
+            pub.publish(fake)
+    node.create_subscription(TetherState, "/tether/state", on_state,
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    print("rogue up", flush=True)
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+""")
+
+
+@ros
+def test_states_from_another_process_with_the_runs_id_are_not_answered(tmp_path, request):
+    """A process that copies the run's id onto states of its own (half the separation) must
+    not get the controller to answer them: the controller and the recorder take states from
+    the participant of the run's sim only."""
+    _ros_imports()
+    from ros_helpers import NodeProcesses, domain_for, ros_env, write_scenario
+
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    scenario = write_scenario(tmp_path / "short.yaml", 8000.0, command_timeout_s=20.0)
+    rogue = tmp_path / "rogue_states.py"
+    rogue.write_text(_ROGUE_STATES)
+    with NodeProcesses(ros_env(domain), tmp_path / "rogue_logs") as procs:
+        procs.start_command("rogue", [sys.executable, str(rogue)])
+        assert procs.wait_for_log("rogue", "rogue up", 60), procs.log("rogue")
+        result = run_ros(scenario, tmp_path / "run", domain_id=domain, timeout_s=180,
+                         progress=False)
+    assert "answered state" in procs.log("rogue"), procs.log("rogue")  # it did take part
+    _assert_as_in_process(result, scenario)  # also: the log holds the sim's states only
+    assert "not from node 'sim' ignored" in result.log_text("lyapunov_controller"), \
+        result.log_text("lyapunov_controller")[-2000:]

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["PublisherNames"]
+__all__ = ["PublisherNames", "participant_of"]
+
+
+def participant_of(info) -> bytes | None:
+    """The publishing participant of a message, from its rclpy message info: the first 12
+    bytes of the DDS publisher id (the GUID prefix, shared by every endpoint of one process's
+    context). None when the middleware gave no publisher id."""
+    gid = info.get("publisher_gid") if isinstance(info, dict) else None
+    data = gid.get("data") if isinstance(gid, dict) else None
+    return bytes(data)[:12] if data is not None else None
 
 
 class PublisherNames:

@@ -23,6 +23,8 @@ import secrets
 import time
 from typing import Callable
 
+from tether_base.publisher_names import participant_of
+
 __all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR", "new_run_id",
            "check_run_id", "RunMembership", "RunPeer"]
 
@@ -116,11 +118,33 @@ class RunPeer:
         self._pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
                                              to_rclpy(EVENTS_QOS))
+        self.sim_participant: bytes | None = None  # GUID prefix of the served run's sim
+        self.foreign_states = 0
         self.membership = RunMembership(run_id, on_join=self._say_ready)
 
     @property
     def run_id(self) -> str | None:
         return self.membership.run_id
+
+    def from_sim(self, info) -> bool:
+        """True if a /tether/state message (its rclpy message info) comes from the served
+        run's sim: the participant that published its run_waiting Event (or, if a state comes
+        first, the first state's). A state from another participant, even with the run's id,
+        is refused (counted in `foreign_states`, said once on the node's log): a process that
+        copied the id cannot feed the controller states of its own."""
+        publisher = participant_of(info)
+        if publisher is None:  # no publisher id from this middleware: cannot tell
+            return True
+        if self.sim_participant is None:
+            self.sim_participant = publisher
+        if publisher == self.sim_participant:
+            return True
+        self.foreign_states += 1
+        if self.foreign_states == 1:
+            self._node.get_logger().warning(
+                f"a state on {self.state_topic} not from node '{self.sim_node}' ignored "
+                "(said once)")
+        return False
 
     def accepts(self, run_id: str) -> bool:
         """True for a message of the served run (see RunMembership.accepts)."""
@@ -144,11 +168,12 @@ class RunPeer:
         self._pub.publish(msg)
         self._pub.wait_for_all_acked(Duration(nanoseconds=int(linger_s * 1e9)))
 
-    def _on_event(self, msg) -> None:
+    def _on_event(self, msg, info) -> None:
         if msg.source != self.sim_node:
             return
         if msg.kind == RUN_WAITING:
-            self.membership.adopt(msg.run_id)
+            if self.membership.adopt(msg.run_id) and self.sim_participant is None:
+                self.sim_participant = participant_of(info)
         elif (msg.kind in RUN_END_KINDS and self.end_at is None
               and msg.run_id and msg.run_id == self.membership.run_id):
             self.end_at = self._time()

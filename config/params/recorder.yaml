@@ -6,3 +6,4 @@ recorder:
     overwrite: false
     topics: [/clock, /tether/state, /tether/command, /tether/events]
     scenario_file: config/scenarios/retrieval.yaml   # embedded in the log as metadata
+    command_node: lyapunov_controller   # the only publisher of /tether/command recorded

@@ -26,7 +26,9 @@ class StateAnswerer:
     _output_names = None
     states_handled = 0
 
-    def on_state(self, data: bytes) -> None:
+    def on_state(self, data: bytes, info) -> None:
+        """A state from the hot loop or the executor (`info`: the middleware's message info,
+        whose publisher id must be the sim's: a state from anyone else is not answered)."""
         log = self.node.get_logger()
         try:
             sec, nanosec, step, run_id, q, q_dot, output_names, outputs = decode_state_inputs(data)
@@ -37,6 +39,8 @@ class StateAnswerer:
             if self.run.membership.dropped == 1:
                 log.warning(f"a state of run {run_id!r} ignored: this node serves run "
                             f"{self.run.run_id!r} (said once)")
+            return
+        if not self.run.from_sim(info):
             return
         if output_names != self._output_names:  # the names of a run's states do not change
             self._output_names = tuple(output_names)

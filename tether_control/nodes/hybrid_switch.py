@@ -91,7 +91,7 @@ class HybridSwitchNode:
         qos = to_rclpy(qos_for_topic(COMMAND_TOPIC))
         subs, handlers = {}, [(None, self.on_state)]
         for key, topic in topics.items():
-            handlers.append((key, lambda data, key=key: self.on_command(key, data)))
+            handlers.append((key, lambda data, info, key=key: self.on_command(key, data)))
             try:
                 subs[key] = node.create_subscription(ActuatorCommand, topic, handlers[-1][1],
                                                      qos, raw=True)
@@ -111,7 +111,7 @@ class HybridSwitchNode:
                                                  hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.encoder = CommandEncoder(self.name, self.channel_names)
-        self.loop = HotLoop(node, [(subs.get(k, self.state_sub), h, False) for k, h in handlers],
+        self.loop = HotLoop(node, [(subs.get(k, self.state_sub), h, True) for k, h in handlers],
                             executor)
         node.get_logger().info(f"switch at l1 < {params.threshold_l1_m:g} m (blend "
                                f"{params.blend_time_s:g} s) from {topics['thruster']} to "
@@ -124,14 +124,14 @@ class HybridSwitchNode:
         table[step] = entry
         return True
 
-    def on_state(self, data: bytes) -> None:
+    def on_state(self, data: bytes, info) -> None:
         try:
             sec, nsec, step, run_id, q, _, _, _ = decode_state_inputs(data)
         except CdrError as exc:
             self.node.get_logger().error(f"state not decodable: {exc}")
             return
-        if not self.run.accepts(run_id):  # another run's state (self.run: run_controller_node)
-            return
+        if not self.run.accepts(run_id) or not self.run.from_sim(info):  # another run's, or
+            return  # not the sim's (self.run: run_controller_node)
         if self._hold(self.states, step, (sec, nsec, (sec * 1_000_000_000 + nsec) / 1e9,
                                           float(q[self._l1_index]))):
             self._emit(step)

@@ -225,7 +225,7 @@ class LqrControllerNode(StateAnswerer):
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
                                                   to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
-        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name  # of the events this node publishes
         node.get_logger().info(f"{self.controller.params.input_set} LQR on {model.name}, "

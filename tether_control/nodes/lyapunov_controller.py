@@ -171,7 +171,7 @@ class LyapunovControllerNode(StateAnswerer):
         # states in and commands out as CDR bytes (tether_msgs_py.cdr: no message objects)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
                                                   to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
-        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(CONTROLLER_NAME, self.controller.channel_names)
         self.source_name = CONTROLLER_NAME  # of the events this node publishes
 

@@ -87,7 +87,7 @@ class ScenarioControllerNode(StateAnswerer):
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
                                                   to_rclpy(STATE_QOS), raw=True)
-        self.loop = HotLoop(node, [(self.state_sub, self.on_state, False)], executor)
+        self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name
         node.get_logger().info(f"controller {self.name} on {model.name}, commands on {topic}")

@@ -44,7 +44,7 @@ import warnings
 
 from tether_base.node_runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
                                      message_class, run_main)
-from tether_base.publisher_names import PublisherNames
+from tether_base.publisher_names import PublisherNames, participant_of
 from tether_base.run_identity import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
@@ -175,8 +175,11 @@ class RecorderNode:
                     return
                 if check_publisher and not self._from_command_node(data, info, log_ns, stamp):
                     return
+                if is_state and not self.run.from_sim(info):
+                    self._foreign(topic)  # the run's id from another process
+                    return
                 if is_state and self._sim_participant is None:
-                    self._sim_participant = _participant(info)
+                    self._sim_participant = participant_of(info)
                     self._flush_held_clock()
             elif not self._clock_of_run(data, info, log_ns, stamp):
                 return
@@ -229,9 +232,9 @@ class RecorderNode:
             return True
         if self._sim_participant is None:
             if len(self._held_clock) < 100_000:
-                self._held_clock.append((data, _participant(info), log_ns, stamp))
+                self._held_clock.append((data, participant_of(info), log_ns, stamp))
             return False
-        if _participant(info) in (self._sim_participant, None):
+        if participant_of(info) in (self._sim_participant, None):
             return True
         self._foreign(CLOCK_TOPIC)
         return False
@@ -319,13 +322,6 @@ def _say(line: str) -> None:
         sys.stderr.flush()
     except OSError:
         pass
-
-
-def _participant(info) -> bytes | None:
-    """GUID prefix (first 12 bytes of the publisher id) of a message's publisher, if given."""
-    gid = info.get("publisher_gid") if isinstance(info, dict) else None
-    data = gid.get("data") if isinstance(gid, dict) else None
-    return bytes(data)[:12] if data is not None else None
 
 
 def _main() -> int:
