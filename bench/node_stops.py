@@ -31,7 +31,8 @@ def _states(node, publisher, n: int) -> None:
     from tether_msgs.msg import TetherState
 
     for k in range(n):
-        s = TetherState(step=k, model="dumbbell3d", coordinate_names=["theta", "phi", "r"],
+        s = TetherState(step=k, run_id="stop-bench", model="dumbbell3d",
+                        coordinate_names=["theta", "phi", "r"],
                         q=[0.05, 0.05, 1.0e5 - k], q_dot=[0.0, 0.0, -1.0], tether_names=["tether"],
                         tension=[0.0], length=[1e5], unstretched_length=[1e5], length_rate=[-1.0],
                         output_names=["orbit_rate_rad_s"], outputs=[0.00118],
