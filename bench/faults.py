@@ -137,8 +137,8 @@ def run_fault(fault: Fault, ctx: FaultContext) -> FaultResult:
     outcome.check("no process of the fault left alive", not left,
                   "; ".join(f"pid {p.pid} {p.command}" for p in left) + " (killed)")
     known = outcome.known_defect or getattr(kind, "known_defect", lambda p: "")(fault.params)
-    return FaultResult(fault, outcome, time.monotonic() - started, known if outcome.failures else "",
-                       [f"{p.pid} {p.command}" for p in left])
+    return FaultResult(fault, outcome, time.monotonic() - started,
+                       known if outcome.failures else "", [f"{p.pid} {p.command}" for p in left])
 
 
 def progress_line(result: FaultResult, total: int) -> str:
@@ -208,7 +208,8 @@ def summarize(results: list[FaultResult]) -> list[dict]:
             "outcomes": dict(sorted(Counter(r.outcome.label for r in mine).items())),
             "failures": sum(r.failed for r in mine),
             "failed_faults": [r.fault.index for r in mine if r.failed],
-            "known_defects": dict(sorted(Counter(r.known_defect for r in mine if r.known_defect).items())),
+            "known_defects": dict(sorted(Counter(r.known_defect for r in mine
+                                                 if r.known_defect).items())),
             "skipped": sorted({r.outcome.skipped for r in mine if r.outcome.skipped}),
             "seconds": round(sum(r.seconds for r in mine), 1),
             "mean_seconds": round(sum(r.seconds for r in mine) / len(mine), 2),
@@ -221,8 +222,9 @@ def markdown_table(rows: list[dict], header: str) -> str:
              "| --- | --- | --- | --- | --- | --- |"]
     for row in rows:
         outcomes = ", ".join(f"{k} × {v}" for k, v in row["outcomes"].items())
-        failed = (f"{row['failures']} (faults {', '.join(map(str, row['failed_faults'][:12]))}"
-                  f"{', ...' if len(row['failed_faults']) > 12 else ''})" if row["failures"] else "0")
+        shown = ", ".join(map(str, row["failed_faults"][:12]))
+        more = ", ..." if len(row["failed_faults"]) > 12 else ""
+        failed = f"{row['failures']} (faults {shown}{more})" if row["failures"] else "0"
         notes = "; ".join([f"{k} × {v}" for k, v in row["known_defects"].items()]
                           + [f"skipped: {s}" for s in row["skipped"]])
         lines.append(f"| {row['kind']} | {row['count']} | {outcomes} | {failed} | "
@@ -270,13 +272,15 @@ def make_log(path: Path) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m bench.faults", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m bench.faults",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("--faults", type=int, default=100, help="faults in the draw (default 100)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--mix", default="default",
                         help=f"kind weights: {', '.join(MIXES)} or e.g. signals=3,logs=1 (kinds: "
                              f"{', '.join(KINDS)})")
-    parser.add_argument("--only", default=None, help="run only these fault indices (e.g. 17 or 3,17)")
+    parser.add_argument("--only", default=None,
+                        help="run only these fault indices (e.g. 17 or 3,17)")
     parser.add_argument("--table", type=Path, default=None, help="write the Markdown table here")
     parser.add_argument("--json", type=Path, default=None,
                         help="write the table and every fault's result as JSON (default: beside "
@@ -287,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--log", type=Path, default=None,
                         help="baseline MCAP for the logs kind (default: one short run, made once)")
     parser.add_argument("--make-log", type=Path, default=None, metavar="PATH",
-                        help="only make a baseline MCAP (a short run over ROS 2) and copy it to PATH")
+                        help="only make a baseline MCAP (one short run over ROS 2) at PATH")
     args = parser.parse_args(argv)
     if args.make_log is not None:
         return make_log(args.make_log)

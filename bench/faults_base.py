@@ -23,7 +23,7 @@ import yaml
 from bench.faults_procs import REPO, Finished
 
 __all__ = ["Check", "Outcome", "FaultContext", "RETRIEVAL", "no_traceback", "exit_code_in",
-           "one_error_line", "states_equal", "SHORT_RUN_S"]
+           "one_error_line", "states_equal", "same_run", "SHORT_RUN_S"]
 
 RETRIEVAL = REPO / "config" / "scenarios" / "retrieval.yaml"
 SHORT_RUN_S = 300.0  # sim seconds of the short run (300 lock-steps of 1 s: about 6 s over ROS 2)
@@ -36,7 +36,8 @@ class Check:
     detail: str = ""
 
     def line(self) -> str:
-        return f"{'ok' if self.ok else 'FAILED'}: {self.name}" + (f" ({self.detail})" if self.detail else "")
+        detail = f" ({self.detail})" if self.detail else ""
+        return f"{'ok' if self.ok else 'FAILED'}: {self.name}{detail}"
 
 
 @dataclass
@@ -148,9 +149,29 @@ def _close(a, b, rtol: float = 1e-9) -> bool:
 
 def states_equal(logged, reference: dict, rtol: float = 1e-9) -> bool:
     """q and q_dot of a logged state (message object) equal a reference state (dict)."""
-    return (int(logged.step) == int(reference["step"])
-            and _close(logged.q, reference["q"], rtol) and _close(logged.q_dot, reference["q_dot"], rtol))
+    return (int(logged.step) == int(reference["step"]) and _close(logged.q, reference["q"], rtol)
+            and _close(logged.q_dot, reference["q_dot"], rtol))
 
 
-def env_flag(name: str) -> bool:
-    return os.environ.get(name, "") not in ("", "0")
+def same_run(logged_states, reference: list[dict]) -> tuple[bool, str]:
+    """(the logged states are the reference run's, one per step; the first difference).
+
+    The recorder logs in receive order (rosbag2's log time), which is not always step order
+    (re-sent messages come late), so the states are compared by step."""
+    by_step = sorted(logged_states, key=lambda s: int(s.step))
+    steps = [int(s.step) for s in by_step]
+    if steps != [int(r["step"]) for r in reference]:
+        return False, (f"{len(steps)} states logged (steps {_ranges(steps)}), "
+                       f"{len(reference)} in process")
+    for logged, ref in zip(by_step, reference):
+        if not states_equal(logged, ref):
+            return False, (f"from step {ref['step']} on the numbers differ: q {list(logged.q)} "
+                           f"logged, {list(ref['q'])} in process")[:300]
+    return True, ""
+
+
+def _ranges(steps: list[int]) -> str:
+    if not steps:
+        return "none"
+    return f"{steps[0]}..{steps[-1]}" + (f", {len(steps) - len(set(steps))} repeated"
+                                         if len(set(steps)) != len(steps) else "")

@@ -144,7 +144,8 @@ def _replace_schema(source: Path, target: Path, topic: str, how: str) -> None:
                 if key not in schema_ids:
                     schema_ids[key] = writer.register_schema(name, encoding, text)
                 channel_ids[channel.id] = writer.register_channel(
-                    channel.topic, channel.message_encoding, schema_ids[key], dict(channel.metadata))
+                    channel.topic, channel.message_encoding, schema_ids[key],
+                    dict(channel.metadata))
             writer.add_message(channel_ids[channel.id], message.log_time, message.data,
                                message.publish_time, message.sequence)
         for name, values in metadata:
@@ -155,8 +156,9 @@ def _replace_schema(source: Path, target: Path, topic: str, how: str) -> None:
 def _bad_schema(name: str, encoding: str, text: bytes, how: str) -> tuple[str, str, bytes]:
     if how == "foreign_type":
         return _FOREIGN[0], encoding, _FOREIGN[1]
-    if how == "garbled_definition":  # same name, the first float64 field made float32
-        return name, encoding, text.replace(b"float64", b"float32", 1).replace(b"uint64", b"uint8", 1)
+    if how == "garbled_definition":  # same name; the first float64 and uint64 fields narrowed
+        return name, encoding, text.replace(b"float64", b"float32", 1).replace(b"uint64",
+                                                                                b"uint8", 1)
     return name, "jsonschema", text  # wrong_encoding
 
 
@@ -225,8 +227,8 @@ def check_replay(outcome: Outcome, finished: Finished, base: dict) -> str:
     no_traceback(outcome, finished, "replay")
     exit_code_in(outcome, finished, {0, 1, 2}, "replay")
     if finished.returncode != 0:
-        outcome.check("replay: says why", _error_line(finished) or "replay: error" in finished.stderr,
-                      finished.stderr[-300:])
+        said = _error_line(finished) or "replay: error" in finished.stderr
+        outcome.check("replay: says why", said, finished.stderr[-300:])
         return "refused" if _replayed_count(finished) is None else "partial"
     count = _replayed_count(finished)
     outcome.check("replay: exit 0 only when every message went out", count == base["messages"],

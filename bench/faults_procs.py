@@ -73,8 +73,8 @@ def fault_env(marker: str, domain_id: int | None = None) -> dict:
         env["ROS_DOMAIN_ID"] = str(int(domain_id))
     else:
         env.pop("ROS_DOMAIN_ID", None)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p and p != str(REPO)])
+    rest = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p and p != str(REPO)]
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *rest])  # this source tree's code
     env["PYTHONUNBUFFERED"] = "1"
     env[MARKER] = marker
     return env

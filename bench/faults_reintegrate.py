@@ -109,7 +109,8 @@ def _candidates(gate, controller, snap, logged, timeout_s):
 
 
 def _same(a, b) -> bool:
-    return len(a) == len(b) and all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in zip(a, b))
+    return len(a) == len(b) and all(x == y or (math.isnan(x) and math.isnan(y))
+                                    for x, y in zip(a, b))
 
 
 def reintegrate(scenario, states, commands) -> Reintegration:
@@ -173,7 +174,9 @@ def check_applied_inputs(scenario, states) -> list[str]:
         u = np.asarray(real[0].applied_inputs, float)
         if k == 0 and np.any(u != 0.0):
             problems.append(f"state 0: applied_inputs {u.tolist()} are not zeros")
-        if u.shape != low.shape or not np.all(np.isfinite(u)) or np.any(u < low) or np.any(u > high):
+        inside = (u.shape == low.shape and np.all(np.isfinite(u))
+                  and np.all((low <= u) & (u <= high)))
+        if not inside:
             problems.append(f"state {k}: applied_inputs {u.tolist()} outside the limits "
                             f"[{low.tolist()}, {high.tolist()}]")
             break

@@ -39,7 +39,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench.faults_base import FaultContext, Outcome, exit_code_in, no_traceback, states_equal
+from bench.faults_base import FaultContext, Outcome, exit_code_in, no_traceback, same_run
 from bench.faults_procs import Spawned, fault_env
 from bench.faults_reintegrate import check_applied_inputs, has_applied_inputs, reintegrate
 from bench.faults_runs import RUN_TIMEOUT_S, RunFolder, check_log, start_run, wait_for
@@ -79,7 +79,8 @@ def trust_boundary(params: dict) -> bool:
     """True when the rogue holds all a participant of the run holds (the run's id, and a node
     name the sim takes commands from, or states the controller answers): its messages may be
     taken (gate-legally). Everything else must be dropped."""
-    return params["run_id"] == "copied" and (params["target"] == "state" or params["node"] == "impersonate")
+    has_id = params["run_id"] == "copied"
+    return has_id and (params["target"] == "state" or params["node"] == "impersonate")
 
 
 # ---- the rogue process -----------------------------------------------------------------------
@@ -189,7 +190,8 @@ def rogue_main(argv: list[str] | None = None) -> int:
         if params["timing"] == "per_state":
             publish()
 
-    node.create_subscription(TetherState, STATE_TOPIC, on_state, to_rclpy(qos_for_topic(STATE_TOPIC)))
+    node.create_subscription(TetherState, STATE_TOPIC, on_state,
+                             to_rclpy(qos_for_topic(STATE_TOPIC)))
     if params["timing"] == "flood_1kHz":
         node.create_timer(FLOOD_PERIOD_S, publish)
     args.ready.write_text("ready\n")
@@ -263,9 +265,10 @@ class Rogue:
             exit_code_in(outcome, finished, {0}, "run with a rogue outside the run")
         else:
             exit_code_in(outcome, finished, {0, 1}, "run with a rogue inside the trust boundary")
-        outcome.check("exit 0 with a final folder, else .failed",
-                      (finished.returncode == 0) == (run.state == "final")
-                      and run.state in ("final", ".failed"), f"exit {finished.returncode}, {run.state}")
+        consistent = ((finished.returncode == 0) == (run.state == "final")
+                      and run.state in ("final", ".failed"))
+        outcome.check("exit 0 with a final folder, else .failed", consistent,
+                      f"exit {finished.returncode}, {run.state}")
         if run.state == ".failed":
             outcome.check("metrics.json of a failed run says why",
                           bool((run.metrics() or {}).get("reason")), str(run.metrics())[:200])
@@ -298,10 +301,8 @@ class Rogue:
         reference = ctx.inprocess_states(scenario_path)
         outcome.check("no rogue command integrated", replay.foreign == 0,
                       f"{replay.foreign} steps integrated a rogue command")
-        same = len(reading.states) == len(reference) and all(
-            states_equal(s, r) for s, r in zip(reading.states, reference))
-        outcome.check("the run has exactly the in-process run's states", same,
-                      f"{len(reading.states)} states logged, {len(reference)} in process")
+        same, why = same_run(reading.states, reference)
+        outcome.check("the run has exactly the in-process run's states", same, why)
         acted = sent.get("published_while_running", 0) >= MIN_SENT_WHILE_RUNNING
         if params["target"] == "command" and acted:
             expected = ("unexpected_publisher_command" if params["run_id"] == "copied"

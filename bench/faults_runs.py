@@ -85,7 +85,8 @@ class RunFolder:
             return ""
         parts = []
         for path in sorted(self.path.rglob("*")):
-            if path.is_file() and path.suffix in (".txt", ".json", ".log") and path.stat().st_size < 1_000_000:
+            if path.is_file() and path.suffix in (".txt", ".json", ".log") \
+                    and path.stat().st_size < 1_000_000:
                 parts.append(path.read_text(errors="replace"))
         return "\n".join(parts)
 

@@ -148,7 +148,9 @@ def draw(rng: random.Random) -> dict:
             params["field"] = rng.choice(_numeric_leaves(data))
             params["value"] = rng.choice(sorted(NEVER_NUMBERS))
     elif mutation == "section":
-        params["field"] = rng.choice([s for s in SECTIONS if s == "run.integrator" or s.count(".") == 0
+        # a top-level section may be absent (it is written as the drawn value); a nested one
+        # only where its parent exists (run.integrator: run always does)
+        params["field"] = rng.choice([s for s in SECTIONS if "." not in s or s == "run.integrator"
                                       or _has(data, s)])
         params["value"] = rng.choice(["string", "list", "number"])
     elif mutation == "missing":
@@ -278,14 +280,15 @@ def check_refusal(outcome: Outcome, finished, path: str, needles: list[str], who
 
 def known_defect(params: dict) -> str:
     """The defect a drawn fault runs into today ('' = none known): the fault still fails, and
-    the table says which defect it is."""
+    the table says which defect it is. (S2, 1e308 as semi_major_axis_m named no field, was
+    fixed while the campaign was built.)"""
     field = params.get("field", "")
+    hybrid = params["base"] == "elevator_retrieval_hybrid_1km.yaml"
     if params["mutation"] == "unknown" and field in ("model", "record"):
         return "S1: unknown keys in model: and record: are ignored, not refused"
-    if params["base"] == "elevator_retrieval_hybrid_1km.yaml" and \
-            field.startswith(("controller.params.offset.", "controller.params.thruster.")):
+    if hybrid and field.startswith(("controller.params.offset.", "controller.params.thruster.")):
         return "S3: hybrid sub-controller errors name controller.params.<field>, not its section"
-    if params["base"] == "elevator_retrieval_hybrid_1km.yaml" and field == "model.params.tether_length_m":
+    if hybrid and field == "model.params.tether_length_m":
         return "S4: tether_length_m errors name model.params.length_profile.crawl.tether_length_m"
     return ""
 

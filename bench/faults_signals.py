@@ -26,7 +26,7 @@ import signal
 import time
 from pathlib import Path
 
-from bench.faults_base import FaultContext, Outcome, exit_code_in, no_traceback, states_equal
+from bench.faults_base import FaultContext, Outcome, exit_code_in, no_traceback, same_run
 from bench.faults_procs import ProcessRef, cli_argv, fault_env, run_bounded
 from bench.faults_runs import RUN_TIMEOUT_S, RunFolder, check_log, start_run, wait_for
 
@@ -37,10 +37,12 @@ SIGNALS = ("SIGINT", "SIGTERM", "SIGKILL")
 RUN_S = 4000.0  # sim s of the run (4000 lock-steps: about 2-4 s of stepping after start-up)
 # a node stopped during start-up leaves the sim waiting for it: 10 s, not the default 30 s
 STARTUP_TIMEOUT_S = 10.0
-MAX_DELAY_S = 7.0  # the signal comes 0..this long after the target's pid is known (start-up takes 2-4 s)
+MAX_DELAY_S = 7.0  # the signal comes 0..7 s after the target's pid is known (start-up: 2-4 s)
 STARTUP_WAIT_S = 60.0
-NODES_GONE_WAIT_S = 10.0  # the nodes' parent-death signal and RunEndWatch act within seconds
+NODES_GONE_WAIT_S = 10.0  # parent-death signal, and the peers stop 3 s after the sim is gone
 RUNNER_EXIT = {"SIGINT": 130, "SIGTERM": 143, "SIGKILL": -9}
+CONTROLLER_DEFECT = ("H1: a controller stopped (SIGINT/SIGTERM, exit 0) mid-run: the sim runs on "
+                     "under its fallback and the run exits 0 with a final folder")
 
 
 def draw(rng: random.Random) -> dict:
@@ -113,11 +115,11 @@ def _check_completed(outcome: Outcome, run: RunFolder, reading, reference: list[
                   metrics.get("n_states") == len(reference), f"n_states {metrics.get('n_states')}")
     if reading is None or not reading.states:
         return
-    same = len(reading.states) == len(reference) and all(
-        states_equal(s, r) for s, r in zip(reading.states, reference))
-    outcome.check("a completed run has the numbers of the in-process run", same,
-                  f"{len(reading.states)} states logged, {len(reference)} in process; "
-                  f"events {sorted({e.kind for e in reading.events})}")
+    same, why = same_run(reading.states, reference)
+    kinds = sorted({e.kind for e in reading.events})
+    if not outcome.check("a completed run has the numbers of the in-process run", same,
+                         f"{why}; events {kinds}") and "command_timeout" in kinds:
+        outcome.known_defect = CONTROLLER_DEFECT
 
 
 def _check_failed(outcome: Outcome, run: RunFolder, params: dict, runner_out) -> None:
@@ -209,7 +211,8 @@ class Signals:
         elif params["target"] == "runner" and params["signal"] == "SIGKILL":
             _check_dead_runner(outcome, run, nodes, fault_dir, marker)
         else:
-            outcome.check("a run that did not complete is .failed", run.state == ".failed", run.state)
+            outcome.check("a run that did not complete is .failed", run.state == ".failed",
+                          run.state)
             _check_failed(outcome, run, params, finished)
         gone = wait_for(lambda: not [r for r in nodes.values() if r.alive()], NODES_GONE_WAIT_S)
         outcome.check("no node of the run left alive", gone,

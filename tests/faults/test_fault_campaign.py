@@ -2,12 +2,14 @@
 campaign's own checks shown to fail where they must.
 
 The CI draw is `python -m bench.faults --faults 14 --seed 170 --mix ci --log
-tests/faults/baseline_retrieval.mcap` (about a minute on two cores): bad scenarios, damaged logs, signals to the runner and nodes, rogue publishers.
-The seed was chosen by its draw alone (every kind, several mutations, damage ops, targets)
-before running it; one of its faults runs into a defect found by the campaign (L1, see
-KNOWN_IN_THE_CI_DRAW), which the test expects to fail until it is fixed. The `ci` mix leaves out the full-disk kind (it needs root to mount a tmpfs): two tests run it
-alone, at 200 kB (issue 9 defect 10, fixed) and at 16 kB, a strict xfail (D10b: the reason
-is not written into the run folder), so it says when that is gone.
+tests/faults/baseline_retrieval.mcap` (about a minute on two cores): bad scenarios, damaged
+logs, signals to the runner and the nodes, rogue publishers. The seed was chosen by its draw
+alone (every kind, several mutations, damage ops, targets) before running it; one of its
+faults runs into a defect the campaign found (L1, see KNOWN_IN_THE_CI_DRAW), and the test
+expects exactly that fault to fail until the defect is fixed.
+The `ci` mix leaves out the full-disk kind (it needs root to mount a tmpfs): two tests run it
+alone, at 200 kB (issue 9 defect 10, fixed) and at 16 kB, a strict xfail (D10b: the reason is
+not written into the run folder), so it says when that is gone.
 """
 
 from __future__ import annotations
@@ -112,11 +114,13 @@ def test_a_traceback_or_a_wrong_exit_fails_the_bad_scenario_checks():
     traceback = Outcome("")
     check_refusal(traceback, _finished(1, stderr="Traceback (most recent call last):\n  ...\n"
                                                "ValueError: x\n"), "/x/bad.yaml", ["run"], "check")
-    assert {c.name for c in traceback.failures} >= {"check: no traceback", "check: exit code in [2]"}
+    assert {c.name for c in traceback.failures} >= {"check: no traceback",
+                                                   "check: exit code in [2]"}
     unnamed = Outcome("")
     check_refusal(unnamed, _finished(2, stderr="tethersim: error: /x/bad.yaml: invalid scenario\n"),
                   "/x/bad.yaml", ["model.params.orbit.semi_major_axis_m"], "check")
-    assert [c.name for c in unnamed.failures] == ["check: names 'model.params.orbit.semi_major_axis_m'"]
+    assert [c.name for c in unnamed.failures] == [
+        "check: names 'model.params.orbit.semi_major_axis_m'"]
 
 
 def test_a_silent_change_of_the_numbers_fails_the_damaged_log_checks():
@@ -148,7 +152,8 @@ def test_re_integration_finds_an_input_the_gate_would_not_pass():
     from tether_sim.scenario import load_scenario
 
     scenario = load_scenario(RETRIEVAL)
-    scenario = dataclasses.replace(scenario, run=dataclasses.replace(scenario.run, duration_s=40.0))
+    scenario = dataclasses.replace(scenario,
+                                   run=dataclasses.replace(scenario.run, duration_s=40.0))
     states, commands = _logged(run_inprocess(scenario))
     clean = reintegrate(scenario, states, commands)
     assert clean.problems == [] and clean.sources == {"own": 40}
@@ -159,7 +164,8 @@ def test_re_integration_finds_an_input_the_gate_would_not_pass():
     replay = reintegrate(scenario, bad_states, commands)
     assert replay.problems and replay.problems[0].startswith("step 20:"), replay
     problems = check_applied_inputs(scenario, bad_states)
-    assert problems and problems[0].startswith("state 21: applied_inputs [1000000000000.0"), problems
+    assert problems and problems[0].startswith("state 21: applied_inputs [1000000000000.0"), \
+        problems
 
 
 def _with_input_at(scenario, step: int, u) -> SimpleNamespace:
