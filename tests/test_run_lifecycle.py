@@ -230,3 +230,41 @@ def test_stale_partial_folders_are_told_from_live_ones_and_analyze_marks_them(tm
     assert main(["analyze", str(live)]) == 2
     assert not live.exists() and (out / "live-20260101-000000.failed" / "failure.txt").exists()
     assert "marked live-20260101-000000.partial failed" in capsys.readouterr().err
+
+
+def test_a_controller_stopped_mid_run_fails_the_run(tmp_path, request):
+    """SIGTERM to the controller: it exits 0 (a normal stop for a node), the sim finishes on
+    its fallback; the run must still be a failure, never a final folder (issue 9, honest
+    outcomes; found by the fault campaign, H1)."""
+    import json
+    import os
+    import signal
+    import threading
+    import time
+
+    from ros_helpers import domain_for, write_scenario
+
+    from tether_sim.ros_runner import run_ros
+
+    scenario = write_scenario(tmp_path / "s.yaml", 20000.0, command_timeout_s=0.3)
+    run_dir = tmp_path / "run"
+    box = {}
+    runner = threading.Thread(target=lambda: box.update(result=run_ros(
+        scenario, run_dir, domain_id=domain_for(request.node.nodeid), timeout_s=180,
+        progress=False)))
+    runner.start()
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        log = run_dir / "logs" / "sim.log"
+        if log.exists() and "step " in log.read_text(errors="replace"):
+            break
+        time.sleep(0.1)
+    pid = json.loads((run_dir / "runner.pid").read_text())["nodes"]["lyapunov_controller"]
+    os.killpg(pid, signal.SIGTERM)
+    runner.join(200)
+    result = box["result"]
+    assert result.exit_codes["lyapunov_controller"] == 0  # a clean stop of the node itself
+    assert result.end_kind == "run_complete"  # the sim finished on its fallback
+    assert not result.ok
+    assert any("lyapunov_controller exited (code 0) before the sim's end" in p
+               for p in result.problems), result.problems

@@ -87,6 +87,7 @@ class RosRunResult:
     stopped_early: str = ""  # why the runner stopped the run before the sim ended
     run_id: str = ""  # the run's id (TetherState.run_id), given to every node
     node_errors: list[str] = field(default_factory=list)  # "node: error" from node_error Events
+    left_early: dict[str, int] = field(default_factory=dict)  # controllers gone before the end
 
     @property
     def problems(self) -> list[str]:
@@ -101,6 +102,9 @@ class RosRunResult:
             out.append("not finished normally: " + ", ".join(
                 f"{n} {'still running' if c is None else f'killed by signal {-c}' if c < 0 else f'exit code {c}'}"
                 for n, c in bad.items()))
+        for node, code in self.left_early.items():
+            out.append(f"{node} exited (code {code}) before the sim's end: the run went on "
+                       "without it (its fallback steps are in run_complete)")
         if self.end_kind != "run_complete":
             out.append(f"the sim ended with {self.end_kind or 'no end event'}"
                        + (f" ({self.end_detail})" if self.end_detail else ""))
@@ -374,11 +378,17 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
             write_runner_file(run_dir, {n: p.pid for n, p in procs.items()})
         sim = procs[SIM_NODE]
         recorder_gone_at = None
+        left_early: dict[str, int] = {}  # peers that exited before the sim's end: exit code
         while sim.poll() is None:
             if time.monotonic() > deadline:
                 timed_out = True
                 break
             peer_failed = [n for n, p in procs.items() if n != SIM_NODE and p.poll() not in (None, 0)]
+            if monitor.end is None:  # a controller stopped mid-run exits 0, yet did not finish
+                for n, p in procs.items():
+                    if n not in (SIM_NODE, RECORDER_NODE) and n not in left_early \
+                            and p.poll() is not None:
+                        left_early[n] = p.returncode
             if peer_failed and not monitor.started:
                 break  # a peer died during start-up: the sim would only time out
             if recorder_gone_at is None and procs[RECORDER_NODE].poll() is not None:
@@ -433,6 +443,9 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                          else None),
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
         stopped_early=stopped_early,
+        # one that left just before the end event reached the runner cost no step: only a
+        # departure the sim felt (fallback steps) is a controller that did not finish
+        left_early=left_early if float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete" else {},
         node_errors=list(monitor.node_errors) if monitor is not None else [])
 
 
