@@ -12,15 +12,16 @@ The rogue (this module run as `python -m bench.faults_rogue`, in the run's domai
 The run is the short retrieval over ROS 2 in lock-step, with run.fallback and
 run.command_bounds drawn.
 
-Documented (docs/protocol.md, tether_sim/core/command_admission.py, command_gate.py): the sim
-takes a command only with its run's id and from the wiring's controller node; other commands
-are dropped, counted, and reported once per kind (`foreign_run_command`,
-`unexpected_publisher_command`); the recorder records its run only. Whatever is taken passes
-the gate: never a non-finite input, never one outside the model's input limits.
-Anyone in the domain can read the run's id from a state, so a rogue that copies it *and*
-takes the controller's node name, or forges states the controller answers, is inside the
-trust boundary (docs/reliability.md): its commands may be integrated, but only as the gate
-passes them. Checked here:
+Documented (docs/protocol.md, tether_sim/core/command_admission.py, command_gate.py,
+tether_base/run_identity.py): the sim takes a command only with its run's id and from the
+wiring's controller node; other commands are dropped, counted, and reported once per kind
+(`foreign_run_command`, `unexpected_publisher_command`); the controllers and the recorder take
+states only from the participant of the run's sim, and the recorder records its run only.
+Whatever is taken passes the gate: never a non-finite input, never one outside the model's
+input limits. Anyone in the domain can read the run's id from a state, and the sim knows the
+controller by its node name, so a rogue that copies the id *and* takes the controller's node
+name is inside the trust boundary (docs/reliability.md): its commands may be integrated, but
+only as the gate passes them. Checked here:
   - strict faults (every other one): the run completes (exit 0, final folder) with exactly the
     in-process run's numbers, no rogue command integrated, the drop reported in the log;
   - every fault: exit 0 with a final folder or exit 1 with `.failed` and the reason, a readable
@@ -76,11 +77,11 @@ def draw(rng: random.Random) -> dict:
 
 
 def trust_boundary(params: dict) -> bool:
-    """True when the rogue holds all a participant of the run holds (the run's id, and a node
-    name the sim takes commands from, or states the controller answers): its messages may be
-    taken (gate-legally). Everything else must be dropped."""
-    has_id = params["run_id"] == "copied"
-    return has_id and (params["target"] == "state" or params["node"] == "impersonate")
+    """True when the rogue holds all the sim checks of a command: the run's id and the
+    controller's node name. Its commands may be taken (gate-legally); everything else,
+    forged states included (the peers know the sim's participant), must be dropped."""
+    return (params["target"] == "command" and params["run_id"] == "copied"
+            and params["node"] == "impersonate")
 
 
 # ---- the rogue process -----------------------------------------------------------------------

@@ -41,8 +41,6 @@ MAX_DELAY_S = 7.0  # the signal comes 0..7 s after the target's pid is known (st
 STARTUP_WAIT_S = 60.0
 NODES_GONE_WAIT_S = 10.0  # parent-death signal, and the peers stop 3 s after the sim is gone
 RUNNER_EXIT = {"SIGINT": 130, "SIGTERM": 143, "SIGKILL": -9}
-CONTROLLER_DEFECT = ("H1: a controller stopped (SIGINT/SIGTERM, exit 0) mid-run: the sim runs on "
-                     "under its fallback and the run exits 0 with a final folder")
 
 
 def draw(rng: random.Random) -> dict:
@@ -117,9 +115,8 @@ def _check_completed(outcome: Outcome, run: RunFolder, reading, reference: list[
         return
     same, why = same_run(reading.states, reference)
     kinds = sorted({e.kind for e in reading.events})
-    if not outcome.check("a completed run has the numbers of the in-process run", same,
-                         f"{why}; events {kinds}") and "command_timeout" in kinds:
-        outcome.known_defect = CONTROLLER_DEFECT
+    outcome.check("a completed run has the numbers of the in-process run", same,
+                  f"{why}; events {kinds}")
 
 
 def _check_failed(outcome: Outcome, run: RunFolder, params: dict, runner_out) -> None:
