@@ -41,6 +41,9 @@ MAX_DELAY_S = 7.0  # the signal comes 0..7 s after the target's pid is known (st
 STARTUP_WAIT_S = 60.0
 NODES_GONE_WAIT_S = 10.0  # parent-death signal, and the peers stop 3 s after the sim is gone
 RUNNER_EXIT = {"SIGINT": 130, "SIGTERM": 143, "SIGKILL": -9}
+SIGTERM_DEFECT = ("T1: tethersim run handles SIGTERM only inside the ROS runner: before it or "
+                  "during the analysis after it the default action kills it (exit -15, the "
+                  "folder left .partial without a reason)")
 
 
 def draw(rng: random.Random) -> dict:
@@ -200,6 +203,8 @@ class Signals:
             exit_code_in(outcome, finished, {0}, "completed run")
         elif params["target"] == "runner":
             exit_code_in(outcome, finished, {RUNNER_EXIT[params["signal"]]}, "runner")
+            if params["signal"] == "SIGTERM" and finished.returncode == -signal.SIGTERM:
+                outcome.known_defect = SIGTERM_DEFECT
         else:
             exit_code_in(outcome, finished, {1}, "run with a stopped node")
         reading = check_log(outcome, run, required=completed)
