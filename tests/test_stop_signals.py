@@ -116,3 +116,43 @@ def test_a_run_started_from_a_script_in_the_background_stops_cleanly(tmp_path, r
     assert codes == {"recorder": 0, "lyapunov_controller": 0, "sim": 130}, codes
     assert "stopped by SIGTERM (exit 143)" in (folder / "failure.txt").read_text()
     assert (folder / "retrieval.mcap").exists()  # closed, not a .part
+
+
+def test_sigterm_outside_the_ros_runner_still_fails_the_run_folder(tmp_path):
+    """SIGTERM during an in-process run (no ROS runner and its own handler around it): exit
+    143 and a `.failed` folder with the reason, not the default action's dead `.partial`
+    (found by the fault campaign, T1)."""
+    import os
+    import signal
+    import time
+
+    import yaml
+
+    from ros_helpers import REPO
+
+    data = yaml.safe_load((REPO / "config" / "scenarios" / "retrieval.yaml").read_text())
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = 2.0e6  # minutes of in-process stepping
+    data.pop("expect", None)
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / "runs"
+    proc = subprocess.Popen([sys.executable, "-m", "tether_sim.cli", "run", str(scenario),
+                             "--inprocess", "--out", str(out)], cwd=str(REPO),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not list(out.glob("*.partial/scenario.yaml")) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(1.0)  # stepping now
+        os.kill(proc.pid, signal.SIGTERM)
+        output, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 143, output
+    (folder,) = out.iterdir()
+    assert folder.name.endswith(".failed"), folder
+    assert (folder / "failure.txt").read_text().strip() == "stopped by SIGTERM (exit 143)"

@@ -134,7 +134,21 @@ def _load_scenario(path: str):
         raise
 
 
+def _sigterm_exits(signum, frame):
+    raise SystemExit(128 + signum)
+
+
 def cmd_run(args) -> int:
+    # SIGTERM at any moment of a run (folder set-up, the run, the analysis) ends it through the
+    # failure path below, not by the default action that left the folder .partial
+    previous = signal.signal(signal.SIGTERM, _sigterm_exits)
+    try:
+        return _run(args)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args) -> int:
     scenario = _load_scenario(args.scenario)  # bad input fails here, before any folder exists
     if args.controller_node:
         if args.inprocess:
