@@ -57,7 +57,7 @@ LIFETIME_S = 300.0  # the rogue ends by itself after this (it is stopped long be
 RUNNING_GAP_S = 0.5  # a state heard this recently: the sim is stepping (>= 100 steps/s)
 RUN_S = 1000.0  # sim s of the run (1000 lock-steps): the rogue matches during start-up, or
 # at worst during the first steps on a loaded machine, and acts on most of the run
-MIN_SENT_WHILE_RUNNING = 10  # the rogue's commands that show it acted during the run
+MIN_SENT_WHILE_RUNNING = 10  # rogue commands the sim surely received that show it acted
 CONTROLLER_NODE = "lyapunov_controller"
 DROP_EVENTS = ("foreign_run_command", "unexpected_publisher_command")
 
@@ -148,6 +148,24 @@ def _run_id(params: dict, heard: str) -> str:
     return ""
 
 
+class _MatchedAll:
+    """True while the publisher is matched with every subscription of its topic in the graph
+    (the sim's among them): only then does a reliable message surely reach the sim. The graph
+    is asked at most every 50 ms."""
+
+    def __init__(self, node, pub, topic: str):
+        self._node, self._pub, self._topic = node, pub, topic
+        self._next, self._value = 0.0, False
+
+    def __call__(self) -> bool:
+        now = time.monotonic()
+        if now >= self._next:
+            self._next = now + 0.05
+            wanted = len(self._node.get_subscriptions_info_by_topic(self._topic))
+            self._value = wanted > 0 and self._pub.get_subscription_count() >= wanted
+        return self._value
+
+
 def rogue_main(argv: list[str] | None = None) -> int:
     """python -m bench.faults_rogue --params JSON --ready FILE: publish until stopped."""
     parser = argparse.ArgumentParser()
@@ -169,6 +187,7 @@ def rogue_main(argv: list[str] | None = None) -> int:
     pub = node.create_publisher(cls, topic, to_rclpy(qos_for_topic(topic)))
     heard = {"state": None, "published": 0, "states": 0, "first_step": None, "last_step": None,
              "published_while_running": 0, "heard_at": 0.0}
+    matched = _MatchedAll(node, pub, topic)
 
     def publish() -> None:
         state = heard["state"]
@@ -177,7 +196,8 @@ def rogue_main(argv: list[str] | None = None) -> int:
         pub.publish(_command(params, state, cls) if params["target"] == "command"
                     else _forged_state(params, state))
         heard["published"] += 1
-        if time.monotonic() - heard["heard_at"] < RUNNING_GAP_S:  # the sim still steps
+        # delivered to the sim (reliable, matched) while it still steps
+        if time.monotonic() - heard["heard_at"] < RUNNING_GAP_S and matched():
             heard["published_while_running"] += 1
 
     def on_state(msg) -> None:
