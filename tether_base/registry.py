@@ -27,6 +27,7 @@ __all__ = ["MODELS", "CONTROLLERS", "model_plug", "find_model_plug", "controller
 MODELS: dict[str, str] = {
     "dumbbell3d": "tether_sim.models.dumbbell3d_config:PLUG",
     "elevator": "tether_sim.models.elevator_config:PLUG",
+    "platform3d": "tether_sim.models.platform3d_config:PLUG",
 }
 
 CONTROLLERS: dict[str, str] = {

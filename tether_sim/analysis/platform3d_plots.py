@@ -1,0 +1,97 @@
+"""Figures of a platform3d run, laid out like the note's Figs. 4 and 5 (seed 002).
+
+transient figure  Fig. 4: differential length l - l_c, then the variations from the
+                  stationkeeping equilibrium of pitch, in-plane swing, roll, yaw and out-of-plane
+                  swing (deg), one panel each, in the note's order;
+control figure    Fig. 5: the commanded tension modulation and the three torques, written only
+                  when the run has commands.
+Time in hours, as the note's figures.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from tether_sim.analysis.run_data import RunData
+
+__all__ = ["transient_figure", "control_figure", "write_platform3d_figures"]
+
+DPI = 110  # as plots.py
+# (coordinate, axis label, what it is): in the note's order
+PANELS = (("theta", r"$\theta - \theta_{eq}$ (deg)", "platform pitch"),
+          ("alpha", r"$\alpha - \alpha_{eq}$ (deg)", "tether in-plane swing"),
+          ("phi", r"$\phi - \phi_{eq}$ (deg)", "platform roll"),
+          ("psi", r"$\psi - \psi_{eq}$ (deg)", "platform yaw"),
+          ("gamma", r"$\gamma - \gamma_{eq}$ (deg)", "tether out-of-plane swing"))
+INPUT_LABELS = {"tension_modulation_N": r"$\Delta T$ (N)", "torque_pitch_Nm": r"$M_\theta$ (N m)",
+                "torque_roll_Nm": r"$M_\phi$ (N m)", "torque_yaw_Nm": r"$M_\psi$ (N m)"}
+
+
+def _stack(n_panels: int, height: float) -> tuple[Figure, np.ndarray]:
+    fig = Figure(figsize=(7, height))  # not pyplot: no global state, nothing to close
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(n_panels, 1, sharex=True, squeeze=False)[:, 0]
+
+
+def _finish(fig: Figure, axes, title: str) -> None:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (hr)")
+    fig.suptitle(title)
+    fig.align_ylabels(axes)
+    fig.tight_layout()
+
+
+def transient_figure(data: RunData, model, title: str = "") -> Figure:
+    """l - l_c and the five angles' variations from the model's equilibrium vs time."""
+    eq = model.equilibrium
+    fig, axes = _stack(6, 11)
+    hours = data.time_s / 3600.0
+    axes[0].plot(hours, data.coordinate("l") - model.params.reference_length_m)
+    axes[0].set_ylabel(r"$l - l_c$ (m)")
+    axes[0].set_title("differential length", fontsize="small", loc="left")
+    for ax, (name, label, words) in zip(axes[1:], PANELS):
+        ax.plot(hours, np.degrees(data.coordinate(name) - getattr(eq, f"{name}_rad")))
+        ax.set_ylabel(label)
+        ax.set_title(words, fontsize="small", loc="left")
+    _finish(fig, axes, f"{title} transient (note Fig. 4 layout)".strip())
+    return fig
+
+
+def control_figure(data: RunData, title: str = "") -> Figure:
+    """The commanded inputs vs time (the note's Fig. 5), at the time of the state each answers."""
+    names = [n for n in INPUT_LABELS if n in data.command_channels]
+    fig, axes = _stack(len(names), 8)
+    k = data.command_state_index()
+    matched = k >= 0
+    hours = data.time_s[k[matched]] / 3600.0
+    for ax, name in zip(axes, names):
+        ax.plot(hours, data.channel(name)[matched], color="tab:red")
+        ax.set_ylabel(INPUT_LABELS[name])
+    _finish(fig, axes, f"{title} control effort (note Fig. 5 layout)".strip())
+    return fig
+
+
+def write_platform3d_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
+    """The generic time histories, <title>_transient.png and, with commands, <title>_control.png."""
+    from tether_sim.analysis.plots import write_generic_figures
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = write_generic_figures(data, out, scenario, period_s, title)
+    if scenario is None:  # the equilibrium needs the model's parameters
+        return paths
+    model = scenario.build_model()
+    stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or "platform3d"
+    figures = {"transient": transient_figure(data, model, title)}
+    if data.command_values.size:
+        figures["control"] = control_figure(data, title)
+    for kind, fig in figures.items():
+        paths.append(out / f"{stem}_{kind}.png")
+        fig.savefig(paths[-1], dpi=DPI)
+    return paths
