@@ -71,8 +71,21 @@ PATH_FAULTS = ("dev_zero", "directory", "fifo", "missing", "long_name", "long_pa
 MUTATIONS = {"value": 5, "section": 1, "missing": 1, "unknown": 1, "yaml": 2, "path": 1}
 
 
+# the scenarios mutated, as a fixed list: a draw must not change when a scenario file is added
+# (add new ones here; that changes which base later draws of this kind take)
+BASES = (
+    "deployment.yaml", "deployment_thesis.yaml", "elevator_retrieval_damper_5ms.yaml",
+    "elevator_retrieval_hybrid_1km.yaml", "elevator_retrieval_thruster_5ms.yaml",
+    "elevator_retrieval_uncontrolled_1ms.yaml", "elevator_retrieval_uncontrolled_5ms.yaml",
+    "elevator_stationkeeping_offset_500m.yaml", "elevator_stationkeeping_offset_500m_light.yaml",
+    "elevator_stationkeeping_offset_5km.yaml", "elevator_stationkeeping_thruster_500m.yaml",
+    "elevator_stationkeeping_thruster_5km.yaml", "retrieval.yaml", "retrieval_thesis.yaml",
+    "stationkeeping.yaml", "stationkeeping_thesis.yaml", "platform_transient_uncontrolled.yaml",
+)
+
+
 def _base_files() -> list[str]:
-    return sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
+    return list(BASES)
 
 
 def _numeric_leaves(data: Any, prefix: str = "") -> list[str]:
