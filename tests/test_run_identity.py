@@ -91,6 +91,7 @@ def _assert_as_in_process(result, scenario_path) -> None:
     ref = run_inprocess(load_scenario(scenario_path))
     states = log["/tether/state"]
     assert len(states) == len(ref.states)  # no state of the other run in this log
+    assert len(log["/clock"]) == len(ref.states)  # one per state, the run's sim's only
     assert {m.run_id for m in states} == {result.run_id}
     assert {m.run_id for m in log["/tether/command"]} == {result.run_id}
     assert {m.run_id for m in log["/tether/events"]} == {result.run_id}

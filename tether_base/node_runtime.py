@@ -206,6 +206,16 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         rclpy.try_shutdown()
 
 
+def _linger_for_acks(ctl, limit_s: float) -> None:
+    """Wait (bounded) until the recorder acknowledged the node's last commands: a sample the
+    transport dropped is re-sent only while its writer exists."""
+    from rclpy.duration import Duration
+
+    pub = getattr(ctl, "command_pub", None)
+    if pub is not None:
+        pub.wait_for_all_acked(Duration(nanoseconds=int(limit_s * 1e9)))
+
+
 def run_controller_node(name: str, node_class) -> None:
     """`main` of a controller node: it only reacts to states, so it waits on its wait set until
     stopped (SIGINT/SIGTERM are a normal stop, exit 0) or its run is over (RunPeer: the sim's
@@ -222,6 +232,7 @@ def run_controller_node(name: str, node_class) -> None:
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)
+                _linger_for_acks(ctl, 5.0)
                 sys.stderr.write(f"{name}: run over ({watch.reason}), stopping\n")
                 return EXIT_OK
             finally:

@@ -31,9 +31,11 @@ class PublisherNames:
     def refresh(self) -> None:
         # a participant whose ROS discovery info has not arrived yet is listed under the
         # placeholder name: not known yet, asked again later
-        self._names = {bytes(i.endpoint_gid): i.node_name
-                       for i in self._node.get_publishers_info_by_topic(self._topic)
-                       if i.node_name != "_NODE_NAME_UNKNOWN_"}
+        # merged, not replaced: a publisher that left the graph (a controller exiting after
+        # the run) keeps its name for the messages of it still queued
+        self._names.update({bytes(i.endpoint_gid): i.node_name
+                            for i in self._node.get_publishers_info_by_topic(self._topic)
+                            if i.node_name != "_NODE_NAME_UNKNOWN_"})
         self._next_refresh = time.monotonic() + self._period
 
     def node_of(self, info) -> str | None:

@@ -88,7 +88,7 @@ class HybridSwitchNode:
         self.next_step = 0  # lowest step not answered yet
         self.ignored = 0  # stale or duplicate messages
         self.steps_published = 0
-        qos = to_rclpy(qos_for_topic(COMMAND_TOPIC))
+        qos = hot_qos(qos_for_topic(COMMAND_TOPIC), depth)  # deep: see the state subscription
         subs, handlers = {}, [(None, self.on_state)]
         for key, topic in topics.items():
             handlers.append((key, lambda data, info, key=key: self.on_command(key, data)))
@@ -105,8 +105,11 @@ class HybridSwitchNode:
                 raise StartupTimeout(f"start-up timeout after {startup_timeout_s:g} s "
                                      f"(startup_timeout_s): no publisher on {missing}")
             executor.spin_once(timeout_sec=0.05)
+        # a deep reader history: a flood of states from another process (dropped here, but
+        # queued first) pushed the sim's state out of a 100-deep one (a missed step)
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
+                                                  hot_qos(qos_for_topic(STATE_TOPIC), depth),
+                                                  raw=True)
         self.command_pub = node.create_publisher(ActuatorCommand, COMMAND_TOPIC,
                                                  hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))

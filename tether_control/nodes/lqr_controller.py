@@ -223,8 +223,10 @@ class LqrControllerNode(StateAnswerer):
             raise NodeParameterError(name, "command_topic", topic, f"a valid topic name ({exc})") from None
         self._Event = Event
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+        # deep reader history: a flood from another process must not push the sim's state out
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
+                                                  hot_qos(qos_for_topic(STATE_TOPIC),
+                                                          p["history_depth"]), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name  # of the events this node publishes

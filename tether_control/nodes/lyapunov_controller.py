@@ -169,8 +169,10 @@ class LyapunovControllerNode(StateAnswerer):
                                                  hot_qos(qos_for_topic(COMMAND_TOPIC), p["history_depth"]))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         # states in and commands out as CDR bytes (tether_msgs_py.cdr: no message objects)
+        # deep reader history: a flood from another process must not push the sim's state out
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(qos_for_topic(STATE_TOPIC)), raw=True)
+                                                  hot_qos(qos_for_topic(STATE_TOPIC),
+                                                          p["history_depth"]), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(CONTROLLER_NAME, self.controller.channel_names)
         self.source_name = CONTROLLER_NAME  # of the events this node publishes

@@ -85,8 +85,9 @@ class ScenarioControllerNode(StateAnswerer):
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        # deep reader history: a flood from another process must not push the sim's state out
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
-                                                  to_rclpy(STATE_QOS), raw=True)
+                                                  hot_qos(STATE_QOS, depth), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name

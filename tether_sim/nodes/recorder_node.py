@@ -87,7 +87,8 @@ class RecorderNode:
                         low=1, high=10_000_000)
         self.quiet_s = declare(node, "quiet_s", 0.3, "s without messages after the run's end "
                                "event before stopping", low=0.0, high=60.0)
-        self.linger_s = declare(node, "linger_s", 3.0, "s at most after the run's end event",
+        self.linger_s = declare(node, "linger_s", 10.0, "s at most after the run's end event "
+                                "(waited only while states or clocks are missing)",
                                 low=0.0, high=600.0)
         self.batch_s = declare(node, "batch_s", 0.005, "s to let messages queue up between "
                                "takes (fewer wake-ups, less CPU taken from the lock-step loop)",
@@ -141,6 +142,7 @@ class RecorderNode:
         self.end_seen_at = None
         self.end_kind = None
         self.write_error = ""  # the OS error that stopped the recording
+        self.expected: dict[str, int] = {}  # messages per topic a whole run has (from its end)
         entries = []
         for topic in self.topics:
             spec = qos_for_topic(topic)  # what the publishers offer (the contract's table)
@@ -255,9 +257,13 @@ class RecorderNode:
         from tether_msgs.msg import Event
 
         event = deserialize_message(data, Event)  # events are rare: decoding them is cheap
-        if event.kind in END_EVENT_KINDS and self.end_seen_at is None:
+        if event.kind in END_EVENT_KINDS and self.end_seen_at is None and event.source == "sim":
             self.end_seen_at = time.monotonic()
             self.end_kind = event.kind
+            steps = dict(zip(event.value_names, event.values)).get("steps")
+            if steps is not None:  # states 0..steps, one /clock each: what a whole log holds
+                self.expected = {t: int(steps) + 1 for t in (STATE_TOPIC, CLOCK_TOPIC)
+                                 if t in self.counts}
 
     def spin(self) -> int:
         """Record until the run is over; an OS error of the log file (a full disk) ends the
@@ -287,9 +293,16 @@ class RecorderNode:
                 last_message = now
                 if batch_s:
                     time.sleep(batch_s)  # the reader history (queue_depth) holds what arrives
-            if self.end_seen_at is not None and (now - last_message >= self.quiet_s
-                                                 or now - self.end_seen_at >= self.linger_s):
+            if self.end_seen_at is not None and (
+                    (now - last_message >= self.quiet_s and self._complete())
+                    or now - self.end_seen_at >= self.linger_s):
                 return EXIT_OK
+
+    def _complete(self) -> bool:
+        """Every state and clock of the run is in: samples the transport dropped under load are
+        re-sent by reliability a little later, so the recorder waits for them (up to
+        linger_s) instead of leaving on the first quiet moment."""
+        return all(self.counts[t] >= n for t, n in self.expected.items())
 
     def close(self) -> None:
         try:

@@ -122,7 +122,7 @@ def _declare_parameters(node):
                                      low=0.0)
     p["history_depth"] = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH,
                                  HISTORY_DEPTH_DESCRIPTION, low=1, high=10_000_000)
-    p["linger_s"] = declare(node, "linger_s", 3.0, "s wall time to wait at the end for the "
+    p["linger_s"] = declare(node, "linger_s", 10.0, "s wall time to wait at the end for the "
                             "subscribers to acknowledge the last messages", low=0.0, high=600.0)
     p[RUN_ID_PARAMETER] = declare(node, RUN_ID_PARAMETER, "", "this run's id, stamped on every "
                                   "state and event ('' = a new random one; the runner sets it)")
