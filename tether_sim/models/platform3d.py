@@ -33,8 +33,8 @@ Attitude parametrisation and its singularities: Euler angles pitch-roll-yaw, as 
 kinematics (note eq. 2) are singular where cos(phi) = 0 (roll +/-90 deg: pitch and yaw turn about
 the same axis); the tether's spherical angles are singular where cos(gamma) = 0 (tether along the
 pitch axis) and at l = 0. The mass matrix is regular elsewhere. Stationkeeping keeps every angle
-near the equilibrium (|theta|, |alpha| = 0.037 rad, phi = psi = gamma = 0 for h2 = 0), i.e. more
-than 85 deg away from the singularities; the note's transient starts 0.05 rad from it. So that no
+near the equilibrium (|theta|, |alpha| = 0.037 rad, phi = psi = gamma = 0 for h2 = 0), i.e. 90 deg
+from the singular roll and swing; the note's transient starts 0.05 rad from it. So that no
 run ever integrates near a singular point, `state_event_margin` is > 0 while |phi| and |gamma|
 stay below `attitude_limit_rad` (default 80 deg, where the mass matrix is still well conditioned)
 and l above `min_length_m`; reaching either ends the run with an event naming the angle

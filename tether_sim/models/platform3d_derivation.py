@@ -15,6 +15,10 @@ Conventions (docs/platform3d.md):
  * tether from the attachment point h = (h1, h2, 0) (body) to the subsatellite,
    l_vec = l (sin(alpha) cos(gamma), sin(gamma), cos(alpha) cos(gamma)) in body axes (note eq. 1).
 
+OCR: eq. 1's third unit vector prints as e_xi and the third brackets of eqs. 2 and 3 print I_xi;
+they are e_zeta and I_zeta (the yaw axis), typed here so and checked as such (docs/platform3d.md,
+"What the OCR hid").
+
 Energies used (second-order gravity gradient, circular orbit, platform mass centre on the orbit):
     T = 1/2 Omega.I.Omega + 1/2 m |Omega x d + d_dot|^2,          d = h + l_vec (body axes),
     V = 3/2 omega^2 a.I.a - 1/2 m omega^2 (3 (a.d)^2 - d.d),     a = e_r in body axes,
