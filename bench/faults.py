@@ -1,8 +1,9 @@
 """A seeded fault campaign: faults drawn at random, each run and checked against the docs.
 
     .venv/bin/python -m bench.faults --faults 1000 --seed 1 --table docs/reliability_table.md
-    .venv/bin/python -m bench.faults --faults 16 --seed 9 --mix ci          # the CI draw
     .venv/bin/python -m bench.faults --faults 1000 --seed 1 --only 17       # fault 17 alone
+    .venv/bin/python -m bench.faults --faults 14 --seed 170 --mix ci \
+        --log tests/faults/baseline_retrieval.mcap                          # the CI draw
 
 Kinds (one module each, bench/faults_<kind>.py; docs/reliability.md says what each does and
 what outcome is documented):
@@ -14,7 +15,8 @@ what outcome is documented):
 
 Drawing: fault i (1-based) is drawn from random.Random(f"{seed}/{i}") alone: its kind by the
 weights of --mix, then its parameters. So a fault is re-run alone with the same --seed and
---mix and --only i, and a longer draw begins with the same faults as a shorter one.
+--mix and --only i, and a longer draw begins with the same faults as a shorter one. (What a
+signal hits depends on timing, and a damaged-log fault on the log it damages: --log.)
 
 Each fault prints one line (index/total, kind, outcome, seconds, its parameters) and, when a
 check failed, what failed. At the end: the table (kind, count, outcome counts, failures),
