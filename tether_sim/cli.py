@@ -134,18 +134,21 @@ def _load_scenario(path: str):
         raise
 
 
-def _sigterm_exits(signum, frame):
-    raise SystemExit(128 + signum)
-
-
 def cmd_run(args) -> int:
     # SIGTERM at any moment of a run (folder set-up, the run, the analysis) ends it through the
-    # failure path below, not by the default action that left the folder .partial
-    previous = signal.signal(signal.SIGTERM, _sigterm_exits)
+    # failure path below, not by the default action that left the folder .partial; the
+    # handlers can be held while numba compiles (tether_base.node_runtime.stop_signals_held)
+    from tether_base.node_runtime import install_sigterm_exit
+
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    install_sigterm_exit()
+    if previous[signal.SIGINT] is signal.SIG_IGN:  # `tethersim run S &` in a script: the
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # terminal's Ctrl-C is not for us
     try:
         return _run(args)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def _run(args) -> int:
@@ -163,11 +166,11 @@ def _run(args) -> int:
     for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
         print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
     partial, final = _new_run_dir(Path(args.out), scenario.name)
-    write_runner_file(partial)  # a .partial whose runner is gone is recognised as stale
-    (partial / "scenario.yaml").write_text(scenario.source_yaml)
-    reserve_space(partial)  # room for the failure reason should the disk fill up
+    reserve_space(partial)  # first: room for the failure reason should the disk fill up
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
+        write_runner_file(partial)  # a .partial whose runner is gone is recognised as stale
+        (partial / "scenario.yaml").write_text(scenario.source_yaml)
         if args.inprocess:
             from tether_sim.inprocess import print_progress, run_inprocess
             from tether_sim.recording import write_record_log

@@ -13,7 +13,10 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+
 from tether_base.controller import Observation
+from tether_base.node_runtime import stop_signals_held
 from tether_base.run_identity import new_run_id
 from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
@@ -43,6 +46,8 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
     run_id: stamped on every message as over ROS 2 ('' = a new random one)."""
     run_id = run_id or new_run_id()
     model = scenario.build_model()
+    with stop_signals_held():  # numba compiles here: a signal raised inside it would be lost
+        _warm_up(scenario, model)
     plant = scenario.build_plant(model, run_id=run_id)
     controller = scenario.build_controller(model)
     gate = CommandGate(model.input_names, scenario.run.fallback, limits=model.input_limits(),
@@ -99,6 +104,22 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
               f"{record.wall_time_s:.3f} s wall", ("steps", "wall_time_s"),
               (float(plant.step), record.wall_time_s))
     return record
+
+
+def _warm_up(scenario: Scenario, model) -> None:
+    """One step of a throwaway plant and controller: the kernels compile (or load from numba's
+    cache) now, where a stop signal is held, not inside the run."""
+    plant = scenario.build_plant(model)
+    controller = scenario.build_controller(model)
+    if controller is not None:
+        try:
+            controller.command(Observation.of(plant.snapshot()))
+        except (ValueError, ArithmeticError, KeyError):
+            pass  # the run meets the same error at its first step and reports it there
+    try:
+        plant.advance(np.zeros(len(model.input_names)))
+    except Exception:  # noqa: BLE001 - as above: the run reports it
+        pass
 
 
 def print_progress(k: int, total: int) -> None:

@@ -98,7 +98,7 @@ def stale_reason(folder: str | os.PathLike) -> str | None:
 
 
 RESERVE_FILE = ".reserve"
-RESERVE_BYTES = 64 * 1024
+RESERVE_BYTES = 8 * 1024  # two 4 KiB blocks: failure.txt and metrics.json
 
 
 def reserve_space(folder: str | os.PathLike, n_bytes: int = RESERVE_BYTES) -> None:

@@ -4,12 +4,12 @@ campaign's own checks shown to fail where they must.
 The CI draw is `python -m bench.faults --faults 14 --seed 170 --mix ci --log
 tests/faults/baseline_retrieval.mcap` (about a minute on two cores): bad scenarios, damaged
 logs, signals to the runner and the nodes, rogue publishers. The seed was chosen by its draw
-alone (every kind, several mutations, damage ops, targets) before running it; one of its
-faults runs into a defect the campaign found (L1, see KNOWN_IN_THE_CI_DRAW), and the test
-expects exactly that fault to fail until the defect is fixed.
+alone (every kind, several mutations, damage ops, targets) before running it. Fault 1 ran
+into a defect the campaign found (L1: chunk CRCs not checked, a flipped chunk analysed
+silently), fixed since; KNOWN_IN_THE_CI_DRAW lists any fault expected to fail.
 The `ci` mix leaves out the full-disk kind (it needs root to mount a tmpfs): two tests run it
-alone, at 200 kB (issue 9 defect 10, fixed) and at 16 kB, a strict xfail (D10b: the reason is
-not written into the run folder), so it says when that is gone.
+alone, at 200 kB (issue 9 defect 10) and at 16 kB (D10b: the reason did not reach the run
+folder below ~100 kB); both fixed.
 """
 
 from __future__ import annotations
@@ -30,9 +30,7 @@ CI_SEED, CI_FAULTS = 170, 14
 BASELINE_LOG = Path(__file__).with_name("baseline_retrieval.mcap")
 # fault index -> the defect it runs into today (bench/faults_*.py name them); fixed defects
 # make the test fail until their entry is removed
-KNOWN_IN_THE_CI_DRAW = {
-    1: "L1",  # 4 bytes flipped in a chunk: analyze reports other numbers, exit 0, no word (CRCs)
-}
+KNOWN_IN_THE_CI_DRAW: dict[int, str] = {}  # L1 (fault 1) fixed: the reader checks chunk CRCs
 RETRIEVAL = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "retrieval.yaml"
 
 
@@ -81,9 +79,9 @@ def test_a_full_disk_is_reported(tmp_path):
 
 
 @pytest.mark.ros
-@pytest.mark.xfail(strict=True, reason="D10b: on a file system below ~100 kB the reason is not "
-                   "written into the run folder (failure.txt empty, no metrics.json)")
 def test_a_tiny_full_disk_is_reported_in_the_run_folder(tmp_path):
+    """16 kB: once D10b (the reason never reached the folder below ~100 kB); fixed by taking the
+    folder's space reserve first and making it two blocks."""
     result = _disk_fault(tmp_path, 16)
     assert not result.failed, [c.line() for c in result.outcome.failures]
 

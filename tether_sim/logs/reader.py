@@ -90,7 +90,7 @@ class McapLog:
                     f"{self.path} is not an MCAP file: it starts with {head!r}, expected {_MAGIC!r}"
                 )
             f.seek(0)
-            reader = SeekingReader(f)
+            reader = SeekingReader(f, validate_crcs=True)
             try:
                 header = reader.get_header()
             except Exception as err:
@@ -136,7 +136,7 @@ class McapLog:
     def _scan(self) -> Iterator[Any]:
         """Yield records in file order; stop quietly at the damage of an incomplete file."""
         with self.path.open("rb") as f:
-            records = StreamReader(f).records
+            records = StreamReader(f, validate_crcs=True).records
             while True:
                 try:
                     record = next(records)
@@ -154,7 +154,7 @@ class McapLog:
         if self._indexed():
             with self.path.open("rb") as f:
                 try:
-                    yield from SeekingReader(f).iter_messages(topics=topics, log_time_order=True)
+                    yield from SeekingReader(f, validate_crcs=True).iter_messages(topics=topics, log_time_order=True)
                 except LogError:
                     raise
                 except Exception as err:
@@ -269,7 +269,7 @@ class McapLog:
         if self._indexed():
             with self.path.open("rb") as f:
                 try:
-                    for record in SeekingReader(f).iter_metadata():
+                    for record in SeekingReader(f, validate_crcs=True).iter_metadata():
                         out[record.name] = dict(record.metadata)
                 except Exception as err:
                     raise LogFormatError(f"{self.path}: damaged metadata ({err})") from None
