@@ -163,6 +163,10 @@ FILE_CASES = [
      r"malformed YAML at line \d+, column 3: duplicate key 'control_period_s'"),
     ("rtol text", lambda: _base_with(set_in(["run", "integrator"], {"rtol": "abc"})),
      r"run\.integrator\.rtol = 'abc' is not allowed: must be a finite number > 0"),
+    ("a key beside model.params", lambda: _base_with(set_in(["model", "fallbak"], 1.0)),
+     r"model: unknown field\(s\) \['fallbak'\]; known: \['name', 'params'\]"),
+    ("an unknown record key", lambda: _base_with(set_in(["record"], {"topicz": ["/clock"]})),
+     r"record: unknown field\(s\) \['topicz'\]; known: \['topics'\]"),
     ("semi-major axis 1e308", lambda: _base_with(
         set_in(["model", "params", "orbit", "semi_major_axis_m"], 1e308)),
      r"model\.params\.orbit\.semi_major_axis_m = 1e\+308 is not allowed: must be a finite number "

@@ -309,6 +309,9 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
     model_raw = _mapping(raw.get("model"), "model")
     if "name" not in model_raw:
         raise ScenarioError("model.name is required")
+    unknown = sorted(set(model_raw) - {"name", "params"})
+    if unknown:  # e.g. a parameter written beside params instead of under it
+        raise ScenarioError(f"model: unknown field(s) {unknown}; known: ['name', 'params']")
     model_params = _mapping(model_raw.get("params"), "model.params")
     with field_prefix("model.params"):  # the params dataclasses name fields relative to it
         model = build_model(model_raw["name"], model_params)  # validates the parameters
@@ -337,6 +340,9 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
         controller_params = {"node_name": controller_raw["node"]}
     run = _parse_run(_mapping(raw.get("run"), "run"), model.orbit_period_s)
     record = _mapping(raw.get("record"), "record")
+    unknown = sorted(set(record) - {"topics"})
+    if unknown:
+        raise ScenarioError(f"record: unknown field(s) {unknown}; known: ['topics']")
     topics = _parse_topics(record)
     scenario = Scenario(
         name=name,
