@@ -28,7 +28,14 @@ step it answers) is held over period k (zero-order hold, no waiting, so a contro
 answer usually acts one period later, as on a real bus). No command for `command_timeout_s`
 wall time applies the fallback once (events) until commands come back.
 
-Start-up: step 0 is published only once every node named in `wait_for_subscribers` has a
+Run identity (tether_base.run_identity): every state and event carries the run's `run_id`
+(parameter, or a new random one); a command reaches the policy only if it carries that id and
+was published by `controller_node` (tether_sim.core.command_admission; drops are counted and
+reported once per kind, the counts go into run_complete).
+
+Start-up: the node publishes `run_waiting` and waits for a `peer_ready` of its run from every
+node in `wait_for_ready` (the runner's nodes); step 0 is published only once, too, every node
+named in `wait_for_subscribers` has a
 subscription on /tether/state that the state publisher has matched, and (lock-step, with a
 controller) a publisher on /tether/command from `controller_node` is matched; then the node
 waits `startup_settle_s` more so the peers finish matching each other (the controller's
@@ -288,9 +295,8 @@ class SimNode:
             return
         admission = self.admission
         if not admission.admit(run_id, self.publishers.node_of(info)):
-            while admission.pending_events:
-                self._publish_gate_events(self.plant.step, self.plant.t,
-                                          [admission.pending_events.pop(0)])
+            self._publish_gate_events(self.plant.step, self.plant.t, admission.pending_events)
+            admission.pending_events.clear()
             return
         self.policy.offer((step, names, values))
 
