@@ -11,7 +11,6 @@ leftovers of the campaign's own runs are killed (never any other process).
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import os
 import signal
 import subprocess
@@ -38,30 +37,24 @@ class DomainsBusy(RuntimeError):
 
 @contextlib.contextmanager
 def claimed_domain(wait_s: float = 60.0) -> Iterator[int]:
-    """Hold one domain id of DOMAIN_IDS for the block.
+    """Hold one domain id of DOMAIN_IDS for the block, waiting up to `wait_s` for one.
 
-    The lock files are the project's own (tether_sim.domains: `domain-<id>.lock` in its lock
-    dir), so a `tethersim run` without --domain-id never picks a domain a fault is using."""
-    from tether_sim.domains import lock_dir
+    The project's own claim (tether_sim.domains), so a `tethersim run` without --domain-id
+    never picks a domain a fault is using."""
+    from tether_sim.domains import DomainsExhausted, claim_domain
 
-    directory = lock_dir()
     deadline = time.monotonic() + wait_s
-    while True:
-        for domain in DOMAIN_IDS:
-            fd = os.open(directory / f"domain-{domain}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    with contextlib.ExitStack() as held:
+        while True:
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                os.close(fd)
-                continue
-            try:
-                yield domain
-            finally:
-                os.close(fd)
-            return
-        if time.monotonic() > deadline:
-            raise DomainsBusy(f"all ROS domains {DOMAIN_IDS.start}-{DOMAIN_IDS.stop - 1} are held")
-        time.sleep(0.5)
+                domain = held.enter_context(claim_domain(ids=DOMAIN_IDS))
+                break
+            except DomainsExhausted:
+                if time.monotonic() > deadline:
+                    raise DomainsBusy(f"all ROS domains {DOMAIN_IDS.start}-"
+                                      f"{DOMAIN_IDS.stop - 1} are held") from None
+                time.sleep(0.5)
+        yield domain
 
 
 def fault_env(marker: str, domain_id: int | None = None) -> dict:

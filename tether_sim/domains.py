@@ -15,7 +15,7 @@ import fcntl
 import os
 import tempfile
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Sequence
 
 __all__ = ["claim_domain", "DOMAIN_RANGE", "DomainsExhausted", "lock_dir"]
 
@@ -35,10 +35,11 @@ def lock_dir() -> Path:
 
 
 @contextlib.contextmanager
-def claim_domain(directory: Path | None = None) -> Iterator[int]:
-    """Hold a free domain id for the duration of the block; yields it."""
+def claim_domain(directory: Path | None = None,
+                 ids: Sequence[int] = DOMAIN_RANGE) -> Iterator[int]:
+    """Hold a free domain id of `ids` for the duration of the block; yields it."""
     directory = lock_dir() if directory is None else Path(directory)
-    ids = list(DOMAIN_RANGE)
+    ids = list(ids)
     start = os.getpid() % len(ids)
     for domain in ids[start:] + ids[:start]:
         fd = os.open(directory / f"domain-{domain}.lock", os.O_RDWR | os.O_CREAT, 0o666)
@@ -54,5 +55,5 @@ def claim_domain(directory: Path | None = None) -> Iterator[int]:
         finally:
             os.close(fd)  # releases the lock
         return
-    raise DomainsExhausted(f"all ROS domain ids {DOMAIN_RANGE.start}-{DOMAIN_RANGE.stop - 1} are "
-                           f"held by other runs (locks in {directory}); pass --domain-id")
+    raise DomainsExhausted(f"all ROS domain ids {min(ids)}-{max(ids)} are held by other runs "
+                           f"(locks in {directory}); pass --domain-id")
