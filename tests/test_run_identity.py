@@ -184,25 +184,34 @@ _ROGUE = textwrap.dedent("""
 """)
 
 
-@ros
-def test_a_rogue_publisher_changes_nothing_and_is_reported_once_per_kind(tmp_path, request):
+def _run_beside_a_rogue(tmp_path, request, rogue_source: str):
+    """A retrieval run over ROS 2 with a rogue process (its source) in the same domain;
+    returns (the run's result, its scenario path, the rogue's output)."""
     _ros_imports()
-    from ros_helpers import NodeProcesses, domain_for, read_log, ros_env, write_scenario
+    from ros_helpers import NodeProcesses, domain_for, ros_env, write_scenario
 
     from tether_sim.ros_runner import run_ros
 
     domain = domain_for(request.node.nodeid)
     # a few seconds of wall time, so the rogue (matched by discovery, some time into the run)
-    # answers many states; a long command timeout: a late answer (the rogue takes CPU) must
-    # not count as a fallback, only a lost one would
+    # takes part in many steps; a long command timeout: a late answer (the rogue takes CPU)
+    # must not count as a fallback, only a lost one would
     scenario = write_scenario(tmp_path / "short.yaml", 8000.0, command_timeout_s=20.0)
     rogue = tmp_path / "rogue.py"
-    rogue.write_text(_ROGUE)
+    rogue.write_text(rogue_source)
     with NodeProcesses(ros_env(domain), tmp_path / "rogue_logs") as procs:
         procs.start_command("rogue", [sys.executable, str(rogue)])
         assert procs.wait_for_log("rogue", "rogue up", 60), procs.log("rogue")
         result = run_ros(scenario, tmp_path / "run", domain_id=domain, timeout_s=180,
                          progress=False)
+    return result, scenario, procs.log("rogue")
+
+
+@ros
+def test_a_rogue_publisher_changes_nothing_and_is_reported_once_per_kind(tmp_path, request):
+    from ros_helpers import read_log
+
+    result, scenario, _ = _run_beside_a_rogue(tmp_path, request, _ROGUE)
     _assert_as_in_process(result, scenario)
     events = read_log(result.mcap_path)["/tether/events"]
     kinds = [e.kind for e in events]
@@ -251,21 +260,8 @@ def test_states_from_another_process_with_the_runs_id_are_not_answered(tmp_path,
     """A process that copies the run's id onto states of its own (half the separation) must
     not get the controller to answer them: the controller and the recorder take states from
     the participant of the run's sim only."""
-    _ros_imports()
-    from ros_helpers import NodeProcesses, domain_for, ros_env, write_scenario
-
-    from tether_sim.ros_runner import run_ros
-
-    domain = domain_for(request.node.nodeid)
-    scenario = write_scenario(tmp_path / "short.yaml", 8000.0, command_timeout_s=20.0)
-    rogue = tmp_path / "rogue_states.py"
-    rogue.write_text(_ROGUE_STATES)
-    with NodeProcesses(ros_env(domain), tmp_path / "rogue_logs") as procs:
-        procs.start_command("rogue", [sys.executable, str(rogue)])
-        assert procs.wait_for_log("rogue", "rogue up", 60), procs.log("rogue")
-        result = run_ros(scenario, tmp_path / "run", domain_id=domain, timeout_s=180,
-                         progress=False)
-    assert "answered state" in procs.log("rogue"), procs.log("rogue")  # it did take part
+    result, scenario, rogue_log = _run_beside_a_rogue(tmp_path, request, _ROGUE_STATES)
+    assert "answered state" in rogue_log, rogue_log  # it did take part
     _assert_as_in_process(result, scenario)  # also: the log holds the sim's states only
     assert "not from node 'sim' ignored" in result.log_text("lyapunov_controller"), \
         result.log_text("lyapunov_controller")[-2000:]
