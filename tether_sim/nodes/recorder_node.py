@@ -133,7 +133,6 @@ class RecorderNode:
             self.writer.add_scenario(scenario_yaml)
         self.counts = dict.fromkeys(self.topics, 0)
         self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
-        self._sim_participant = None  # GUID prefix of the run's sim (for /clock)
         self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
         self.command_node = command_node or None
         self.publishers = PublisherNames(node, COMMAND_TOPIC)
@@ -180,8 +179,7 @@ class RecorderNode:
                 if is_state and not self.run.from_sim(info):
                     self._foreign(topic)  # the run's id from another process
                     return
-                if is_state and self._sim_participant is None:
-                    self._sim_participant = participant_of(info)
+                if is_state and self._held_clock:  # the run's sim is known now
                     self._flush_held_clock()
             elif not self._clock_of_run(data, info, log_ns, stamp):
                 return
@@ -229,14 +227,20 @@ class RecorderNode:
                 f"records run {self.run.run_id!r} (said once; counts at the end)")
 
     def _clock_of_run(self, data: bytes, info, log_ns: int, stamp: int) -> bool:
-        """True to write this /clock message now; held (False) before the run's first state."""
+        """True to write this /clock message now: it comes from the run's sim (the participant
+        RunPeer knows from run_waiting or the first state); held (False) until that is known."""
         if self._clock_unfiltered:
             return True
-        if self._sim_participant is None:
+        sim = self.run.sim_participant
+        if participant_of(info) is None:  # no publisher ids from this middleware: cannot tell
+            return True
+        if sim is None:
             if len(self._held_clock) < 100_000:
                 self._held_clock.append((data, participant_of(info), log_ns, stamp))
             return False
-        if participant_of(info) in (self._sim_participant, None):
+        if self._held_clock:
+            self._flush_held_clock()
+        if participant_of(info) in (sim, None):
             return True
         self._foreign(CLOCK_TOPIC)
         return False
@@ -246,7 +250,7 @@ class RecorderNode:
         if CLOCK_TOPIC not in self.counts:
             return
         for data, participant, log_ns, stamp in held:
-            if participant in (self._sim_participant, None):
+            if participant in (self.run.sim_participant, None):
                 self.writer.write(CLOCK_TOPIC, data, log_ns, stamp)
                 self.counts[CLOCK_TOPIC] += 1
             else:
