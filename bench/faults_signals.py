@@ -199,7 +199,11 @@ class Signals:
         completed = run.state == "final"
         outcome.label = f"{phase}: exit {finished.returncode}, {run.state}"
         no_traceback(outcome, finished, "tethersim run")
-        if completed:
+        if completed and params["target"] == "runner" and params["signal"] == "SIGKILL":
+            # the folder was final before the kill landed (while the runner printed its
+            # summary): a complete run, and the shell sees the kill
+            exit_code_in(outcome, finished, {0, -signal.SIGKILL}, "completed run, then killed")
+        elif completed:
             exit_code_in(outcome, finished, {0}, "completed run")
         elif params["target"] == "runner":
             exit_code_in(outcome, finished, {RUNNER_EXIT[params["signal"]]}, "runner")
