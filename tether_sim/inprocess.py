@@ -8,12 +8,12 @@ the MCAP writer and for analysis.
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
 
 from tether_base.controller import Observation
 from tether_base.node_runtime import stop_signals_held
@@ -46,8 +46,6 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
     run_id: stamped on every message as over ROS 2 ('' = a new random one)."""
     run_id = run_id or new_run_id()
     model = scenario.build_model()
-    with stop_signals_held():  # numba compiles here: a signal raised inside it would be lost
-        _warm_up(scenario, model)
     plant = scenario.build_plant(model, run_id=run_id)
     controller = scenario.build_controller(model)
     gate = CommandGate(model.input_names, scenario.run.fallback, limits=model.input_limits(),
@@ -68,34 +66,37 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
               "in process", ("n_steps", "control_period_s"),
               (float(total), float(scenario.run.control_period_s)))
     for k in range(total + 1):
-        snap = plant.snapshot()
-        record.states.append(state_to_dict(snap))
-        if controller is None:
-            decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
-        else:
-            cmd = controller.command(Observation.of(snap))
-            record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd,
-                                                   run_id=run_id))
-            for kind, detail, *values in cmd.events:
-                record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,
-                                                   detail, *values, run_id=run_id))
-            policy.expect(snap.step)
-            policy.offer((snap.step, cmd.channel_names, cmd.values))
-            decision = policy.decide(snap.step)
-        for ev in decision.events:
-            sim_event(snap.step, snap.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
-        if k == total:
-            break  # the final state's command is recorded but never integrated
-        if decision.u is None:
-            record.aborted = True
-            break
-        for ev in plant.advance(decision.u):
-            sim_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
-        if plant.stopped is not None:  # the model ended the run (e.g. the trolley's travel limit)
-            record.aborted = True
-            break
-        if progress is not None and (k % 2000 == 0):
-            progress(k, total)
+        # numba compiles the controller's and the plant's kernels on their first call, here:
+        # a stop signal raised inside the compiler would be lost, so step 0 holds it
+        with stop_signals_held() if k == 0 else contextlib.nullcontext():
+            snap = plant.snapshot()
+            record.states.append(state_to_dict(snap))
+            if controller is None:
+                decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
+            else:
+                cmd = controller.command(Observation.of(snap))
+                record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd,
+                                                       run_id=run_id))
+                for kind, detail, *values in cmd.events:
+                    record.events.append(event_to_dict(snap.step, snap.time_s, kind, controller.name,
+                                                       detail, *values, run_id=run_id))
+                policy.expect(snap.step)
+                policy.offer((snap.step, cmd.channel_names, cmd.values))
+                decision = policy.decide(snap.step)
+            for ev in decision.events:
+                sim_event(snap.step, snap.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+            if k == total:
+                break  # the final state's command is recorded but never integrated
+            if decision.u is None:
+                record.aborted = True
+                break
+            for ev in plant.advance(decision.u):
+                sim_event(plant.step, ev.time_s, ev.kind, ev.detail, ev.value_names, ev.values)
+            if plant.stopped is not None:  # the model ended the run (e.g. the trolley's travel limit)
+                record.aborted = True
+                break
+            if progress is not None and (k % 2000 == 0):
+                progress(k, total)
     record.wall_time_s = time.perf_counter() - started
     record.integrator_steps = plant.total_steps
     stop = f"{plant.stopped.kind}: {plant.stopped.detail}; " if plant.stopped is not None else ""
@@ -104,22 +105,6 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
               f"{record.wall_time_s:.3f} s wall", ("steps", "wall_time_s"),
               (float(plant.step), record.wall_time_s))
     return record
-
-
-def _warm_up(scenario: Scenario, model) -> None:
-    """One step of a throwaway plant and controller: the kernels compile (or load from numba's
-    cache) now, where a stop signal is held, not inside the run."""
-    plant = scenario.build_plant(model)
-    controller = scenario.build_controller(model)
-    if controller is not None:
-        try:
-            controller.command(Observation.of(plant.snapshot()))
-        except (ValueError, ArithmeticError, KeyError):
-            pass  # the run meets the same error at its first step and reports it there
-    try:
-        plant.advance(np.zeros(len(model.input_names)))
-    except Exception:  # noqa: BLE001 - as above: the run reports it
-        pass
 
 
 def print_progress(k: int, total: int) -> None:
