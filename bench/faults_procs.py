@@ -95,21 +95,12 @@ class Finished:
 
 
 def stop_group(proc: subprocess.Popen, grace_s: tuple[float, ...] = (3.0, 3.0, 5.0)) -> int | None:
-    """SIGINT, SIGTERM, SIGKILL to the group of a child started with start_new_session,
-    each followed by a bounded wait; only while the child is unreaped (its pid is its group id
-    and cannot be reused before). Returns the exit code (None: still running)."""
-    for sig, wait_s in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), grace_s):
-        if proc.poll() is not None:
-            break
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            proc.wait(wait_s)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.poll()
+    """SIGINT, SIGTERM, SIGKILL to the group of a child started with start_new_session, each
+    followed by a bounded wait: the runner's own escalation (tether_sim.ros_runner.stop_process).
+    Returns the exit code (None: still running)."""
+    from tether_sim.ros_runner import stop_process
+
+    return stop_process(proc, tuple(grace_s))
 
 
 class Spawned:
