@@ -452,6 +452,16 @@ class Platform3D(ModelDefaults):
         """The tension (N): > 0 taut."""
         return self.tensions(x, u)[0]
 
+    def note_linearization(self):
+        """The linearization at the equilibrium in the note's variables, with its scalings
+        (platform3d_linear.NoteLinearization): what the platform LQR and estimator design on.
+        Computed once (central differences of the compiled right-hand side)."""
+        if getattr(self, "_note_linearization", None) is None:
+            from tether_sim.models.platform3d_linear import note_linearization
+
+            self._note_linearization = note_linearization(self)
+        return self._note_linearization
+
     def mass_matrix_at(self, x) -> np.ndarray:
         """6x6 M(q) (SI) at state x."""
         return np.array(mass_matrix(*np.asarray(x, float)[:N_Q], self.prm)).reshape(N_Q, N_Q)

@@ -25,7 +25,8 @@ import numpy as np
 __all__ = ["IN_PLANE_STATES", "OUT_OF_PLANE_STATES", "IN_PLANE_INPUTS", "OUT_OF_PLANE_INPUTS",
            "OUTPUT_SETS", "Subsystems", "linearize_at_equilibrium", "nondimensional",
            "subsystems", "note_groups", "note_matrices", "controllability_matrix",
-           "observability_matrix", "rank", "pbh_margin", "analysis_report"]
+           "observability_matrix", "rank", "pbh_margin", "analysis_report", "NoteLinearization",
+           "note_linearization"]
 
 # indices into the model's state (l, theta, alpha, phi, psi, gamma, then rates) and inputs
 IN_PLANE_STATES = (0, 1, 2, 6, 7, 8)
@@ -65,6 +66,38 @@ class Subsystems:
     a_out: np.ndarray
     b_out: np.ndarray
     coupling: float  # largest |entry| of the blocks between the two (0 when h2 = 0)
+
+
+@dataclass(frozen=True)
+class NoteLinearization:
+    """What a controller or an estimator designed in the note's variables needs (read by
+    attribute, so tether_control uses it without importing tether_sim):
+        x_nd = state_scale @ (x - x_eq),  u = input_scale @ u_nd,  x_nd' = a_nd x_nd + b_nd u_nd
+    with ' = d/dtau, tau = omega t; index tuples select the subsystems' states and inputs."""
+
+    a_nd: np.ndarray
+    b_nd: np.ndarray
+    state_scale: np.ndarray  # (12, 12) diagonal
+    input_scale: np.ndarray  # (4, 4) diagonal
+    x_eq: np.ndarray
+    orbit_rate_rad_s: float
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    in_plane_states: tuple[int, ...] = IN_PLANE_STATES
+    out_of_plane_states: tuple[int, ...] = OUT_OF_PLANE_STATES
+    in_plane_inputs: tuple[int, ...] = IN_PLANE_INPUTS
+    out_of_plane_inputs: tuple[int, ...] = OUT_OF_PLANE_INPUTS
+
+
+def note_linearization(model) -> NoteLinearization:
+    """The model's linearization at its equilibrium in the note's variables (module docstring)."""
+    a, b, x_eq = linearize_at_equilibrium(model)
+    a_nd, b_nd = nondimensional(model.params, a, b)
+    s, u = _scalings(model.params)
+    return NoteLinearization(a_nd=a_nd, b_nd=b_nd, state_scale=s, input_scale=u, x_eq=x_eq,
+                             orbit_rate_rad_s=float(model.params.orbit_rate_rad_s),
+                             state_names=tuple(model.state_names),
+                             input_names=tuple(model.input_names))
 
 
 def linearize_at_equilibrium(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
