@@ -22,6 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# one implementation of the rank tests for every model (tether_base.linear_analysis); re-exported
+from tether_base.linear_analysis import (controllability_matrix, observability_matrix, pbh_margin,
+                                         rank, selection_matrix)
+
 __all__ = ["IN_PLANE_STATES", "OUT_OF_PLANE_STATES", "IN_PLANE_INPUTS", "OUT_OF_PLANE_INPUTS",
            "OUTPUT_SETS", "Subsystems", "linearize_at_equilibrium", "nondimensional",
            "subsystems", "note_groups", "note_matrices", "controllability_matrix",
@@ -164,55 +168,19 @@ def note_matrices(params) -> dict[str, np.ndarray]:
     return {"a_in": a_in, "b_in": b_in, "a_out": a_out, "b_out": b_out}
 
 
-def controllability_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """[B, AB, ..., A^(n-1) B]."""
-    blocks = [b]
-    for _ in range(a.shape[0] - 1):
-        blocks.append(a @ blocks[-1])
-    return np.hstack(blocks)
-
-
-def observability_matrix(a: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """[C; CA; ...; C A^(n-1)]."""
-    return controllability_matrix(a.T, c.T).T
-
-
-def rank(matrix: np.ndarray, rtol: float = 1e-9) -> int:
-    """Numerical rank: singular values above rtol times the largest (the nondimensional
-    matrices have O(1) entries, so a relative threshold is meaningful)."""
-    s = np.linalg.svd(matrix, compute_uv=False)
-    return int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
-
-
-def pbh_margin(a: np.ndarray, b: np.ndarray) -> float:
-    """min over the eigenvalues s of A of the smallest singular value of [A - s I, B]: 0 for an
-    uncontrollable mode (Popov-Belevitch-Hautus), small for a mode the input barely reaches.
-    For observability pass (A^T, C^T)."""
-    n = a.shape[0]
-    return float(min(np.linalg.svd(np.hstack((a - s * np.eye(n), b)), compute_uv=False)[-1]
-                     for s in np.linalg.eigvals(a)))
-
-
-def _selection(n: int, rows) -> np.ndarray:
-    c = np.zeros((len(rows), n))
-    for k, i in enumerate(rows):
-        c[k, i] = 1.0
-    return c
-
-
 def analysis_report(a_in, b_in, a_out, b_out) -> dict:
     """Eigenvalues (units of omega), controllability rank and PBH margin for each input set,
     observability rank and PBH margin for each output set, of both subsystems."""
     out = {}
     for name, a, b in (("in_plane", a_in, b_in), ("out_of_plane", a_out, b_out)):
-        n = a.shape[0]
+        n_names = range(a.shape[0])
         entry = {"eigenvalues": np.linalg.eigvals(a), "controllability": {}, "observability": {}}
         for label, cols in INPUT_SETS[name].items():
             bb = b[:, list(cols)]
             entry["controllability"][label] = (rank(controllability_matrix(a, bb)),
                                                pbh_margin(a, bb))
         for label, rows in OUTPUT_SETS[name].items():
-            c = _selection(n, rows)
+            c = selection_matrix(n_names, rows)
             entry["observability"][label] = (rank(observability_matrix(a, c)),
                                              pbh_margin(a.T, c.T))
         out[name] = entry
