@@ -259,7 +259,8 @@ def format_report(systems, matrices: bool = True) -> str:
             theirs = results[other.label] if other is not None else None
             for kind, sets, what in (("controllability", s.input_sets, "input set"),
                                      ("observability", s.output_sets, "output set")):
-                head = [what, "of", "rank/n, PBH"] + ([f"{other.label}: rank/n, PBH"] if theirs else [])
+                head = [what, "of", f"{s.label}: rank/n, PBH" if theirs else "rank/n, PBH"] + (
+                    [f"{other.label}: rank/n, PBH"] if theirs else [])
                 rows = []
                 for k, members in sets.items():
                     rk, m = r[kind][k]

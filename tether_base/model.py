@@ -151,13 +151,18 @@ class ModelPlug:
         function(data, out_dir, scenario, period_s, title) -> [paths]; None: the generic
         time histories only. A path, so building a model never imports matplotlib;
     metrics: import path of function(data, scenario, model) -> {name: value} with the
-        model's own metrics, added to the generic ones; None: the generic ones only.
+        model's own metrics, added to the generic ones; None: the generic ones only;
+    linear_analysis: import path of function(model, x0, at) -> [tether_base.linear_analysis.
+        LinearSystem] for `tethersim linearize` (x0 the scenario's initial state, at
+        "equilibrium", "initial" or None for the model's own choice); None: the model does
+        not linearize (the command says so).
     """
 
     name: str
     build: Callable[[dict], Any]
     figures: str | None = None
     metrics: str | None = None
+    linear_analysis: str | None = None
 
 
 def linearize(rhs: Callable[[float, np.ndarray, np.ndarray], np.ndarray], x0, u0,

@@ -19,4 +19,5 @@ def build(params: dict[str, Any]) -> Platform3D:
 # the registry entry of model 'platform3d' (tether_base.registry.MODELS)
 PLUG = ModelPlug(name="platform3d", build=build,
                  figures="tether_sim.analysis.platform3d_plots:write_platform3d_figures",
-                 metrics="tether_sim.analysis.platform3d_metrics:platform3d_metrics")
+                 metrics="tether_sim.analysis.platform3d_metrics:platform3d_metrics",
+                 linear_analysis="tether_sim.models.platform3d_linear_report:linear_systems")
