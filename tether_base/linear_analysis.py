@@ -10,7 +10,11 @@ numpy on those matrices, so no scaling is decided twice.
 
 How ranks are judged. The Kalman rank counts the singular values of [B, AB, ..., A^(n-1) B]
 (or of the observability matrix) above RANK_RTOL times the largest. A relative threshold means
-something only when A and B have entries of comparable size, hence the scaled variables; the
+something only when A and B have entries of comparable size, hence the scaled variables, and
+when the powers of A do not spread the blocks over many decades: the test runs on A / rho, rho
+the spectral radius (time in units of 1/(rho omega); the rank is the same in exact arithmetic,
+each block k is only multiplied by rho^-k). Measured: the elevator at l2 = 10 m (rho = 92) has
+singular values down to 1e-12 of the largest with A, 2e-6 with A / rho. The
 rank alone hides how close a mode is to being lost, so every rank comes with its
 Popov-Belevitch-Hautus margin min over the eigenvalues s of A of sigma_min([A - s I, B]),
 in the system's own units: 0 for a mode out of reach, small for one the input barely reaches.
@@ -26,7 +30,7 @@ import numpy as np
 from tether_base.errors import ParameterError
 
 __all__ = ["RANK_RTOL", "LinearSystem", "controllability_matrix", "observability_matrix", "rank",
-           "pbh_margin", "selection_matrix", "eigenvalues_in_orbit_rate", "analyse", "report",
+           "controllability_rank", "observability_rank", "pbh_margin", "selection_matrix", "eigenvalues_in_orbit_rate", "analyse", "report",
            "format_report", "format_eigenvalues"]
 
 RANK_RTOL = 1e-9  # singular values above this times the largest count toward the rank
@@ -110,6 +114,24 @@ def rank(matrix: np.ndarray, rtol: float = RANK_RTOL) -> int:
     return int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
 
 
+def _spectral_scale(a: np.ndarray) -> float:
+    """rho of the module docstring: the spectral radius, else ||A||_2 (nilpotent A), else 1."""
+    rho = float(np.abs(np.linalg.eigvals(a)).max()) if a.size else 0.0
+    if rho <= 1e-12:
+        rho = float(np.linalg.norm(a, 2)) if a.size else 0.0
+    return rho if rho > 1e-12 else 1.0
+
+
+def controllability_rank(a: np.ndarray, b: np.ndarray, rtol: float = RANK_RTOL) -> int:
+    """Kalman rank of (A, B), computed on A / rho (module docstring)."""
+    return rank(controllability_matrix(a / _spectral_scale(a), b), rtol)
+
+
+def observability_rank(a: np.ndarray, c: np.ndarray, rtol: float = RANK_RTOL) -> int:
+    """Kalman rank of (A, C), computed on A / rho (module docstring)."""
+    return rank(observability_matrix(a / _spectral_scale(a), c), rtol)
+
+
 def pbh_margin(a: np.ndarray, b: np.ndarray) -> float:
     """min over the eigenvalues s of A of the smallest singular value of [A - s I, B]: 0 for an
     uncontrollable mode (Popov-Belevitch-Hautus), small for a mode the input barely reaches.
@@ -141,11 +163,11 @@ def analyse(system: LinearSystem) -> dict:
     ctrl = {}
     for set_name, inputs in system.input_sets.items():
         b = system.b[:, [names.index(u) for u in inputs]]
-        ctrl[set_name] = (rank(controllability_matrix(system.a, b)), pbh_margin(system.a, b))
+        ctrl[set_name] = (controllability_rank(system.a, b), pbh_margin(system.a, b))
     obs = {}
     for set_name, states in system.output_sets.items():
         c = selection_matrix(system.state_names, states)
-        obs[set_name] = (rank(observability_matrix(system.a, c)), pbh_margin(system.a.T, c.T))
+        obs[set_name] = (observability_rank(system.a, c), pbh_margin(system.a.T, c.T))
     assert all(r <= n for r, _ in (*ctrl.values(), *obs.values()))
     return {"eigenvalues": eigenvalues_in_orbit_rate(system), "controllability": ctrl,
             "observability": obs}
@@ -182,7 +204,8 @@ def report(systems) -> dict:
             "compared_to": s.compared_to, "notes": list(s.notes), **s.extra,
         })
     return {"rank_rtol": RANK_RTOL,
-            "rank_rule": "singular values of the Kalman matrix above rank_rtol times the largest",
+            "rank_rule": "singular values of the Kalman matrix of (A / rho, B), rho the spectral "
+                         "radius of A, above rank_rtol times the largest",
             "pbh_margin": "min over eigenvalues s of A of sigma_min([A - s I, B]) (observability: "
                           "[A^T - s I, C^T]), in the system's units; 0 = a mode out of reach",
             "systems": out}
@@ -217,7 +240,7 @@ def format_eigenvalues(z, tol: float = 1e-6) -> str:
 
 
 def _matrix_lines(name: str, m: np.ndarray, rows, cols) -> list[str]:
-    width = max(9, *(len(c) for c in cols)) + 1
+    width = max(10, *(len(c) for c in cols)) + 1
     lines = [f"  {name}:", "    " + " " * 12 + "".join(f"{c:>{width}}" for c in cols)]
     for r, row in zip(rows, m):
         lines.append(f"    {r:>12}" + "".join(f"{v:>{width}.4g}" if v != 0 else f"{'0':>{width}}"
@@ -275,7 +298,8 @@ def format_report(systems, matrices: bool = True) -> str:
             lines += _matrix_lines("A", s.a, s.state_names, s.state_names)
             lines += _matrix_lines("B", s.b, s.state_names, s.input_names)
         lines.append("")
-    lines.append(f"rank: singular values of the Kalman matrix above {RANK_RTOL:g} of the largest; "
+    lines.append(f"rank: singular values of the Kalman matrix of (A / spectral radius, B) above "
+                 f"{RANK_RTOL:g} of the largest; "
                  "PBH: min_s sigma_min([A - s I, B]) (observability [A^T - s I, C^T]), 0 = a mode "
                  "out of reach")
     return "\n".join(lines)

@@ -54,4 +54,5 @@ def build(params: dict[str, Any]) -> Elevator:
 # the registry entry of model 'elevator' (tether_base.registry.MODELS)
 PLUG = ModelPlug(name="elevator", build=build,
                  figures="tether_sim.analysis.elevator_plots:write_elevator_figures",
-                 metrics="tether_sim.analysis.metrics:elevator_metrics")
+                 metrics="tether_sim.analysis.metrics:elevator_metrics",
+                 linear_analysis="tether_sim.models.elevator_linear_report:linear_systems")
