@@ -230,12 +230,13 @@ def format_eigenvalues(z, tol: float = 1e-6) -> str:
                 used[j] = True
                 parts.append(f"±{abs(v.real):.4f}" if abs(v.real) > scale else "0 (double)")
             else:
-                parts.append(f"{v.real:+.4f}")
+                parts.append(f"{v.real:+.4f}" if abs(v.real) >= 1e-3 else f"{v.real:+.3g}")
         else:
             if j is not None:
                 used[j] = True
             re = v.real if abs(v.real) > scale else 0.0
-            parts.append(f"±{abs(v.imag):.4f}i" if re == 0.0 else f"{re:+.4f} ± {abs(v.imag):.4f}i")
+            shown = f"{re:+.4f}" if abs(re) >= 1e-3 else f"{re:+.3g}"  # a slow drift stays visible
+            parts.append(f"±{abs(v.imag):.4f}i" if re == 0.0 else f"{shown} ± {abs(v.imag):.4f}i")
     return ", ".join(parts)
 
 

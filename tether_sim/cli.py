@@ -6,6 +6,7 @@
     tethersim replay runs/retrieval-.../retrieval.mcap --rate 10    # republish a log on its topics
     tethersim export runs/retrieval-.../retrieval.mcap --csv retrieval.csv  # one row per step
     tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
+    tethersim linearize config/scenarios/platform_transient_uncontrolled.yaml  # A, B, poles, ranks
 
 A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>.mcap, metrics.json,
 figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
@@ -357,6 +358,33 @@ def cmd_poles(args) -> int:
     return 0
 
 
+def cmd_linearize(args) -> int:
+    """A and B of the scenario's model at its equilibrium or initial state, eigenvalues in units of
+    the orbit rate, controllability and observability ranks (tether_base.linear_analysis)."""
+    from tether_base.linear_analysis import format_report, report
+    from tether_base.model_file import initial_state_kwargs
+    from tether_base.registry import load_path, model_plug
+
+    scenario = _load_scenario(args.scenario)
+    plug = model_plug(scenario.model_name)
+    if plug.linear_analysis is None:
+        print(f"tethersim: error: model {scenario.model_name!r} of {args.scenario} does not "
+              "linearize (its ModelPlug has no linear_analysis)", file=sys.stderr)
+        return 2
+    model = scenario.build_model()
+    x0 = model.initial_state(**initial_state_kwargs(scenario.initial_state))
+    function = load_path(plug.linear_analysis, f"model {scenario.model_name!r}: linear_analysis")
+    systems = function(model, x0, args.at)
+    if args.json:
+        print(json.dumps(_json_safe({"scenario": scenario.name, "model": scenario.model_name,
+                                     "at": args.at or "the model's default", **report(systems)}),
+                         indent=1))
+        return 0
+    print(f"{scenario.name}: model {scenario.model_name}")
+    print(format_report(systems, matrices=not args.no_matrices))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
@@ -415,6 +443,15 @@ def build_parser() -> argparse.ArgumentParser:
     pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,
                      help="also report the default LQR design's closed-loop poles")
     pol.set_defaults(func=cmd_poles)
+    lin = sub.add_parser("linearize", help="A, B, eigenvalues (units of the orbit rate), "
+                         "controllability and observability ranks of a scenario's model")
+    lin.add_argument("scenario", help="scenario YAML file")
+    lin.add_argument("--at", choices=("equilibrium", "initial"), default=None,
+                     help="operating point: the equilibrium or the scenario's initial state "
+                          "(default: the model's choice, docs/linearize.md)")
+    lin.add_argument("--json", action="store_true", help="the whole report as JSON")
+    lin.add_argument("--no-matrices", action="store_true", help="text without A and B")
+    lin.set_defaults(func=cmd_linearize)
     return parser
 
 
