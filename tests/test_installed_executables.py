@@ -26,7 +26,8 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 PREFIX = Path(sys.prefix)  # the venv the tests run in, where scripts/setup.sh installed the project
 EXECUTABLES = ["tether_sim/sim_node", "tether_sim/recorder", "tether_sim/replay",
                "tether_control/lyapunov_controller", "tether_control/lqr_controller",
-               "tether_control/hybrid_switch", "tether_control/scenario_controller"]
+               "tether_control/hybrid_switch", "tether_control/scenario_controller",
+               "tether_control/estimator"]
 SHARE = PREFIX / "share" / "tether_sim"
 
 

@@ -43,6 +43,10 @@ class Observation:
     q_dot: np.ndarray
     output_names: Sequence[str]
     outputs: np.ndarray
+    # what a measurement (/tether/measurement) needs besides: the coordinates it carries (a
+    # subset of the model's) and the input held over the period that ended at it
+    coordinate_names: Sequence[str] = ()
+    applied_inputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def output(self, name: str) -> float:
         """One named output; KeyError naming the outputs the model has."""
@@ -56,7 +60,8 @@ class Observation:
         """From a StateSnapshot (the in-process loop)."""
         return cls(int(snap.step), float(snap.time_s),
                    np.asarray(snap.q, float), np.asarray(snap.q_dot, float),
-                   tuple(snap.output_names), np.asarray(snap.outputs, float))
+                   tuple(snap.output_names), np.asarray(snap.outputs, float),
+                   tuple(snap.coordinate_names), np.asarray(snap.applied_inputs, float))
 
 
 class Controller(Protocol):

@@ -16,7 +16,7 @@ from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Model", "ModelDefaults", "ModelPlug", "StateSnapshot", "linearize"]
+__all__ = ["Model", "ModelDefaults", "ModelPlug", "StateSnapshot", "linearize", "estimate_snapshot"]
 
 
 @dataclass
@@ -53,6 +53,24 @@ class StateSnapshot:
             return float(self.outputs[list(self.output_names).index(name)])
         except ValueError:
             raise KeyError(f"output {name!r} not in {list(self.output_names)}") from None
+
+
+def estimate_snapshot(observation, model_name: str, input_names: Sequence[str],
+                      run_id: str = "") -> StateSnapshot:
+    """The TetherState an estimator publishes on /tether/estimate: the estimated q and q_dot
+    (every coordinate), the step and stamp of the measurement it used, the outputs and applied
+    inputs it was given; the tether arrays empty and the integrals and orbit nan (not estimated)."""
+    empty = np.zeros(0)
+    nan = math.nan
+    return StateSnapshot(
+        step=int(observation.step), time_s=float(observation.time_s), model=model_name,
+        coordinate_names=tuple(observation.coordinate_names), q=np.asarray(observation.q, float),
+        q_dot=np.asarray(observation.q_dot, float), tether_names=(), tension=empty, length=empty,
+        unstretched_length=empty, length_rate=empty, orbit_radius=nan, true_anomaly=nan,
+        semi_major_axis=nan, eccentricity=nan, energy=nan, angular_momentum=nan,
+        output_names=tuple(observation.output_names), outputs=np.asarray(observation.outputs, float),
+        input_names=tuple(input_names), run_id=run_id,
+        applied_inputs=np.asarray(observation.applied_inputs, float))
 
 
 class Model(Protocol):

@@ -228,7 +228,7 @@ def run_controller_node(name: str, node_class) -> None:
     def body() -> int:
         with node_session(name) as (node, executor):
             ctl = node_class(node, executor)
-            watch = ctl.run = RunPeer(node)
+            watch = ctl.run = RunPeer(node, state_source=getattr(ctl, "state_source", ""))
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)

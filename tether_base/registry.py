@@ -35,6 +35,7 @@ CONTROLLERS: dict[str, str] = {
     "lqr": "tether_control.nodes.lqr_controller:PLUG",
     "hybrid": "tether_control.nodes.hybrid_switch:PLUG",
     "external": "tether_control.external:PLUG",
+    "platform_lqr": "tether_control.nodes.platform_lqr:PLUG",
 }
 
 

@@ -91,7 +91,7 @@ class RunPeer:
     """
 
     def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
-                 check_period_s: float = 0.5, sim_node: str = "sim"):
+                 check_period_s: float = 0.5, sim_node: str = "sim", state_source: str = ""):
         from tether_msgs.msg import Event
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
         from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
@@ -103,6 +103,9 @@ class RunPeer:
         self._Event, self._dict_to_msg, self._event_to_dict = Event, dict_to_msg, event_to_dict
         self.grace_s, self.lost_s, self.check_period_s = grace_s, lost_s, check_period_s
         self.sim_node, self.state_topic = sim_node, STATE_TOPIC
+        # the node whose states this peer takes: the sim, or an upstream node of the run (an
+        # estimator's /tether/estimate), known by the participant of its peer_ready
+        self.state_source = state_source or sim_node
         self.end_at = None
         self.end_kind = ""
         self.reason = ""
@@ -119,6 +122,7 @@ class RunPeer:
         self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
                                              to_rclpy(EVENTS_QOS))
         self.sim_participant: bytes | None = None  # GUID prefix of the served run's sim
+        self.source_participant: bytes | None = None  # of state_source, when not the sim
         self.foreign_states = 0
         self.membership = RunMembership(run_id, on_join=self._say_ready)
 
@@ -129,21 +133,22 @@ class RunPeer:
     def from_sim(self, info) -> bool:
         """True if a /tether/state message (its rclpy message info) comes from the served
         run's sim: the participant that published its run_waiting Event (or, if a state comes
-        first, the first state's). A state from another participant, even with the run's id,
-        is refused (counted in `foreign_states`, said once on the node's log): a process that
+        first, the first state's); with a `state_source` other than the sim, from that node's
+        participant (of its peer_ready, or the first state's). A state from another
+        participant, even with the run's id, is refused (counted in `foreign_states`, said once on the node's log): a process that
         copied the id cannot feed the controller states of its own."""
         publisher = participant_of(info)
         if publisher is None:  # no publisher id from this middleware: cannot tell
             return True
-        if self.sim_participant is None:
-            self.sim_participant = publisher
-        if publisher == self.sim_participant:
+        slot = "sim_participant" if self.state_source == self.sim_node else "source_participant"
+        if getattr(self, slot) is None:
+            setattr(self, slot, publisher)
+        if publisher == getattr(self, slot):
             return True
         self.foreign_states += 1
         if self.foreign_states == 1:
             self._node.get_logger().warning(
-                f"a state on {self.state_topic} not from node '{self.sim_node}' ignored "
-                "(said once)")
+                f"a state not from node '{self.state_source}' ignored (said once)")
         return False
 
     def accepts(self, run_id: str) -> bool:
@@ -169,6 +174,10 @@ class RunPeer:
         self._pub.wait_for_all_acked(Duration(nanoseconds=int(linger_s * 1e9)))
 
     def _on_event(self, msg, info) -> None:
+        if (msg.kind == PEER_READY and msg.source == self.state_source != self.sim_node
+                and msg.run_id and msg.run_id == self.membership.run_id
+                and self.source_participant is None):
+            self.source_participant = participant_of(info)
         if msg.source != self.sim_node:
             return
         if msg.kind == RUN_WAITING:

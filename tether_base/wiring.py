@@ -64,7 +64,8 @@ class ControllerPlug:
     """How one controller of a scenario's `controller.name` is built and wired.
 
     build(params, model) -> controller: the pure controller for the in-process loop
-        (None: this controller exists only as ROS nodes, e.g. `external`);
+        (None: this controller exists only as ROS nodes, e.g. `external`); with
+        build_takes_context, build(params, model, context);
     nodes(params, model, context) -> [NodeSpec]: the nodes that stand for it over ROS 2,
         upstream first; the last one answers on /tether/command.
     """
@@ -72,6 +73,17 @@ class ControllerPlug:
     name: str
     build: Callable[[dict, Any], Any] | None
     nodes: Callable[[dict, Any, WiringContext], Sequence[NodeSpec]]
+    # True: build(params, model, context) also gets the WiringContext (e.g. an estimator
+    # designed for the control period); False keeps the two-argument form of existing plugs
+    build_takes_context: bool = False
+
+    def make(self, params: dict, model, context: WiringContext):
+        """The in-process controller (None for a ROS-only plug)."""
+        if self.build is None:
+            return None
+        if self.build_takes_context:
+            return self.build(params, model, context)
+        return self.build(params, model)
 
 
 @dataclass(frozen=True)
@@ -81,7 +93,7 @@ class RunWiring:
     scenario_name: str
     nodes: tuple[NodeSpec, ...]
     command_node: str  # node whose /tether/command the sim accepts ('' when uncontrolled)
-    state_subscribers: tuple[str, ...]  # nodes the sim waits for on /tether/state
+    state_subscribers: tuple[str, ...]  # nodes the sim waits for on /tether/state or /measurement
 
     def node(self, name: str) -> NodeSpec:
         for spec in self.nodes:

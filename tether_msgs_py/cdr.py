@@ -35,7 +35,7 @@ from tether_msgs_py.msg_definitions import load_msg_text, normalize_type_name, p
 from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, STATE_TYPE
 
 __all__ = ["CdrError", "WireField", "Layout", "MessageCodec", "codec", "StateEncoder",
-           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_command", "run_id_of",
+           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_measurement", "decode_command", "run_id_of",
            "header_stamp_ns", "ENCAPSULATION_LE"]
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
@@ -571,6 +571,20 @@ def decode_state_inputs(data: bytes):
         CdrError: not little-endian CDR or too short.
     """
     return (_decoders.get(_STATE_INPUTS) or _decoder(STATE_TYPE, _STATE_INPUTS))(data)
+
+
+_MEASUREMENT = ("header.stamp.sec", "header.stamp.nanosec", "step", "run_id", "coordinate_names",
+                "q", "q_dot", "output_names", "outputs", "applied_inputs")
+
+
+def decode_measurement(data: bytes):
+    """(sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names, outputs,
+    applied_inputs) of TetherState bytes: what an estimator needs of /tether/measurement.
+
+    Raises:
+        CdrError: not little-endian CDR or too short.
+    """
+    return (_decoders.get(_MEASUREMENT) or _decoder(STATE_TYPE, _MEASUREMENT))(data)
 
 
 def decode_command(data: bytes, with_saturated: bool = False):

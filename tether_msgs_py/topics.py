@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
-__all__ = ["CLOCK_TOPIC", "STATE_TOPIC", "COMMAND_TOPIC", "EVENTS_TOPIC", "TOPIC_TYPES",
+__all__ = ["CLOCK_TOPIC", "STATE_TOPIC", "COMMAND_TOPIC", "EVENTS_TOPIC", "MEASUREMENT_TOPIC",
+           "ESTIMATE_TOPIC", "TOPIC_TYPES",
            "controller_command_topic", "STATE_TYPE", "COMMAND_TYPE", "EVENT_TYPE", "CLOCK_TYPE"]
 
 CLOCK_TOPIC = "/clock"
 STATE_TOPIC = "/tether/state"
 COMMAND_TOPIC = "/tether/command"
 EVENTS_TOPIC = "/tether/events"
+# output feedback: the sim's measurements (a TetherState whose coordinates are the measured
+# ones, noise included) and an estimator's estimate of the whole state (a TetherState)
+MEASUREMENT_TOPIC = "/tether/measurement"
+ESTIMATE_TOPIC = "/tether/estimate"
 
 STATE_TYPE = "tether_msgs/msg/TetherState"
 COMMAND_TYPE = "tether_msgs/msg/ActuatorCommand"
@@ -28,4 +33,6 @@ TOPIC_TYPES = {
     STATE_TOPIC: STATE_TYPE,
     COMMAND_TOPIC: COMMAND_TYPE,
     EVENTS_TOPIC: EVENT_TYPE,
+    MEASUREMENT_TOPIC: STATE_TYPE,
+    ESTIMATE_TOPIC: STATE_TYPE,
 }

@@ -21,6 +21,7 @@ from tether_base.run_identity import new_run_id
 from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.core.measurement import Sensor, estimate_to_dict
 from tether_sim.scenario import Scenario
 from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict
 
@@ -33,6 +34,8 @@ class RunRecord:
 
     states: list[dict] = field(default_factory=list)
     commands: list[dict] = field(default_factory=list)
+    measurements: list[dict] = field(default_factory=list)  # when the scenario measures
+    estimates: list[dict] = field(default_factory=list)  # a controller on an estimate's
     events: list[dict] = field(default_factory=list)
     aborted: bool = False
     wall_time_s: float = 0.0
@@ -54,6 +57,12 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
     policy = CommandPolicy(gate, lockstep=True, timeout_s=scenario.run.command_timeout_s)
     total = scenario.run.n_steps if n_steps is None else n_steps
     record = RunRecord(run_id=run_id)
+    # output feedback: the controller is handed the sim's measurement, as over ROS 2
+    sensor = Sensor(scenario.measurement, model.coordinate_names) if scenario.measurement else None
+    on_measurement = getattr(controller, "observes", "state") == "measurement"
+    if on_measurement and sensor is None:
+        raise ValueError(f"controller {controller.name} acts on measurements but the scenario "
+                         "has no measurement section")
     started = time.perf_counter()
 
     def sim_event(step, t, kind, detail, names=(), values=()):
@@ -71,10 +80,19 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
         with stop_signals_held() if k == 0 else contextlib.nullcontext():
             snap = plant.snapshot()
             record.states.append(state_to_dict(snap))
+            seen = snap
+            if sensor is not None:
+                measured = sensor.measure(snap)
+                record.measurements.append(state_to_dict(measured))
+                if on_measurement:
+                    seen = measured
             if controller is None:
                 decision = gate.accept(model.input_names, [0.0] * len(model.input_names))  # uncontrolled
             else:
-                cmd = controller.command(Observation.of(snap))
+                cmd = controller.command(Observation.of(seen))
+                estimate = getattr(controller, "last_estimate", None)
+                if on_measurement and estimate is not None:
+                    record.estimates.append(estimate_to_dict(snap, estimate))
                 record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd,
                                                        run_id=run_id))
                 for kind, detail, *values in cmd.events:

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from tether_msgs_py.convert import clock_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
-from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES
+from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC,
+                                   MEASUREMENT_TOPIC, STATE_TOPIC, TOPIC_TYPES)
 
 __all__ = ["write_record_log"]
 
@@ -34,12 +35,19 @@ def write_record_log(record, scenario, path: str | Path) -> Path:
         for ev in record.events:
             by_step_events.setdefault(ev["step"], []).append(ev)
         commands = iter(record.commands)
+        # in publication order: state k, measurement k, estimate k, command k
+        measurements = iter(getattr(record, "measurements", ()))
+        estimates = iter(getattr(record, "estimates", ()))
         for state in record.states:
             t_ns = _stamp_ns(state)
             if CLOCK_TOPIC in topics:
                 writer.write_message(CLOCK_TOPIC, clock_to_dict(t_ns * 1e-9), t_ns)
             if STATE_TOPIC in topics:
                 writer.write_message(STATE_TOPIC, state, t_ns)
+            for topic, stream in ((MEASUREMENT_TOPIC, measurements), (ESTIMATE_TOPIC, estimates)):
+                msg = next(stream, None)
+                if msg is not None and topic in topics:
+                    writer.write_message(topic, msg, t_ns)
             command = next(commands, None)
             if command is not None and COMMAND_TOPIC in topics:
                 writer.write_message(COMMAND_TOPIC, command, t_ns)

@@ -30,6 +30,7 @@ Layout (every key is checked; unknown keys are errors, so a typo never passes si
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
@@ -39,11 +40,12 @@ from typing import Any
 import yaml
 
 from tether_sim.core.integrator import IntegratorSettings
+from tether_sim.core.measurement import MeasurementSpec, parse_measurement
 from tether_sim.core.plant import Impulse, Plant
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text
 from tether_base.validation import NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer, number
-from tether_msgs_py.topics import COMMAND_TOPIC, TOPIC_TYPES
+from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, MEASUREMENT_TOPIC, TOPIC_TYPES
 from tether_base.model_file import initial_state_kwargs
 from tether_base.registry import build_model, controller_plug
 from tether_base.wiring import WiringContext
@@ -52,7 +54,7 @@ __all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_sce
            "with_external_controller"]
 
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
-             "record", "expect"}
+             "record", "expect", "measurement"}
 _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
              "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator",
              "max_steps"}
@@ -107,6 +109,8 @@ class Scenario:
     expect: tuple[Expectation, ...]
     source_yaml: str
     path: str | None = None
+    # the sim's sensors (tether_sim.core.measurement): None = no /tether/measurement
+    measurement: MeasurementSpec | None = None
 
     def build_model(self):
         return build_model(self.model_name, self.model_params)
@@ -130,7 +134,13 @@ class Scenario:
         if plug.build is None:
             raise ScenarioError(f"controller.name = {self.controller_name!r} runs only as ROS 2 "
                                 "nodes: run the scenario over ROS 2, not in process")
-        return plug.build(dict(self.controller_params or {}), model or self.build_model())
+        return plug.make(dict(self.controller_params or {}), model or self.build_model(),
+                         self.wiring_context())
+
+    def wiring_context(self, scenario_file: str | None = None) -> WiringContext:
+        return WiringContext(scenario_file=str(scenario_file if scenario_file is not None
+                                               else (self.path or "")),
+                             control_period_s=float(self.run.control_period_s))
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
@@ -362,10 +372,18 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
     # build once so every error shows at load time, not in the middle of a run
     scenario.build_plant(model)
     plug = scenario.controller_plug
+    controller = None
     if plug is not None and plug.build is not None:
-        plug.build(dict(controller_params), model)
+        controller = plug.make(dict(controller_params), model, WiringContext("", run.control_period_s))
     elif plug is not None:  # a ROS-only controller: its node parameters hold the errors
         plug.nodes(dict(controller_params), model, WiringContext("", run.control_period_s))
+    # the controller's estimator says what it measures; the section says it too, or agrees
+    wanted = getattr(controller, "measured_coordinates", None)
+    measurement = parse_measurement(raw.get("measurement"), model.coordinate_names, wanted)
+    if measurement is not None:
+        if "topics" not in record:  # the default log keeps what output feedback saw
+            topics = topics + tuple(t for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC) if t not in topics)
+        scenario = dataclasses.replace(scenario, measurement=measurement, record_topics=topics)
     _check_node_parameters(scenario, model)
     return scenario
 

@@ -8,7 +8,8 @@
 The recorder and the sim are the simulator's own nodes; every controller node comes from the
 scenario controller's `ControllerPlug` (tether_base.registry), so this module names no
 controller. The sim is told which nodes to wait for on /tether/state (every node of the
-wiring that subscribes to it) and whose commands to accept (the plug's last node).
+wiring that subscribes to it, or to /tether/measurement) and whose commands to accept (the
+plug's last node).
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from __future__ import annotations
 import dataclasses
 
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, NodeSpec, RunWiring, WiringContext
-from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
+                                   STATE_TOPIC)
 
 __all__ = ["build_wiring", "controller_nodes"]
 
@@ -50,7 +52,9 @@ def build_wiring(scenario, scenario_file: str = "", mcap_path: str = "", model=N
         parameters={"output_path": str(mcap_path), "topics": list(scenario.record_topics),
                     "scenario_file": str(scenario_file), "command_node": command_node},
         subscribes=tuple(scenario.record_topics))
-    waits_for = tuple(n.name for n in controllers if STATE_TOPIC in n.subscribes) + (RECORDER_NODE,)
+    # the sim waits for every node that takes its output: states, or measurements (an estimator)
+    waits_for = tuple(n.name for n in controllers
+                      if STATE_TOPIC in n.subscribes or MEASUREMENT_TOPIC in n.subscribes) + (RECORDER_NODE,)
     sim = NodeSpec(
         name=SIM_NODE, package="tether_sim", executable="sim_node",
         module="tether_sim.nodes.sim_node",
@@ -66,7 +70,8 @@ def build_wiring(scenario, scenario_file: str = "", mcap_path: str = "", model=N
             "wait_for_subscribers": list(waits_for),
             "controller_node": command_node,
         },
-        publishes=(CLOCK_TOPIC, STATE_TOPIC, EVENTS_TOPIC),
+        publishes=(CLOCK_TOPIC, STATE_TOPIC, EVENTS_TOPIC)
+        + ((MEASUREMENT_TOPIC,) if scenario.measurement is not None else ()),
         subscribes=(COMMAND_TOPIC,) if command_node else ())
     # the controllers follow /clock (DESIGN: use_sim_time); the sim owns time
     controllers = tuple(dataclasses.replace(n, parameters={**n.parameters, "use_sim_time": True})

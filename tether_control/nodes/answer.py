@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tether_base.controller import ORBIT_RATE_OUTPUT, Observation
-from tether_msgs_py.cdr import CdrError, decode_state_inputs
+from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement, decode_state_inputs
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
 __all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]
@@ -25,13 +25,20 @@ class StateAnswerer:
 
     _output_names = None
     states_handled = 0
+    estimate_pub = None  # set by a node that runs an estimator in front of its controller
+    _estimate_encoder = None
 
     def on_state(self, data: bytes, info) -> None:
         """A state from the hot loop or the executor (`info`: the middleware's message info,
         whose publisher id must be the sim's: a state from anyone else is not answered)."""
         log = self.node.get_logger()
+        coordinate_names, applied = (), ()
         try:
-            sec, nanosec, step, run_id, q, q_dot, output_names, outputs = decode_state_inputs(data)
+            if self.estimate_pub is not None:  # a measurement: its coordinates and inputs too
+                (sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names, outputs,
+                 applied) = decode_measurement(data)
+            else:
+                sec, nanosec, step, run_id, q, q_dot, output_names, outputs = decode_state_inputs(data)
         except CdrError as exc:
             log.error(f"state not decodable, no command: {exc}")
             return
@@ -46,13 +53,16 @@ class StateAnswerer:
             self._output_names = tuple(output_names)
         time_s = (sec * 1_000_000_000 + nanosec) / 1e9
         observation = Observation(step, time_s, np.asarray(q), np.asarray(q_dot),
-                                  self._output_names, np.asarray(outputs))
+                                  self._output_names, np.asarray(outputs),
+                                  tuple(coordinate_names), np.asarray(applied, float))
         try:
             cmd = self.controller.command(observation)
         except (ValueError, ArithmeticError, KeyError) as exc:  # a missing output, a bad
             # orbit rate, a failed redesign: no command, the sim's fallback acts
             log.error(f"state step {step}: no command: {exc}")
             return
+        if self.estimate_pub is not None:
+            self._publish_estimate(self.controller.last_estimate, sec, nanosec, run_id)
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
                                                      cmd.saturated, run_id))
         self.states_handled += 1
@@ -62,3 +72,12 @@ class StateAnswerer:
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             event.run_id = run_id
             self.events_pub.publish(event)
+
+    def _publish_estimate(self, estimate, sec: int, nanosec: int, run_id: str) -> None:
+        """The estimate as a TetherState on /tether/estimate (tether_base.model.estimate_snapshot)."""
+        from tether_base.model import estimate_snapshot
+
+        snap = estimate_snapshot(estimate, self.model_name, self.input_names, run_id)
+        if self._estimate_encoder is None:
+            self._estimate_encoder = StateEncoder(snap)
+        self.estimate_pub.publish(self._estimate_encoder.encode(snap, sec, nanosec))

@@ -11,10 +11,16 @@ one: its plug's `nodes` returns `scenario_controller_node(...)` (see docs/archit
 
 Parameters: scenario_file (required), controller_name (the `controller` field of the
 commands; default: the controller's own `name`), command_topic (/tether/command),
-history_depth. use_sim_time is rclpy's own.
+history_depth; for output feedback (tether_control.nodes.platform_lqr): state_topic (the
+TetherState topic it answers: /tether/state, /tether/measurement or /tether/estimate),
+state_source (the node whose states it takes: '' = the sim; e.g. 'estimator') and stage
+('' = the controller the plug builds; 'feedback' = only its feedback part, behind an
+estimator node). use_sim_time is rclpy's own.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, declare, hot_qos, run_controller_node,
@@ -24,7 +30,8 @@ from tether_base.controller import Observation
 from tether_control.nodes.answer import StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
-from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
+                                   STATE_TOPIC)
 
 __all__ = ["ScenarioControllerNode", "main", "NODE_NAME", "scenario_controller_node",
            "load_controller"]
@@ -32,11 +39,15 @@ __all__ = ["ScenarioControllerNode", "main", "NODE_NAME", "scenario_controller_n
 NODE_NAME = "scenario_controller"
 
 
-def scenario_controller_node(name: str, context, parameters: dict | None = None) -> NodeSpec:
-    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`)."""
-    return controller_node(name, "tether_control", NODE_NAME, __name__,
-                           {"scenario_file": context.scenario_file, "controller_name": name,
-                            **(parameters or {})})
+def scenario_controller_node(name: str, context, parameters: dict | None = None,
+                             subscribes: str = STATE_TOPIC) -> NodeSpec:
+    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`);
+    `subscribes`: the TetherState topic it answers (its `state_topic` parameter)."""
+    values = {"scenario_file": context.scenario_file, "controller_name": name, **(parameters or {})}
+    if subscribes != STATE_TOPIC:
+        values["state_topic"] = subscribes
+    spec = controller_node(name, "tether_control", NODE_NAME, __name__, values)
+    return dataclasses.replace(spec, subscribes=(subscribes,))
 
 
 def load_controller(node_name: str, path: str):
@@ -45,18 +56,22 @@ def load_controller(node_name: str, path: str):
 
     from tether_base.model_file import load_model_from_scenario
     from tether_base.registry import controller_plug
+    from tether_base.wiring import WiringContext
 
     if not path:
         raise NodeParameterError(node_name, "scenario_file", path,
                                  "required: the path of a scenario YAML file")
     try:
         model, x0 = load_model_from_scenario(path)
-        section = (yaml.safe_load(open(path).read()) or {}).get("controller") or {}
+        raw = yaml.safe_load(open(path).read()) or {}
+        section = raw.get("controller") or {}
         plug = controller_plug(section.get("name"))
         if plug.build is None:
             raise ValueError(f"controller {plug.name!r} has no in-process form to run")
-        controller = plug.build(dict(section.get("params") or {}), model)
-    except (ValueError, OSError) as exc:
+        period = float(((raw.get("run") or {}).get("control_period_s")) or 0.0)
+        controller = plug.make(dict(section.get("params") or {}), model,
+                               WiringContext(scenario_file=path, control_period_s=period))
+    except (ValueError, OSError, TypeError) as exc:
         raise NodeParameterError(node_name, "scenario_file", path,
                                  f"must name a scenario with a controller this node can run ({exc})") from None
     return controller, model, x0
@@ -75,23 +90,45 @@ class ScenarioControllerNode(StateAnswerer):
         topic = declare(node, "command_topic", COMMAND_TOPIC, "topic of the commands")
         depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
                         low=1, high=10_000_000)
+        state_topic = declare(node, "state_topic", STATE_TOPIC, "TetherState topic answered: "
+                              f"{STATE_TOPIC}, {MEASUREMENT_TOPIC} or {ESTIMATE_TOPIC}")
+        if state_topic not in (STATE_TOPIC, MEASUREMENT_TOPIC, ESTIMATE_TOPIC):
+            raise NodeParameterError(node.get_name(), "state_topic", state_topic,
+                                     f"one of {STATE_TOPIC}, {MEASUREMENT_TOPIC}, {ESTIMATE_TOPIC}")
+        self.state_source = declare(node, "state_source", "", "node whose states are taken; "
+                                    "'' = the sim")
+        stage = declare(node, "stage", "", "'' = the controller the plug builds; 'feedback' = "
+                        "its feedback part (behind an estimator node)")
+        if stage not in ("", "feedback"):
+            raise NodeParameterError(node.get_name(), "stage", stage, "'' or 'feedback'")
         self.controller, model, x0 = load_controller(node.get_name(), scenario_file)
+        if stage == "feedback":
+            if not hasattr(self.controller, "feedback"):
+                raise NodeParameterError(node.get_name(), "stage", stage, "'' for controller "
+                                         f"{self.controller.name}: it has no estimator in front")
+            self.controller = self.controller.feedback
         # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
         scratch, _, _ = load_controller(node.get_name(), scenario_file)
         snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
         with stop_signals_held():  # numba may compile here
+            if getattr(scratch, "observes", "state") == "measurement":
+                scratch = scratch.feedback  # the estimator is pure numpy: nothing to compile
             scratch.command(Observation.of(snap))
         self.name = name or getattr(self.controller, "name", node.get_name())
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         # deep reader history: a flood from another process must not push the sim's state out
-        self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
+        self.state_sub = node.create_subscription(TetherState, state_topic, self.on_state,
                                                   hot_qos(STATE_QOS, depth), raw=True)
         self.loop = HotLoop(node, [(self.state_sub, self.on_state, True)], executor)
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name
-        node.get_logger().info(f"controller {self.name} on {model.name}, commands on {topic}")
+        if state_topic == MEASUREMENT_TOPIC:  # the whole chain here: publish its estimates too
+            self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC,
+                                                      hot_qos(STATE_QOS, depth))
+            self.model_name, self.input_names = model.name, tuple(model.input_names)
+        node.get_logger().info(f"controller {self.name} on {model.name}, {state_topic} -> {topic}")
 
 
 def main() -> None:

@@ -1,5 +1,9 @@
 """The `sim` node: owns time, integrates the plant, publishes /clock and /tether/state.
 
+With a `measurement` section in the scenario it also publishes /tether/measurement right after
+each state (tether_sim.core.measurement: the measured coordinates, noise included, same step
+and stamp), and waits at start-up for the subscribers of either topic.
+
 Run:  python -m tether_sim.nodes.sim_node --ros-args --params-file sim.yaml
       (or `ros2 run tether_sim sim_node --ros-args ...` from an install with the data files).
 
@@ -69,13 +73,15 @@ from tether_base.wiring import SIM_NODE
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
-from tether_msgs_py.topics import CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
+                                   STATE_TOPIC)
 from tether_base.publisher_names import PublisherNames
 from tether_base.run_identity import (PEER_READY, RUN_ID_PARAMETER, RUN_WAITING, check_run_id,
                                       new_run_id)
 from tether_sim.core.command_admission import CommandAdmission
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.core.measurement import Sensor
 from tether_sim.run_monitor import PROGRESS, STARTED
 from tether_sim.scenario import Scenario, load_scenario
 from tether_sim.wiring import build_wiring
@@ -248,6 +254,13 @@ class SimNode:
         self._Event = Event
         depth = p["history_depth"]
         self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
+        # output feedback: the scenario's sensors, measurement k published right after state k
+        self.sensor = (Sensor(scenario.measurement, self.model.coordinate_names)
+                       if scenario.measurement is not None else None)
+        self.measurement_pub = (node.create_publisher(TetherState, MEASUREMENT_TOPIC,
+                                                      hot_qos(qos_for_topic(MEASUREMENT_TOPIC), depth))
+                                if self.sensor is not None else None)
+        self._measurement_encoder = None
         self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         # a deep reader history: commands dropped by admission still occupy it until taken, and
@@ -344,6 +357,14 @@ class SimNode:
             self._state_encoder = None
             return self._encode_state(s)
 
+    def _publish_measurement(self, snap) -> None:
+        """Measurement k (tether_sim.core.measurement) with state k's stamp."""
+        m = self.sensor.measure(snap)
+        sec, nanosec = divmod(time_to_ns(m.time_s), 1_000_000_000)
+        if self._measurement_encoder is None:
+            self._measurement_encoder = StateEncoder(m)
+        self.measurement_pub.publish(self._measurement_encoder.encode(m, sec, nanosec))
+
     def publish_event(self, step: int, time_s: float, kind: str, detail: str,
                       names=(), values=()) -> None:
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
@@ -364,12 +385,17 @@ class SimNode:
         missing = [f"no peer_ready of run {self.run_id} from node '{name}'"
                    for name in self.required_ready if name not in self.ready_peers]
         subscribers = {i.node_name for i in node.get_subscriptions_info_by_topic(STATE_TOPIC)}
+        matched = self.state_pub.get_subscription_count()
+        topics = STATE_TOPIC
+        if self.measurement_pub is not None:  # an estimator takes measurements instead
+            subscribers |= {i.node_name for i in node.get_subscriptions_info_by_topic(MEASUREMENT_TOPIC)}
+            matched += self.measurement_pub.get_subscription_count()
+            topics = f"{STATE_TOPIC} or {MEASUREMENT_TOPIC}"
         for name in self.required_subscribers:
             if name not in subscribers:
-                missing.append(f"no subscriber on {STATE_TOPIC} from node '{name}'")
-        matched = self.state_pub.get_subscription_count()
+                missing.append(f"no subscriber on {topics} from node '{name}'")
         if not missing and matched < len(self.required_subscribers):
-            missing.append(f"{STATE_TOPIC}: {matched} of {len(self.required_subscribers)} "
+            missing.append(f"{topics}: {matched} of {len(self.required_subscribers)} "
                            "subscriptions matched")
         if self.lockstep and self.controlled:
             publishers = {i.node_name for i in node.get_publishers_info_by_topic(COMMAND_TOPIC)}
@@ -433,6 +459,8 @@ class SimNode:
                 self._sleep_until(started + k * pace_s)
             clock_pub.publish(self.clock_bytes)
             state_pub.publish(state_bytes)
+            if self.sensor is not None:
+                self._publish_measurement(snap)
             if not self.controlled:
                 self.loop.take_all()  # only to notice (and report) commands nobody asked for
                 decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
@@ -510,7 +538,9 @@ class SimNode:
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + (self.params["linger_s"] if limit_s is None else limit_s)
-        for pub in (self.events_pub, self.state_pub, self.clock_pub):
+        for pub in (self.events_pub, self.state_pub, self.clock_pub, self.measurement_pub):
+            if pub is None:
+                continue
             remaining = deadline - time.monotonic()
             if remaining <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
                 self._log(f"linger: not every subscriber of {pub.topic_name} acknowledged")

@@ -1,0 +1,119 @@
+"""The `estimator` node: the sim's measurements in, the estimate of the whole state out.
+
+Run:  python -m tether_control.nodes.estimator_node --ros-args -p scenario_file:=my.yaml
+
+It builds the scenario's controller through its plug (as the in-process loop does) and keeps
+its estimator part (a controller with `feedback: estimate`, e.g. tether_control.platform3d_lqr:
+a steady-state Kalman filter). For each /tether/measurement of its run, from the sim, it
+updates the estimate (predicting with the measurement's applied_inputs, the input held over
+the period that ended at it) and publishes a TetherState on /tether/estimate with the
+measurement's step and stamp (tether_base.model.estimate_snapshot). The controller node
+behind it (scenario_controller, stage 'feedback', state_topic /tether/estimate) answers that
+with the command the sim waits for.
+
+Start-up: the measurement subscription (which the sim waits for, with this node's peer_ready)
+is made only once /tether/estimate has a matched subscriber (bounded by `startup_timeout_s`,
+else exit 2), so step 0 is published when the whole chain is connected.
+
+Parameters: scenario_file (required), startup_timeout_s (60 s), history_depth.
+use_sim_time is rclpy's own.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tether_base.controller import Observation
+from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+                                      NodeParameterError, StartupTimeout, declare, hot_qos,
+                                      run_controller_node)
+from tether_base.wiring import NodeSpec
+from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement
+from tether_msgs_py.qos import STATE_QOS
+from tether_msgs_py.topics import ESTIMATE_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC
+
+__all__ = ["EstimatorNode", "main", "NODE_NAME", "estimator_node"]
+
+NODE_NAME = "estimator"
+
+
+def estimator_node(name: str, context) -> NodeSpec:
+    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`)."""
+    return NodeSpec(name=name, package="tether_control", executable=NODE_NAME, module=__name__,
+                    parameters={"scenario_file": context.scenario_file},
+                    publishes=(ESTIMATE_TOPIC, EVENTS_TOPIC), subscribes=(MEASUREMENT_TOPIC,))
+
+
+class EstimatorNode:
+    def __init__(self, node, executor):
+        from tether_msgs.msg import TetherState
+
+        from tether_control.nodes.scenario_controller import load_controller
+
+        self.node = node
+        name = node.get_name()
+        scenario_file = declare(node, "scenario_file", "", "scenario YAML whose controller's "
+                                "estimator this node runs (required)")
+        startup_timeout_s = declare(node, "startup_timeout_s", 60.0, "s to wait for a "
+                                    f"subscriber of {ESTIMATE_TOPIC}", low=0.0)
+        depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
+                        low=1, high=10_000_000)
+        controller, model, _ = load_controller(name, scenario_file)
+        self.estimator = getattr(controller, "estimator", None)
+        if self.estimator is None:
+            raise NodeParameterError(name, "scenario_file", scenario_file,
+                                     f"a scenario whose controller has an estimator (controller "
+                                     f"{controller.name!r} acts on the state: no estimator node)")
+        self.model_name, self.input_names = model.name, tuple(model.input_names)
+        self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
+        deadline = time.monotonic() + startup_timeout_s
+        while self.estimate_pub.get_subscription_count() < 1:
+            if time.monotonic() > deadline:
+                raise StartupTimeout(f"start-up timeout after {startup_timeout_s:g} s "
+                                     f"(startup_timeout_s): no subscriber on {ESTIMATE_TOPIC}")
+            executor.spin_once(timeout_sec=0.05)
+        self.measurement_sub = node.create_subscription(TetherState, MEASUREMENT_TOPIC,
+                                                        self.on_measurement,
+                                                        hot_qos(STATE_QOS, depth), raw=True)
+        self.loop = HotLoop(node, [(self.measurement_sub, self.on_measurement, True)], executor)
+        self._encoder = None
+        self.measurements_handled = 0
+        self.command_pub = self.estimate_pub  # what the end of the run waits to be acknowledged
+        node.get_logger().info(f"estimator on {model.name}: {MEASUREMENT_TOPIC} "
+                               f"{list(self.estimator.measured)} -> {ESTIMATE_TOPIC}")
+
+    def on_measurement(self, data: bytes, info) -> None:
+        log = self.node.get_logger()
+        try:
+            (sec, nanosec, step, run_id, names, q, q_dot, output_names, outputs,
+             applied) = decode_measurement(data)
+        except CdrError as exc:
+            log.error(f"measurement not decodable, no estimate: {exc}")
+            return
+        if not self.run.accepts(run_id) or not self.run.from_sim(info):
+            return  # another run's, or not the sim's (self.run: run_controller_node)
+        observation = Observation(step, (sec * 1_000_000_000 + nanosec) / 1e9, np.asarray(q),
+                                  np.asarray(q_dot), tuple(output_names), np.asarray(outputs),
+                                  tuple(names), np.asarray(applied, float))
+        try:
+            estimate = self.estimator.estimate(observation)
+        except (ValueError, ArithmeticError) as exc:  # a measurement of other coordinates
+            log.error(f"measurement step {step}: no estimate: {exc}")
+            return
+        from tether_base.model import estimate_snapshot
+
+        snap = estimate_snapshot(estimate, self.model_name, self.input_names, run_id)
+        if self._encoder is None:
+            self._encoder = StateEncoder(snap)
+        self.estimate_pub.publish(self._encoder.encode(snap, sec, nanosec))
+        self.measurements_handled += 1
+
+
+def main() -> None:
+    run_controller_node(NODE_NAME, EstimatorNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,52 @@
+"""The plug of controller `platform_lqr` (tether_control.platform3d_lqr) and its ROS 2 wiring.
+
+    feedback: state                  one scenario_controller node on /tether/state
+    feedback: estimate, nodes: separate (default)
+                                     the `estimator` node (/tether/measurement -> /tether/estimate)
+                                     and a scenario_controller node on /tether/estimate (the
+                                     note's architecture: the LQR acts on the estimate)
+    feedback: estimate, nodes: one   both in one scenario_controller node on /tether/measurement
+                                     (the lock-step chain is as short as the full-state one's)
+
+Every node builds its part from the scenario file through this plug, as the in-process loop
+does, so the commands are the same on every path.
+"""
+
+from __future__ import annotations
+
+from tether_base.wiring import ControllerPlug
+from tether_msgs_py.topics import ESTIMATE_TOPIC, MEASUREMENT_TOPIC
+
+__all__ = ["PLUG", "build", "ESTIMATOR_NODE", "CONTROLLER_NODE"]
+
+ESTIMATOR_NODE = "estimator"
+CONTROLLER_NODE = "platform_lqr"
+
+
+def build(params: dict, model, context=None):
+    from tether_control.platform3d_lqr import build_platform_controller
+
+    period = context.control_period_s if context is not None else None
+    return build_platform_controller(params, model, period)
+
+
+def _nodes(params: dict, model, context) -> list:
+    from tether_control.nodes.estimator_node import estimator_node
+    from tether_control.nodes.scenario_controller import scenario_controller_node
+
+    controller = build(params, model, context)  # the scenario's errors, named as in process
+    if getattr(controller, "observes", "state") != "measurement":
+        return [scenario_controller_node(CONTROLLER_NODE, context)]
+    if params.get("nodes", "separate") == "one":
+        return [scenario_controller_node(CONTROLLER_NODE, context,
+                                         {"state_topic": MEASUREMENT_TOPIC},
+                                         subscribes=MEASUREMENT_TOPIC)]
+    return [estimator_node(ESTIMATOR_NODE, context),
+            scenario_controller_node(CONTROLLER_NODE, context,
+                                     {"state_topic": ESTIMATE_TOPIC, "stage": "feedback",
+                                      "state_source": ESTIMATOR_NODE},
+                                     subscribes=ESTIMATE_TOPIC)]
+
+
+# the registry entry of controller 'platform_lqr' (tether_base.registry.CONTROLLERS)
+PLUG = ControllerPlug(name="platform_lqr", build=build, nodes=_nodes, build_takes_context=True)
