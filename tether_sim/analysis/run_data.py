@@ -8,7 +8,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC, STATE_TOPIC
 
 __all__ = ["RunData"]
 
@@ -26,6 +26,15 @@ def _get(msg: Any, name: str, default: Any = _REQUIRED):
 def _stamp_s(msg: Any) -> float:
     stamp = _get(_get(msg, "header"), "stamp")
     return _get(stamp, "sec") + 1e-9 * _get(stamp, "nanosec")
+
+
+def _estimates(msgs: list) -> dict:
+    """The estimate_* fields of RunData from /tether/estimate messages."""
+    if not msgs:
+        return {}
+    return {"estimate_step": np.array([int(_get(m, "step")) for m in msgs], np.int64),
+            "estimate_q": np.array([list(_get(m, "q")) for m in msgs], float),
+            "estimate_q_dot": np.array([list(_get(m, "q_dot")) for m in msgs], float)}
 
 
 @dataclass
@@ -60,10 +69,14 @@ class RunData:
     unmatched_commands: int = 0
     run_id: str = ""  # TetherState.run_id ('' in logs older than that field)
     foreign_messages: int = 0  # commands and events of another run in the log, left out
+    # /tether/estimate of the run (output feedback): per estimate its step, q and q_dot
+    estimate_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    estimate_q: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    estimate_q_dot: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
-                      scenario_yaml: str | None = None) -> "RunData":
+                      scenario_yaml: str | None = None, estimates: Iterable[Any] = ()) -> "RunData":
         states, commands = list(states), list(commands)
         if not states:
             raise ValueError("the run holds no /tether/state message")
@@ -124,22 +137,37 @@ class RunData:
             unmatched_commands=unmatched,
             run_id=run_id,
             foreign_messages=foreign,
+            **_estimates([m for m in estimates if str(_get(m, "run_id", "")) == run_id]),
         )
 
     @classmethod
     def from_record(cls, record, scenario_yaml: str | None = None) -> "RunData":
-        return cls.from_messages(record.states, record.commands, record.events, scenario_yaml)
+        return cls.from_messages(record.states, record.commands, record.events, scenario_yaml,
+                                 getattr(record, "estimates", ()))
 
     @classmethod
     def from_log(cls, path) -> "RunData":
         from tether_sim.logs import open_log
 
         log = open_log(path)
-        states, commands, events = [], [], []
-        sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events}
+        states, commands, events, estimates = [], [], [], []
+        sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events,
+                ESTIMATE_TOPIC: estimates}
         for topic, _, msg in log.messages(topics=list(sink)):
             sink[topic].append(msg)
-        return cls.from_messages(states, commands, events, log.scenario_yaml())
+        return cls.from_messages(states, commands, events, log.scenario_yaml(), estimates)
+
+    def estimate_error(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(state index, q_hat - q, q_dot_hat - q_dot) for every estimate whose step the log
+        has a state of (empty arrays when the run has no estimates)."""
+        if not self.estimate_step.size:
+            return np.zeros(0, np.int64), np.zeros((0, len(self.coordinate_names))), \
+                np.zeros((0, len(self.coordinate_names)))
+        index = {int(s): i for i, s in enumerate(self.step)}
+        pairs = [(k, index[int(s)]) for k, s in enumerate(self.estimate_step) if int(s) in index]
+        est = np.array([k for k, _ in pairs], np.int64)
+        rows = np.array([i for _, i in pairs], np.int64)
+        return rows, self.estimate_q[est] - self.q[rows], self.estimate_q_dot[est] - self.q_dot[rows]
 
     def command_state_index(self) -> np.ndarray:
         """Per command, the index of the state whose step it answers (-1: no such state)."""

@@ -49,7 +49,8 @@ from tether_base.run_identity import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, CLOCK_TYPE, COMMAND_TOPIC, EVENT_TYPE,
-                                   COMMAND_TYPE, EVENTS_TOPIC, STATE_TOPIC, TOPIC_TYPES)
+                                   COMMAND_TYPE, EVENTS_TOPIC, MEASUREMENT_TOPIC, STATE_TOPIC,
+                                   TOPIC_TYPES)
 
 __all__ = ["RecorderNode", "main", "NODE_NAME", "topic_type", "END_EVENT_KINDS"]
 
@@ -160,7 +161,8 @@ class RecorderNode:
         write = self.writer.write
         counts, foreign = self.counts, self.foreign
         now_ns = time.time_ns
-        is_events, is_state = type_name == EVENT_TYPE, topic == STATE_TOPIC
+        # the sim's own TetherState topics: their publisher must be the run's sim
+        is_events, is_state = type_name == EVENT_TYPE, topic in (STATE_TOPIC, MEASUREMENT_TOPIC)
         check_publisher = topic == COMMAND_TOPIC and self.command_node is not None
         has_run_id = type_name != CLOCK_TYPE
 
@@ -179,7 +181,7 @@ class RecorderNode:
                 if is_state and not self.run.from_sim(info):
                     self._foreign(topic)  # the run's id from another process
                     return
-                if is_state and self._held_clock:  # the run's sim is known now
+                if topic == STATE_TOPIC and self._held_clock:  # the run's sim is known now
                     self._flush_held_clock()
             elif not self._clock_of_run(data, info, log_ns, stamp):
                 return
@@ -266,7 +268,8 @@ class RecorderNode:
             self.end_kind = event.kind
             steps = dict(zip(event.value_names, event.values)).get("steps")
             if steps is not None:  # states 0..steps, one /clock each: what a whole log holds
-                self.expected = {t: int(steps) + 1 for t in (STATE_TOPIC, CLOCK_TOPIC)
+                self.expected = {t: int(steps) + 1
+                                 for t in (STATE_TOPIC, CLOCK_TOPIC, MEASUREMENT_TOPIC)
                                  if t in self.counts}
 
     def spin(self) -> int:
