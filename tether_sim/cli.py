@@ -7,6 +7,7 @@
     tethersim export runs/retrieval-.../retrieval.mcap --csv retrieval.csv  # one row per step
     tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
     tethersim linearize config/scenarios/platform_transient_uncontrolled.yaml  # A, B, poles, ranks
+    tethersim lqr-study config/scenarios/platform_transient_lqr.yaml --out runs/study  # note Figs. 2-3
 
 A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>.mcap, metrics.json,
 figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
@@ -385,6 +386,56 @@ def cmd_linearize(args) -> int:
     return 0
 
 
+def cmd_lqr_study(args) -> int:
+    """The note's Figs. 2-3 for a platform3d scenario: Re of the least-damped oscillatory
+    closed-loop mode of each subsystem vs Q = q I, one curve per R = r I (a figure and a JSON
+    table), with the scenario's own design marked where its weights are multiples of I."""
+    import numpy as np
+
+    from tether_base.registry import controller_plug
+    from tether_sim.analysis.platform3d_plots import DPI, weight_study_figure
+
+    scenario = _load_scenario(args.scenario)
+    if scenario.model_name != "platform3d":
+        raise ScenarioError(f"lqr-study is the platform3d LQR's study (the note's Figs. 2-3); "
+                            f"{args.scenario} has model {scenario.model_name!r}")
+    if not (0 < args.q_min < args.q_max) or args.q_count < 2 or any(not r > 0 for r in args.r):
+        raise ParameterError("--q-min/--q-max/--q-count/--r", (args.q_min, args.q_max, args.q_count, args.r),
+                             "0 < q_min < q_max, q_count >= 2 and every r > 0")
+    model = scenario.build_model()
+    own = scenario.controller_params if scenario.controller_name == "platform_lqr" else {}
+    params = {k: v for k, v in (own or {}).items() if k not in ("feedback", "estimator", "nodes")}
+    controller = controller_plug("platform_lqr").make(params, model, scenario.wiring_context())
+    q_scales = np.logspace(np.log10(args.q_min), np.log10(args.q_max), args.q_count)
+    r_scales = list(args.r)
+    real_parts, design, table = {}, {}, {"q_scales": q_scales.tolist(), "r_scales": r_scales}
+    for name in ("in_plane", "out_of_plane"):
+        real_parts[name] = controller.weight_study(q_scales, r_scales, name)
+        table[name] = real_parts[name].tolist()
+        mode = controller.design.least_damped(name)
+        q_w = np.asarray(getattr(controller.params, f"{name}_state_weights"), float)
+        r_w = np.asarray(getattr(controller.params, f"{name}_input_weights"), float)
+        scalar = q_w.ndim == 1 and np.all(q_w == q_w[0]) and r_w.ndim == 1 and np.all(r_w == r_w[0])
+        if mode is not None and scalar and q_w[0] > 0:
+            design[name] = (float(q_w[0] / r_w[0]), mode.real)  # the same poles as q/r, r = 1
+            table[f"{name}_design"] = {"q_over_r": design[name][0], "least_damped": [mode.real, mode.imag]}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig = weight_study_figure(q_scales, r_scales, real_parts, design, scenario.name)
+    png = out / f"{scenario.name}_lqr_study.png"
+    fig.savefig(png, dpi=DPI)
+    (out / f"{scenario.name}_lqr_study.json").write_text(json.dumps(_json_safe(table), indent=1))
+    print(f"least-damped oscillatory mode, real part in units of the orbit rate (Q = q I, R = r I)")
+    for name in ("in_plane", "out_of_plane"):
+        for r, row in zip(r_scales, real_parts[name]):
+            cells = "  ".join(f"{v:+.4f}" for v in row[:: max(1, len(row) // 6)])
+            print(f"  {name:<13} R = {r:<6g} q = {q_scales[0]:g} .. {q_scales[-1]:g}: {cells}")
+        if name in design:
+            print(f"  {name:<13} design (Q/R = {design[name][0]:g}): {design[name][1]:+.4f}")
+    print(f"figure: {png}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
@@ -452,6 +503,16 @@ def build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--json", action="store_true", help="the whole report as JSON")
     lin.add_argument("--no-matrices", action="store_true", help="text without A and B")
     lin.set_defaults(func=cmd_linearize)
+    stu = sub.add_parser("lqr-study", help="platform3d: least-damped closed-loop mode vs the "
+                         "LQR weights Q = q I, R = r I (the note's Figs. 2-3)")
+    stu.add_argument("scenario", help="a platform3d scenario YAML file")
+    stu.add_argument("--out", default=".", help="folder for the figure and the JSON table")
+    stu.add_argument("--q-min", type=float, default=1e-2, help="smallest Q scale (default 0.01)")
+    stu.add_argument("--q-max", type=float, default=1e3, help="largest Q scale (default 1000)")
+    stu.add_argument("--q-count", type=int, default=41, help="Q scales, log spaced (default 41)")
+    stu.add_argument("--r", type=float, nargs="+", default=[0.1, 1.0, 10.0],
+                     help="R scales, one curve each (default 0.1 1 10)")
+    stu.set_defaults(func=cmd_lqr_study)
     return parser
 
 

@@ -5,6 +5,11 @@ transient figure  Fig. 4: differential length l - l_c, then the variations from 
                   swing (deg), one panel each, in the note's order;
 control figure    Fig. 5: the commanded tension modulation and the three torques, written only
                   when the run has commands.
+estimate figure   with /tether/estimate in the log: the unmeasured tether swing angles and
+                  their estimates, and the estimation error in the note's units (log scale).
+weight study      the note's Figs. 2-3: the real part of the least-damped oscillatory
+                  closed-loop mode vs the Q scale, one curve per R scale, per subsystem
+                  (`tethersim lqr-study`).
 Time in hours, as the note's figures.
 """
 
@@ -19,7 +24,8 @@ from matplotlib.figure import Figure
 
 from tether_sim.analysis.run_data import RunData
 
-__all__ = ["transient_figure", "control_figure", "write_platform3d_figures"]
+__all__ = ["transient_figure", "control_figure", "estimate_figure", "weight_study_figure",
+           "write_platform3d_figures"]
 
 DPI = 110  # as plots.py
 # (coordinate, axis label, what it is): in the note's order
@@ -77,6 +83,50 @@ def control_figure(data: RunData, title: str = "") -> Figure:
     return fig
 
 
+def estimate_figure(data: RunData, model, title: str = "") -> Figure:
+    """In-plane and out-of-plane swing: state and estimate (deg); the largest estimation
+    error over the 12 states in the note's units (eps, angles, rates per omega)."""
+    rows, dq, dq_dot = data.estimate_error()
+    eq = model.equilibrium
+    fig, axes = _stack(3, 8)
+    hours = data.time_s[rows] / 3600.0
+    for ax, name in zip(axes[:2], ("alpha", "gamma")):
+        i = data.coordinate_names.index(name)
+        ref = getattr(eq, f"{name}_rad")
+        ax.plot(hours, np.degrees(data.q[rows, i] - ref), label="state")
+        ax.plot(hours, np.degrees(data.q[rows, i] + dq[:, i] - ref), "--", label="estimate")
+        ax.set_ylabel(rf"$\{name} - \{name}_{{eq}}$ (deg)")
+        ax.legend(fontsize="small")
+    scale = np.array([1.0 / model.params.reference_length_m] + [1.0] * 5)
+    err = np.hstack((dq * scale, dq_dot * scale / model.params.orbit_rate_rad_s))
+    axes[2].semilogy(hours, np.maximum(np.abs(err).max(axis=1), 1e-16), color="tab:purple")
+    axes[2].set_ylabel("max |estimate - state|\n(note's units)")
+    _finish(fig, axes, f"{title} estimation (measured: l, theta, phi, psi and rates)".strip())
+    return fig
+
+
+def weight_study_figure(q_scales, r_scales, real_parts: dict, design: dict | None = None,
+                        title: str = "") -> Figure:
+    """The note's Figs. 2-3: Re of the least-damped oscillatory mode (units of omega) vs the
+    Q scale q (Q = q I), one curve per R scale r (R = r I); real_parts[subsystem] is an array
+    (len(r_scales), len(q_scales)); design[subsystem] = (q, Re) marks the design point."""
+    fig, axes = _stack(len(real_parts), 3.2 * len(real_parts))
+    for ax, (name, values) in zip(axes, real_parts.items()):
+        for r, row in zip(r_scales, values):
+            ax.semilogx(q_scales, row, label=f"R = {r:g} I")
+        if design and name in design:
+            ax.plot(*design[name], "kx", markersize=10, label="design")
+        ax.set_ylabel("Re of least-damped\nmode (units of $\\omega$)")
+        ax.set_title(name.replace("_", "-") + " subsystem", fontsize="small", loc="left")
+        ax.legend(fontsize="small")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("Q scale q (Q = q I)")
+    fig.suptitle(f"{title} least-damped mode vs Q, R (note Figs. 2-3)".strip())
+    fig.tight_layout()
+    return fig
+
+
 def write_platform3d_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
     """The generic time histories, <title>_transient.png and, with commands, <title>_control.png."""
     from tether_sim.analysis.plots import write_generic_figures
@@ -91,6 +141,8 @@ def write_platform3d_figures(data: RunData, out: Path, scenario, period_s, title
     figures = {"transient": transient_figure(data, model, title)}
     if data.command_values.size:
         figures["control"] = control_figure(data, title)
+    if data.estimate_step.size:
+        figures["estimate"] = estimate_figure(data, model, title)
     for kind, fig in figures.items():
         paths.append(out / f"{stem}_{kind}.png")
         fig.savefig(paths[-1], dpi=DPI)
