@@ -21,7 +21,7 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()  # as the nodes and the CLI run: one BLAS thread (before numpy loads)
 
 from bench import (codec, hybrid_controller_step, inprocess_loop, lqr_gain_update, lqr_schedule,  # noqa: E402
-                   mcap_writer, rclpy_pingpong, wait_set)
+                   mcap_writer, platform_estimator, rclpy_pingpong, wait_set)
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -121,6 +121,9 @@ def main(argv=None) -> int:
                                   steps_scipy=300 if args.quick else 1000))
     out.update(elevator_inprocess())
     out.update(elevator_hybrid(1150.0 if args.quick else None))
+    # platform3d: full-state LQR, estimator + LQR in one node, estimator node -> LQR node, each
+    # over ROS 2 against its own bare round trip (before and after), and in process
+    out.update(platform_estimator.run(6000.0 if args.quick else None, 1000 if args.quick else 3000))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
     out.update(lqr_schedule.run(repeats=1 if args.quick else 3, duration_s=1150.0 if args.quick else None))
     # HybridLqrController.command per step, steady state, one BLAS thread (target <= 35 us)

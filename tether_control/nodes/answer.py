@@ -61,11 +61,11 @@ class StateAnswerer:
             # orbit rate, a failed redesign: no command, the sim's fallback acts
             log.error(f"state step {step}: no command: {exc}")
             return
-        if self.estimate_pub is not None:
-            self._publish_estimate(self.controller.last_estimate, sec, nanosec, run_id)
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
                                                      cmd.saturated, run_id))
         self.states_handled += 1
+        if self.estimate_pub is not None:  # after the command: the sim waits for that, not this
+            self._publish_estimate(self.controller.last_estimate, sec, nanosec, run_id)
         for kind, detail, *values in cmd.events:
             event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.source_name,
                                                              detail, *values))
