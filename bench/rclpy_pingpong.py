@@ -34,10 +34,12 @@ def pong(max_wall_s: float = 120.0) -> None:
     pub = node.create_publisher(Float64MultiArray, "bench/pong", _qos())
     node.create_subscription(Float64MultiArray, "bench/ping", pub.publish, _qos())
     end = time.monotonic() + max_wall_s  # bounded, whatever happens to the ping side
+    from rclpy.executors import ExternalShutdownException
+
     try:
         while rclpy.ok() and time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.1)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):  # the ping side's stop (SIGINT)
         pass
     finally:
         node.destroy_node()
