@@ -23,7 +23,11 @@ Layout (every key is checked; unknown keys are errors, so a typo never passes si
       startup_timeout_s: 30         # wall time to wait for the controller and recorder
       integrator: {rtol: 1e-10, atol: 1e-10, max_step_s: 10}
       max_steps: 10000000           # at most this many control periods (a bound on the work)
+    measurement:                    # optional: the sim's sensors on /tether/measurement
+      coordinates: [l, theta]       # measured coordinates, each with its rate
+      noise_std: {l: 0.1}           # SI; rate_noise_std too; seed (tether_sim.core.measurement)
     record: {topics: [/clock, /tether/state, /tether/command, /tether/events]}  # a list
+                                    # (with a measurement section also the measurement and estimate)
     expect:                         # metrics checked by the test suite, each with its source
       - {metric: time_to_target_orbits, value: 1.5, tolerance: 0.3, source: "Abel 2006, fig. 4.1"}
 """
