@@ -177,6 +177,19 @@ class EstimatedFeedback:
         self.channel_names = feedback.channel_names
         self.last_estimate: Observation | None = None
 
+    def warm_up(self, observation: Observation) -> None:
+        """Two commands on a measurement made of a full-state observation (the measured
+        coordinates picked out): the second runs the prediction, so the model's compiled
+        equations are loaded now, not at step 1. Use on a throwaway instance."""
+        names = list(observation.coordinate_names)
+        rows = [names.index(c) for c in self.measured_coordinates]
+        measured = Observation(observation.step, observation.time_s, observation.q[rows],
+                               observation.q_dot[rows], observation.output_names,
+                               observation.outputs, self.measured_coordinates,
+                               np.zeros(len(self.channel_names)))
+        self.command(measured)
+        self.command(measured)
+
     @property
     def measured_coordinates(self) -> tuple[str, ...]:
         """What the sim must measure (the scenario's `measurement.coordinates` default)."""

@@ -28,7 +28,7 @@ import numpy as np
 from tether_base.controller import Observation
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, StartupTimeout, declare, hot_qos,
-                                      run_controller_node)
+                                      run_controller_node, stop_signals_held)
 from tether_base.wiring import NodeSpec
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement
 from tether_msgs_py.qos import STATE_QOS
@@ -67,6 +67,9 @@ class EstimatorNode:
                                      f"a scenario whose controller has an estimator (controller "
                                      f"{controller.name!r} acts on the state: no estimator node)")
         self.model_name, self.input_names = model.name, tuple(model.input_names)
+        scratch, _, x0 = load_controller(name, scenario_file)  # load the compiled model now
+        with stop_signals_held():
+            scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0, np.zeros(len(self.input_names)))))
         self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
         deadline = time.monotonic() + startup_timeout_s
         while self.estimate_pub.get_subscription_count() < 1:

@@ -112,8 +112,9 @@ class ScenarioControllerNode(StateAnswerer):
         snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
         with stop_signals_held():  # numba may compile here
             if getattr(scratch, "observes", "state") == "measurement":
-                scratch = scratch.feedback  # the estimator is pure numpy: nothing to compile
-            scratch.command(Observation.of(snap))
+                scratch.warm_up(Observation.of(snap))  # the estimator's prediction too
+            else:
+                scratch.command(Observation.of(snap))
         self.name = name or getattr(self.controller, "name", node.get_name())
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))

@@ -151,8 +151,9 @@ class RunData:
 
         log = open_log(path)
         states, commands, events, estimates = [], [], [], []
-        sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events,
-                ESTIMATE_TOPIC: estimates}
+        sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events}
+        if ESTIMATE_TOPIC in log.topics():  # output feedback only
+            sink[ESTIMATE_TOPIC] = estimates
         for topic, _, msg in log.messages(topics=list(sink)):
             sink[topic].append(msg)
         return cls.from_messages(states, commands, events, log.scenario_yaml(), estimates)
