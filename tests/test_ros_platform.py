@@ -42,10 +42,13 @@ def test_estimator_chain_over_ros_equals_in_process(nodes, tmp_path, request):
     assert result.steps == N_STEPS
     reference = run_inprocess(parse_scenario(path.read_text()))
     log = RunData.from_log(result.mcap_path)
-    np.testing.assert_allclose(log.q, [s["q"] for s in reference.states], rtol=0, atol=1e-12)
+    # 1e-9, as tests/test_ros_lqr.py: the designs' LAPACK calls in this (test) process and in
+    # the single-threaded nodes agree to round-off only; measured in a fresh clone, the states
+    # differed by up to 4.2e-10 m (l ~ 105 m) after 300 steps, identically in both layouts
+    np.testing.assert_allclose(log.q, [s["q"] for s in reference.states], rtol=0, atol=1e-9)
     np.testing.assert_allclose(log.command_values, [c["values"] for c in reference.commands],
-                               rtol=0, atol=1e-12)
-    np.testing.assert_allclose(log.estimate_q, [e["q"] for e in reference.estimates], rtol=0, atol=1e-12)
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log.estimate_q, [e["q"] for e in reference.estimates], rtol=0, atol=1e-9)
     counts = {t: 0 for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC)}
     for topic, _, msg in open_log(result.mcap_path).messages(topics=list(counts)):
         counts[topic] += 1

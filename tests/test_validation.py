@@ -169,8 +169,8 @@ def _parse(edit):
     (lambda d: d["run"].update(real_time_factor=1e-7), "run.real_time_factor",
      "a finite number in [1e-06, 1e+12]: sim s per wall s; or 0 = as fast as possible"),
     (lambda d: d.update(record={"topics": "/clock"}), "record.topics",
-     "a non-empty list of topic names from ['/clock', '/tether/command', '/tether/events', "
-     "'/tether/state'] or /tether/command/<controller>"),
+     "a non-empty list of topic names from ['/clock', '/tether/command', '/tether/estimate', "
+     "'/tether/events', '/tether/measurement', '/tether/state'] or /tether/command/<controller>"),
 ], ids=["mass-true", "eccentricity-nan", "k3-nan", "target-inf", "period-true", "steps-float",
         "r-string", "impulse-inf", "impulse-nan", "node-range", "max-steps-zero", "rtf-tiny",
         "topics-string"])

@@ -229,9 +229,9 @@ class Platform3dLqr(StateFeedback):
     name = "platform_lqr"
 
     def __init__(self, params: Platform3dLqrParams, model):
-        if getattr(model, "name", None) != "platform3d":
+        if model.name != "platform3d":  # every model has its registry name (tether_base.model)
             raise ScenarioError("controller platform_lqr is designed for the platform3d model, "
-                                f"not {getattr(model, 'name', model)!r}")
+                                f"not {model.name!r}")
         self.params, self.model = params, model
         self.linearization = nl = model.note_linearization()
         self.design = design_platform_lqr(nl, params)
