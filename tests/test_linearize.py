@@ -154,12 +154,9 @@ def test_elevator_stationkeeping_5km_values():
     assert all(rk == 6 for rk, _ in r["observability"].values())
 
 
-def test_elevator_input_sets_mirror_the_controllers():
-    # one table per package (tether_sim may not import tether_control): kept equal here
-    from tether_control.lqr import INPUT_SETS
-    from tether_sim.models.elevator_linear_report import ELEVATOR_INPUT_SETS
+def test_elevator_report_has_the_controllers_input_sets():
+    from tether_control.lqr import INPUT_SETS  # tether_base.elevator_inputs, the one table
 
-    assert ELEVATOR_INPUT_SETS == INPUT_SETS
     _, systems = systems_of(SCENARIOS / "elevator_stationkeeping_offset_500m.yaml")
     assert systems["attitude"].input_sets == INPUT_SETS  # offset free: every set
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from tether_base.elevator_inputs import ELEVATOR_INPUT_SETS
 from tether_base.errors import ParameterError
 from tether_base.validation import finite_vector, number
 
@@ -41,11 +42,7 @@ __all__ = ["INPUT_SETS", "GainSchedule", "GainTable", "InterpolatedDesign", "Lqr
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
 
 # Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
-INPUT_SETS: dict[str, tuple[str, ...]] = {
-    "thruster": ("T_alpha_N", "T_gamma_N", "M_psi_Nm"),
-    "offset_thruster": ("F_x_N", "T_gamma_N", "M_psi_Nm"),
-    "hybrid": ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N"),
-}
+INPUT_SETS = ELEVATOR_INPUT_SETS
 
 DOMINANCE_RATIO = 5.0
 # Relative tolerances (documented here, used below).

@@ -29,21 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from tether_base.elevator_inputs import ELEVATOR_INPUT_SETS  # the paper's, shared with the LQR
 from tether_base.errors import ParameterError
 from tether_base.linear_analysis import LinearSystem
 
-__all__ = ["ELEVATOR_INPUT_SETS", "linear_systems", "operating_point"]
-
-# The paper's input sets (secs. 4, 5.3), in each set's column order. The controller's table is
-# tether_control.lqr.INPUT_SETS; tether_sim may not import tether_control, and moving the table
-# onto the model would change the controller's module too, so this is a mirror that
-# tests/test_linearize.py keeps equal to it.
-ELEVATOR_INPUT_SETS: dict[str, tuple[str, ...]] = {
-    "thruster": ("T_alpha_N", "T_gamma_N", "M_psi_Nm"),
-    "offset_thruster": ("F_x_N", "T_gamma_N", "M_psi_Nm"),
-    "hybrid": ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N"),
-}
-
+__all__ = ["linear_systems", "operating_point"]
 
 def operating_point(model, x0, at: str | None = None) -> tuple[np.ndarray, str]:
     """(state, description) of the point (module docstring)."""
