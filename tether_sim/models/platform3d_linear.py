@@ -170,18 +170,18 @@ def note_matrices(params) -> dict[str, np.ndarray]:
 
 def analysis_report(a_in, b_in, a_out, b_out) -> dict:
     """Eigenvalues (units of omega), controllability rank and PBH margin for each input set,
-    observability rank and PBH margin for each output set, of both subsystems."""
+    observability rank and PBH margin for each output set, of both subsystems: the
+    tether_base.linear_analysis rules (`analyse`), on matrices in the note's variables."""
+    from tether_base.linear_analysis import LinearSystem, analyse
+
     out = {}
     for name, a, b in (("in_plane", a_in, b_in), ("out_of_plane", a_out, b_out)):
-        n_names = range(a.shape[0])
-        entry = {"eigenvalues": np.linalg.eigvals(a), "controllability": {}, "observability": {}}
-        for label, cols in INPUT_SETS[name].items():
-            bb = b[:, list(cols)]
-            entry["controllability"][label] = (rank(controllability_matrix(a, bb)),
-                                               pbh_margin(a, bb))
-        for label, rows in OUTPUT_SETS[name].items():
-            c = selection_matrix(n_names, rows)
-            entry["observability"][label] = (rank(observability_matrix(a, c)),
-                                             pbh_margin(a.T, c.T))
-        out[name] = entry
+        states = tuple(f"x{i}" for i in range(np.shape(a)[0]))
+        inputs = tuple(f"u{j}" for j in range(np.shape(b)[1]))
+        out[name] = analyse(LinearSystem(
+            model="platform3d", label=name, operating_point="", state_names=states,
+            input_names=inputs, a=a, b=b, time_unit="1/omega", time_unit_s=1.0,
+            orbit_rate_rad_s=1.0,  # a is already in units of omega
+            input_sets={k: tuple(inputs[j] for j in cols) for k, cols in INPUT_SETS[name].items()},
+            output_sets={k: tuple(states[i] for i in rows) for k, rows in OUTPUT_SETS[name].items()}))
     return out
