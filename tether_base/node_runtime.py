@@ -207,11 +207,12 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
 
 
 def _linger_for_acks(ctl, limit_s: float) -> None:
-    """Wait (bounded) until the recorder acknowledged the node's last commands: a sample the
+    """Wait (bounded) until the recorder acknowledged the node's last commands (or estimates): a sample the
     transport dropped is re-sent only while its writer exists."""
     from rclpy.duration import Duration
 
-    pub = getattr(ctl, "command_pub", None)
+    # a controller's commands, or an estimator's estimates
+    pub = getattr(ctl, "command_pub", None) or getattr(ctl, "estimate_pub", None)
     if pub is not None:
         pub.wait_for_all_acked(Duration(nanoseconds=int(limit_s * 1e9)))
 

@@ -140,10 +140,15 @@ class RunPeer:
         publisher = participant_of(info)
         if publisher is None:  # no publisher id from this middleware: cannot tell
             return True
-        slot = "sim_participant" if self.state_source == self.sim_node else "source_participant"
-        if getattr(self, slot) is None:
-            setattr(self, slot, publisher)
-        if publisher == getattr(self, slot):
+        if self.state_source == self.sim_node:
+            if self.sim_participant is None:
+                self.sim_participant = publisher
+            expected = self.sim_participant
+        else:
+            if self.source_participant is None:
+                self.source_participant = publisher
+            expected = self.source_participant
+        if publisher == expected:
             return True
         self.foreign_states += 1
         if self.foreign_states == 1:

@@ -277,12 +277,10 @@ class Platform3dEstimator:
                                                           params.process_weights, n, strict=False),
             weight_matrix(_P + "estimator.measurement_weights", weights, len(self.rows), strict=True),
             output_set=_P + "estimator.measured_coordinates")
-        self.nl = nl
         self.s_diag = np.diag(nl.state_scale).copy()
         self.u_scale = np.diag(nl.input_scale).copy()
         self.u_inv = 1.0 / self.u_scale
         self.x_eq = np.asarray(nl.x_eq, float)
-        self.channel_names = tuple(model.input_names)
         self._rhs, self.period_s = model.rhs, float(control_period_s)
         predict = self._predict_nonlinear if params.prediction == "nonlinear" else None
         self.filter = SteadyStateKalman(self.design, predict=predict)  # starts at the equilibrium

@@ -16,12 +16,13 @@ from typing import Callable
 
 
 from tether_base.controller import Observation
+from tether_base.model import estimate_snapshot
 from tether_base.node_runtime import stop_signals_held
 from tether_base.run_identity import new_run_id
 from tether_base.wiring import SIM_NODE
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
-from tether_sim.core.measurement import Sensor, estimate_to_dict
+from tether_sim.core.measurement import Sensor
 from tether_sim.scenario import Scenario
 from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict
 
@@ -92,7 +93,8 @@ def run_inprocess(scenario: Scenario, progress: Callable[[int, int], None] | Non
                 cmd = controller.command(Observation.of(seen))
                 estimate = getattr(controller, "last_estimate", None)
                 if on_measurement and estimate is not None:
-                    record.estimates.append(estimate_to_dict(snap, estimate))
+                    record.estimates.append(state_to_dict(estimate_snapshot(
+                        estimate, snap.model, snap.input_names, snap.run_id)))
                 record.commands.append(command_to_dict(snap.step, snap.time_s, controller.name, cmd,
                                                        run_id=run_id))
                 for kind, detail, *values in cmd.events:

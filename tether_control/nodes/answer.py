@@ -14,19 +14,49 @@ from tether_base.controller import ORBIT_RATE_OUTPUT, Observation
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement, decode_state_inputs
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
-__all__ = ["StateAnswerer", "ORBIT_RATE_OUTPUT"]
+__all__ = ["StateAnswerer", "EstimateOut", "decode_measurement_observation", "ORBIT_RATE_OUTPUT"]
+
+
+def decode_measurement_observation(data: bytes) -> tuple[int, int, str, Observation]:
+    """(sec, nanosec, run_id, Observation) of /tether/measurement bytes, with the measured
+    coordinate names and the applied inputs an estimator predicts with (CdrError if not
+    decodable)."""
+    (sec, nanosec, step, run_id, names, q, q_dot, output_names, outputs,
+     applied) = decode_measurement(data)
+    return sec, nanosec, run_id, Observation(
+        step, (sec * 1_000_000_000 + nanosec) / 1e9, np.asarray(q), np.asarray(q_dot),
+        tuple(output_names), np.asarray(outputs), tuple(names), np.asarray(applied, float))
+
+
+class EstimateOut:
+    """What an estimating node publishes on /tether/estimate: each estimate (an Observation of
+    the whole state) as TetherState bytes (tether_base.model.estimate_snapshot) with the stamp
+    of the measurement it used."""
+
+    def __init__(self, publisher, model_name: str, input_names):
+        self.publisher, self.model_name, self.input_names = publisher, model_name, tuple(input_names)
+        self._encoder = None
+
+    def publish(self, estimate: Observation, sec: int, nanosec: int, run_id: str) -> None:
+        from tether_base.model import estimate_snapshot
+
+        snap = estimate_snapshot(estimate, self.model_name, self.input_names, run_id)
+        if self._encoder is None:
+            self._encoder = StateEncoder(snap)
+        self.publisher.publish(self._encoder.encode(snap, sec, nanosec))
 
 
 class StateAnswerer:
     """Mixin: the node sets node, controller, encoder, command_pub, events_pub, _Event and
     source_name before states arrive, then subscribes `on_state` (raw CDR bytes).
     `run` (tether_base.run_identity.RunPeer) is set by run_controller_node: states of other
-    runs are not answered, and the command and events carry the state's run_id."""
+    runs are not answered, and the command and events carry the state's run_id.
+    A node whose controller estimates from the sim's measurements sets `estimate_out` (an
+    EstimateOut): it then takes measurements and publishes each estimate after the command."""
 
     _output_names = None
     states_handled = 0
-    estimate_pub = None  # set by a node that runs an estimator in front of its controller
-    _estimate_encoder = None
+    estimate_out: EstimateOut | None = None
 
     def on_state(self, data: bytes, info) -> None:
         """A state from the hot loop or the executor (`info`: the middleware's message info,
@@ -34,7 +64,7 @@ class StateAnswerer:
         log = self.node.get_logger()
         coordinate_names, applied = (), ()
         try:
-            if self.estimate_pub is not None:  # a measurement: its coordinates and inputs too
+            if self.estimate_out is not None:  # a measurement: its coordinates and inputs too
                 (sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names, outputs,
                  applied) = decode_measurement(data)
             else:
@@ -64,20 +94,11 @@ class StateAnswerer:
         self.command_pub.publish(self.encoder.encode(sec, nanosec, step, cmd.mode, cmd.values,
                                                      cmd.saturated, run_id))
         self.states_handled += 1
-        if self.estimate_pub is not None:  # after the command: the sim waits for that, not this
-            self._publish_estimate(self.controller.last_estimate, sec, nanosec, run_id)
+        if self.estimate_out is not None:  # after the command: the sim waits for that, not this
+            self.estimate_out.publish(self.controller.last_estimate, sec, nanosec, run_id)
         for kind, detail, *values in cmd.events:
             event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.source_name,
                                                              detail, *values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             event.run_id = run_id
             self.events_pub.publish(event)
-
-    def _publish_estimate(self, estimate, sec: int, nanosec: int, run_id: str) -> None:
-        """The estimate as a TetherState on /tether/estimate (tether_base.model.estimate_snapshot)."""
-        from tether_base.model import estimate_snapshot
-
-        snap = estimate_snapshot(estimate, self.model_name, self.input_names, run_id)
-        if self._estimate_encoder is None:
-            self._estimate_encoder = StateEncoder(snap)
-        self.estimate_pub.publish(self._estimate_encoder.encode(snap, sec, nanosec))

@@ -30,7 +30,8 @@ from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCR
                                       NodeParameterError, StartupTimeout, declare, hot_qos,
                                       run_controller_node, stop_signals_held)
 from tether_base.wiring import NodeSpec
-from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement
+from tether_control.nodes.answer import EstimateOut, decode_measurement_observation
+from tether_msgs_py.cdr import CdrError
 from tether_msgs_py.qos import STATE_QOS
 from tether_msgs_py.topics import ESTIMATE_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC
 
@@ -66,11 +67,11 @@ class EstimatorNode:
             raise NodeParameterError(name, "scenario_file", scenario_file,
                                      f"a scenario whose controller has an estimator (controller "
                                      f"{controller.name!r} acts on the state: no estimator node)")
-        self.model_name, self.input_names = model.name, tuple(model.input_names)
         scratch, _, x0 = load_controller(name, scenario_file)  # load the compiled model now
         with stop_signals_held():
-            scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0, np.zeros(len(self.input_names)))))
+            scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))))
         self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
+        self.estimate_out = EstimateOut(self.estimate_pub, model.name, model.input_names)
         deadline = time.monotonic() + startup_timeout_s
         while self.estimate_pub.get_subscription_count() < 1:
             if time.monotonic() > deadline:
@@ -81,36 +82,25 @@ class EstimatorNode:
                                                         self.on_measurement,
                                                         hot_qos(STATE_QOS, depth), raw=True)
         self.loop = HotLoop(node, [(self.measurement_sub, self.on_measurement, True)], executor)
-        self._encoder = None
         self.measurements_handled = 0
-        self.command_pub = self.estimate_pub  # what the end of the run waits to be acknowledged
         node.get_logger().info(f"estimator on {model.name}: {MEASUREMENT_TOPIC} "
                                f"{list(self.estimator.measured)} -> {ESTIMATE_TOPIC}")
 
     def on_measurement(self, data: bytes, info) -> None:
         log = self.node.get_logger()
         try:
-            (sec, nanosec, step, run_id, names, q, q_dot, output_names, outputs,
-             applied) = decode_measurement(data)
+            sec, nanosec, run_id, observation = decode_measurement_observation(data)
         except CdrError as exc:
             log.error(f"measurement not decodable, no estimate: {exc}")
             return
         if not self.run.accepts(run_id) or not self.run.from_sim(info):
             return  # another run's, or not the sim's (self.run: run_controller_node)
-        observation = Observation(step, (sec * 1_000_000_000 + nanosec) / 1e9, np.asarray(q),
-                                  np.asarray(q_dot), tuple(output_names), np.asarray(outputs),
-                                  tuple(names), np.asarray(applied, float))
         try:
             estimate = self.estimator.estimate(observation)
         except (ValueError, ArithmeticError) as exc:  # a measurement of other coordinates
-            log.error(f"measurement step {step}: no estimate: {exc}")
+            log.error(f"measurement step {observation.step}: no estimate: {exc}")
             return
-        from tether_base.model import estimate_snapshot
-
-        snap = estimate_snapshot(estimate, self.model_name, self.input_names, run_id)
-        if self._encoder is None:
-            self._encoder = StateEncoder(snap)
-        self.estimate_pub.publish(self._encoder.encode(snap, sec, nanosec))
+        self.estimate_out.publish(estimate, sec, nanosec, run_id)
         self.measurements_handled += 1
 
 

@@ -27,7 +27,7 @@ from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCR
                                       stop_signals_held)
 from tether_base.wiring import NodeSpec, controller_node
 from tether_base.controller import Observation
-from tether_control.nodes.answer import StateAnswerer
+from tether_control.nodes.answer import EstimateOut, StateAnswerer
 from tether_msgs_py.cdr import CommandEncoder
 from tether_msgs_py.qos import COMMAND_QOS, EVENTS_QOS, STATE_QOS, to_rclpy
 from tether_msgs_py.topics import (COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
@@ -126,9 +126,8 @@ class ScenarioControllerNode(StateAnswerer):
         self.encoder = CommandEncoder(self.name, self.controller.channel_names)
         self.source_name = self.name
         if state_topic == MEASUREMENT_TOPIC:  # the whole chain here: publish its estimates too
-            self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC,
-                                                      hot_qos(STATE_QOS, depth))
-            self.model_name, self.input_names = model.name, tuple(model.input_names)
+            self.estimate_out = EstimateOut(node.create_publisher(
+                TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth)), model.name, model.input_names)
         node.get_logger().info(f"controller {self.name} on {model.name}, {state_topic} -> {topic}")
 
 

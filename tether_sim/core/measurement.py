@@ -26,10 +26,9 @@ import numpy as np
 
 from tether_base.controller import ORBIT_RATE_OUTPUT
 from tether_base.errors import ScenarioError
-from tether_base.model import estimate_snapshot
 from tether_base.validation import integer, number
 
-__all__ = ["MeasurementSpec", "Sensor", "parse_measurement", "estimate_to_dict"]
+__all__ = ["MeasurementSpec", "Sensor", "parse_measurement"]
 
 _KEYS = {"coordinates", "noise_std", "rate_noise_std", "seed"}
 
@@ -121,9 +120,3 @@ class Sensor:
             energy=math.nan, angular_momentum=math.nan, output_names=(ORBIT_RATE_OUTPUT,),
             outputs=np.array([w]))
 
-
-def estimate_to_dict(snap, estimate) -> dict:
-    """TetherState fields of an in-process estimate (as the estimator node publishes it)."""
-    from tether_msgs_py.convert import state_to_dict
-
-    return state_to_dict(estimate_snapshot(estimate, snap.model, snap.input_names, snap.run_id))
