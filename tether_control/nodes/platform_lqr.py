@@ -38,13 +38,10 @@ def _nodes(params: dict, model, context) -> list:
     if getattr(controller, "observes", "state") != "measurement":
         return [scenario_controller_node(CONTROLLER_NODE, context)]
     if params.get("nodes", "separate") == "one":
-        return [scenario_controller_node(CONTROLLER_NODE, context,
-                                         {"state_topic": MEASUREMENT_TOPIC},
-                                         subscribes=MEASUREMENT_TOPIC)]
+        return [scenario_controller_node(CONTROLLER_NODE, context, subscribes=MEASUREMENT_TOPIC)]
     return [estimator_node(ESTIMATOR_NODE, context),
             scenario_controller_node(CONTROLLER_NODE, context,
-                                     {"state_topic": ESTIMATE_TOPIC, "stage": "feedback",
-                                      "state_source": ESTIMATOR_NODE},
+                                     {"stage": "feedback", "state_source": ESTIMATOR_NODE},
                                      subscribes=ESTIMATE_TOPIC)]
 
 

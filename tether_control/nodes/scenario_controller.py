@@ -47,7 +47,9 @@ def scenario_controller_node(name: str, context, parameters: dict | None = None,
     if subscribes != STATE_TOPIC:
         values["state_topic"] = subscribes
     spec = controller_node(name, "tether_control", NODE_NAME, __name__, values)
-    return dataclasses.replace(spec, subscribes=(subscribes,))
+    # on measurements the node estimates itself, and publishes its estimates (ScenarioControllerNode)
+    extra = (ESTIMATE_TOPIC,) if subscribes == MEASUREMENT_TOPIC else ()
+    return dataclasses.replace(spec, subscribes=(subscribes,), publishes=spec.publishes + extra)
 
 
 def load_controller(node_name: str, path: str):
