@@ -1,5 +1,6 @@
-"""platform3d control: the note's LQR, the Kalman estimator on its measurements, the sim's
-sensors, and both over ROS 2 (seed 002, "Application of the Linear Quadratic Regulator").
+"""platform3d control: the note's LQR, the Kalman estimator on its measurements and the sim's
+sensors, in process (seed 002, "Application of the Linear Quadratic Regulator"); the same over
+ROS 2 is tests/test_ros_platform.py.
 
 Reference values are closed forms (the Riccati equation, the separation principle, the
 subsystems' decoupling at h2 = 0) or statements of the note; numbers of our own design (Q = I,
@@ -37,11 +38,7 @@ def _variant(path: Path, duration_s: float | None = None, **changes) -> str:
     data = yaml.safe_load(path.read_text())
     if duration_s is not None:
         data["run"]["duration_s"] = duration_s
-    for key, value in changes.items():
-        if value is None:
-            data.pop(key, None)
-        else:
-            data[key] = value
+    data.update(changes)
     return yaml.safe_dump(data, sort_keys=False)
 
 
