@@ -156,3 +156,32 @@ def test_sigterm_outside_the_ros_runner_still_fails_the_run_folder(tmp_path):
     (folder,) = out.iterdir()
     assert folder.name.endswith(".failed"), folder
     assert (folder / "failure.txt").read_text().strip() == "stopped by SIGTERM (exit 143)"
+
+
+@pytest.mark.parametrize("normal_stop, expected", [(True, 0), (False, 143)])
+def test_a_stop_wrapped_by_native_code_is_still_a_stop(normal_stop, expected):
+    """pybind11 wraps the SystemExit a signal handler raised inside a callback from native code
+    in a TypeError (seen with the recorder's SIGTERM): run_main still exits as for the signal."""
+    from tether_base.node_runtime import run_main
+
+    def body():
+        try:
+            raise SystemExit(143)  # what tether_sim.logs' signal close raises for SIGTERM
+        except SystemExit as stop:
+            raise TypeError("Unable to convert function return value to a Python type!") from stop
+
+    with pytest.raises(SystemExit) as exit_info:
+        run_main("probe", body, signal_is_normal_stop=normal_stop)
+    assert exit_info.value.code == expected
+
+
+def test_other_errors_are_still_errors(capfd):
+    from tether_base.node_runtime import EXIT_ERROR, run_main
+
+    def body():
+        raise TypeError("a real bug")
+
+    with pytest.raises(SystemExit) as exit_info:
+        run_main("probe", body, signal_is_normal_stop=True)
+    assert exit_info.value.code == EXIT_ERROR
+    assert "probe: error: TypeError: a real bug" in capfd.readouterr().err

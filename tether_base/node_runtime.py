@@ -242,6 +242,22 @@ def run_controller_node(name: str, node_class) -> None:
     run_main(name, body, signal_is_normal_stop=True, hard_exit=True)
 
 
+def _stop_in_chain(exc: BaseException) -> BaseException | None:
+    """The SystemExit or KeyboardInterrupt a stop signal raised, if `exc` wraps one.
+
+    A signal handler runs between Python bytecodes, also inside Python code that native code
+    called back (rclpy's message conversion, through pybind11); pybind11 turns the handler's
+    exception into a TypeError ("Unable to convert function return value") whose cause is it.
+    Seen once in a fresh-clone CI run: the recorder stopped by SIGTERM exited 1, not 0."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, (SystemExit, KeyboardInterrupt)):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool = False,
              hard_exit: bool = False) -> None:
     """Run a node body, map errors to exit codes, print errors as one line naming the node.
@@ -277,11 +293,19 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
         sys.stderr.write(f"{name}: error: {exc}\n")
         code = EXIT_STARTUP_TIMEOUT
     except Exception as exc:  # anything else: one line, then the traceback for the log
-        import traceback
+        stop = _stop_in_chain(exc)
+        if isinstance(stop, SystemExit):  # a stop signal raised inside a native call (below)
+            code = stop.code if isinstance(stop.code, int) else EXIT_ERROR
+            if signal_is_normal_stop and code in (EXIT_SIGINT, EXIT_SIGTERM):
+                code = EXIT_OK
+        elif stop is not None:
+            code = EXIT_OK if signal_is_normal_stop else EXIT_SIGINT
+        else:
+            import traceback
 
-        sys.stderr.write(f"{name}: error: {type(exc).__name__}: {exc}\n")
-        traceback.print_exc()
-        code = EXIT_ERROR
+            sys.stderr.write(f"{name}: error: {type(exc).__name__}: {exc}\n")
+            traceback.print_exc()
+            code = EXIT_ERROR
     sys.stdout.flush()
     sys.stderr.flush()
     if hard_exit:
