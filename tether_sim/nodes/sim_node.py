@@ -1,8 +1,9 @@
 """The `sim` node: owns time, integrates the plant, publishes /clock and /tether/state.
 
-With a `measurement` section in the scenario it also publishes /tether/measurement right after
-each state (tether_sim.core.measurement: the measured coordinates, noise included, same step
-and stamp), and waits at start-up for the subscribers of either topic.
+With a `measurement` section in the scenario it also publishes /tether/measurement with each
+state, just before it (tether_sim.core.measurement: the measured coordinates, noise included,
+same step and stamp; first, because an estimating controller waits on it), and waits at
+start-up for the subscribers of either topic.
 
 Run:  python -m tether_sim.nodes.sim_node --ros-args --params-file sim.yaml
       (or `ros2 run tether_sim sim_node --ros-args ...` from an install with the data files).
@@ -458,9 +459,9 @@ class SimNode:
             if pace_s:
                 self._sleep_until(started + k * pace_s)
             clock_pub.publish(self.clock_bytes)
-            state_pub.publish(state_bytes)
-            if self.sensor is not None:
+            if self.sensor is not None:  # first: with output feedback the controller waits on it
                 self._publish_measurement(snap)
+            state_pub.publish(state_bytes)
             if not self.controlled:
                 self.loop.take_all()  # only to notice (and report) commands nobody asked for
                 decision = gate.accept(input_names, zeros)  # uncontrolled, as in-process
