@@ -28,6 +28,7 @@ MODELS: dict[str, str] = {
     "dumbbell3d": "tether_sim.models.dumbbell3d_config:PLUG",
     "elevator": "tether_sim.models.elevator_config:PLUG",
     "platform3d": "tether_sim.models.platform3d_config:PLUG",
+    "pumping": "tether_sim.models.pumping_config:PLUG",
     "multitether": "tether_sim.models.multitether_config:PLUG",
 }
 
@@ -37,6 +38,7 @@ CONTROLLERS: dict[str, str] = {
     "hybrid": "tether_control.nodes.hybrid_switch:PLUG",
     "external": "tether_control.external:PLUG",
     "platform_lqr": "tether_control.nodes.platform_lqr:PLUG",
+    "pumping": "tether_control.nodes.pumping:PLUG",
     "prescribed_motion": "tether_control.nodes.prescribed_motion:PLUG",
 }
 
