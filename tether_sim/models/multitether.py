@@ -548,7 +548,10 @@ class MultiTether(ModelDefaults):
             else:
                 length = t.unstretched_length_m if tether_length_m is None else tether_length_m
             pos = a + radial * length
-            if i in radii:  # the collector's distance from O at t = 0, along the same line
+            if i in radii and i in lengths:
+                pos = _two_circle_point(a, lengths[i][0], radii[i][0], f"initial_state (tether {i + 1})")
+                rate = 0.0
+            elif i in radii:  # the collector's distance from O at t = 0, along the same line
                 r_target, rate = radii[i][0], radii[i][1]
                 pos = pos * (r_target / np.linalg.norm(pos))
             pos = pos + radial * radial_offset_m + tangential * tangential_offset_m + normal * normal_offset_m
@@ -809,6 +812,27 @@ class MultiTether(ModelDefaults):
             orbit_radius=0.0, true_anomaly=0.0, semi_major_axis=0.0, eccentricity=0.0,
             energy=energy, angular_momentum=h_c, output_names=self.output_names,
             outputs=outputs, input_names=self.input_names)
+
+
+def _two_circle_point(attachment, length, radius, where) -> np.ndarray:
+    """The point of the hub's x-y plane at `radius` from O and `length` from A (a tether length
+    and a collector radius both prescribed): the one trailing A (clockwise of it seen from +z,
+    so a spin-up about +z pulls it from ahead)."""
+    a_xy = np.array([attachment[0], attachment[1]])
+    reach2 = length**2 - attachment[2] ** 2
+    dist = float(np.linalg.norm(a_xy))
+    if reach2 <= 0 or dist == 0:
+        raise ParameterError(where, [length, radius], "a length and radius that meet in the hub plane")
+    reach = math.sqrt(reach2)
+    along = (radius**2 - reach2 + dist**2) / (2 * dist)
+    across2 = radius**2 - along**2
+    if across2 < 0:
+        raise ParameterError(where, [length, radius],
+                             f"a length and radius that meet (|r - l| <= |a| = {dist:g} m <= r + l)")
+    ex = a_xy / dist
+    ey = np.array([-ex[1], ex[0]])
+    point = along * ex - math.sqrt(across2) * ey
+    return np.array([point[0], point[1], 0.0])
 
 
 def _skew(v) -> np.ndarray:
