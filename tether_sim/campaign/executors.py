@@ -1,0 +1,142 @@
+"""Where a campaign's cases run: a local process pool, or Dask distributed.
+
+Both take the same list of chunks (consecutive cases) and run the same function on each
+(run_case.run_cases), so a row depends only on its case, never on the executor: same values,
+same seeds, same numbers.
+  local  concurrent.futures.ProcessPoolExecutor with `workers` processes (default: the cores).
+         A worker that dies (killed, out of memory) breaks the pool: the rows completed so far
+         are kept and the campaign stops, to be finished with --resume.
+  dask   distributed.Client on a LocalCluster of `workers` single-threaded worker processes,
+         or on a running scheduler (`address`). A worker that dies is replaced by its nanny and
+         its tasks rerun elsewhere; a chunk that kills workers repeatedly (distributed's
+         allowed-failures) is left for --resume.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Iterator
+
+from tether_base.errors import ScenarioError
+from tether_sim.campaign.run_case import run_cases
+
+__all__ = ["make_executor", "chunked", "default_chunk_size", "LocalExecutor", "DaskExecutor",
+           "WorkerLost"]
+
+
+class WorkerLost(RuntimeError):
+    """A worker died; the chunks it held did not complete (rerun with --resume)."""
+
+
+def default_chunk_size(n_cases: int, workers: int) -> int:
+    """About eight chunks per worker (balance at the end), at most 50 cases (a lost chunk is
+    cheap to redo; rows reach the table within seconds)."""
+    return max(1, min(50, math.ceil(n_cases / (8 * max(workers, 1)))))
+
+
+def chunked(cases: list, size: int) -> list[list]:
+    return [cases[i:i + size] for i in range(0, len(cases), size)]
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+class LocalExecutor:
+    kind = "local"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or _cores()
+        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+
+    def run(self, spec, chunks: list[list], logs_dir: str | None) -> Iterator[list[dict]]:
+        """Rows of each chunk as it completes; WorkerLost if the pool broke."""
+        pending = {self._pool.submit(run_cases, spec, chunk, logs_dir) for chunk in chunks}
+        lost = 0
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                try:
+                    yield fut.result()
+                except BrokenProcessPool:
+                    lost += 1
+            if lost:
+                # the other futures fail too; collect the ones that did complete first
+                for fut in pending:
+                    try:
+                        yield fut.result()
+                    except BrokenProcessPool:
+                        lost += 1
+                raise WorkerLost(f"a worker process died: {lost} chunk(s) of cases did not "
+                                 "complete (the completed ones are in the table)")
+
+    def pids(self) -> list[int]:
+        return [p.pid for p in (self._pool._processes or {}).values()]
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    kind = "dask"
+
+    def __init__(self, workers: int | None = None, address: str | None = None):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ScenarioError("executor dask needs distributed: pip install "
+                                "'tethersim[campaign]'") from None
+        self.cluster = None
+        if address:
+            self.client = Client(address, timeout="30s")
+        else:
+            import logging
+
+            self.cluster = LocalCluster(n_workers=workers or _cores(), threads_per_worker=1,
+                                        processes=True, dashboard_address=None,
+                                        silence_logs=logging.ERROR)
+            try:
+                self.client = Client(self.cluster)
+            except BaseException:
+                self.cluster.close()
+                raise
+        self.workers = len(self.client.scheduler_info(n_workers=-1)["workers"])
+
+    def run(self, spec, chunks: list[list], logs_dir: str | None) -> Iterator[list[dict]]:
+        from distributed import as_completed
+
+        spec_future = self.client.scatter(spec, broadcast=True, hash=False)
+        futures = [self.client.submit(run_cases, spec_future, chunk, logs_dir, pure=False,
+                                      key=f"campaign-{spec.name}-{chunk[0].case_id}-{i}")
+                   for i, chunk in enumerate(chunks)]
+        lost = []
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and the like
+                lost.append(f"{type(exc).__name__}: {exc}")
+        if lost:
+            raise WorkerLost(f"{len(lost)} chunk(s) of cases did not complete ({lost[0]})")
+
+    def close(self) -> None:
+        try:
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()
+
+
+def make_executor(kind: str, workers: int | None = None, address: str | None = None):
+    if kind == "local":
+        if address:
+            raise ScenarioError("--address names a Dask scheduler: use it with --executor dask")
+        return LocalExecutor(workers)
+    if kind == "dask":
+        return DaskExecutor(workers, address)
+    raise ScenarioError(f"executor {kind!r}: must be local or dask")
