@@ -338,8 +338,9 @@ class MultiTether(ModelDefaults):
     """The `multitether` model (module docstring; docs/multitether.md).
 
     Members beyond the Model protocol, used by the prescribed_motion controller (through its
-    plug, never by probing): `compile_prescription`, `constraint_solution`, `state_from`,
-    `channel_index`, `tether_laws`, `collector_masses_kg`, `inertia`.
+    plug, never by probing): `parse_prescription`, `compile_prescription`,
+    `constraint_solution`, `constraint_forces`, `state_from`, `tether_lengths`,
+    `channel_index`, `tether_laws`, `collector_masses_kg`, `inertia`, `input_limits`.
     """
 
     name = "multitether"
@@ -403,9 +404,12 @@ class MultiTether(ModelDefaults):
             self.check_prescription(self.prescriptions, self.initial_state())
 
     # ---- packing ---------------------------------------------------------------------------
-    def compile_prescription(self, prescriptions) -> np.ndarray:
+    def compile_prescription(self, prescriptions, stabilisation_rate_1_s: float | None = None
+                             ) -> np.ndarray:
         """The packed vector of this model with `prescriptions` (a tuple of Prescription, or
-        the spec list of a scenario) enforced: what the kernels see."""
+        the spec list of a scenario) enforced: what the kernels see. stabilisation_rate_1_s:
+        the Baumgarte rate (None: the params'; 0: none, the plain acceleration constraint, as
+        a controller with feedback of its own wants)."""
         if not prescriptions or not isinstance(prescriptions[0], Prescription):
             prescriptions = parse_prescriptions(list(prescriptions or ()), self.n)
         n, n_presc = self.n, len(prescriptions)
@@ -414,7 +418,8 @@ class MultiTether(ModelDefaults):
         p[dyn.P_HUB_MASS] = self.params.hub_mass_kg
         p[dyn.P_INERTIA:dyn.P_INERTIA + 9] = self.inertia.ravel()
         p[dyn.P_INERTIA_INV:dyn.P_INERTIA_INV + 9] = np.linalg.inv(self.inertia).ravel()
-        p[dyn.P_BAUMGARTE] = self.params.constraint_stabilisation_rate_1_s
+        p[dyn.P_BAUMGARTE] = (self.params.constraint_stabilisation_rate_1_s
+                              if stabilisation_rate_1_s is None else stabilisation_rate_1_s)
         p[dyn.P_N_PRESC] = n_presc
         p[dyn.P_TETHER0] = dyn.HEADER
         p[dyn.P_PRESC0] = dyn.HEADER + dyn.TS * n
@@ -657,6 +662,11 @@ class MultiTether(ModelDefaults):
             rows.append(geo.copy())
         return c, np.array(rows)
 
+    def tether_lengths(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(d_i m, d_i_dot m/s): distance A_i -> P_i and its rate, every tether."""
+        _, geo = self._geometry(x)
+        return geo[:, 3].copy(), geo[:, 4].copy()
+
     def tensions(self, x, u, t: float = 0.0) -> tuple[float, ...]:
         """Tension of each tether (N, >= 0); a prescribed-length tether's is its multiplier
         (at time t: its profile's)."""
@@ -748,21 +758,20 @@ class MultiTether(ModelDefaults):
         return g.T @ self.mass_matrix_diagonal() @ g
 
     def slack_margin(self, x, u) -> float:
-        """> 0 when every tether pulls: the smallest of the strains (extensible), the known
-        tensions and the prescribed-length multipliers' tensions over tension_max_N."""
+        """> 0 when every tether pulls: the smallest of the strains (extensible) and the known
+        tensions over tension_max_N. A prescribed-length tether counts as taut here: its
+        tension is the multiplier, which depends on the profile's time, and this function has
+        none; a multiplier that would push is reported by the snapshot (slack_tethers)."""
         x = np.asarray(x, float)
         u = np.asarray(u, float)
         _, geo = self._geometry(x)
         _, _, _, _, i_l0, _ = dyn.layout(self.n)
-        tensions = self.tensions(x, u)
-        margins = []
+        margins = [1.0]
         for i, t in enumerate(self.tethers):
             if t.law in ("elastic", "viscoelastic"):
                 margins.append((geo[i, 3] - x[i_l0 + i]) / x[i_l0 + i])
             elif t.law == "known_tension":
                 margins.append(float(u[self.tension_input[i]]) / self.params.tension_max_N)
-            else:
-                margins.append(tensions[i] / self.params.tension_max_N)
         return float(min(margins))
 
     def snapshot(self, step, t, x, u) -> StateSnapshot:
@@ -781,8 +790,8 @@ class MultiTether(ModelDefaults):
             _, lam = self.constraint_solution(t, x, u)
             forces = self.constraint_forces(lam)
             for pr, f in zip(self.prescriptions, forces):
-                if pr.kind == "length":
-                    tensions[pr.target] = f
+                if pr.kind == "length":  # >= 0 here; the output constraint_* keeps the sign
+                    tensions[pr.target] = max(f, 0.0)
             extras = list(forces)
             for pr in self.prescriptions:
                 target = pr.value(t)
