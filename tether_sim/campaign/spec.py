@@ -423,7 +423,7 @@ def _resolve(base: Path | None, value: Any, where: str) -> Path:
     p = Path(value).expanduser()
     if not p.is_absolute() and base is not None:
         p = base / p
-    return p
+    return p.resolve()
 
 
 def parse_campaign(text: str, path: str | None = None, *, check: bool = True) -> CampaignSpec:
@@ -532,6 +532,9 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True) ->
         missing = [t.metric for t in spec.optimize.cost if t.metric not in spec.metrics]
         if missing:
             raise ScenarioError(f"optimize.cost names metric(s) {missing} that are not in metrics")
+    from tether_sim.campaign.analyses import check_analysis
+
+    check_analysis(spec)
     if check:
         check_campaign(spec)
     return spec

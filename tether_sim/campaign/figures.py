@@ -1,0 +1,106 @@
+"""Figures of the campaign analyses (matplotlib, Agg: no display needed)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["histograms", "threshold", "curves", "optimize_figure"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+    _plt().close(fig)
+    return path
+
+
+def histograms(spec, table, metrics, bins: int, path: Path) -> Path:
+    plt = _plt()
+    ok = table[table["status"] == "ok"]
+    n = len(metrics)
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, m in zip(axes.flat, metrics):
+        v = ok[m].to_numpy(float)
+        v = v[np.isfinite(v)]
+        ax.hist(v, bins=bins if v.size else 1, color="#4472c4", edgecolor="white")
+        ax.set_xlabel(m)
+        ax.set_ylabel("runs")
+        if v.size:
+            ax.set_title(f"mean {v.mean():.4g}, p95 {np.quantile(v, 0.95):.4g}", fontsize=9)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{spec.name}: {len(ok)} of {len(table)} runs ok", fontsize=10)
+    return _save(fig, path)
+
+
+def threshold(spec, table, x, conditions, result, path: Path) -> Path:
+    from tether_sim.campaign.analyses import regular_mask
+
+    plt = _plt()
+    reg = regular_mask(table, conditions)
+    metrics = [c["metric"] for c in conditions]
+    fig, axes = plt.subplots(len(metrics), 1, figsize=(6.5, 2.6 * len(metrics)), sharex=True,
+                             squeeze=False)
+    xs = table[x].to_numpy(float)
+    for ax, c in zip(axes[:, 0], conditions):
+        v = table[c["metric"]].to_numpy(float)
+        ax.plot(xs[reg], v[reg], "o", ms=4, color="#2e7d32", label="regular")
+        ax.plot(xs[~reg], v[~reg], "x", ms=5, color="#c62828", label="not regular")
+        for key in ("max", "min"):
+            if key in c:
+                ax.axhline(float(c[key]), color="0.5", lw=0.8, ls="--")
+        ax.set_ylabel(c["metric"], fontsize=8)
+        if math.isfinite(result["largest_regular"]):
+            ax.axvline(result["largest_regular"], color="#2e7d32", lw=0.8)
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel(x)
+    fig.suptitle(f"{spec.name}: largest regular {x.split('.')[-1]} = "
+                 f"{result['largest_regular']:.4g}", fontsize=10)
+    return _save(fig, path)
+
+
+def curves(spec, table, x, ys, path: Path) -> Path:
+    plt = _plt()
+    fig, axes = plt.subplots(len(ys), 1, figsize=(6.5, 2.4 * len(ys)), sharex=True, squeeze=False)
+    t = table.sort_values(x)
+    for ax, y in zip(axes[:, 0], ys):
+        ax.plot(t[x].to_numpy(float), t[y].to_numpy(float), "o-", ms=4)
+        ax.set_ylabel(y, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel(x)
+    fig.suptitle(spec.name, fontsize=10)
+    return _save(fig, path)
+
+
+def optimize_figure(spec, table, output: Path) -> Path:
+    plt = _plt()
+    t = table.sort_values("case_index")
+    names = [v.path for v in spec.optimize.variables]
+    fig, axes = plt.subplots(1 + len(names), 1, figsize=(6.5, 2.0 * (1 + len(names))),
+                             sharex=True, squeeze=False)
+    cost = t["cost"].to_numpy(float)
+    axes[0, 0].semilogy(t["case_index"], cost, ".", ms=3, color="0.6")
+    axes[0, 0].semilogy(t["case_index"], np.minimum.accumulate(cost), "-", color="#c62828")
+    axes[0, 0].set_ylabel("cost")
+    for ax, n in zip(axes[1:, 0], names):
+        ax.plot(t["case_index"], t[n].to_numpy(float), ".-", ms=3)
+        ax.set_ylabel(n.split(".")[-1])
+    axes[-1, 0].set_xlabel("evaluation")
+    fig.suptitle(f"{spec.name}: Nelder-Mead", fontsize=10)
+    return _save(fig, Path(output) / "optimize.png")
