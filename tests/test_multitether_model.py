@@ -5,6 +5,7 @@ solvable by hand, slack, the report's eq. 15 mass matrix, and the errors on bad 
 names where its reference number comes from."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -435,3 +436,22 @@ def test_registry_builds_it_and_the_protocol_members():
     assert np.allclose(rebuilt[:-2], x[:-2], atol=1e-12)
     low, high = model.input_limits()
     assert low.size == high.size == len(model.input_names)
+
+
+SCENARIOS = sorted(Path("config/scenarios").glob("multitether_*.yaml"))
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
+def test_multitether_scenario_meets_expectations(path, tmp_path):
+    # each expect block names its source (closed forms, conservation laws, measured bounds)
+    from tether_sim.analysis import RunData, check_expectations, compute_metrics
+    from tether_sim.analysis.plots import write_figures
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.scenario import load_scenario
+
+    scenario = load_scenario(path)
+    data = RunData.from_record(run_inprocess(scenario), scenario.source_yaml)
+    rows = check_expectations(compute_metrics(data, scenario), scenario.expect)
+    assert rows and all(r["ok"] for r in rows), rows
+    figures = write_figures(data, tmp_path, scenario, scenario.name)
+    assert {f.stem.rsplit("_", 1)[-1] for f in figures} >= {"configuration", "histories"}

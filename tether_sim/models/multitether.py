@@ -218,9 +218,12 @@ class MultiTetherParams:
     tethers: Any = ()
     # prescribed coordinates enforced by the model itself (ideal actuators), see Prescription
     prescription: Any = ()
-    # Baumgarte rate (1/s): c_ddot + 2 b c_dot + b^2 c = 0 holds drift of the prescribed
-    # coordinates (and a spin's c_dot + b c = 0) to the integrator's tolerance
-    constraint_stabilisation_rate_1_s: float = 1.0
+    # Baumgarte rate b (1/s): c_ddot + 2 b c_dot + b^2 c = 0 holds the drift of the prescribed
+    # coordinates (and a spin's c_dot + b c = 0) near the integrator's tolerance. It costs steps:
+    # measured on the reel-in (rtol = atol = 1e-10, 700 s), b = 0.05 / 0.2 / 1 /s took 2,884 /
+    # 4,201 / 14,209 steps for a largest length error of 9.5e-9 / 1.6e-9 / 4.2e-10 m (b -> 0:
+    # 2,602 steps, 1.1e-6 m); 0.2 /s, four times the nominal spin, is the default
+    constraint_stabilisation_rate_1_s: float = 0.2
     # actuator limits (ours): the command gate clips or rejects beyond them
     tension_max_N: float = 1.0e4
     reel_rate_max_m_s: float = 10.0
