@@ -63,7 +63,8 @@ def cycle_figure(data: RunData, model, title: str = "") -> Figure:
     for stage in stages[1:]:
         for ax in axes:
             ax.axvline(stage["start_time_s"] / 3600.0, color="0.5", lw=0.8, ls="--")
-    for stage in stages:
+    shown = 0.03 * (data.time_s[-1] - data.time_s[0])  # label the stages wide enough to read
+    for stage in (s for s in stages if s["duration_s"] > shown):
         axes[0].annotate(stage["stage"], (stage["start_time_s"] / 3600.0, 1.0),
                          xycoords=("data", "axes fraction"), fontsize=7, va="top",
                          xytext=(2, -2), textcoords="offset points")
@@ -76,17 +77,21 @@ def bookkeeping_figure(data: RunData, model, title: str = "") -> Figure:
     hours = data.time_s / 3600.0
     h = data.output("total_angular_momentum_kg_m2_s")
     e = data.output("total_energy_J")
-    tiny = np.finfo(float).tiny  # log axes: exact zeros at t = 0
-    axes[0].semilogy(hours, np.abs(h - h[0] - data.output("couple_impulse_N_m_s")) / abs(h[0]) + tiny)
+    floor = 1e-17  # log axes: below round-off, so that exact zeros (t = 0) stay on the plot
+    axes[0].semilogy(hours, np.abs(h - h[0] - data.output("couple_impulse_N_m_s")) / abs(h[0]) + floor)
     axes[0].set_ylabel(r"$|H - H_0 - J|/|H_0|$")
-    axes[1].semilogy(hours, np.abs(e - e[0] - data.output("actuator_work_J")) / abs(e[0]) + tiny)
+    axes[1].semilogy(hours, np.abs(e - e[0] - data.output("actuator_work_J")) / abs(e[0]) + floor)
     axes[1].set_ylabel(r"$|E - E_0 - W|/|E_0|$")
     pr = model.params
     l = data.coordinate("l")
     spin = pr.reduced_mass_kg * l * l * (data.output("orbit_rate_rad_s") + data.rate("theta"))
     h_cm = pr.total_mass_kg * data.output("cm_angular_momentum_m2_s")
+    couple = data.output("couple_impulse_N_m_s")
     axes[2].plot(hours, h_cm - h_cm[0], label=r"orbit: $M\,\Delta h_{cm}$")
-    axes[2].plot(hours, -(spin - spin[0]), ls="--", label=r"tether: $-\Delta(m_r l^2 \dot\psi)$")
+    axes[2].plot(hours, -(spin - spin[0]) + couple, ls="--",
+                 label=r"tether and couple: $-\Delta(m_r l^2 \dot\psi) + J$")
+    if np.any(couple != 0.0):
+        axes[2].plot(hours, couple, ls=":", label=r"couple's impulse $J$")
     axes[2].set_ylabel(r"kg m$^2$/s")
     axes[2].legend(fontsize=8)
     _finish(fig, axes, title, "time (hr)")
