@@ -9,7 +9,8 @@ it. The rest of what /tether/state would carry is rebuilt here:
                          model, about 12 us a state);
   energy                 only when asked (`with_energy`, else nan);
   slack / taut events    only when asked (`with_events`): the Plant's rule, a sign change of
-                         model.slack_margin between consecutive states (Plant.advance);
+                         model.slack_margin between consecutive states (Plant.advance), and
+                         the gate's (command_clipped per streak, nonfinite_command, fallback);
   run_started/complete   as the Python loop publishes them.
 Not rebuilt: the command modes, the controller's own events (e.g. the Lyapunov law's manoeuvre_complete) and the
 model's extra outputs beyond the orbit rate: metrics that need them use the Python loop
@@ -104,6 +105,25 @@ def _slack_events(model, time_s, states, applied, generic=False) -> list[dict]:
              "step": int(k + 1), "time_s": float(time_s[k + 1])} for k in change]
 
 
+def _gate_events(time_s, commands, low, high) -> list[dict]:
+    """The CommandGate's events for the commands the compiled loop saw (its gate is the
+    CommandGate's default: hold_last, clip): `command_clipped` at the start of each streak of a
+    channel out of range on one side, `nonfinite_command` and `fallback` for a non-finite one."""
+    finite = np.isfinite(commands).all(axis=1)
+    with np.errstate(invalid="ignore"):
+        above, below = commands > high, commands < low
+    weights = 1 << np.arange(2 * commands.shape[1], dtype=np.int64)
+    code = np.concatenate([above, below], axis=1).astype(np.int64) @ weights  # the out-of-range set
+    rows = np.nonzero(finite)[0]
+    c = code[rows]
+    prev = np.concatenate([[0], c[:-1]])  # a non-finite command leaves the gate's streaks as they are
+    events = [(int(k), "command_clipped") for k in rows[(c & ~prev) != 0]]
+    for k in np.nonzero(~finite)[0]:
+        events += [(int(k), "nonfinite_command"), (int(k), "fallback")]
+    return [{"kind": kind, "source": "sim", "detail": "", "step": k, "time_s": float(time_s[k])}
+            for k, kind in sorted(events)]
+
+
 def run_data_from_batch(scenario, model, controller, result, *, with_events: bool = True,
                         with_energy: bool = True, generic: bool = False) -> RunData:
     """with_events: rebuild the slack/taut events (a Python call per state); with_energy: the
@@ -119,6 +139,8 @@ def run_data_from_batch(scenario, model, controller, result, *, with_events: boo
     events = [{"kind": "run_started", "source": "sim", "detail": "", "step": 0,
                "time_s": float(t[0])}]
     if with_events:
+        low, high = (np.asarray(v, float) for v in model.input_limits())
+        events += _gate_events(t, result.commands, low, high)
         events += _slack_events(model, t, states, applied, generic)
     events.append({"kind": "run_complete", "source": "sim", "detail": "", "step": n - 1,
                    "time_s": float(t[-1])})

@@ -8,7 +8,8 @@ Case i has
   case_id  a digest of the base scenario (with overrides), the values and the seed: a rerun
            with --resume skips exactly the cases whose inputs are unchanged.
 Random draws: parameter j draws from PCG64(SeedSequence([seed_j, s])), seed_j its own `seed` or
-one derived from the campaign seed and j, so adding a parameter never changes another's draws,
+one derived from the campaign seed and its path, so adding a parameter never changes another's
+draws,
 and a case's values never depend on which process runs it.
 """
 
@@ -58,7 +59,9 @@ def case_id(base_hash: str, values: dict[str, Any], seed: int) -> str:
 def _param_seed(spec: CampaignSpec, j: int, p: Parameter) -> int:
     if p.seed is not None:
         return p.seed
-    return int(np.random.SeedSequence([spec.seed, 1_000_003, j]).generate_state(1)[0])
+    # from the path, not the position: adding or reordering parameters keeps each one's draws
+    key = int.from_bytes(hashlib.sha256(p.paths[0].encode()).digest()[:8], "little")
+    return int(np.random.SeedSequence([spec.seed, key]).generate_state(1)[0])
 
 
 def _draws(spec: CampaignSpec, j: int, p: Parameter, n: int) -> np.ndarray:

@@ -28,7 +28,7 @@ from tether_base.errors import ScenarioError
 from tether_base.validation import field_prefix
 from tether_base.registry import build_model
 from tether_sim.campaign.cases import Case
-from tether_sim.campaign.spec import CampaignSpec, scenario_data, set_path
+from tether_sim.campaign.spec import CampaignSpec, first_case_values, scenario_data, set_path
 
 __all__ = ["run_case", "run_cases", "case_scenario", "choose_loop", "STATUS_OK", "STATUS_FAILED",
            "STATUS_ABORTED"]
@@ -43,7 +43,9 @@ def _base(spec: CampaignSpec):
     if hit is None:
         from tether_sim.scenario import parse_scenario
 
-        data = scenario_data(spec, {})
+        # the first case's values applied: the base alone may be incomplete (an override of
+        # one gain of four, the others varied); each case then overwrites them
+        data = scenario_data(spec, first_case_values(spec))
         scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False), spec.base_scenario_path)
         hit = (scenario, dict(data.get("run") or {}))
         _BASE_CACHE.clear()  # one campaign at a time per process
