@@ -133,8 +133,10 @@ def test_final_spin_after_reel_in_is_the_angular_momentum_prediction():
     l_0, h_0 = model.momenta(x0)
     l_t, h_t = model.momenta(x)
     assert np.linalg.norm(h_t - h_0) <= 1e-10 * np.linalg.norm(h_0)
-    assert abs(collector_rate / predicted - 1.0) < 2e-3
-    assert abs(x[i_w + 2] / predicted - 1.0) < 2e-3
+    # measured 4.5e-6: the tethers still swing by ~5e-7 rad after the reel-in, the spin about
+    # the prediction with them
+    assert abs(collector_rate / predicted - 1.0) < 1e-5
+    assert abs(x[i_w + 2] / predicted - 1.0) < 1e-5
     assert predicted / pr.spin_rate_rad_s > 3.5  # a real spin-up, not a tolerance artefact
 
 
