@@ -34,7 +34,7 @@ the external loads, reels, winches and constraint forces): E - E0 = actuator - d
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np

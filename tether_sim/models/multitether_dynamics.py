@@ -302,7 +302,6 @@ def dynamics(t, x, u, p, xdot, lam):
     the constraints are dependent (k: the first prescription found in a dependent set)."""
     n = int(p[P_N])
     i_p, i_v0, i_w, i_v, i_l0, i_work = layout(n)
-    n_in = int(p[P_N_INPUTS])
     n_presc = int(p[P_N_PRESC])
     c = np.empty((3, 3))
     rotation_matrix(x, c)
@@ -406,7 +405,6 @@ def dynamics(t, x, u, p, xdot, lam):
     xdot[6] = 0.5 * (qw * wz + qa * wy - qb * wx)
     xdot[i_work] = damper_power
     xdot[i_work + 1] = power
-    _ = n_in
     return status
 
 
