@@ -2,11 +2,12 @@ name: multitether_radial_scan
 description: >
   The report's observing concept (seed 004, introduction): the system spins in one plane while
   the collectors move radially to scan the circle they sweep. Four 100 kg collectors on
-  inextensible tethers of commanded tension around a 1 t hub spinning at 0.05 rad/s; the
-  prescribed_motion controller holds the hub spin (hub torque) and scans every tether length
-  from 100 m out to 120 m and back, l(t) = 110 - 10 cos(2 pi t / 600 s), by the tensions the
-  constraint solver finds, plus a PD correction on the residual (the commands are held over
-  each 1 s control period).
+  inextensible tethers of commanded tension around a free 1 t hub spinning at 0.05 rad/s; the
+  prescribed_motion controller scans every tether length from 100 m out to 120 m and back,
+  l(t) = 110 - 10 cos(2 pi t / 600 s), by the tensions the constraint solver finds plus a PD
+  correction on the residual (the commands are held over each 1 s control period). The hub spin
+  is not prescribed: it follows the angular momentum (0.050 -> 0.035 -> 0.050 rad/s); holding it
+  as well would leave the collectors lagging on their tethers (docs/multitether.md).
 model:
   name: multitether
   params:
@@ -30,4 +31,4 @@ expect:
     value: 0.0
     tolerance: 0.01
     comparison: max
-    source: "the scan is followed to within the value measured over ROS 2 and in process (docs/multitether.md, 'Prescribed motion over ROS 2')"
+    source: "measured 2.8 mm in process, equal over ROS 2 (docs/multitether.md, 'The prescribed_motion controller'); 1 cm is the bound the tests hold"
