@@ -39,7 +39,7 @@ def _spec(text, out):
 
 
 def _table(out):
-    return pd.read_parquet(Path(out) / "results.parquet").drop(columns=["wall_time_s"])
+    return pd.read_parquet(Path(out) / "results.parquet").drop(columns=["wall_time_s", "cpu_time_s"])
 
 
 def test_a_200_run_grid_gives_the_same_table_on_the_local_pool_and_on_dask(tmp_path):

@@ -38,11 +38,19 @@ def histograms(spec, table, metrics, bins: int, path: Path) -> Path:
     for ax, m in zip(axes.flat, metrics):
         v = ok[m].to_numpy(float)
         v = v[np.isfinite(v)]
-        ax.hist(v, bins=bins if v.size else 1, color="#4472c4", edgecolor="white")
+        span, note = None, ""
+        if v.size > 20:
+            q1, q3 = np.quantile(v, [0.25, 0.75])
+            lo, hi = max(v.min(), q1 - 5 * (q3 - q1)), min(v.max(), q3 + 5 * (q3 - q1))
+            if hi > lo and (lo > v.min() or hi < v.max()):  # a long tail would squash the bulk
+                span = (lo, hi)
+                note = f", {int(((v < lo) | (v > hi)).sum())} outside"
+        ax.hist(v, bins=bins if v.size else 1, range=span, color="#4472c4", edgecolor="white")
         ax.set_xlabel(m)
         ax.set_ylabel("runs")
         if v.size:
-            ax.set_title(f"mean {v.mean():.4g}, p95 {np.quantile(v, 0.95):.4g}", fontsize=9)
+            ax.set_title(f"{v.size} runs: p50 {np.median(v):.4g}, p95 {np.quantile(v, 0.95):.4g}"
+                         f"{note}", fontsize=9)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     fig.suptitle(f"{spec.name}: {len(ok)} of {len(table)} runs ok", fontsize=10)

@@ -2,7 +2,8 @@
 
 The row it returns is flat: case_index, case_id, seed, one column per varied path, one per
 metric, then status ("ok", "aborted": the run ended early, or "failed": it raised, with the
-message in `error`), loop ("compiled" or "python") and wall_time_s. A case never raises: a
+message in `error`), loop ("compiled" or "python"), wall_time_s and cpu_time_s (this
+process's CPU time: below the wall time when the core was shared). A case never raises: a
 run's exception is its row's error, so a campaign always completes.
 
 Building: a case that varies only model.params, initial_state and controller.params reuses the
@@ -147,7 +148,7 @@ def _execute(spec: CampaignSpec, case: Case, logs_dir: Path | None) -> tuple[dic
 
 def run_case(spec: CampaignSpec, case: Case, logs_dir: str | None = None) -> dict[str, Any]:
     """The flat result row of one case (module docstring); never raises for a run's failure."""
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"case_index": case.index, "case_id": case.case_id, "seed": case.seed}
     row.update(case.values)
     error, loop = "", ""
@@ -160,7 +161,9 @@ def run_case(spec: CampaignSpec, case: Case, logs_dir: str | None = None) -> dic
         error = (f"{type(exc).__name__}: {' '.join(str(exc).split())} "
                  f"({Path(where.filename).name}:{where.lineno})")
     row.update(metrics)
-    row.update(status=status, error=error, loop=loop, wall_time_s=time.perf_counter() - started)
+    # cpu_time_s against wall_time_s: how much of the core the run had (shared machines)
+    row.update(status=status, error=error, loop=loop, wall_time_s=time.perf_counter() - started,
+               cpu_time_s=time.process_time() - cpu)
     return row
 
 

@@ -39,7 +39,7 @@ class CampaignOutcome:
 
 def column_order(spec: CampaignSpec) -> list[str]:
     return (["case_index", "case_id", "seed"] + list(spec.input_columns) + list(spec.metrics)
-            + ["status", "error", "loop", "wall_time_s"])
+            + ["status", "error", "loop", "wall_time_s", "cpu_time_s"])
 
 
 def run_campaign(spec: CampaignSpec, *, executor: str | None = None, workers: int | None = None,

@@ -1,0 +1,239 @@
+"""Campaign throughput: workers, executors, the table's memory, the 10,000-run Monte Carlo.
+
+    .venv/bin/python -m bench.campaign_throughput [--quick]     (numbers measured in one run)
+
+1. runs/s on 1 and 2 local workers for runs of about a second (the retrieval, 3 orbits, the
+   Python loop: ~16,000 control steps a run); DESIGN target: 2 workers >= 1.8 x 1 worker on
+   2 cores;
+2. the same runs on a Dask LocalCluster of 2 workers against the local pool (target: within
+   10 %), and a 1,000-run Monte Carlo of short compiled runs on both (many small tasks);
+3. a 10,000-run campaign of very short runs (22 steps): the driver's peak RSS growth and the
+   table's size in memory and on disk (the table, not the runs' time histories);
+4. the 10,000-run Monte Carlo of the retrieval (4 orbits each, compiled, dispersed initial
+   angles and rates) on 2 local workers: target < 3 minutes.
+Workers compile the numba loop once each (a few seconds): every timing starts after a warm-up
+chunk on the same executor. The machine's load average is reported: other work on the cores
+lowers every rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from tether_base.threads import limit_math_threads
+
+limit_math_threads()
+
+ROOT = Path(__file__).resolve().parents[1]
+RETRIEVAL = str(ROOT / "config/scenarios/retrieval.yaml")
+
+
+def _spec(body: str, out: Path):
+    from tether_sim.campaign.spec import parse_campaign
+
+    return parse_campaign(f"name: bench\nbase_scenario: {RETRIEVAL}\noutput: {out}\n" + body, None)
+
+
+_CPU_SHARE: dict[str, float] = {}
+
+
+def _timed(executor, spec, cases, chunk: int, label: str = "") -> float:
+    """Wall seconds to run the cases on an executor already warmed up (rows discarded)."""
+    from tether_sim.campaign.executors import chunked
+
+    started = time.perf_counter()
+    n, cpu, wall = 0, 0.0, 0.0
+    for rows in executor.run(spec, chunked(cases, chunk), None):
+        n += len(rows)
+        bad = [r for r in rows if r["status"] != "ok"]
+        if bad:
+            raise RuntimeError(f"benchmark case failed: {bad[0]['error']}")
+        cpu += sum(r["cpu_time_s"] for r in rows)
+        wall += sum(r["wall_time_s"] for r in rows)
+    assert n == len(cases)
+    _CPU_SHARE[label] = cpu / wall  # 1: the runs had their cores to themselves
+    return time.perf_counter() - started
+
+
+def _warm(executor, spec, cases):
+    """Every worker compiled before the clock starts: the local pool forks from this process,
+    which ran a case already; each Dask worker runs one case (client.run: on every worker)."""
+    from tether_sim.campaign.executors import DaskExecutor
+    from tether_sim.campaign.run_case import run_cases
+
+    if isinstance(executor, DaskExecutor):
+        executor.client.run(run_cases, spec, cases[:1], None)
+
+
+def throughput(long_orbits: float, n_per_worker: int, mc_runs: int) -> dict:
+    from tether_sim.campaign.cases import expand_cases
+    from tether_sim.campaign.executors import DaskExecutor, LocalExecutor
+    from tether_sim.campaign.run_case import run_cases
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = _spec(f"""overrides: {{run.duration_orbits: {long_orbits}}}
+loop: python
+parameters:
+  - {{path: initial_state.theta_deg, kind: grid, start: 1.0, stop: 9.0, num: {4 * n_per_worker + 8}}}
+metrics: [max_tension_N, max_abs_theta_deg, time_to_target_orbits]
+""", Path(tmp))
+        cases = expand_cases(spec)
+        run_cases(spec, cases[:1])  # compiled here: the forked pool workers inherit it
+        warm, work = cases[:8], cases[8:]
+        for label, make, workers in (("local_1", lambda: LocalExecutor(1), 1),
+                                     ("local_2", lambda: LocalExecutor(2), 2),
+                                     ("dask_2", lambda: DaskExecutor(2), 2)):
+            ex = make()
+            try:
+                _warm(ex, spec, warm)
+                batch = work[: n_per_worker * workers]
+                wall = _timed(ex, spec, batch, 1, label)
+            finally:
+                ex.close()
+            out[f"campaign_long_{label}_runs_per_s"] = len(batch) / wall
+            out[f"campaign_long_{label}_cpu_over_wall"] = _CPU_SHARE[label]
+        out["campaign_long_run_s"] = 1.0 / out["campaign_long_local_1_runs_per_s"]
+        out["campaign_long_2_over_1_worker"] = (out["campaign_long_local_2_runs_per_s"]
+                                                / out["campaign_long_local_1_runs_per_s"])
+        out["campaign_long_dask_over_local"] = (out["campaign_long_dask_2_runs_per_s"]
+                                                / out["campaign_long_local_2_runs_per_s"])
+        mc = _spec(_mc_body(mc_runs), Path(tmp) / "mc")
+        cases = expand_cases(mc)
+        run_cases(mc, cases[:1])
+        for label, make in (("local_2", lambda: LocalExecutor(2)), ("dask_2", lambda: DaskExecutor(2))):
+            ex = make()
+            try:
+                _warm(ex, mc, cases)
+                from tether_sim.campaign.executors import default_chunk_size
+
+                wall = _timed(ex, mc, cases, default_chunk_size(len(cases), 2))
+            finally:
+                ex.close()
+            out[f"campaign_short_{label}_runs_per_s"] = len(cases) / wall
+        out["campaign_short_dask_over_local"] = (out["campaign_short_dask_2_runs_per_s"]
+                                                 / out["campaign_short_local_2_runs_per_s"])
+    return out
+
+
+def _mc_body(samples: int) -> str:
+    return f"""parameters:
+  - {{path: initial_state.theta_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: initial_state.phi_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: initial_state.theta_dot_deg_s, kind: random, distribution: normal, params: {{mean: 0.0, std: 0.005}}}}
+  - {{path: initial_state.phi_dot_deg_s, kind: random, distribution: normal, params: {{mean: 0.0, std: 0.005}}}}
+samples: {samples}
+seed: 7
+metrics: [max_tension_N, settling_time_orbits, time_to_target_orbits, max_abs_theta_deg,
+          final_max_abs_angle_deg]
+executor: {{kind: local, workers: 2}}
+"""
+
+
+class _PeakRss:
+    """This process's resident memory, sampled every 20 ms in a thread: its peak."""
+
+    def __enter__(self):
+        import threading
+
+        import psutil
+
+        self._proc = psutil.Process()
+        self.start_mb = self.peak_mb = self._proc.memory_info().rss / 2**20
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._sample, daemon=True)
+        self._thread.start()
+        return self
+
+    def _sample(self):
+        while not self._stop.wait(0.02):
+            self.peak_mb = max(self.peak_mb, self._proc.memory_info().rss / 2**20)
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+
+def table_memory(n_runs: int) -> dict:
+    """A 10,000-run campaign of 22-step runs through run_campaign (parts, consolidation)."""
+    from tether_sim.campaign.runner import run_campaign
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = _spec(f"""overrides: {{run.duration_orbits: 0.004}}
+parameters:
+  - {{path: initial_state.theta_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: model.params.subsatellite_mass_kg, kind: random, distribution: normal, params: {{mean: 500.0, std: 25.0}}}}
+samples: {n_runs}
+metrics: [max_tension_N, max_abs_theta_deg, final_length_m, time_to_target_orbits, events_slack]
+""", Path(tmp) / "mem")
+        with _PeakRss() as rss:
+            started = time.perf_counter()
+            outcome = run_campaign(spec, executor="local", workers=2, progress=False)
+            wall = time.perf_counter() - started
+        table = outcome.table
+        table_mb = table.memory_usage(deep=True).sum() / 2**20
+        disk = sum(f.stat().st_size for f in (Path(tmp) / "mem").rglob("*") if f.is_file()) / 2**20
+        # what the runs' time histories would have cost, for scale: one run's RunRecord
+        from tether_sim.campaign.cases import expand_cases
+        from tether_sim.campaign.run_case import case_scenario
+        from tether_sim.inprocess import run_inprocess
+        import pickle
+
+        scenario, _ = case_scenario(spec, expand_cases(spec)[0], full_parse=True)
+        record_mb = len(pickle.dumps(run_inprocess(scenario))) / 2**20
+    return {"campaign_memory_runs": n_runs, "campaign_memory_wall_s": wall,
+            "campaign_memory_driver_rss_start_mb": rss.start_mb,
+            "campaign_memory_driver_peak_rss_growth_mb": rss.peak_mb - rss.start_mb,
+            "campaign_memory_table_mb": table_mb,
+            "campaign_memory_table_bytes_per_row": table_mb * 2**20 / len(table),
+            "campaign_memory_output_on_disk_mb": disk,
+            "campaign_memory_one_run_record_mb": record_mb}
+
+
+def monte_carlo(samples: int) -> dict:
+    from tether_sim.campaign.runner import run_campaign
+
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = _spec(_mc_body(samples), Path(tmp) / "mc")
+        started = time.perf_counter()
+        outcome = run_campaign(spec, executor="local", workers=2, progress=False)
+        wall = time.perf_counter() - started
+        t = outcome.table
+    return {"campaign_mc_runs": samples, "campaign_mc_wall_s": wall,
+            "campaign_mc_runs_per_s": samples / wall,
+            "campaign_mc_orbits_per_s": 4.0 * samples / wall,
+            "campaign_mc_failed": int((t["status"] != "ok").sum()),
+            "campaign_mc_compiled_fraction": float((t["loop"] == "compiled").mean()),
+            "campaign_mc_run_s_median": float(t["wall_time_s"].median()),
+            # below 1: the workers shared their cores with other processes
+            "campaign_mc_cpu_over_wall": float(t["cpu_time_s"].sum() / t["wall_time_s"].sum())}
+
+
+def run(quick: bool = False) -> dict:
+    out = {"campaign_load_average_start": os.getloadavg()[0], "campaign_cpus": os.cpu_count()}
+    out.update(throughput(1.0 if quick else 3.0, 3 if quick else 6, 200 if quick else 1000))
+    out.update(table_memory(1000 if quick else 10_000))
+    out.update(monte_carlo(1000 if quick else 10_000))
+    out["campaign_load_average_end"] = os.getloadavg()[0]
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
+    args = parser.parse_args(argv)
+    out = run(args.quick)
+    for k, v in out.items():
+        print(f"{k:56s} {v:,.4g}")
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
