@@ -50,9 +50,10 @@ Integrals, exact for this model (tests check them):
 Orbital elements of C (thesis eqs. 49-51), osculating, from C's position and velocity with the
 Earth's mu: h = r^2 nu_dot (per unit mass), energy eps = v^2/2 - mu/r, a = -mu/(2 eps),
 e = |v x h / mu - r_hat|, p = h^2/mu. C's orbit is not Keplerian (the dumbbell's gravity differs
-from a point mass's by terms of order (l/r)^2), so these elements oscillate with the libration
-and depend on the tether's length and angle even when nothing is gained: a per-stage change of
-a includes that configuration term. docs/pumping.md works out its size.
+from a point mass's by terms of order (m_r/M)(l/r)^2), so the osculating elements oscillate with
+the libration and the length even when nothing is gained; with e ~ 1e-4, a follows p = h^2/mu to
+within 2 a e delta(e) (a few tenths of a metre here), so a change of a is a change of the mass
+centre's angular momentum unless e moves. docs/pumping.md has the bookkeeping.
 """
 
 from __future__ import annotations
