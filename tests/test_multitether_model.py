@@ -286,6 +286,25 @@ def test_spin_up_constraint_torque_and_tether_forces_by_hand():
         assert abs(snap.energy - model.energy(x0)[0] - out["actuator_work_J"]) < 1e-8 * max(snap.energy, 1.0)
 
 
+def test_baumgarte_drift_decays_as_its_closed_form():
+    # the stabilised constraint obeys c'' + 2 b c' + b^2 c = 0 exactly (it is imposed at every
+    # instant), so a collector put 1 mm off its prescribed length with c'(0) = 0 returns as
+    # c(t) = c0 (1 + b t) exp(-b t); the integrator adds only its own tolerance
+    model = rigid()
+    b = model.params.constraint_stabilisation_rate_1_s
+    x0 = model.initial_state()
+    i_p = dyn.layout(4)[0]
+    c0 = 1e-3
+    x0[i_p:i_p + 3] += c0 * x0[i_p:i_p + 3] / np.linalg.norm(x0[i_p:i_p + 3])  # radially out
+    u = np.zeros(len(model.input_names))
+    times = np.linspace(0.0, 30.0, 7)
+    xs = run(model, x0, 30.0, samples=6)
+    for t, x in zip(times, xs):
+        residual = model.tether_lengths(x)[0][0] - 100.0
+        assert abs(residual - c0 * (1 + b * t) * math.exp(-b * t)) < 1e-9, (t, residual)
+        assert abs(model.tether_lengths(x)[0][1] - 100.0) < 1e-9  # the others stay on it
+    assert model.tensions(xs[-1], u)[0] > 0
+
 def test_constrained_solver_equals_the_dense_kkt_solve():
     # the O(N) elimination against a dense [M J^T; J 0] solve of the same step (mixed
     # prescriptions: a spin, tether lengths, a radius; an off-axis inertia; arbitrary state)
