@@ -301,7 +301,7 @@ def test_baumgarte_drift_decays_as_its_closed_form():
     xs = run(model, x0, 30.0, samples=6)
     for t, x in zip(times, xs):
         residual = model.tether_lengths(x)[0][0] - 100.0
-        assert abs(residual - c0 * (1 + b * t) * math.exp(-b * t)) < 1e-9, (t, residual)
+        assert abs(residual - c0 * (1 + b * t) * math.exp(-b * t)) < 1e-11, (t, residual)  # 8.5e-14 measured
         assert abs(model.tether_lengths(x)[0][1] - 100.0) < 1e-9  # the others stay on it
     assert model.tensions(xs[-1], u)[0] > 0
 
