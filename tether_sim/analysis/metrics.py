@@ -29,6 +29,7 @@ __all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "du
 TARGET_BAND = 0.01  # fraction of the length change
 ANGLE_COORDINATES = ("theta", "phi", "psi", "alpha", "gamma")  # rad in the state, deg in metrics
 SETTLE_FRACTION = 0.10
+RATE_UNITS = ("_m_s", "_rad_s", "_m2_s", "_N_m_s", "_kg_m2_s")  # "..._s" names that are not times
 
 
 def time_inside_band_from(time_s: np.ndarray, inside: np.ndarray) -> float:
@@ -106,7 +107,9 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         if plug is not None and plug.metrics:
             metrics.update(load_path(plug.metrics, f"metrics of model {plug.name}")(data, scenario, model))
     if period is not None:
-        for key in [k for k in metrics if k.endswith("_s") and k != "duration_s"]:
+        # times in seconds also in orbits; not rates and momenta whose unit ends in "per s"
+        for key in [k for k in metrics if k.endswith("_s") and k != "duration_s"
+                    and not k.endswith(RATE_UNITS)]:
             metrics[key[:-2] + "_orbits"] = metrics[key] / period
         metrics["duration_orbits"] = metrics["duration_s"] / period
         metrics["orbit_period_s"] = period

@@ -149,22 +149,23 @@ def pumping_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     stages, cycles = stage_table(data, model)
     out["stages"] = stages
     out["cycles"] = cycles
+    # the same columns in every run (nan where a stage or cycle did not happen), so that a
+    # campaign's table has one schema
+    blank = dict.fromkeys(_change(data, model, 0, 0), math.nan)
     for kind in ("retrieval", "slew", "deployment"):
-        first = next((s for s in stages if s["stage"] == kind), None)
-        if first is not None:
-            out.update({f"{kind}_{k}": v for k, v in first.items() if k != "stage"})
-    if cycles:
-        out.update({f"cycle_{k}": v for k, v in cycles[0].items() if k != "cycle"})
+        first = next((s for s in stages if s["stage"] == kind), blank)
+        out.update({f"{kind}_{k}": v for k, v in first.items() if k != "stage"})
+    first_cycle = cycles[0] if cycles else blank
+    out.update({f"cycle_{k}": v for k, v in first_cycle.items() if k != "cycle"})
     out["complete_cycles"] = len(cycles)
+    out["mean_cycle_rate_m_h"] = out["mean_reel_rate_m_h"] = math.nan
     if cycles:  # over every complete cycle: what the reel gained, the couple's impulse left out
         reel = sum(c["delta_a_m"] - c["delta_a_from_couple_m"] for c in cycles)
         hours = sum(c["duration_s"] for c in cycles) / 3600.0
         out["mean_cycle_rate_m_h"] = sum(c["delta_a_m"] for c in cycles) / hours
         out["mean_reel_rate_m_h"] = reel / hours
-    retrieval = next((s for s in stages if s["stage"] == "retrieval"), None)
-    if retrieval is not None:
-        out["retrieval_closed_form_error_m"] = (retrieval["delta_a_m"]
-                                                - retrieval["delta_a_closed_form_m"])
+    out["retrieval_closed_form_error_m"] = (out["retrieval_delta_a_m"]
+                                            - out["retrieval_delta_a_closed_form_m"])
     theta_deg = np.degrees(data.coordinate("theta"))
     t = data.time_s
     params = dict(scenario.controller_params or {}) if scenario is not None else {}
