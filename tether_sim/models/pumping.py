@@ -99,9 +99,11 @@ class PumpingParams:
     reel_time_constant_s: float = 20.0
     gravitational_parameter_m3_s2: float = EARTH_MU_M3_S2
     earth_radius_m: float = EARTH_RADIUS_M
-    couple_max_N_m: float = 1.0e12  # actuator limit of the optional couple (ours: the slew of
-    # a 15 km tether in 600 s needs about 3e6 N m; the limit is only a guard against nonsense)
-    reel_rate_max_m_s: float = 1000.0  # ours: above every law's rate in the shipped scenarios
+    # actuator limits (ours: the thesis states none), about 3 times the largest command of any
+    # shipped scenario: the slews of pumping_mission peak at 6.6e7 N m (turning a 100 km
+    # tether by 46 deg in 600 s), the reel at 71.1 m/s (retrieval from 100 km at 45 deg)
+    couple_max_N_m: float = 2.0e8
+    reel_rate_max_m_s: float = 200.0
     # the radius whose circular period is the run's orbit period P (duration_orbits, the
     # figures' time axis in orbits): the thesis's P is that of the initial orbit, so scenarios
     # set it to the initial r (the default is the thesis's 8000 km cases)
