@@ -7,9 +7,11 @@
    2 cores;
 2. the same runs on a Dask LocalCluster of 2 workers against the local pool (target: within
    10 %), and a 1,000-run Monte Carlo of short compiled runs on both (many small tasks);
-3. a 10,000-run campaign of very short runs (22 steps): the driver's peak RSS growth and the
-   table's size in memory and on disk (the table, not the runs' time histories);
-4. the 10,000-run Monte Carlo of the retrieval (4 orbits each, compiled, dispersed initial
+3. campaigns of 1,000 and 10,000 very short runs (22 steps): the driver's peak RSS growth and
+   the table's size in memory and on disk, against one run's messages (the time histories a
+   driver holding logs would keep);
+4. the driver alone: rows per second it takes in (unpickle, append, Parquet parts);
+5. the 10,000-run Monte Carlo of the retrieval (4 orbits each, compiled, dispersed initial
    angles and rates) on 2 local workers: target < 3 minutes.
 Workers compile the numba loop once each (a few seconds): every timing starts after a warm-up
 chunk on the same executor. The machine's load average is reported: other work on the cores
@@ -161,39 +163,71 @@ class _PeakRss:
 
 
 def table_memory(n_runs: int) -> dict:
-    """A 10,000-run campaign of 22-step runs through run_campaign (parts, consolidation)."""
-    from tether_sim.campaign.runner import run_campaign
+    """Campaigns of n_runs / 10 and n_runs 22-step runs through run_campaign (parts,
+    consolidation): the driver's peak memory growth for each, against the table's size."""
+    import pickle
 
-    with tempfile.TemporaryDirectory() as tmp:
-        spec = _spec(f"""overrides: {{run.duration_orbits: 0.004}}
+    import pandas  # noqa: F401 - loaded before measuring: its import is not the table
+    import pyarrow.parquet  # noqa: F401
+
+    from tether_sim.campaign.runner import run_campaign
+    from tether_sim.inprocess import run_inprocess
+
+    out = {}
+    for n in (n_runs // 10, n_runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            spec = _spec(f"""overrides: {{run.duration_orbits: 0.004}}
 parameters:
   - {{path: initial_state.theta_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
   - {{path: model.params.subsatellite_mass_kg, kind: random, distribution: normal, params: {{mean: 500.0, std: 25.0}}}}
-samples: {n_runs}
+samples: {n}
 metrics: [max_tension_N, max_abs_theta_deg, final_length_m, time_to_target_orbits, events_slack]
 """, Path(tmp) / "mem")
-        with _PeakRss() as rss:
-            started = time.perf_counter()
-            outcome = run_campaign(spec, executor="local", workers=2, progress=False)
-            wall = time.perf_counter() - started
-        table = outcome.table
-        table_mb = table.memory_usage(deep=True).sum() / 2**20
-        disk = sum(f.stat().st_size for f in (Path(tmp) / "mem").rglob("*") if f.is_file()) / 2**20
-        # what the runs' time histories would have cost, for scale: one run's RunRecord
-        from tether_sim.campaign.cases import expand_cases
-        from tether_sim.campaign.run_case import case_scenario
-        from tether_sim.inprocess import run_inprocess
-        import pickle
+            with _PeakRss() as rss:
+                started = time.perf_counter()
+                outcome = run_campaign(spec, executor="local", workers=2, progress=False)
+                wall = time.perf_counter() - started
+            table = outcome.table
+            key = f"campaign_memory_{n}"
+            out[f"{key}_wall_s"] = wall
+            out[f"{key}_driver_peak_rss_growth_mb"] = rss.peak_mb - rss.start_mb
+            out[f"{key}_table_mb"] = table.memory_usage(deep=True).sum() / 2**20
+            out[f"{key}_output_on_disk_mb"] = sum(
+                f.stat().st_size for f in (Path(tmp) / "mem").rglob("*") if f.is_file()) / 2**20
+            del outcome, table
+    out["campaign_memory_table_bytes_per_row"] = out[f"campaign_memory_{n_runs}_table_mb"] * 2**20 / n_runs
+    # what keeping the runs' time histories would cost, for scale: the RunRecord (every
+    # published message) of one run of the Monte Carlo below, 4 orbits of the retrieval
+    from tether_sim.scenario import load_scenario
 
-        scenario, _ = case_scenario(spec, expand_cases(spec)[0], full_parse=True)
-        record_mb = len(pickle.dumps(run_inprocess(scenario))) / 2**20
-    return {"campaign_memory_runs": n_runs, "campaign_memory_wall_s": wall,
-            "campaign_memory_driver_rss_start_mb": rss.start_mb,
-            "campaign_memory_driver_peak_rss_growth_mb": rss.peak_mb - rss.start_mb,
-            "campaign_memory_table_mb": table_mb,
-            "campaign_memory_table_bytes_per_row": table_mb * 2**20 / len(table),
-            "campaign_memory_output_on_disk_mb": disk,
-            "campaign_memory_one_run_record_mb": record_mb}
+    record = run_inprocess(load_scenario(RETRIEVAL))
+    out["campaign_memory_one_4_orbit_record_mb"] = len(pickle.dumps(record)) / 2**20
+    return out
+
+
+def driver_rate(n_rows: int = 100_000, chunk: int = 50) -> dict:
+    """The driver's side of a campaign alone: unpickle a chunk's rows (what a worker sends)
+    and append them to the store (Parquet parts every 2 s), with no runs at all."""
+    import pickle
+
+    from tether_sim.campaign.results import ResultsStore
+
+    row = {"case_index": 0, "case_id": "0123456789abcdef", "seed": 1 << 60,
+           "initial_state.theta_deg": 5.1, "model.params.subsatellite_mass_kg": 501.2,
+           "max_tension_N": 273.2, "max_abs_theta_deg": 32.1, "final_length_m": 1001.0,
+           "time_to_target_orbits": 1.32, "events_slack": 0, "status": "ok", "error": "",
+           "loop": "compiled", "wall_time_s": 0.02, "cpu_time_s": 0.02}
+    blobs = [pickle.dumps([dict(row, case_index=i * chunk + j) for j in range(chunk)])
+             for i in range(n_rows // chunk)]
+    with tempfile.TemporaryDirectory() as tmp:
+        store = ResultsStore(Path(tmp))
+        store.prepare("", False)
+        started = time.perf_counter()
+        for blob in blobs:
+            store.add(pickle.loads(blob))
+        store.flush()
+        wall = time.perf_counter() - started
+    return {"campaign_driver_rows_per_s": n_rows / wall}
 
 
 def monte_carlo(samples: int) -> dict:
@@ -219,6 +253,7 @@ def run(quick: bool = False) -> dict:
     out = {"campaign_load_average_start": os.getloadavg()[0], "campaign_cpus": os.cpu_count()}
     out.update(throughput(1.0 if quick else 3.0, 3 if quick else 6, 200 if quick else 1000))
     out.update(table_memory(1000 if quick else 10_000))
+    out.update(driver_rate(20_000 if quick else 100_000))
     out.update(monte_carlo(1000 if quick else 10_000))
     out["campaign_load_average_end"] = os.getloadavg()[0]
     return out
