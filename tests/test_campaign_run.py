@@ -254,3 +254,37 @@ metrics: [ise_length_nondim, ise_tension_nondim]
     again = run_campaign(spec, resume=True, progress=False)
     assert again.n_run == 0  # every evaluation replayed from the table
     assert json.loads((tmp_path / "opt" / "optimum.json").read_text())["best_values"] == report["best_values"]
+
+
+def test_a_killed_dask_worker_is_replaced_and_the_campaign_completes(tmp_path):
+    """Dask: a worker SIGKILLed mid-campaign (after 40 of 160 rows) is restarted by its nanny,
+    its tasks rerun on the workers left, and every case is in the table once."""
+    from tether_sim.campaign.executors import DaskExecutor
+    from tether_sim.campaign.results import ResultsStore
+
+    spec = _spec(GRID_200.replace("0.004", "0.05").replace("num: 10", "num: 8")
+                 + "executor: {kind: dask, workers: 2, chunk_size: 4}\n", tmp_path)
+    state = {"rows": 0, "killed_at": None, "pids": []}
+    real_init, real_add = DaskExecutor.__init__, ResultsStore.add
+
+    def init(self, *args, **kwargs):
+        real_init(self, *args, **kwargs)
+        state["pids"] = list(self.client.run(os.getpid).values())
+
+    def add(self, rows):
+        rows = list(rows)
+        state["rows"] += len(rows)
+        if state["killed_at"] is None and state["rows"] >= 40:
+            os.kill(state["pids"][0], signal.SIGKILL)
+            state["killed_at"] = state["rows"]
+        real_add(self, rows)
+
+    DaskExecutor.__init__, ResultsStore.add = init, add
+    try:
+        outcome = run_campaign(spec, progress=False)
+    finally:
+        DaskExecutor.__init__, ResultsStore.add = real_init, real_add
+    assert state["killed_at"] is not None and state["killed_at"] < 160
+    t = pd.read_parquet(tmp_path / "results.parquet")
+    assert outcome.n_cases == len(t) == 160 and t["case_id"].is_unique
+    assert set(t["status"]) == {"ok"}
