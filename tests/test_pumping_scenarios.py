@@ -111,3 +111,12 @@ def test_figures_are_written(tmp_path):
     names = {p.name for p in paths}
     assert {"qe_cycle.png", "qe_bookkeeping.png", "qe_libration.png"} <= names
     assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("pumping_*.yaml")))
+def test_every_pumping_scenario_meets_its_expect_block(name):
+    from tether_sim.analysis.metrics import check_expectations
+
+    scenario, _, _, metrics = _run(name)
+    rows = check_expectations(metrics, scenario.expect, scenario.controller_name)
+    assert rows and all(r["ok"] for r in rows), [r for r in rows if not r["ok"]]

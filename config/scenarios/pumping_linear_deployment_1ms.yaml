@@ -36,3 +36,13 @@ expect:
     tolerance: 0.0
     comparison: min
     source: "thesis sec. 3.1.1: a small negative angle (ours: within 5 deg)"
+  - metric: angular_momentum_error_rel
+    value: 1.0e-10
+    tolerance: 0.0
+    comparison: max
+    source: "exact invariant of the model: gravity is central on each mass and the tension internal"
+  - metric: energy_balance_error_rel
+    value: 1.0e-10
+    tolerance: 0.0
+    comparison: max
+    source: "exact balance of the model: E changes only by the reel's work"

@@ -32,3 +32,13 @@ expect:
     tolerance: 0.0
     comparison: max
     source: "thesis Fig. 8: with mass factor 0.25 the classic law loses the equilibrium around 0.8 periods (lost here: more than 5 deg from 45 deg, ours)"
+  - metric: angular_momentum_error_rel
+    value: 1.0e-10
+    tolerance: 0.0
+    comparison: max
+    source: "exact invariant of the model: gravity is central on each mass and the tension internal"
+  - metric: energy_balance_error_rel
+    value: 1.0e-10
+    tolerance: 0.0
+    comparison: max
+    source: "exact balance of the model: E changes only by the reel's work"
