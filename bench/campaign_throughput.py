@@ -14,8 +14,9 @@
 5. the 10,000-run Monte Carlo of the retrieval (4 orbits each, compiled, dispersed initial
    angles and rates) on 2 local workers: target < 3 minutes.
 Workers compile the numba loop once each (a few seconds): every timing starts after a warm-up
-chunk on the same executor. The machine's load average is reported: other work on the cores
-lowers every rate.
+on the same executor. The executors of a comparison take turns, ROUNDS times, and the best
+round of each is quoted (every round is listed): other work on a shared machine lowers rates
+in bursts. cpu_over_wall (the runs' CPU time over their wall time) and the load average show it.
 """
 
 from __future__ import annotations
@@ -73,54 +74,67 @@ def _warm(executor, spec, cases):
         executor.client.run(run_cases, spec, cases[:1], None)
 
 
-def throughput(long_orbits: float, n_per_worker: int, mc_runs: int) -> dict:
+ROUNDS = 3  # each comparison alternates its executors this many times: the best of each
+
+
+def _rounds(executors: dict, spec, chunk: int, rounds: int) -> dict:
+    """{label: (best runs/s, cpu/wall of that round, every round's runs/s)}; the executors
+    take turns, so a burst of other work on the machine hits them alike."""
+    seen: dict[str, list] = {k: [] for k in executors}
+    for _ in range(rounds):
+        for label, (ex, batch) in executors.items():
+            wall = _timed(ex, spec, batch, chunk, label)
+            seen[label].append((len(batch) / wall, _CPU_SHARE[label]))
+    return {k: (max(v)[0], max(v)[1], [round(r, 3) for r, _ in v]) for k, v in seen.items()}
+
+
+def throughput(long_orbits: float, n_per_worker: int, mc_runs: int, rounds: int = ROUNDS) -> dict:
     from tether_sim.campaign.cases import expand_cases
-    from tether_sim.campaign.executors import DaskExecutor, LocalExecutor
+    from tether_sim.campaign.executors import DaskExecutor, LocalExecutor, default_chunk_size
     from tether_sim.campaign.run_case import run_cases
 
-    out = {}
+    out = {"campaign_rounds": rounds}
     with tempfile.TemporaryDirectory() as tmp:
         spec = _spec(f"""overrides: {{run.duration_orbits: {long_orbits}}}
 loop: python
 parameters:
-  - {{path: initial_state.theta_deg, kind: grid, start: 1.0, stop: 9.0, num: {4 * n_per_worker + 8}}}
+  - {{path: initial_state.theta_deg, kind: grid, start: 1.0, stop: 9.0, num: {2 * n_per_worker}}}
 metrics: [max_tension_N, max_abs_theta_deg, time_to_target_orbits]
 """, Path(tmp))
         cases = expand_cases(spec)
-        run_cases(spec, cases[:1])  # compiled here: the forked pool workers inherit it
-        warm, work = cases[:8], cases[8:]
-        for label, make, workers in (("local_1", lambda: LocalExecutor(1), 1),
-                                     ("local_2", lambda: LocalExecutor(2), 2),
-                                     ("dask_2", lambda: DaskExecutor(2), 2)):
-            ex = make()
-            try:
-                _warm(ex, spec, warm)
-                batch = work[: n_per_worker * workers]
-                wall = _timed(ex, spec, batch, 1, label)
-            finally:
-                ex.close()
-            out[f"campaign_long_{label}_runs_per_s"] = len(batch) / wall
-            out[f"campaign_long_{label}_cpu_over_wall"] = _CPU_SHARE[label]
-        out["campaign_long_run_s"] = 1.0 / out["campaign_long_local_1_runs_per_s"]
-        out["campaign_long_2_over_1_worker"] = (out["campaign_long_local_2_runs_per_s"]
-                                                / out["campaign_long_local_1_runs_per_s"])
-        out["campaign_long_dask_over_local"] = (out["campaign_long_dask_2_runs_per_s"]
-                                                / out["campaign_long_local_2_runs_per_s"])
         mc = _spec(_mc_body(mc_runs), Path(tmp) / "mc")
-        cases = expand_cases(mc)
-        run_cases(mc, cases[:1])
-        for label, make in (("local_2", lambda: LocalExecutor(2)), ("dask_2", lambda: DaskExecutor(2))):
-            ex = make()
-            try:
-                _warm(ex, mc, cases)
-                from tether_sim.campaign.executors import default_chunk_size
-
-                wall = _timed(ex, mc, cases, default_chunk_size(len(cases), 2))
-            finally:
-                ex.close()
-            out[f"campaign_short_{label}_runs_per_s"] = len(cases) / wall
-        out["campaign_short_dask_over_local"] = (out["campaign_short_dask_2_runs_per_s"]
-                                                 / out["campaign_short_local_2_runs_per_s"])
+        mc_cases = expand_cases(mc)
+        run_cases(spec, cases[:1])  # compiled here: the forked pool workers inherit it
+        run_cases(mc, mc_cases[:1])
+        one, two = LocalExecutor(1), LocalExecutor(2)
+        dask = None
+        try:
+            # the pools fork their workers now, before the Dask client starts threads here
+            _timed(one, spec, cases[:1], 1)
+            _timed(two, spec, cases[:2], 1)
+            dask = DaskExecutor(2)
+            _warm(dask, mc, mc_cases)
+            _warm(dask, spec, cases)
+            long = _rounds({"local_1": (one, cases[:n_per_worker]), "local_2": (two, cases),
+                            "dask_2": (dask, cases)}, spec, 1, rounds)
+            short = _rounds({"local_2": (two, mc_cases), "dask_2": (dask, mc_cases)}, mc,
+                            default_chunk_size(len(mc_cases), 2), rounds)
+        finally:
+            for ex in (one, two, dask):
+                if ex is not None:
+                    ex.close()
+    for prefix, result in (("long", long), ("short", short)):
+        for label, (best, share, every) in result.items():
+            out[f"campaign_{prefix}_{label}_runs_per_s"] = best
+            out[f"campaign_{prefix}_{label}_cpu_over_wall"] = share
+            out[f"campaign_{prefix}_{label}_rounds_runs_per_s"] = every
+    out["campaign_long_run_s"] = 1.0 / out["campaign_long_local_1_runs_per_s"]
+    out["campaign_long_2_over_1_worker"] = (out["campaign_long_local_2_runs_per_s"]
+                                            / out["campaign_long_local_1_runs_per_s"])
+    out["campaign_long_dask_over_local"] = (out["campaign_long_dask_2_runs_per_s"]
+                                            / out["campaign_long_local_2_runs_per_s"])
+    out["campaign_short_dask_over_local"] = (out["campaign_short_dask_2_runs_per_s"]
+                                             / out["campaign_short_local_2_runs_per_s"])
     return out
 
 
@@ -251,7 +265,8 @@ def monte_carlo(samples: int) -> dict:
 
 def run(quick: bool = False) -> dict:
     out = {"campaign_load_average_start": os.getloadavg()[0], "campaign_cpus": os.cpu_count()}
-    out.update(throughput(1.0 if quick else 3.0, 3 if quick else 6, 200 if quick else 1000))
+    out.update(throughput(1.0 if quick else 3.0, 3 if quick else 6, 200 if quick else 1000,
+                          1 if quick else ROUNDS))
     out.update(table_memory(1000 if quick else 10_000))
     out.update(driver_rate(20_000 if quick else 100_000))
     out.update(monte_carlo(1000 if quick else 10_000))
@@ -265,7 +280,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     out = run(args.quick)
     for k, v in out.items():
-        print(f"{k:56s} {v:,.4g}")
+        print(f"{k:56s} {v:,.4g}" if isinstance(v, (int, float)) else f"{k:56s} {v}")
     print(json.dumps(out))
     return 0
 
