@@ -20,8 +20,9 @@ from tether_base.threads import limit_math_threads
 
 limit_math_threads()  # as the nodes and the CLI run: one BLAS thread (before numpy loads)
 
-from bench import (codec, hybrid_controller_step, inprocess_loop, lqr_gain_update, lqr_schedule,  # noqa: E402
-                   mcap_writer, platform_estimator, rclpy_pingpong, wait_set)
+from bench import (campaign_throughput, codec, hybrid_controller_step, inprocess_loop,  # noqa: E402
+                   lqr_gain_update, lqr_schedule, mcap_writer, multitether_scaling,
+                   platform_estimator, rclpy_pingpong, wait_set)
 
 RESULTS = Path(__file__).with_name("results.json")
 
@@ -124,6 +125,10 @@ def main(argv=None) -> int:
     # platform3d: full-state LQR, estimator + LQR in one node, estimator node -> LQR node, each
     # over ROS 2 against its own bare round trip (before and after), and in process
     out.update(platform_estimator.run(6000.0 if args.quick else None, 1000 if args.quick else 3000))
+    # multitether: cost per spin period for N = 2..64 beside a dense KKT solve of the same step
+    out.update(multitether_scaling.run(quick=args.quick))
+    # campaigns: 1 and 2 workers, Dask vs the local pool, table memory, the 10,000-run Monte Carlo
+    out.update(campaign_throughput.run(args.quick))
     out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
     out.update(lqr_schedule.run(repeats=1 if args.quick else 3, duration_s=1150.0 if args.quick else None))
     # HybridLqrController.command per step, steady state, one BLAS thread (target <= 35 us)

@@ -513,6 +513,9 @@ def build_parser() -> argparse.ArgumentParser:
     stu.add_argument("--r", type=float, nargs="+", default=[0.1, 1.0, 10.0],
                      help="R scales, one curve each (default 0.1 1 10)")
     stu.set_defaults(func=cmd_lqr_study)
+    from tether_sim.campaign.cli import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)  # `tethersim sweep`: campaigns (tether_sim/campaign, docs/campaigns.md)
     return parser
 
 

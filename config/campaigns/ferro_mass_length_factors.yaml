@@ -27,3 +27,8 @@ metrics: [cycle_rate_m_h, mean_reel_rate_m_h, cycle_delta_a_m, cycle_delta_p_m, 
           angular_momentum_error_rel, min_tension_after_start_N]
 output: ../../runs/campaigns/ferro_mass_length_factors
 executor: {kind: local}
+analysis:
+  kind: contour
+  x: model.params.mass_factor
+  y: controller.params.length_factor
+  z: [cycle_rate_m_h, mean_reel_rate_m_h]

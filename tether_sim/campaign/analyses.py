@@ -11,6 +11,10 @@
         threshold.png). The grid's step bounds the answer's resolution.
     analysis: {kind: curves, x: <input column>, y: [metrics]}
         The metrics against one input (curves.csv, curves.png): a study like Modi's.
+    analysis: {kind: contour, x: <input column>, y: <input column>, z: [metrics]}
+        Each metric over a two-input grid, one filled contour per metric (contour.csv: the
+        pivot tables, contour.png; failed runs and nan metrics left blank): a map like Ferro
+        Ardanuy's Fig. 13.
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ import numpy as np
 
 from tether_base.errors import ScenarioError
 
-__all__ = ["run_analysis", "summary_table", "regular_mask", "largest_regular", "check_analysis"]
+__all__ = ["run_analysis", "summary_table", "regular_mask", "largest_regular", "check_analysis",
+           "contour_grids"]
 
 
 def check_analysis(spec) -> None:
@@ -32,19 +37,29 @@ def check_analysis(spec) -> None:
         return
     kind = a.get("kind")
     known = {"summary": {"kind", "metrics", "bins"}, "threshold": {"kind", "x", "regular"},
-             "curves": {"kind", "x", "y"}}
+             "curves": {"kind", "x", "y"}, "contour": {"kind", "x", "y", "z"}}
     if kind not in known:
         raise ScenarioError(f"analysis.kind = {kind!r}: must be one of {sorted(known)}")
     unknown = sorted(set(a) - known[kind])
     if unknown:
         raise ScenarioError(f"analysis: unknown field(s) {unknown} for kind {kind}")
-    for key in ("metrics", "y"):
+    for key in ("metrics", "y", "z"):
+        if kind == "contour" and key == "y":
+            continue  # contour's y is an input
         for m in a.get(key) or []:
             if m not in spec.metrics:
                 raise ScenarioError(f"analysis.{key}: {m} is not in the campaign's metrics")
     if kind in ("threshold", "curves") and a.get("x") not in spec.input_columns:
         raise ScenarioError(f"analysis.x = {a.get('x')!r}: must be a varied path "
                             f"({list(spec.input_columns)})")
+    if kind == "contour":
+        for key in ("x", "y"):
+            if a.get(key) not in spec.input_columns:
+                raise ScenarioError(f"analysis.{key} = {a.get(key)!r}: must be a varied path "
+                                    f"({list(spec.input_columns)})")
+        if a["x"] == a["y"] or not a.get("z"):
+            raise ScenarioError("analysis: a contour needs two different inputs x, y and a "
+                                "non-empty list of metrics z")
     if kind == "threshold":
         conds = a.get("regular")
         if not isinstance(conds, list) or not conds:
@@ -134,4 +149,20 @@ def run_analysis(spec, table, output: Path) -> dict:
         table[cols].sort_values(a["x"]).to_csv(output / "curves.csv", index=False)
         fig = figures.curves(spec, table, a["x"], a["y"], output / "curves.png")
         return {"curves": str(output / "curves.csv"), "figure": str(fig)}
+    if kind == "contour":
+        grids = contour_grids(table, a["x"], a["y"], a["z"])
+        with open(output / "contour.csv", "w") as f:
+            for name, grid in grids.items():
+                f.write(f"# {name}: rows {a['y']}, columns {a['x']}\n")
+                grid.to_csv(f)
+        fig = figures.contour(spec, grids, a["x"], a["y"], output / "contour.png")
+        return {"contour": str(output / "contour.csv"), "figure": str(fig)}
     raise ScenarioError(f"analysis.kind = {kind!r}")
+
+
+def contour_grids(table, x: str, y: str, metrics) -> dict:
+    """{metric: DataFrame indexed by y, columns x} over the ok runs (blank elsewhere)."""
+    ok = table[table["status"] == "ok"] if "status" in table else table
+    return {m: ok.pivot_table(index=y, columns=x, values=m, aggfunc="mean", dropna=False)
+            .reindex(index=sorted(table[y].unique()), columns=sorted(table[x].unique()))
+            for m in metrics}

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["histograms", "threshold", "curves", "optimize_figure"]
+__all__ = ["histograms", "threshold", "curves", "contour", "optimize_figure"]
 
 
 def _plt():
@@ -80,6 +80,27 @@ def threshold(spec, table, x, conditions, result, path: Path) -> Path:
     axes[-1, 0].set_xlabel(x)
     fig.suptitle(f"{spec.name}: largest regular {x.split('.')[-1]} = "
                  f"{result['largest_regular']:.4g}", fontsize=10)
+    return _save(fig, path)
+
+
+def contour(spec, grids: dict, x: str, y: str, path: Path) -> Path:
+    """One filled contour per metric over the (x, y) grid, the runs marked (blank: no value)."""
+    plt = _plt()
+    fig, axes = plt.subplots(len(grids), 1, figsize=(6.5, 4.2 * len(grids)), squeeze=False)
+    for ax, (name, grid) in zip(axes[:, 0], grids.items()):
+        xs, ys = grid.columns.to_numpy(float), grid.index.to_numpy(float)
+        z = np.ma.masked_invalid(grid.to_numpy(float))
+        filled = ax.contourf(xs, ys, z, levels=12, cmap="viridis")
+        fig.colorbar(filled, ax=ax).set_label(name, fontsize=8)
+        gx, gy = np.meshgrid(xs, ys)
+        ax.plot(gx[~z.mask], gy[~z.mask], "k.", ms=2)
+        ax.plot(gx[z.mask], gy[z.mask], "rx", ms=4, label="no value (failed or nan)")
+        if np.any(z.mask):
+            ax.legend(fontsize=7, loc="upper right")
+        ax.set_xlabel(x, fontsize=8)
+        ax.set_ylabel(y, fontsize=8)
+        ax.set_title(name, fontsize=9)
+    fig.suptitle(spec.name, fontsize=10)
     return _save(fig, path)
 
 
