@@ -10,7 +10,6 @@ Time in spin periods (the model's orbit_period_s).
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +20,6 @@ from tether_sim.analysis.run_data import RunData
 
 __all__ = ["configuration_figure", "histories_figure", "write_multitether_figures"]
 
-DPI = 110  # as plots.py
 SNAPSHOTS = 4
 
 
@@ -93,18 +91,8 @@ def histories_figure(data: RunData, period_s: float, title: str = "") -> Figure:
 
 def write_multitether_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
     """The generic time histories, <title>_configuration.png and <title>_histories.png."""
-    from tether_sim.analysis.plots import write_generic_figures
+    from tether_sim.analysis.plots import write_model_figures
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = write_generic_figures(data, out, scenario, period_s, title)
-    if scenario is None:  # the attachment points need the model's parameters
-        return paths
-    model = scenario.build_model()
-    stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or "multitether"
-    figures = {"configuration": configuration_figure(data, model, title),
-               "histories": histories_figure(data, period_s or model.orbit_period_s, title)}
-    for kind, fig in figures.items():
-        paths.append(out / f"{stem}_{kind}.png")
-        fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    return write_model_figures(data, out, scenario, period_s, title, "multitether", lambda model: {
+        "configuration": configuration_figure(data, model, title),
+        "histories": histories_figure(data, period_s or model.orbit_period_s, title)})

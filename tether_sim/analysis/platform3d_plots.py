@@ -15,7 +15,6 @@ Time in hours, as the note's figures.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -128,22 +127,16 @@ def weight_study_figure(q_scales, r_scales, real_parts: dict, design: dict | Non
 
 
 def write_platform3d_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
-    """The generic time histories, <title>_transient.png and, with commands, <title>_control.png."""
-    from tether_sim.analysis.plots import write_generic_figures
+    """The generic time histories, <title>_transient.png and, with commands, <title>_control.png
+    (with /tether/estimate in the log also <title>_estimate.png)."""
+    from tether_sim.analysis.plots import write_model_figures
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = write_generic_figures(data, out, scenario, period_s, title)
-    if scenario is None:  # the equilibrium needs the model's parameters
-        return paths
-    model = scenario.build_model()
-    stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or "platform3d"
-    figures = {"transient": transient_figure(data, model, title)}
-    if data.command_values.size:
-        figures["control"] = control_figure(data, title)
-    if data.estimate_step.size:
-        figures["estimate"] = estimate_figure(data, model, title)
-    for kind, fig in figures.items():
-        paths.append(out / f"{stem}_{kind}.png")
-        fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    def figures(model):
+        out = {"transient": transient_figure(data, model, title)}
+        if data.command_values.size:
+            out["control"] = control_figure(data, title)
+        if data.estimate_step.size:
+            out["estimate"] = estimate_figure(data, model, title)
+        return out
+
+    return write_model_figures(data, out, scenario, period_s, title, "platform3d", figures)

@@ -17,6 +17,8 @@ import numpy as np
 from tether_base.registry import find_model_plug, load_path
 from tether_sim.analysis.run_data import RunData
 
+DPI = 110  # every figure of a run folder
+
 __all__ = ["write_figures", "write_generic_figures", "write_dumbbell3d_figures"]
 
 
@@ -36,6 +38,25 @@ def _command_points(data: RunData, x: np.ndarray):
     k = data.command_state_index()
     matched = k >= 0
     return x[k[matched]], matched
+
+
+def write_model_figures(data: RunData, out: Path, scenario, period, title: str, default_stem: str,
+                        make) -> list[Path]:
+    """The generic time histories, then a model's own figures: make(model) -> {kind: Figure},
+    each saved as <title>_<kind>.png. Without a scenario only the generic ones (a model's
+    figures need its parameters)."""
+    import re
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = write_generic_figures(data, out, scenario, period, title)
+    if scenario is None:
+        return paths
+    stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or default_stem
+    for kind, fig in make(scenario.build_model()).items():
+        paths.append(out / f"{stem}_{kind}.png")
+        fig.savefig(paths[-1], dpi=DPI)
+    return paths
 
 
 def write_generic_figures(data: RunData, out: Path, scenario, period, title: str) -> list[Path]:

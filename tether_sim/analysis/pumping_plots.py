@@ -14,7 +14,6 @@ libration figure    the thesis's Figs. 4-8 layout: libration angle and length vs
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,6 @@ from tether_sim.analysis.run_data import RunData
 
 __all__ = ["cycle_figure", "bookkeeping_figure", "libration_figure", "write_pumping_figures"]
 
-DPI = 110  # as plots.py
 
 
 def _stack(n_panels: int, height: float):
@@ -111,19 +109,9 @@ def libration_figure(data: RunData, model, title: str = "") -> Figure:
 
 def write_pumping_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
     """The generic time histories and <title>_cycle.png, _bookkeeping.png, _libration.png."""
-    from tether_sim.analysis.plots import write_generic_figures
+    from tether_sim.analysis.plots import write_model_figures
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = write_generic_figures(data, out, scenario, period_s, title)
-    if scenario is None:  # the masses and the period are the scenario's
-        return paths
-    model = scenario.build_model()
-    stem = re.sub(r"[^\w.-]+", "_", title).strip("_") or "pumping"
-    figures = {"cycle": cycle_figure(data, model, title),
-               "bookkeeping": bookkeeping_figure(data, model, title),
-               "libration": libration_figure(data, model, title)}
-    for kind, fig in figures.items():
-        paths.append(out / f"{stem}_{kind}.png")
-        fig.savefig(paths[-1], dpi=DPI)
-    return paths
+    return write_model_figures(data, out, scenario, period_s, title, "pumping", lambda model: {
+        "cycle": cycle_figure(data, model, title),
+        "bookkeeping": bookkeeping_figure(data, model, title),
+        "libration": libration_figure(data, model, title)})
