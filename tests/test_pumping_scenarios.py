@@ -4,7 +4,6 @@ bookkeeping, and the figures are written."""
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 from pathlib import Path
 
