@@ -107,8 +107,10 @@ def test_a_killed_worker_loses_no_completed_result_and_resume_finishes(tmp_path)
     row that completed, exits 1 naming --resume, and the rerun runs only what is missing."""
     out = tmp_path / "out"
     campaign = tmp_path / "kill.yaml"
-    # 400 runs of 0.05 orbit (266 steps, ~10 ms each): a few seconds on two workers
-    campaign.write_text(GRID_200.replace("0.004", "0.05").replace("num: 10", "num: 20")
+    # 400 runs of 0.2 orbit (1,064 steps, ~20 ms each): several seconds on two workers after
+    # the first rows land (the first part waits for the numba compile), so the kill lands
+    # mid-campaign (at 0.05 orbit the campaign could end before it)
+    campaign.write_text(GRID_200.replace("0.004", "0.2").replace("num: 10", "num: 20")
                         + f"output: {out}\nexecutor: {{kind: local, workers: 2, chunk_size: 5}}\n")
     cmd = [sys.executable, "-m", "tether_sim.campaign.cli", str(campaign), "--quiet"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -5,7 +5,9 @@ Both take the same list of chunks (consecutive cases) and run the same function 
 same seeds, same numbers.
   local  concurrent.futures.ProcessPoolExecutor with `workers` processes (default: the cores).
          A worker that dies (killed, out of memory) breaks the pool: the rows completed so far
-         are kept and the campaign stops, to be finished with --resume.
+         are kept and the campaign stops, to be finished with --resume. The driver also checks
+         the workers every WATCH_PERIOD_S: a worker killed while it held the pool's call queue
+         can leave the pool waiting for ever (seen in 2 of 10 runs of the kill test).
   dask   distributed.Client on a LocalCluster of `workers` single-threaded worker processes,
          or on a running scheduler (`address`). A worker that dies is replaced by its nanny and
          its tasks rerun elsewhere; a chunk that kills workers repeatedly (distributed's
@@ -25,6 +27,9 @@ from tether_sim.campaign.run_case import run_cases
 
 __all__ = ["make_executor", "chunked", "default_chunk_size", "LocalExecutor", "DaskExecutor",
            "WorkerLost"]
+
+
+WATCH_PERIOD_S = 1.0  # how often the local pool's workers are checked for a death
 
 
 class WorkerLost(RuntimeError):
@@ -54,32 +59,46 @@ class LocalExecutor:
     def __init__(self, workers: int | None = None):
         self.workers = workers or _cores()
         self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._broken = False
 
     def run(self, spec, chunks: list[list], logs_dir: str | None) -> Iterator[list[dict]]:
-        """Rows of each chunk as it completes; WorkerLost if the pool broke."""
+        """Rows of each chunk as it completes; WorkerLost if the pool broke or a worker died."""
         pending = {self._pool.submit(run_cases, spec, chunk, logs_dir) for chunk in chunks}
         lost = 0
         while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            finished, pending = wait(pending, timeout=WATCH_PERIOD_S, return_when=FIRST_COMPLETED)
             for fut in finished:
                 try:
                     yield fut.result()
                 except BrokenProcessPool:
                     lost += 1
-            if lost:
-                # the other futures fail too; collect the ones that did complete first
-                for fut in pending:
-                    try:
+            # the pool does not always notice a death: a worker killed while it held the call
+            # queue's lock leaves the others blocked and the pool waiting for ever
+            if lost or (not finished and self._a_worker_died()):
+                for fut in pending:  # keep what completed; the rest is lost
+                    if fut.done() and not fut.cancelled() and fut.exception() is None:
                         yield fut.result()
-                    except BrokenProcessPool:
+                    else:
                         lost += 1
+                self._broken = True
                 raise WorkerLost(f"a worker process died: {lost} chunk(s) of cases did not "
                                  "complete (the completed ones are in the table)")
 
+    def _a_worker_died(self) -> bool:
+        return any(p.exitcode is not None for p in list((self._pool._processes or {}).values()))
+
     def pids(self) -> list[int]:
-        return [p.pid for p in (self._pool._processes or {}).values()]
+        return [p.pid for p in list((self._pool._processes or {}).values())]
 
     def close(self) -> None:
+        if self._broken or self._a_worker_died():
+            # the survivors may be blocked on the queue a dead worker held: end them (they are
+            # this process's own children) rather than wait for them
+            for proc in list((self._pool._processes or {}).values()):
+                if proc.exitcode is None:
+                    proc.kill()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            return
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
