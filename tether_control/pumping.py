@@ -188,6 +188,8 @@ class PumpingController:
         self._slew: tuple | None = None  # (t0, theta0, theta1, next stage)
         self._ramp = (0.0, 0.0, 0.0)  # (theta at the switch, stage angle, switch time s)
         self._reel_time_constant_s = float(mp.reel_time_constant_s)
+        # exact gravity of the configuration, from the model (tether_sim.models.pumping)
+        self._gravity_terms = model.gravity_terms
 
     # ---- the law ------------------------------------------------------------------------
     def command(self, observation) -> Command:
@@ -235,22 +237,11 @@ class PumpingController:
         w = p.libration_feedback_bandwidth * math.sqrt(self._mu / r**3)
         thdd_cmd = (thdd_ref - 2.0 * p.libration_feedback_damping * w * (thd - thd_ref)
                     - w * w * (th - th_ref))
-        c1, c2, f_along_per_mass = self._gravity(r, th, l)
-        nu_ddot = (f_along_per_mass - 2.0 * r_dot * nu_dot) / r
+        c1, c2, along = self._gravity_terms(r, th, l)
+        nu_ddot = (along - 2.0 * r_dot * nu_dot) / r
         rate = (r * math.sin(th) * (c1 - c2) - l * (thdd_cmd + nu_ddot)) / (2.0 * psi_dot)
         lag = self._reel_time_constant_s * (law.a_per_s + 2.0 * law.b_per_m_s * l) * rate
         return rate + lag
-
-    def _gravity(self, r: float, th: float, l: float) -> tuple[float, float, float]:
-        """(mu/|r1|^3, mu/|r2|^3, along-track gravity force on the system per total mass)."""
-        k = self._mass_factor
-        l1, l2 = k * l / (1.0 + k), l / (1.0 + k)  # m2 l/M and m1 l/M
-        c = math.cos(th)
-        d1 = math.sqrt(r * r + l1 * l1 + 2.0 * r * l1 * c)
-        d2 = math.sqrt(r * r + l2 * l2 - 2.0 * r * l2 * c)
-        c1, c2 = self._mu / d1**3, self._mu / d2**3
-        reduced_per_total = k / (1.0 + k) ** 2  # m_r / M
-        return c1, c2, reduced_per_total * l * math.sin(th) * (c2 - c1)
 
     def _reference(self, t: float) -> tuple[float, float, float]:
         """(theta_ref, its rate, its acceleration): the quintic from the switch's angle to the
@@ -330,8 +321,8 @@ class PumpingController:
         return self._begin(nxt, t, q, observation)
 
     def _slew_couple(self, t, q, q_dot, observation) -> float:
-        """Couple (N m) that turns the tether along the quintic: computed-torque feedback on
-        the libration equation with its first-order gravity gradient (module docstring)."""
+        """Couple (N m) that turns the tether along the quintic: the libration equation (with
+        exact gravity) solved for the couple that gives the commanded theta_ddot."""
         t0, th0, th1, _ = self._slew
         big_t = self.params.slew_time_s
         shape, d_shape, dd_shape = _quintic((t - t0) / big_t)
@@ -342,10 +333,13 @@ class PumpingController:
         th, thd = float(q[I_TH]), float(q_dot[I_TH])
         thdd_cmd = thdd_ref - 2.0 * omega * (thd - thd_ref) - omega**2 * (th - th_ref)
         r, l, l_dot = float(q[I_R]), float(q[I_L]), float(q_dot[I_L])
-        n2 = self._mu / r**3
-        psi_dot = observation.output(ORBIT_RATE_OUTPUT) + thd
-        j = self._reduced_mass_kg * l * l
-        return j * (thdd_cmd + 2.0 * l_dot / l * psi_dot + 3.0 * n2 * math.sin(th) * math.cos(th))
+        r_dot, nu_dot = float(q_dot[I_R]), float(q_dot[I_NU])
+        psi_dot = nu_dot + thd
+        c1, c2, along = self._gravity_terms(r, th, l)
+        nu_ddot = (along - 2.0 * r_dot * nu_dot) / r
+        # l psi_ddot = -2 l_dot psi_dot + r sin(theta)(c1 - c2) + tau/(m_r l), psi_ddot = theta_ddot + nu_ddot
+        free = (-2.0 * l_dot * psi_dot + r * math.sin(th) * (c1 - c2)) / l
+        return self._reduced_mass_kg * l * l * (thdd_cmd + nu_ddot - free)
 
     def _taut_limit(self, rate: float, q, q_dot, observation) -> float:
         """The rate command, lowered where the reel would accelerate outward fast enough to let

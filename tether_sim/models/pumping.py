@@ -322,6 +322,17 @@ class Pumping(ModelDefaults):
         kinetic = 0.5 * big_m * (rd * rd + r * r * nud * nud) + 0.5 * m_r * (ld * ld + l * l * psid * psid)
         return float(kinetic + potential), float(big_m * r * r * nud + m_r * l * l * psid)
 
+    def gravity_terms(self, r_m: float, theta_rad: float, l_m: float) -> tuple[float, float, float]:
+        """(c1, c2, a_along): mu/|r_i|^3 of the two masses and the along-track acceleration of
+        the mass centre from gravity, F_along/M, in a configuration (r, theta, l). The
+        pumping controller's tracking law and slew use it (one definition of the gravity)."""
+        x = np.zeros(N_STATE)
+        x[I_R], x[I_TH], x[I_L] = r_m, theta_rad, l_m
+        c1, c2, _, _ = end_gravity(x, self.packed)
+        pr = self.params
+        share = pr.reduced_mass_kg / pr.total_mass_kg
+        return float(c1), float(c2), float(share * l_m * math.sin(theta_rad) * (c2 - c1))
+
     def elements(self, x) -> OrbitElements:
         """Osculating elements of the mass centre at state x."""
         x = np.asarray(x, float)
