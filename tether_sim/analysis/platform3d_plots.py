@@ -18,9 +18,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from tether_sim.analysis.panels import finish_panels, stacked_panels
 from tether_sim.analysis.run_data import RunData
 
 __all__ = ["transient_figure", "control_figure", "estimate_figure", "weight_study_figure",
@@ -37,25 +37,10 @@ INPUT_LABELS = {"tension_modulation_N": r"$\Delta T$ (N)", "torque_pitch_Nm": r"
                 "torque_roll_Nm": r"$M_\phi$ (N m)", "torque_yaw_Nm": r"$M_\psi$ (N m)"}
 
 
-def _stack(n_panels: int, height: float) -> tuple[Figure, np.ndarray]:
-    fig = Figure(figsize=(7, height))  # not pyplot: no global state, nothing to close
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(n_panels, 1, sharex=True, squeeze=False)[:, 0]
-
-
-def _finish(fig: Figure, axes, title: str) -> None:
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("time (hr)")
-    fig.suptitle(title)
-    fig.align_ylabels(axes)
-    fig.tight_layout()
-
-
 def transient_figure(data: RunData, model, title: str = "") -> Figure:
     """l - l_c and the five angles' variations from the model's equilibrium vs time."""
     eq = model.equilibrium
-    fig, axes = _stack(6, 11)
+    fig, axes = stacked_panels(6, 11)
     hours = data.time_s / 3600.0
     axes[0].plot(hours, data.coordinate("l") - model.params.reference_length_m)
     axes[0].set_ylabel(r"$l - l_c$ (m)")
@@ -64,21 +49,21 @@ def transient_figure(data: RunData, model, title: str = "") -> Figure:
         ax.plot(hours, np.degrees(data.coordinate(name) - getattr(eq, f"{name}_rad")))
         ax.set_ylabel(label)
         ax.set_title(words, fontsize="small", loc="left")
-    _finish(fig, axes, f"{title} transient (note Fig. 4 layout)".strip())
+    finish_panels(fig, axes, f"{title} transient (note Fig. 4 layout)".strip(), "time (hr)")
     return fig
 
 
 def control_figure(data: RunData, title: str = "") -> Figure:
     """The commanded inputs vs time (the note's Fig. 5), at the time of the state each answers."""
     names = [n for n in INPUT_LABELS if n in data.command_channels]
-    fig, axes = _stack(len(names), 8)
+    fig, axes = stacked_panels(len(names), 8)
     k = data.command_state_index()
     matched = k >= 0
     hours = data.time_s[k[matched]] / 3600.0
     for ax, name in zip(axes, names):
         ax.plot(hours, data.channel(name)[matched], color="tab:red")
         ax.set_ylabel(INPUT_LABELS[name])
-    _finish(fig, axes, f"{title} control effort (note Fig. 5 layout)".strip())
+    finish_panels(fig, axes, f"{title} control effort (note Fig. 5 layout)".strip(), "time (hr)")
     return fig
 
 
@@ -87,7 +72,7 @@ def estimate_figure(data: RunData, model, title: str = "") -> Figure:
     error over the 12 states in the note's units (eps, angles, rates per omega)."""
     rows, dq, dq_dot = data.estimate_error()
     eq = model.equilibrium
-    fig, axes = _stack(3, 8)
+    fig, axes = stacked_panels(3, 8)
     hours = data.time_s[rows] / 3600.0
     for ax, name in zip(axes[:2], ("alpha", "gamma")):
         i = data.coordinate_names.index(name)
@@ -100,7 +85,8 @@ def estimate_figure(data: RunData, model, title: str = "") -> Figure:
     err = np.hstack((dq * scale, dq_dot * scale / model.params.orbit_rate_rad_s))
     axes[2].semilogy(hours, np.maximum(np.abs(err).max(axis=1), 1e-16), color="tab:purple")
     axes[2].set_ylabel("max |estimate - state|\n(note's units)")
-    _finish(fig, axes, f"{title} estimation (measured: l, theta, phi, psi and rates)".strip())
+    finish_panels(fig, axes, f"{title} estimation (measured: l, theta, phi, psi and rates)".strip(),
+                  "time (hr)")
     return fig
 
 
@@ -109,7 +95,7 @@ def weight_study_figure(q_scales, r_scales, real_parts: dict, design: dict | Non
     """The note's Figs. 2-3: Re of the least-damped oscillatory mode (units of omega) vs the
     Q scale q (Q = q I), one curve per R scale r (R = r I); real_parts[subsystem] is an array
     (len(r_scales), len(q_scales)); design[subsystem] = (q, Re) marks the design point."""
-    fig, axes = _stack(len(real_parts), 3.2 * len(real_parts))
+    fig, axes = stacked_panels(len(real_parts), 3.2 * len(real_parts))
     for ax, (name, values) in zip(axes, real_parts.items()):
         for r, row in zip(r_scales, values):
             ax.semilogx(q_scales, row, label=f"R = {r:g} I")

@@ -17,33 +17,18 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from tether_sim.analysis.pumping_metrics import stage_table
+from tether_sim.analysis.panels import finish_panels, stacked_panels
 from tether_sim.analysis.run_data import RunData
 
 __all__ = ["cycle_figure", "bookkeeping_figure", "libration_figure", "write_pumping_figures"]
 
 
 
-def _stack(n_panels: int, height: float):
-    fig = Figure(figsize=(7, height))  # not pyplot: no global state, nothing to close
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(n_panels, 1, sharex=True, squeeze=False)[:, 0]
-
-
-def _finish(fig, axes, title: str, xlabel: str) -> None:
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel(xlabel)
-    fig.suptitle(title)
-    fig.align_ylabels(axes)
-    fig.tight_layout()
-
-
 def cycle_figure(data: RunData, model, title: str = "") -> Figure:
-    fig, axes = _stack(5, 11)
+    fig, axes = stacked_panels(5, 11)
     hours = data.time_s / 3600.0
     a = data.output("semi_major_axis_m")
     p = data.output("semi_latus_rectum_m")
@@ -66,12 +51,12 @@ def cycle_figure(data: RunData, model, title: str = "") -> Figure:
         axes[0].annotate(stage["stage"], (stage["start_time_s"] / 3600.0, 1.0),
                          xycoords=("data", "axes fraction"), fontsize=7, va="top",
                          xytext=(2, -2), textcoords="offset points")
-    _finish(fig, axes, title, "time (hr)")
+    finish_panels(fig, axes, title, "time (hr)")
     return fig
 
 
 def bookkeeping_figure(data: RunData, model, title: str = "") -> Figure:
-    fig, axes = _stack(3, 8)
+    fig, axes = stacked_panels(3, 8)
     hours = data.time_s / 3600.0
     h = data.output("total_angular_momentum_kg_m2_s")
     e = data.output("total_energy_J")
@@ -92,18 +77,18 @@ def bookkeeping_figure(data: RunData, model, title: str = "") -> Figure:
         axes[2].plot(hours, couple, ls=":", label=r"couple's impulse $J$")
     axes[2].set_ylabel(r"kg m$^2$/s")
     axes[2].legend(fontsize=8)
-    _finish(fig, axes, title, "time (hr)")
+    finish_panels(fig, axes, title, "time (hr)")
     return fig
 
 
 def libration_figure(data: RunData, model, title: str = "") -> Figure:
-    fig, axes = _stack(2, 6)
+    fig, axes = stacked_panels(2, 6)
     orbits = data.time_s / model.orbit_period_s
     axes[0].plot(orbits, np.degrees(data.coordinate("theta")))
     axes[0].set_ylabel(r"libration $\theta$ (deg)")
     axes[1].plot(orbits, data.coordinate("l") / 1e3)
     axes[1].set_ylabel("tether length (km)")
-    _finish(fig, axes, title, "time (orbits)")
+    finish_panels(fig, axes, title, "time (orbits)")
     return fig
 
 
