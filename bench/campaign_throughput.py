@@ -22,7 +22,6 @@ in bursts. cpu_over_wall (the runs' CPU time over their wall time) and the load 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -30,6 +29,7 @@ import time
 from pathlib import Path
 
 from tether_base.threads import limit_math_threads
+from bench.report import print_results
 
 limit_math_threads()
 
@@ -279,9 +279,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer and shorter runs")
     args = parser.parse_args(argv)
     out = run(args.quick)
-    for k, v in out.items():
-        print(f"{k:56s} {v:,.4g}" if isinstance(v, (int, float)) else f"{k:56s} {v}")
-    print(json.dumps(out))
+    print_results(out)
     return 0
 
 

@@ -18,7 +18,6 @@ round-off), so both do the same step.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -33,6 +32,7 @@ limit_math_threads()
 from tether_sim.core.integrator import IntegratorSettings, integrate_interval  # noqa: E402
 from tether_sim.models import multitether_dynamics as dyn  # noqa: E402
 from tether_sim.models.multitether import MultiTether, MultiTetherParams  # noqa: E402
+from bench.report import print_results  # noqa: E402
 
 SIZES = (2, 4, 8, 16, 32, 64)
 
@@ -166,9 +166,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="an eighth of a spin period per N")
     args = parser.parse_args(argv)
     out = run(args.quick)
-    for k, v in out.items():
-        print(f"{k:56s} {v:,.4g}")
-    print(json.dumps(out))
+    print_results(out)
     return 0
 
 

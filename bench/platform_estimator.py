@@ -15,7 +15,6 @@ controller chain, estimators included, at >= 0.5 of it). Also the estimator's up
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -30,6 +29,7 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()
 
 from bench import rclpy_pingpong  # noqa: E402
+from bench.report import print_results  # noqa: E402
 
 LQR = "config/scenarios/platform_transient_lqr.yaml"
 ESTIMATOR = "config/scenarios/platform_transient_estimator.yaml"
@@ -110,9 +110,7 @@ def main(argv=None) -> int:
     apply_dds_defaults()  # loopback discovery and loopback-only sockets
     os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
     out = run(6000.0 if args.quick else None, 1000 if args.quick else 3000)
-    for k, v in out.items():
-        print(f"{k:56s} {v:,.4g}")
-    print(json.dumps(out))
+    print_results(out)
     return 0
 
 
