@@ -21,7 +21,7 @@ except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
 from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env,  # noqa: E402
-                         shortened_scenario)
+                         run_failure, shortened_scenario)
 
 from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
@@ -64,8 +64,8 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request, nodes):  # 
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
                      timeout_s=120, progress=False)
     try:
-        assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:],
-                           result.log_text("hybrid_switch")[-2000:])
+        assert result.ok, run_failure(result, "sim", *(("hybrid_switch", "lqr_thruster", "lqr_offset")
+                                                       if nodes == "chain" else ("hybrid_controller",)))
         assert result.end_kind == "run_complete" and result.steps == n
         assert {p.name for p in (result.run_dir / "params").iterdir()} == LAYOUT_PARAMS[nodes]
         for node, topic in (("lqr_thruster", "/tether/command/lqr_thruster"),

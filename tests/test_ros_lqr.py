@@ -21,7 +21,7 @@ try:
 except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
-from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env,  # noqa: E402
+from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env, run_failure,  # noqa: E402
                          shortened_scenario)
 
 from tether_sim.analysis import RunData  # noqa: E402
@@ -56,8 +56,7 @@ def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request, source):
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
                      timeout_s=90, progress=False)
     try:
-        assert result.ok, (result.exit_codes, result.log_text("sim")[-2000:],
-                           result.log_text("lqr_controller")[-2000:])
+        assert result.ok, run_failure(result, "sim", "lqr_controller")
         assert result.end_kind == "run_complete" and result.steps == n
         assert {p.name for p in (result.run_dir / "params").iterdir()} == {
             "sim.yaml", "lqr_controller.yaml", "recorder.yaml"}

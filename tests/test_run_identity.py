@@ -17,7 +17,7 @@ import threading
 import numpy as np
 import pytest
 
-from tether_base.run_identity import RunMembership, check_run_id, new_run_id
+from tether_base.run_identity import RunMembership, check_run_id, new_run_id, outputs_matched
 from tether_sim.core.command_admission import (FOREIGN_RUN, UNEXPECTED_PUBLISHER,
                                                CommandAdmission)
 
@@ -64,6 +64,17 @@ def test_membership_serves_its_id_or_the_first_one_heard_of():
     assert free.accepts("run-c") and joined == ["run-a", "run-c"]
     assert not free.accepts("run-a") and free.dropped == 2
 
+
+
+def test_peer_ready_waits_until_each_writer_matched_the_readers_the_graph_shows():
+    # (matched by the writer, shown in the graph) per output
+    assert outputs_matched([], 0.0, 10.0)  # no outputs (the recorder): ready at once
+    assert not outputs_matched([(0, 1)], 0.0, 10.0)  # the reader sees us, we do not see it yet
+    assert not outputs_matched([(1, 2)], 9.9, 10.0)  # the switch matched, the recorder not yet
+    assert outputs_matched([(2, 2)], 0.0, 10.0)
+    assert outputs_matched([(1, 2)], 10.0, 10.0)  # an unmatchable reader does not hold the run
+    assert not outputs_matched([(0, 0)], 60.0, 10.0)  # but nobody to publish to never is ready
+    assert not outputs_matched([(2, 2), (0, 1)], 0.0, 10.0)
 
 # ---- over ROS 2 ------------------------------------------------------------------------------
 

@@ -211,10 +211,14 @@ def _linger_for_acks(ctl, limit_s: float) -> None:
     transport dropped is re-sent only while its writer exists."""
     from rclpy.duration import Duration
 
-    # a controller's commands, or an estimator's estimates
-    pub = getattr(ctl, "command_pub", None) or getattr(ctl, "estimate_pub", None)
+    pub = _output_of(ctl)
     if pub is not None:
         pub.wait_for_all_acked(Duration(nanoseconds=int(limit_s * 1e9)))
+
+
+def _output_of(ctl):
+    """A controller node's command publisher, or an estimator's estimate publisher."""
+    return getattr(ctl, "command_pub", None) or getattr(ctl, "estimate_pub", None)
 
 
 def run_controller_node(name: str, node_class) -> None:
@@ -229,7 +233,9 @@ def run_controller_node(name: str, node_class) -> None:
     def body() -> int:
         with node_session(name) as (node, executor):
             ctl = node_class(node, executor)
-            watch = ctl.run = RunPeer(node, state_source=getattr(ctl, "state_source", ""))
+            # peer_ready once the commands (or estimates) reach their consumers' readers
+            watch = ctl.run = RunPeer(node, state_source=getattr(ctl, "state_source", ""),
+                                      outputs=[p for p in [_output_of(ctl)] if p is not None])
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)

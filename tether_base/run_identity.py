@@ -14,6 +14,13 @@ does not matter):
     peer  -> peer_ready   (source = its node name, run_id = the run it serves)
 The sim publishes step 0 only when every node it waits for said peer_ready with its id (and is
 matched on the topics), so another run's nodes of the same names cannot start it.
+
+A peer with outputs (a controller's command publisher) says peer_ready only once each output's
+writer has matched the subscriptions the graph shows on its topic (`outputs_matched`). DDS
+matches a reader and a writer on each side on its own: a reader may already count the writer
+while the writer does not count the reader yet, and what the writer publishes then is lost to
+it. Seen in CI: the hybrid chain's lqr_offset published its step-0 command before its writer had
+matched hybrid_switch's reader, so the switch never answered step 0 and the run was lost.
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ from typing import Callable
 from tether_base.publisher_names import participant_of
 
 __all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR", "new_run_id",
-           "check_run_id", "RunMembership", "RunPeer"]
+           "check_run_id", "outputs_matched", "RunMembership", "RunPeer"]
 
 RUN_ID_PARAMETER = "run_id"
 RUN_WAITING = "run_waiting"
@@ -46,6 +53,19 @@ def check_run_id(value: str) -> str:
     if not isinstance(value, str) or not _RUN_ID.fullmatch(value):
         raise ValueError("1-64 characters of A-Z a-z 0-9 _ . -")
     return value
+
+
+def outputs_matched(counts, waited_s: float, patience_s: float) -> bool:
+    """True when every output is ready for peer_ready (pure: no ROS).
+
+    counts: (matched, shown) per output: the subscriptions its writer matched, and those the
+    graph shows on its topic. Ready when each writer matched at least one and all that are
+    shown; after `patience_s` of waiting, at least one is enough (a subscription the writer
+    never matches, such as another tool's with an incompatible QoS, must not hold the run)."""
+    for matched, shown in counts:
+        if matched < 1 or (matched < shown and waited_s < patience_s):
+            return False
+    return True
 
 
 class RunMembership:
@@ -87,11 +107,14 @@ class RunPeer:
     or `lost_s` after the last publisher of /tether/state (seen once) left the graph (a sim
     killed without an end event), looked at every `check_period_s`. So a node whose runner is
     gone cannot sit in the domain and serve the next run. Create it after the node's own
-    subscriptions, so that peer_ready means "I am listening".
+    subscriptions, so that peer_ready means "I am listening"; with `outputs` (publishers) it
+    also means "what I publish reaches my consumers": peer_ready waits for `outputs_matched`,
+    looked at on every `done()` call (at most `output_patience_s` for the last ones).
     """
 
     def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
-                 check_period_s: float = 0.5, sim_node: str = "sim", state_source: str = ""):
+                 check_period_s: float = 0.5, sim_node: str = "sim", state_source: str = "",
+                 outputs=(), output_patience_s: float = 10.0):
         from tether_msgs.msg import Event
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
         from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
@@ -111,6 +134,10 @@ class RunPeer:
         self.reason = ""
         self._seen_at = None  # when a state publisher was last in the graph
         self._next_check = 0.0
+        self._outputs = tuple(outputs)
+        self.output_patience_s = output_patience_s
+        self._ready_pending: str | None = None  # the run joined, peer_ready not said yet
+        self._joined_at = 0.0
         run_id = declare(node, RUN_ID_PARAMETER, "", "the run to serve (the runner sets it); "
                          "'' = the first run heard of (the sim's run_waiting or first state)")
         if run_id:
@@ -124,7 +151,7 @@ class RunPeer:
         self.sim_participant: bytes | None = None  # GUID prefix of the served run's sim
         self.source_participant: bytes | None = None  # of state_source, when not the sim
         self.foreign_states = 0
-        self.membership = RunMembership(run_id, on_join=self._say_ready)
+        self.membership = RunMembership(run_id, on_join=self._join)
 
     @property
     def run_id(self) -> str | None:
@@ -159,6 +186,19 @@ class RunPeer:
     def accepts(self, run_id: str) -> bool:
         """True for a message of the served run (see RunMembership.accepts)."""
         return self.membership.accepts(run_id)
+
+    def _join(self, run_id: str) -> None:
+        self._ready_pending, self._joined_at = run_id, self._time()
+        self._say_ready_when_matched()
+
+    def _say_ready_when_matched(self) -> None:
+        if self._ready_pending is None:
+            return
+        counts = [(pub.get_subscription_count(), self._node.count_subscribers(pub.topic_name))
+                  for pub in self._outputs]
+        if outputs_matched(counts, self._time() - self._joined_at, self.output_patience_s):
+            self._say_ready(self._ready_pending)
+            self._ready_pending = None
 
     def _say_ready(self, run_id: str) -> None:
         msg = self._dict_to_msg(self._Event(), self._event_to_dict(
@@ -195,6 +235,7 @@ class RunPeer:
             self.reason = f"the sim's {msg.kind}"
 
     def done(self) -> bool:
+        self._say_ready_when_matched()
         now = self._time()
         if self.end_at is not None and now - self.end_at >= self.grace_s:
             return True
