@@ -10,6 +10,7 @@ Each test uses its own ROS_DOMAIN_ID and DDS on loopback.
 from __future__ import annotations
 
 import signal
+import sys
 import time
 import warnings
 
@@ -23,7 +24,8 @@ except ImportError:  # the interface package is built by scripts/setup.sh
     pytest.skip("tether_msgs is not importable (run scripts/setup.sh)", allow_module_level=True)
 
 from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, SIM_MODULE, NodeProcesses,  # noqa: E402
-                         domain_for, group_alive, read_log, ros_env, write_scenario)
+                         domain_for, group_alive, read_log, ros_env, run_failure,
+                         write_scenario)
 
 from tether_sim.inprocess import run_inprocess  # noqa: E402
 from tether_sim.ros_runner import node_parameters, run_ros, write_params_files  # noqa: E402
@@ -255,6 +257,62 @@ def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, reques
     for ref in reference.states:
         assert list(got[ref["step"]].q) == ref["q"]
 
+
+
+# stops itself (SIGSTOP) on the sim's run_waiting (transient-local: it comes on matching): matched
+# both ways by then, it acknowledges nothing after it
+STALLED_LISTENER = """
+import os, signal
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from tether_msgs.msg import Event
+def on_event(msg):
+    if msg.kind == "run_waiting":
+        print("stalling", flush=True)
+        os.kill(os.getpid(), signal.SIGSTOP)
+rclpy.init()
+node = rclpy.create_node("stalled_listener")
+node.create_subscription(Event, "/tether/events", on_event,
+                         QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                    durability=DurabilityPolicy.TRANSIENT_LOCAL))
+print("listening", flush=True)
+rclpy.spin(node)
+"""
+
+
+def test_end_event_that_reached_the_recorder_but_not_the_runner_is_not_an_early_stop(
+        tmp_path, request, monkeypatch):
+    """Seen once in CI: the sim's run_complete reached the recorder (which closed its log and
+    exited 0) but not the runner, and the sim, lingering for an acknowledgement, was killed as
+    if the recorder had died mid-run. Made here: the runner's monitor ignores end events, and
+    a subscriber of /tether/events that stops itself holds the sim in its linger (linger_s, 10 s)."""
+    import yaml
+
+    from tether_sim import run_monitor
+
+    # paced (free run, 4 s of sim a second): the listener has 5 s to match the sim before the end
+    path = write_scenario(tmp_path / "free_tether.yaml", 20.0, mode="free_run", real_time_factor=4.0)
+    data = yaml.safe_load(path.read_text())
+    del data["controller"], data["expect"]
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    on_event = run_monitor.RunMonitor._on_event
+    monkeypatch.setattr(run_monitor.RunMonitor, "_on_event", lambda self, msg: None
+                        if msg.kind in run_monitor.END_KINDS else on_event(self, msg))
+    domain = domain_for(request.node.nodeid)
+    with NodeProcesses(ros_env(domain), tmp_path / "listener") as procs:
+        procs.start_command("stalled_listener", [sys.executable, "-c", STALLED_LISTENER])
+        try:
+            assert procs.wait_for_log("stalled_listener", "listening", 30.0)
+            started = time.monotonic()
+            result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=90, progress=False)
+            took_s = time.monotonic() - started
+        finally:
+            procs.signal("stalled_listener", signal.SIGCONT)
+    assert "stalling" in procs.log("stalled_listener")
+    assert result.ok, run_failure(result)
+    assert result.exit_codes == {"sim": 0, "recorder": 0} and not result.stopped_early
+    assert result.end_kind == "run_complete" and result.steps == 20  # from the closed log
+    assert took_s > 8.0  # the sim did linger (without the listener's stall the run is short)
 
 def test_node_environment_is_loopback_private_and_single_threaded_math():
     """Children get DDS on loopback, their own domain, one BLAS thread (tether_base.threads);

@@ -36,7 +36,9 @@ and its children's into runner.pid of the run directory (tether_sim.run_folders)
 
 A run is `ok` only when every node finished normally, the sim sent run_complete, and the
 closed log holds that event and steps + 1 states; `problems` says what is missing. A recorder
-that exits while the sim still steps ends the run at once (stopped_early).
+that exits while the sim still steps ends the run 3 s later (stopped_early), unless it exited 0
+with the sim's end event in its closed log: then the event reached the recorder before this
+process, and the sim ends by itself after its bounded linger.
 """
 
 from __future__ import annotations
@@ -378,6 +380,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
             write_runner_file(run_dir, {n: p.pid for n, p in procs.items()})
         sim = procs[SIM_NODE]
         recorder_gone_at = None
+        recorder_saw_end = False  # its closed log holds the sim's end event
         left_early: dict[str, int] = {}  # peers that exited before the sim's end: exit code
         while sim.poll() is None:
             if time.monotonic() > deadline:
@@ -393,11 +396,17 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                 break  # a peer died during start-up: the sim would only time out
             if recorder_gone_at is None and procs[RECORDER_NODE].poll() is not None:
                 recorder_gone_at = time.monotonic()
-            if recorder_gone_at is not None and monitor.end is None and \
-                    time.monotonic() - recorder_gone_at > 3.0:  # not the end of the run
-                stopped_early = (f"the recorder exited (code {procs[RECORDER_NODE].returncode}) "
-                                 "before the sim's end: stopped the run")
-                break
+            if recorder_gone_at is not None and monitor.end is None and not recorder_saw_end \
+                    and time.monotonic() - recorder_gone_at > 3.0:
+                # the end event may have reached the recorder and not (yet) this process: DDS
+                # matched the runner late, once in CI. Then the closed log holds it, and the
+                # sim, still waiting for our acknowledgement, exits within its linger_s.
+                recorder_saw_end = (procs[RECORDER_NODE].returncode == 0
+                                    and _recorded(mcap_path, run_id)[0] != "")
+                if not recorder_saw_end:  # not the end of the run
+                    stopped_early = (f"the recorder exited (code {procs[RECORDER_NODE].returncode}) "
+                                     "before the sim's end: stopped the run")
+                    break
             monitor.poll(0.1)
             meter.update(monitor)
         monitor.poll(0.0)  # what arrived meanwhile, e.g. a node_error that explains the stop
