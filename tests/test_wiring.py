@@ -14,6 +14,7 @@ import pytest
 import yaml
 
 from tether_base.errors import ScenarioError
+from tether_sim.core.batch import run_compiled
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
 from tether_sim.inprocess import run_inprocess
@@ -305,26 +306,38 @@ def test_command_bounds_setting_is_checked():
 
 
 def _scenario_params():
-    for path in sorted(SCENARIOS.glob("*.yaml")):
-        # the *_thesis variants take 15-25 s each (0.1 s control period over 4 orbits)
-        marks = (pytest.mark.slow,) if path.stem.endswith("_thesis") else ()
-        yield pytest.param(path, id=path.stem, marks=marks)
+    return [pytest.param(path, id=path.stem) for path in sorted(SCENARIOS.glob("*.yaml"))]
 
 
-@pytest.mark.parametrize("path", list(_scenario_params()))
+def _commands(scenario, model) -> np.ndarray:
+    """Every command of the scenario's in-process run, a row per step in the model's input
+    order; a clipped or rejected one fails here. The *_thesis variants (0.1 s control period
+    over 4 orbits: 35 s each through run_inprocess on a slow machine) go through the compiled
+    loop, whose commands equal run_inprocess's (tests/test_batch.py)."""
+    names = list(model.input_names)
+    if scenario.name.endswith("_thesis"):
+        result = run_compiled(model, scenario.build_controller(model), scenario.build_plant(model).x,
+                              scenario.run.control_period_s, scenario.run.n_steps,
+                              scenario.run.integrator)
+        assert result.clipped_commands == 0
+        return np.asarray(result.commands, float)
+    record = run_inprocess(scenario)
+    assert not [e for e in record.events if e["kind"] in ("command_clipped", "command_rejected")]
+    return np.array([[cmd["values"][list(cmd["channel_names"]).index(n)] for n in names]
+                     for cmd in record.commands])
+
+
+@pytest.mark.parametrize("path", _scenario_params())
 def test_no_shipped_scenario_command_reaches_the_model_limits(path):
     """The limits are physical, not tuned: every paper scenario stays well inside them (at most
     half of each limit), so none is clipped and every in-process run is unchanged."""
     scenario = load_scenario(path)
     model = scenario.build_model()
     low, high = model.input_limits()
-    record = run_inprocess(scenario)
-    assert not [e for e in record.events if e["kind"] in ("command_clipped", "command_rejected")]
-    names = list(model.input_names)
-    for cmd in record.commands:
-        u = np.array([cmd["values"][list(cmd["channel_names"]).index(n)] for n in names])
-        assert np.all(u >= low) and np.all(u <= high), (cmd["header"], u)
-        assert np.all(np.abs(u) <= 0.5 * high), (cmd["header"], u)
+    commands = _commands(scenario, model)  # none for an uncontrolled scenario
+    for step, u in enumerate(commands):
+        assert np.all(u >= low) and np.all(u <= high), (step, u)
+        assert np.all(np.abs(u) <= 0.5 * high), (step, u)
 
 
 # ---- boundaries -----------------------------------------------------------------------------
