@@ -3,8 +3,8 @@
     .venv/bin/python -m bench.campaign_throughput [--quick]     (numbers measured in one run)
 
 1. runs/s on 1 and 2 local workers for runs of about a second (the retrieval, 3 orbits, the
-   Python loop: ~16,000 control steps a run); DESIGN target: 2 workers >= 1.8 x 1 worker on
-   2 cores;
+   Python loop: ~16,000 control steps a run), the same cases on both (a run from 9 degrees takes
+   6 % longer than one from 1 degree); target: 2 workers >= 1.8 x 1 worker on 2 cores;
 2. the same runs on a Dask LocalCluster of 2 workers against the local pool (target: within
    10 %), and a 1,000-run Monte Carlo of short compiled runs on both (many small tasks);
 3. campaigns of 1,000 and 10,000 very short runs (22 steps): the driver's peak RSS growth and
@@ -115,7 +115,8 @@ metrics: [max_tension_N, max_abs_theta_deg, time_to_target_orbits]
             dask = DaskExecutor(2)
             _warm(dask, mc, mc_cases)
             _warm(dask, spec, cases)
-            long = _rounds({"local_1": (one, cases[:n_per_worker]), "local_2": (two, cases),
+            # the same cases on every executor: their lengths differ with the initial angle
+            long = _rounds({"local_1": (one, cases), "local_2": (two, cases),
                             "dask_2": (dask, cases)}, spec, 1, rounds)
             short = _rounds({"local_2": (two, mc_cases), "dask_2": (dask, mc_cases)}, mc,
                             default_chunk_size(len(mc_cases), 2), rounds)
