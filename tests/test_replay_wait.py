@@ -5,6 +5,8 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -76,9 +78,15 @@ def _run(cmd: list[str], env: dict, timeout_s: float = 90.0) -> subprocess.Compl
     try:
         out, err = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
-        stop_process(proc)
-        out, err = proc.communicate()
-        raise AssertionError(f"{cmd} did not end in {timeout_s} s: {err[-2000:]}")
+        # once in a fresh-clone run the replay printed nothing for 90 s: SIGABRT first, so its
+        # faulthandler writes where every thread is (tether_sim.replay), then the usual stop
+        os.killpg(proc.pid, signal.SIGABRT)
+        try:
+            out, err = proc.communicate(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            stop_process(proc)
+            out, err = proc.communicate()
+        raise AssertionError(f"{cmd} did not end in {timeout_s} s: {err[-6000:]}")
     finally:
         if proc.poll() is None:
             stop_process(proc)

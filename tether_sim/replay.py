@@ -300,11 +300,14 @@ def wait_from_args(args) -> float | None:
 
 def replay_node(argv: list[str] | None = None) -> int:
     """Command line / ROS entry point (module docstring): options and ROS parameters."""
+    import faulthandler
+
     from rclpy.utilities import remove_ros_args
 
     from tether_base.node_runtime import NodeParameterError
     from tether_sim.logs import LogError
 
+    faulthandler.enable()  # SIGABRT (or a crash in native code) leaves every thread's stack on stderr
     argv = list(sys.argv if argv is None else argv)
     args = build_parser().parse_args(remove_ros_args(argv)[1:])
     try:
