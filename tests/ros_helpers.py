@@ -49,7 +49,6 @@ def domain_for(name: str) -> int:
     return domain_in(100, name, 100)
 
 
-
 def run_failure(result, *nodes: str, tail_chars: int = 2000) -> str:
     """Why a RosRunResult is not ok, as one untruncated text for an assert's message: its
     problems (the end event's detail among them) and the tail of each named node's log."""
@@ -57,6 +56,7 @@ def run_failure(result, *nodes: str, tail_chars: int = 2000) -> str:
     for node in nodes or ("sim",):
         parts.append(f"--- {node} log (tail) ---\n{result.log_text(node)[-tail_chars:]}")
     return "\n".join(parts)
+
 
 def ros_env(domain_id: int) -> dict:
     env = dict(os.environ)

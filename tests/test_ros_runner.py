@@ -258,7 +258,6 @@ def test_scenario_without_controller_runs_sim_and_recorder_only(tmp_path, reques
         assert list(got[ref["step"]].q) == ref["q"]
 
 
-
 # stops itself (SIGSTOP) on the sim's run_waiting (transient-local: it comes on matching): matched
 # both ways by then, it acknowledges nothing after it
 STALLED_LISTENER = """
@@ -313,6 +312,7 @@ def test_end_event_that_reached_the_recorder_but_not_the_runner_is_not_an_early_
     assert result.exit_codes == {"sim": 0, "recorder": 0} and not result.stopped_early
     assert result.end_kind == "run_complete" and result.steps == 20  # from the closed log
     assert took_s > 8.0  # the sim did linger (without the listener's stall the run is short)
+
 
 def test_node_environment_is_loopback_private_and_single_threaded_math():
     """Children get DDS on loopback, their own domain, one BLAS thread (tether_base.threads);

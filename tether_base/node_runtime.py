@@ -241,9 +241,10 @@ def run_controller_node(name: str, node_class) -> None:
                     ctl.loop.wait(0.05)
                 _linger_for_acks(ctl, 5.0)
                 sys.stderr.write(f"{name}: run over ({watch.reason}), stopping\n")
-                # once in CI a controller hung after this line (in the teardown of its rclpy
-                # node and context, deaf to SIGINT and SIGTERM) until the runner's SIGKILL:
-                # should the teardown take 3 s, every thread's stack goes to the log
+                # once in a fresh-clone test run a controller hung after this line (in the
+                # teardown of its rclpy node and context, deaf to SIGINT and SIGTERM) until the
+                # runner's SIGKILL: should the teardown take 3 s, every thread's stack goes to
+                # the log
                 import faulthandler
 
                 faulthandler.dump_traceback_later(3.0, exit=False)
