@@ -213,7 +213,7 @@ metrics: [max_tension_N, max_abs_theta_deg, final_length_m, time_to_target_orbit
     out["campaign_memory_table_bytes_per_row"] = out[f"campaign_memory_{n_runs}_table_mb"] * 2**20 / n_runs
     # what keeping the runs' time histories would cost, for scale: the RunRecord (every
     # published message) of one run of the Monte Carlo below, 4 orbits of the retrieval
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     record = run_inprocess(load_scenario(RETRIEVAL))
     out["campaign_memory_one_4_orbit_record_mb"] = len(pickle.dumps(record)) / 2**20

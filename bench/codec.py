@@ -15,6 +15,7 @@ elevator's (6 coordinates, 2 segments), the command a two-channel one.
 from __future__ import annotations
 
 import sys
+from tether_sim.core.plant import build_plant
 import time
 
 import numpy as np
@@ -35,10 +36,10 @@ def _best_us(fn, loops: int, repeats: int = 7) -> float:
 
 
 def _snapshot(path: str):
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario(path)
-    plant = scenario.build_plant()
+    plant = build_plant(scenario)
     plant.advance(np.zeros(len(plant.model.input_names)))
     return plant.snapshot()
 

@@ -93,7 +93,7 @@ class FaultContext:
         """The states of the in-process run of a scenario (the reference numbers)."""
         def run() -> list[dict]:
             from tether_sim.inprocess import run_inprocess
-            from tether_sim.scenario import load_scenario
+            from tether_base.scenario import load_scenario
 
             return run_inprocess(load_scenario(scenario_path)).states
 

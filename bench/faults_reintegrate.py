@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bench.faults_base import states_equal
+from tether_sim.core.plant import build_plant
 from tether_base.errors import SimulationError
 
 __all__ = ["Reintegration", "reintegrate", "check_applied_inputs", "has_applied_inputs"]
@@ -76,7 +77,7 @@ def _build(scenario):
     from tether_sim.core.command_gate import CommandGate
 
     model = scenario.build_model()
-    plant = scenario.build_plant(model)
+    plant = build_plant(scenario, model)
     controller = scenario.build_controller(model)
     gate = CommandGate(model.input_names, scenario.run.fallback, limits=model.input_limits(),
                        bounds=scenario.run.command_bounds)

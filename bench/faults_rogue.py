@@ -278,7 +278,7 @@ class Rogue:
         return outcome
 
     def _check(self, outcome, params, finished, run, scenario_path, ctx, sent) -> None:
-        from tether_sim.scenario import load_scenario
+        from tether_base.scenario import load_scenario
 
         strict = not trust_boundary(params)
         no_traceback(outcome, finished, "tethersim run")

@@ -17,6 +17,7 @@ design costs milliseconds instead of ~1 ms, which would swamp the rest.
 from __future__ import annotations
 
 import argparse
+from tether_sim.core.plant import build_plant
 import json
 import os
 import subprocess
@@ -31,7 +32,7 @@ HYBRID = ROOT / "config/scenarios/elevator_retrieval_hybrid_1km.yaml"
 def _observations(scenario, model):
     from tether_base.controller import Observation
 
-    plant, ctrl = scenario.build_plant(model), scenario.build_controller(model)
+    plant, ctrl = build_plant(scenario, model), scenario.build_controller(model)
     out = []
     for k in range(scenario.run.n_steps + 1):
         obs = Observation.of(plant.snapshot())
@@ -53,7 +54,7 @@ def _warm_controller(scenario, model):
 
 def measure(repeats: int = 5) -> dict:
     """In this process (call it with the thread settings you want measured)."""
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario(str(HYBRID))
     model = scenario.build_model()

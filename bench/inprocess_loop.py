@@ -10,9 +10,10 @@ import time
 
 from scipy.integrate import solve_ivp
 
+from tether_sim.core.plant import build_plant
 from tether_sim.core.batch import run_compiled
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 SCENARIO = "config/scenarios/retrieval.yaml"
 
@@ -42,7 +43,7 @@ def run(steps_compiled: int | None = None, steps_python: int = 5000, steps_scipy
     scenario = load_scenario(SCENARIO)
     model = scenario.build_model()
     controller = scenario.build_controller(model)
-    x0 = scenario.build_plant(model).x
+    x0 = build_plant(scenario, model).x
     dt = scenario.run.control_period_s
     period = model.params.orbit.period_s
     s = scenario.run.integrator

@@ -25,7 +25,7 @@ HYBRID = Path(__file__).resolve().parent.parent / "config/scenarios/elevator_ret
 
 def scenario(schedule: str, duration_s: float | None = None):
     """The Fig. 13 scenario with both controllers on `schedule` (nothing else changed)."""
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     data = yaml.safe_load(HYBRID.read_text())
     for section in ("thruster", "offset"):

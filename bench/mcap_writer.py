@@ -21,7 +21,7 @@ from bench.inprocess_loop import _best_of
 
 def _states(n: int) -> list[dict]:
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     record = run_inprocess(load_scenario("config/scenarios/retrieval.yaml"), n_steps=n - 1)
     return record.states

@@ -51,7 +51,7 @@ def estimator_update_us(repeats: int = 2000) -> float:
     import numpy as np
 
     from tether_base.controller import Observation
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario(ESTIMATOR)
     model = scenario.build_model()
@@ -75,7 +75,7 @@ def estimator_update_us(repeats: int = 2000) -> float:
 def run(duration_s: float | None = None, round_trips: int = 3000) -> dict:
     from tether_sim.inprocess import run_inprocess
     from tether_sim.ros_runner import run_ros
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     out = {"platform_bare_round_trips_per_s_before": rclpy_pingpong.measure(round_trips)}
     for name, (path, nodes) in LAYOUTS.items():

@@ -56,7 +56,7 @@ def ros_lockstep(duration_s: float | None) -> dict:
 def elevator_inprocess() -> dict:
     """Nonlinear elevator model, uncontrolled 5 m/s retrieval (Modi et al. Fig. 10), in process."""
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario("config/scenarios/elevator_retrieval_uncontrolled_5ms.yaml")
     run_inprocess(scenario, n_steps=5)  # compile
@@ -79,7 +79,7 @@ def elevator_hybrid(duration_s: float | None) -> dict:
 
     from tether_sim.inprocess import run_inprocess
     from tether_sim.ros_runner import run_ros
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     data = yaml.safe_load(Path(HYBRID).read_text())
     if duration_s is not None:

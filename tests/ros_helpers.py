@@ -164,7 +164,7 @@ def write_small_log(path: Path, n_steps: int = 20) -> dict:
     from tether_msgs_py.topics import TOPIC_TYPES
     from tether_sim.inprocess import run_inprocess
     from tether_sim.logs import McapLogWriter
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     record = run_inprocess(load_scenario(RETRIEVAL), n_steps=n_steps)
     with McapLogWriter(path) as w:

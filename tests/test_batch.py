@@ -3,16 +3,17 @@
 import numpy as np
 import pytest
 
+from tether_sim.core.plant import build_plant
 from tether_sim.core.batch import run_compiled
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 
 def test_compiled_loop_equals_python_loop():
     scenario = load_scenario("config/scenarios/retrieval.yaml")
     model = scenario.build_model()
     controller = scenario.build_controller(model)
-    x0 = scenario.build_plant(model).x
+    x0 = build_plant(scenario, model).x
     steps = 3000
     record = run_inprocess(scenario, n_steps=steps)
     batch = run_compiled(model, controller, x0, scenario.run.control_period_s, steps,
@@ -46,14 +47,14 @@ def test_compiled_loop_clips_to_the_model_limits_as_the_gate_does():
 
     data = yaml.safe_load(open("config/scenarios/retrieval.yaml"))
     data["model"]["params"]["tension_max_N"] = 200.0
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     scenario = parse_scenario(yaml.safe_dump(data))
     model = scenario.build_model()
     controller = scenario.build_controller(model)
     steps = 500
     record = run_inprocess(scenario, n_steps=steps)
-    batch = run_compiled(model, controller, scenario.build_plant(model).x,
+    batch = run_compiled(model, controller, build_plant(scenario, model).x,
                          scenario.run.control_period_s, steps, scenario.run.integrator)
     applied = np.array([s["applied_inputs"] for s in record.states])
     np.testing.assert_array_equal(batch.applied_inputs, applied)

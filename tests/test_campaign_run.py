@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from tether_sim.core.plant import build_plant
 from tether_sim.campaign.cases import expand_cases
 from tether_sim.campaign.run_case import run_case
 from tether_sim.campaign.runner import run_campaign
@@ -154,7 +155,7 @@ def test_compiled_and_python_loops_give_the_same_metrics():
     from tether_sim.campaign.metrics import abel_cost_integrals
     from tether_sim.core.batch import run_compiled
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     data = yaml.safe_load(Path(RETRIEVAL).read_text())
     data["run"]["duration_orbits"] = 0.12  # 639 steps
@@ -162,7 +163,7 @@ def test_compiled_and_python_loops_give_the_same_metrics():
     scenario = parse_scenario(yaml.safe_dump(data))
     model = scenario.build_model()
     controller = scenario.build_controller(model)
-    x0 = scenario.build_plant(model).x
+    x0 = build_plant(scenario, model).x
     record = run_inprocess(scenario)
     python = RunData.from_record(record, scenario.source_yaml)
     batch = run_compiled(model, controller, x0, scenario.run.control_period_s, scenario.run.n_steps,

@@ -16,7 +16,7 @@ from tether_sim.analysis import RunData
 from tether_sim.analysis.dataframe import MissingExtraError, coordinate_columns, write_table
 from tether_sim.inprocess import run_inprocess
 from tether_sim.recording import write_record_log
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "config" / "scenarios"

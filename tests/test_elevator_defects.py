@@ -13,7 +13,7 @@ from tether_sim.inprocess import run_inprocess
 from tether_sim.models import elevator_generated as gen
 from tether_sim.models.crawl_profile import CrawlProfile
 from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
-from tether_sim.scenario import parse_scenario
+from tether_base.scenario import parse_scenario
 
 U0 = np.zeros(4)
 FREE_ANGLES = [0, 1, 2]  # psi, alpha, gamma in the 6-coordinate order (x = 3, l1 = 4, l2 = 5)

@@ -9,7 +9,7 @@ from tether_sim.analysis import RunData
 from tether_sim.analysis.elevator_plots import attitude_figure, retrieval_figure
 from tether_sim.analysis.plots import write_figures
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 
 def _run(path, n_steps):

@@ -8,7 +8,7 @@ import pytest
 from tether_sim.analysis import RunData, check_expectations, compute_metrics
 from tether_sim.analysis.plots import write_figures
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 SCENARIOS = sorted(Path("config/scenarios").glob("elevator_*.yaml"))
 
@@ -87,7 +87,7 @@ def test_nutation_damper_only_dissipates(reference):
     raw["model"]["params"]["nutation_damper"]["reference"] = reference
     raw["run"]["duration_orbits"] = 1.5
     raw.pop("expect")
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     scenario = parse_scenario(yaml.safe_dump(raw))
     record = run_inprocess(scenario)

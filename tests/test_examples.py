@@ -22,7 +22,7 @@ import pytest
 import yaml
 
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario, parse_scenario, with_external_controller
+from tether_base.scenario import load_scenario, parse_scenario, with_external_controller
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"

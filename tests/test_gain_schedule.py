@@ -15,12 +15,13 @@ import pytest
 import yaml
 from scipy.optimize import linear_sum_assignment
 
+from tether_sim.core.plant import build_plant
 from tether_base.errors import ParameterError
 from tether_control.elevator_lqr import ElevatorLqrController, ElevatorLqrParams
 from tether_control.lqr import design_lqr, refine_lqr
 from tether_sim.analysis import RunData, check_expectations, compute_metrics
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import parse_scenario
+from tether_base.scenario import parse_scenario
 
 HYBRID = Path("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
 
@@ -180,7 +181,7 @@ def test_commands_on_the_same_state_differ_by_the_gain_error_only(hybrid):
     scenario, model, _ = hybrid
     interp = scenario.build_controller(model)
     shadow = _hybrid("exact").build_controller(model)
-    plant = scenario.build_plant(model)
+    plant = build_plant(scenario, model)
     rtol = interp.thruster.schedule.table.rtol
     worst = 0.0
     l1_index = list(model.coordinate_names).index("l1")

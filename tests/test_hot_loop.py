@@ -44,7 +44,7 @@ def test_version_check(monkeypatch):
 def test_forced_executor_fallback_runs_a_lockstep_run(tmp_path, request, monkeypatch):
     from tether_sim.inprocess import run_inprocess
     from tether_sim.ros_runner import run_ros
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     monkeypatch.setenv(hot_loop.FORCE_ENV, "executor")  # the node processes inherit it
     scenario_path = write_scenario(tmp_path / "short.yaml", 150.0)

@@ -21,10 +21,11 @@ import numpy as np
 import pytest
 import yaml
 
+from tether_sim.core.plant import build_plant
 from tether_base.controller import Observation
 from tether_control.elevator_lqr import theta_state_space
 from tether_control.lqr import INPUT_SETS, design_lqr
-from tether_sim.scenario import parse_scenario
+from tether_base.scenario import parse_scenario
 
 HYBRID = Path("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
 N_STEPS = 1300  # the manoeuvre (1260 s) and a little rest
@@ -142,7 +143,7 @@ def _weight(switch_time, t, blend):
 def compared():
     scenario = _scenario()
     model = scenario.build_model()
-    plant = scenario.build_plant(model)
+    plant = build_plant(scenario, model)
     ctrl = scenario.build_controller(model)
     threshold = scenario.controller_params["threshold_l1_m"]
     blend = scenario.controller_params["blend_time_s"]

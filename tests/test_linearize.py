@@ -16,9 +16,9 @@ from tether_base.errors import ParameterError
 from tether_base.linear_analysis import (LinearSystem, analyse, controllability_matrix,
                                          controllability_rank, format_eigenvalues, format_report,
                                          rank, report)
-from tether_base.model_file import initial_state_kwargs
+from tether_base.scenario import initial_state_kwargs
 from tether_base.registry import load_path, model_plug
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "config/scenarios"

@@ -39,7 +39,7 @@ def test_inprocess_and_ros_logs_have_identical_channels_and_schemas(tmp_path, re
     from tether_sim.inprocess import run_inprocess
     from tether_sim.recording import write_record_log
     from tether_sim.ros_runner import run_ros
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario_path = write_scenario(tmp_path / "short.yaml", 20.0)
     scenario = load_scenario(scenario_path)

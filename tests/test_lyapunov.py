@@ -11,7 +11,7 @@ from tether_sim.analysis import RunData, check_expectations, compute_metrics
 from tether_base.errors import ParameterError
 from tether_sim.inprocess import run_inprocess
 from tether_sim.models import build_model
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 SCENARIOS = "config/scenarios"
 

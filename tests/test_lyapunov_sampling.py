@@ -35,10 +35,11 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # for `python tests/test_lyapunov_sampling.py`
     sys.path.insert(0, str(REPO))
 
+from tether_sim.core.plant import build_plant
 from tether_sim.analysis import RunData, check_expectations, compute_metrics  # noqa: E402
 from tether_sim.core.batch import run_compiled  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
-from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario  # noqa: E402
 
 SCENARIOS = REPO / "config" / "scenarios"
 NAMES = ("retrieval", "deployment", "stationkeeping")
@@ -65,7 +66,7 @@ def _setup(sc):
         raise ValueError(f"{sc.name}: the compiled loop does not apply impulses")
     model = sc.build_model()
     controller = sc.build_controller(model)
-    return model, controller, sc.build_plant(model).x
+    return model, controller, build_plant(sc, model).x
 
 
 @lru_cache(maxsize=None)

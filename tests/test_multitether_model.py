@@ -468,7 +468,7 @@ def test_multitether_scenario_meets_expectations(path, tmp_path):
     from tether_sim.analysis import RunData, check_expectations, compute_metrics
     from tether_sim.analysis.plots import write_figures
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario(path)
     data = RunData.from_record(run_inprocess(scenario), scenario.source_yaml)

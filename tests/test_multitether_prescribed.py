@@ -18,7 +18,7 @@ from tether_base.wiring import WiringContext
 from tether_sim.analysis.metrics import compute_metrics
 from tether_sim.analysis.run_data import RunData
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario, parse_scenario
+from tether_base.scenario import load_scenario, parse_scenario
 
 SCAN = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "multitether_radial_scan.yaml"
 
@@ -26,7 +26,7 @@ SCAN = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "multiteth
 def controller_for(model_params, prescription, **gains):
     model = build_model("multitether", model_params)
     plug = controller_plug("prescribed_motion")
-    return model, plug.make({"prescription": prescription, **gains}, model, WiringContext("", 1.0))
+    return model, plug.build({"prescription": prescription, **gains}, model, WiringContext(1.0))
 
 
 def test_feedforward_reproduces_the_constrained_accelerations():
@@ -101,7 +101,7 @@ def test_bad_prescriptions_are_refused_by_name():
 
 def test_scenario_names_the_plug_and_its_node():
     scenario = parse_scenario(SCAN.read_text())
-    from tether_sim.wiring import build_wiring
+    from tether_base.wiring import build_wiring
 
     wiring = build_wiring(scenario)
     assert "prescribed_motion" in [n.name for n in wiring.nodes]

@@ -22,7 +22,7 @@ from tether_sim.analysis.platform3d_metrics import platform3d_metrics
 from tether_sim.analysis.run_data import RunData
 from tether_sim.inprocess import run_inprocess
 from tether_sim.models.platform3d import Platform3D, Platform3DParams
-from tether_sim.scenario import load_scenario, parse_scenario
+from tether_base.scenario import load_scenario, parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 LQR_SCENARIO = ROOT / "config" / "scenarios" / "platform_transient_lqr.yaml"

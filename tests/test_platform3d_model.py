@@ -468,7 +468,7 @@ def test_no_equilibrium_is_a_parameter_error():
 
 
 def test_scenario_loader_names_the_field():
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     text = SCENARIO.read_text().replace("params: {}", "params: {reference_length_m: -1.0}")
     with pytest.raises(ParameterError) as info:
@@ -482,7 +482,7 @@ def test_plug_and_scenario_run(tmp_path):
     from tether_sim.analysis.metrics import check_expectations, compute_metrics
     from tether_sim.analysis.plots import write_figures
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     plug = model_plug("platform3d")
     assert load_path(plug.metrics) and load_path(plug.figures)

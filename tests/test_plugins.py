@@ -21,8 +21,7 @@ import pytest
 import yaml
 
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import parse_scenario
-from tether_sim.wiring import build_wiring
+from tether_base.scenario import parse_scenario
 
 TOY_MODULE = "toy_tether_plugins"
 
@@ -34,7 +33,7 @@ TOY_SOURCE = textwrap.dedent('''
     import numba
     import numpy as np
 
-    from tether_base.controller import Command, ORBIT_RATE_OUTPUT
+    from tether_base.controller import Command, ControllerBase, ORBIT_RATE_OUTPUT
     from tether_base.model import ModelDefaults, ModelPlug, StateSnapshot
     from tether_base.registry import construct
     from tether_base.validation import check_fields
@@ -122,7 +121,7 @@ TOY_SOURCE = textwrap.dedent('''
                       build=lambda params: Pitch(construct(PitchParams, params, "model.params")))
 
 
-    class PitchPd:
+    class PitchPd(ControllerBase):
         """M = -I (kp theta + kd theta_dot), kp and kd in units of n^2 and n."""
         name = "toy_pd"
         channel_names = ("torque_Nm",)
@@ -139,8 +138,8 @@ TOY_SOURCE = textwrap.dedent('''
 
     CONTROLLER = ControllerPlug(
         name="toy_pd",
-        build=lambda params, model: PitchPd(params["kp"], params["kd"], model),
-        nodes=lambda params, model, context: [scenario_controller_node("toy_pd", context)])
+        build=lambda params, model, context: PitchPd(params["kp"], params["kd"], model),
+        nodes=lambda params, model, context: [scenario_controller_node("toy_pd")])
 ''')
 
 
@@ -186,11 +185,11 @@ def test_toy_model_in_process_follows_the_closed_forms(toy_module):
 
 def test_toy_controller_wires_into_the_generic_node(toy_module):
     scenario = parse_scenario(_scenario(controller=True, duration_s=60.0))
-    wiring = build_wiring(scenario, "run/scenario.yaml", "run/x.mcap")
+    wiring = scenario.wiring
     assert wiring.node_names == ("recorder", "toy_pd", "sim")
     assert wiring.command_node == "toy_pd"
     assert wiring.node("toy_pd").module == "tether_control.nodes.scenario_controller"
-    assert wiring.node("sim").parameters["wait_for_subscribers"] == ["toy_pd", "recorder"]
+    assert wiring.state_subscribers == ("toy_pd", "recorder")
 
 
 @pytest.mark.ros

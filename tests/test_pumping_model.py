@@ -14,7 +14,7 @@ from tether_control.pumping import PumpingParams as LawParams
 from tether_control.pumping import stage_law
 from tether_sim.models.pumping import (I_L, I_NU, I_R, I_TH, Pumping, PumpingParams, end_gravity,
                                        orbit_elements)
-from tether_sim.scenario import parse_scenario
+from tether_base.scenario import parse_scenario
 
 MU = 3.986004418e14
 

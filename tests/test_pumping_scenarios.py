@@ -13,7 +13,7 @@ import pytest
 from tether_sim.analysis import RunData
 from tether_sim.analysis.metrics import compute_metrics
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 

@@ -27,7 +27,7 @@ from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
 from tether_sim.logs import open_log  # noqa: E402
 from tether_sim.ros_runner import run_ros  # noqa: E402
-from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

@@ -24,11 +24,12 @@ except ImportError:  # the interface package is built by scripts/setup.sh
 from ros_helpers import (REPO, NodeProcesses, domain_in, group_alive, ros_env, run_failure,  # noqa: E402
                          shortened_scenario)
 
+from tether_sim.core.plant import build_plant
 from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
 from tether_sim.logs import open_log  # noqa: E402
 from tether_sim.ros_runner import run_ros  # noqa: E402
-from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -133,7 +134,7 @@ def test_cdr_codec_handles_the_elevator_messages():
 
     scenario = load_scenario(ELEVATOR)
     model = scenario.build_model()
-    plant, ctl = scenario.build_plant(model), scenario.build_controller(model)
+    plant, ctl = build_plant(scenario, model), scenario.build_controller(model)
     s = plant.snapshot()
     plant.advance(ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s).values)
     s = plant.snapshot()

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import parse_scenario
+from tether_base.scenario import parse_scenario
 
 pytestmark = pytest.mark.ros
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "multitether_radial_scan.yaml"

@@ -24,9 +24,10 @@ from rclpy.serialization import deserialize_message, serialize_message  # noqa: 
 from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, REPO, RETRIEVAL, SIM_MODULE,  # noqa: E402
                          NodeProcesses, domain_for, ros_env, write_scenario, write_small_log)
 
+from tether_sim.core.plant import build_plant
 from tether_msgs_py import cdr  # noqa: E402
 from tether_msgs_py.cdr import header_stamp_ns  # noqa: E402
-from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario  # noqa: E402
 from tether_msgs_py.convert import command_to_msg, state_to_msg, time_to_ns  # noqa: E402
 
 pytestmark = pytest.mark.ros
@@ -35,7 +36,7 @@ pytestmark = pytest.mark.ros
 @pytest.fixture(scope="module")
 def snapshot():
     scenario = load_scenario(RETRIEVAL)
-    plant = scenario.build_plant(run_id="3b1f0c")
+    plant = build_plant(scenario, run_id="3b1f0c")
     plant.advance(np.array([3000.0, 0.25]))
     snap = plant.snapshot()
     assert snap.run_id == "3b1f0c" and snap.applied_inputs.tolist() == [3000.0, 0.25]

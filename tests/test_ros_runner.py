@@ -29,7 +29,7 @@ from ros_helpers import (CONTROLLER_MODULE, RECORDER_MODULE, SIM_MODULE, NodePro
 
 from tether_sim.inprocess import run_inprocess  # noqa: E402
 from tether_sim.ros_runner import node_parameters, run_ros, write_params_files  # noqa: E402
-from tether_sim.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

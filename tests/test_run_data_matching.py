@@ -13,7 +13,7 @@ import pytest
 from tether_sim.analysis import RunData, compute_metrics
 from tether_sim.analysis.plots import write_figures
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario
+from tether_base.scenario import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "retrieval.yaml"
 

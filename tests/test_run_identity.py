@@ -95,7 +95,7 @@ def _assert_as_in_process(result, scenario_path) -> None:
     from ros_helpers import read_log
 
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     assert result.ok, (result.problems, result.log_text("sim")[-1500:])
     log = read_log(result.mcap_path)

@@ -186,7 +186,7 @@ def test_controller_stops_by_itself_once_the_sim_has_ended(tmp_path, request):
     from ros_helpers import CONTROLLER_MODULE, RECORDER_MODULE, SIM_MODULE, NodeProcesses
 
     from tether_sim.ros_runner import node_parameters, write_params_files
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     path = write_scenario(tmp_path / "short.yaml", 30.0)
     params = node_parameters(load_scenario(path), str(path), str(tmp_path / "run.mcap"))

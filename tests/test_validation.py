@@ -135,7 +135,7 @@ RETRIEVAL = Path(__file__).parent.parent / "config" / "scenarios" / "retrieval.y
 
 
 def _parse(edit):
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     data = yaml.safe_load(RETRIEVAL.read_text())
     edit(data)
@@ -228,7 +228,7 @@ def test_elevator_length_profile_records_reject_booleans_and_bad_lengths():
 def test_strict_yaml_loader(text, problem):
     from tether_base.errors import ScenarioError
     from tether_base.scenario_yaml import load_yaml
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     with pytest.raises(ScenarioError) as err:
         load_yaml(text, "s.yaml")
@@ -244,15 +244,25 @@ def test_record_topics_accept_a_list_of_known_topics():
     assert _parse(lambda d: None).run.max_steps == 10_000_000
 
 
-def test_nodes_read_the_model_by_the_same_rules(tmp_path):
-    """load_model_from_scenario (what controller nodes use) refuses what the loader refuses."""
-    from tether_base.errors import ScenarioError
-    from tether_base.model_file import load_model_from_scenario
+def test_the_run_spec_round_trips_through_its_file(tmp_path):
+    """What the runner writes (run_spec.json) is what every node reads: the same spec."""
+    from tether_base.run_spec import RunSpec
+    from tether_base.scenario import load_scenario
 
-    path = tmp_path / "dup.yaml"
-    path.write_text(RETRIEVAL.read_text().replace("model:\n", "model:\n  name: elevator\n", 1))
-    with pytest.raises(ScenarioError, match=r"dup\.yaml: malformed YAML at line \d+, column 3: "
-                                            r"duplicate key 'name'"):
-        load_model_from_scenario(path)
-    with pytest.raises(ScenarioError, match="not a regular file"):
-        load_model_from_scenario("/dev/zero")
+    for name in ("retrieval.yaml", "elevator_retrieval_hybrid_1km.yaml"):
+        spec = load_scenario(RETRIEVAL.parent / name)
+        back = RunSpec.read(spec.write(tmp_path / "run_spec.json"))
+        assert back == spec and back.to_dict() == spec.to_dict()
+        assert len(spec.run_id) == 32 and back.wiring.command_node == spec.wiring.command_node
+
+
+def test_a_file_that_is_no_run_spec_is_refused_by_name(tmp_path):
+    from tether_base.errors import ScenarioError
+    from tether_base.run_spec import RunSpec
+
+    path = tmp_path / "run_spec.json"
+    path.write_text('{"format": 99}')
+    with pytest.raises(ScenarioError, match=r"run_spec\.json: not a TetherSim run spec"):
+        RunSpec.read(path)
+    with pytest.raises(ScenarioError, match="cannot read run spec"):
+        RunSpec.read(tmp_path / "missing.json")

@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 import yaml
 
+from tether_sim.core.plant import build_plant
 from tether_base.errors import ScenarioError
 from tether_sim.core.batch import run_compiled
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
 from tether_sim.inprocess import run_inprocess
-from tether_sim.scenario import load_scenario, parse_scenario
-from tether_sim.wiring import build_wiring
+from tether_base.scenario import load_scenario, parse_scenario
+from tether_base.controller import ControllerBase
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "config" / "scenarios"
@@ -36,7 +37,7 @@ def _hybrid(nodes: str | None):
 
 def test_hybrid_as_one_node_runs_the_in_process_controller():
     scenario = _hybrid(None)  # the default layout
-    wiring = build_wiring(scenario, "s.yaml", "x.mcap")
+    wiring = scenario.wiring
     assert wiring.node_names == ("recorder", "hybrid_controller", "sim")
     node = wiring.node("hybrid_controller")
     assert node.module == "tether_control.nodes.scenario_controller"
@@ -48,49 +49,53 @@ def test_hybrid_as_one_node_runs_the_in_process_controller():
 
 def test_hybrid_chain_wiring_names_the_switch_everywhere():
     scenario = _hybrid("chain")
-    wiring = build_wiring(scenario, "s.yaml", "x.mcap")
+    wiring = scenario.wiring
     assert wiring.node_names == ("recorder", "lqr_thruster", "lqr_offset", "hybrid_switch", "sim")
     assert wiring.command_node == "hybrid_switch"
-    sim = wiring.node("sim").parameters
     # the sim waits for every node that reads states, and takes commands from the switch only
-    assert sim["wait_for_subscribers"] == ["lqr_thruster", "lqr_offset", "hybrid_switch", "recorder"]
-    assert sim["controller_node"] == "hybrid_switch"
+    assert wiring.state_subscribers == ("lqr_thruster", "lqr_offset", "hybrid_switch", "recorder")
     topics = wiring.topics()
     assert topics["/tether/command/lqr_thruster"] == {"publishers": ["lqr_thruster"],
                                                       "subscribers": ["hybrid_switch"]}
     assert topics["/tether/command"]["publishers"] == ["hybrid_switch"]
     switch = wiring.node("hybrid_switch").parameters
     assert switch["thruster_topic"] == "/tether/command/lqr_thruster"
-    assert switch["threshold_l1_m"] == scenario.controller_params["threshold_l1_m"]
+    assert "threshold_l1_m" not in switch  # a law value: the node reads it from the run spec
+    assert [wiring.node(n).parameters.get("section") for n in ("lqr_thruster", "lqr_offset")] \
+        == ["thruster", "offset"]
     assert all(wiring.node(n).parameters["use_sim_time"] is True
                for n in ("lqr_thruster", "lqr_offset", "hybrid_switch"))
+    # whoever starts the nodes adds the run: the runner its spec file and id
+    run = wiring.with_run({"run_spec": "/r/run_spec.json", "run_id": "abc"}, "/r/x.mcap")
+    assert all(p["run_spec"] == "/r/run_spec.json" and p["run_id"] == "abc"
+               for p in run.parameters().values())
+    assert run.parameters()["recorder"]["output_path"] == "/r/x.mcap"
 
 
-def test_sim_alone_waits_for_the_nodes_the_runner_starts():
-    """The sim's defaults are the wiring's (a hybrid sim once waited for 'hybrid_controller')."""
-    from tether_sim.nodes.sim_node import default_peers
-
-    for name in ("retrieval", "elevator_retrieval_hybrid_1km", "elevator_retrieval_uncontrolled_5ms"):
-        scenario = load_scenario(SCENARIOS / f"{name}.yaml")
-        wiring = build_wiring(scenario, "s.yaml")
-        started = {n.name for n in wiring.nodes if n.started_by_runner} - {"sim"}
-        command_node, subscribers = default_peers(scenario, "s.yaml")
-        assert set(subscribers) <= started and command_node == wiring.command_node
-        assert set(subscribers) == {n.name for n in wiring.nodes
-                                    if "/tether/state" in n.subscribes and n.name != "sim"} - (
-            {"recorder"} - set(subscribers))
+def test_no_node_parameter_carries_a_law_value_or_a_run_setting():
+    """Node parameters are node-level (names, topics, a stage); the run is the spec's."""
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        scenario = load_scenario(path)
+        if scenario.controller_name == "lyapunov":
+            continue  # its node still takes the law's gains as parameters (config/params)
+        for node in scenario.wiring.nodes:
+            assert set(node.parameters) <= {"use_sim_time", "controller_name", "command_topic",
+                                            "state_topic", "state_source", "stage", "section",
+                                            "thruster_topic", "offset_topic", "output_path",
+                                            "topics", "command_node"}, (path.name, node.name)
 
 
 def test_shipped_params_files_agree_with_the_retrieval_wiring():
     """config/params/*.yaml are what a user passes to `ros2 run`: they must not drift."""
     scenario = load_scenario(SCENARIOS / "retrieval.yaml")
-    wiring = build_wiring(scenario, "config/scenarios/retrieval.yaml", "retrieval.mcap")
+    wiring = scenario.wiring.with_run({"scenario_file": "config/scenarios/retrieval.yaml"},
+                                      "retrieval.mcap")
     for node in ("sim", "lyapunov_controller", "recorder"):
         shipped = yaml.safe_load((REPO / "config" / "params" / f"{node}.yaml").read_text())
         shipped = shipped[node]["ros__parameters"]
         for key, value in wiring.node(node).parameters.items():
-            if node == "sim" and key not in ("scenario_file", "wait_for_subscribers", "controller_node"):
-                continue  # the shipped sim file says "the scenario's" (0 / '') for the run settings
+            if node == "lyapunov_controller" and key == "scenario_file":
+                continue  # its node takes the law as parameters, not the run (yet)
             assert key in shipped, f"{node}.{key} missing from config/params/{node}.yaml"
             if isinstance(value, float):
                 assert shipped[key] == pytest.approx(value, rel=1e-12), f"{node}.{key}"
@@ -120,10 +125,10 @@ def test_external_controller_is_waited_for_not_started():
     data = yaml.safe_load(text)
     data["controller"] = {"name": "external", "params": {"node_name": "my_controller"}}
     scenario = parse_scenario(yaml.safe_dump(data))
-    wiring = build_wiring(scenario, "s.yaml")
+    wiring = scenario.wiring
     assert [n.name for n in wiring.nodes if n.started_by_runner] == ["recorder", "sim"]
     assert wiring.command_node == "my_controller"
-    assert wiring.node("sim").parameters["wait_for_subscribers"] == ["my_controller", "recorder"]
+    assert wiring.state_subscribers == ("my_controller", "recorder")
     with pytest.raises(ScenarioError, match="runs only as ROS 2 nodes"):
         run_inprocess(scenario)
     data["controller"]["params"] = {"node_name": "9lives"}
@@ -262,7 +267,7 @@ def test_rejected_command_applies_the_fallback_once_per_streak(fallback, held):
     assert d.u is None and [e.kind for e in d.events] == ["command_rejected", "fallback"]
 
 
-class _Rogue:
+class _Rogue(ControllerBase):
     """The issue's controller: 1e12 N of tension at every step."""
 
     name = "rogue"
@@ -277,14 +282,14 @@ class _Rogue:
 @pytest.mark.parametrize("bounds", ["clip", "reject"])
 def test_rogue_tension_in_process_is_never_integrated_as_sent(monkeypatch, bounds):
     """Issue 9: 172 steps of a 1e12 N command took r to 2.8e12 m with no event."""
-    from tether_sim.scenario import Scenario
+    from tether_base.run_spec import RunSpec
 
     text = (SCENARIOS / "retrieval.yaml").read_text()
     data = yaml.safe_load(text)
     data["run"]["command_bounds"] = bounds
     scenario = parse_scenario(yaml.safe_dump(data))
     assert scenario.run.command_bounds == bounds
-    monkeypatch.setattr(Scenario, "build_controller", lambda self, model=None: _Rogue())
+    monkeypatch.setattr(RunSpec, "build_controller", lambda self, model=None: _Rogue())
     record = run_inprocess(scenario, n_steps=172)
     kinds = [e["kind"] for e in record.events]
     expected = {"clip": ["command_clipped"], "reject": ["command_rejected", "fallback"]}[bounds]
@@ -316,7 +321,7 @@ def _commands(scenario, model) -> np.ndarray:
     loop, whose commands equal run_inprocess's (tests/test_batch.py)."""
     names = list(model.input_names)
     if scenario.name.endswith("_thesis"):
-        result = run_compiled(model, scenario.build_controller(model), scenario.build_plant(model).x,
+        result = run_compiled(model, scenario.build_controller(model), build_plant(scenario, model).x,
                               scenario.run.control_period_s, scenario.run.n_steps,
                               scenario.run.integrator)
         assert result.clipped_commands == 0

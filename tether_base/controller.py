@@ -1,24 +1,31 @@
 """What a controller sees and returns, independent of ROS (nodes turn them into messages).
 
-A controller is any object with
-    name: str                       the `controller` field of its commands
-    channel_names: tuple[str, ...]  the actuator channels it commands (the model's input names)
-    command(observation) -> Command
-where the Observation carries what a TetherState message carries for a controller: the step,
-the sim time, q and q_dot in the model's coordinate order, and the model's named outputs
-(`observation.output("orbit_rate_rad_s")`). Laws written as functions of (q, q_dot, orbit
-rate, time) subclass `StateFeedback` and implement `command_at`. The same object answers states in the in-process
-loop and in a node, so both paths give the same commands.
+A controller subclasses `ControllerBase`, which names every member a caller uses and gives
+the defaults, so no caller probes a controller with getattr:
+    name, channel_names             the `controller` field of its commands; the model's inputs
+    command(observation) -> Command the law
+    observes                        "state", or "measurement" (it estimates first)
+    measured_coordinates            what it measures (None: it takes the state)
+    last_estimate                   its latest estimate (an Observation) when it estimates
+    warm_up(observation)            compile and design before step 0, leaving no trace
+    law_kernel, packed              the compiled law for the batch loop (None: not compiled)
+The Observation carries what a TetherState carries for a controller: step, sim time, q and
+q_dot in the model's coordinate order, and the model's named outputs. Laws written as
+functions of (q, q_dot, orbit rate, time) subclass `StateFeedback`. The same object answers
+states in the in-process loop and in a node, so both paths give the same commands.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, Sequence
+from typing import Any, Protocol, Sequence
 
 import numpy as np
 
-__all__ = ["Command", "Observation", "Controller", "StateFeedback", "ORBIT_RATE_OUTPUT"]
+from tether_base.events import Event
+
+__all__ = ["Command", "Observation", "Controller", "ControllerBase", "StateFeedback",
+           "ORBIT_RATE_OUTPUT"]
 
 ORBIT_RATE_OUTPUT = "orbit_rate_rad_s"  # every model's first output (tether_base.model.Model)
 
@@ -29,8 +36,7 @@ class Command:
     values: np.ndarray  # SI, per channel
     saturated: np.ndarray  # bool, per channel
     mode: str
-    # (kind, detail) or (kind, detail, value_names, values): Events the controller raises
-    events: tuple[tuple, ...] = field(default_factory=tuple)
+    events: tuple[Event, ...] = field(default_factory=tuple)  # what the law reports at this step
 
 
 @dataclass(frozen=True)
@@ -67,11 +73,38 @@ class Observation:
 class Controller(Protocol):
     name: str
     channel_names: tuple[str, ...]
+    observes: str
+    measured_coordinates: tuple[str, ...] | None
+    last_estimate: Observation | None
+    law_kernel: Any
+    packed: Any
 
     def command(self, observation: Observation) -> Command: ...
 
+    def warm_up(self, observation: Observation) -> None: ...
 
-class StateFeedback:
+
+class ControllerBase:
+    """The defaults of the Controller protocol: a state-feedback law, not compiled."""
+
+    name: str = "controller"
+    channel_names: tuple[str, ...] = ()
+    observes: str = "state"
+    measured_coordinates: tuple[str, ...] | None = None
+    last_estimate: Observation | None = None
+    law_kernel: Any = None  # a numba function law(q, q_dot, w, c, u, sat) for the batch loop
+    packed: Any = None  # its parameter array c
+
+    def command(self, observation: Observation) -> Command:
+        raise NotImplementedError
+
+    def warm_up(self, observation: Observation) -> None:
+        """Compile and design before step 0. The default answers `observation` once, so a
+        controller with state (a schedule, a latch) must override this or be a throwaway."""
+        self.command(observation)
+
+
+class StateFeedback(ControllerBase):
     """A controller whose law is command_at(q, q_dot, orbit_rate_rad_s, time_s): `command`
     reads those from the observation (the orbit rate by its output name)."""
 

@@ -1,10 +1,12 @@
 """The description of a run's wiring: which nodes run, their parameters, the topics between them.
 
-One `RunWiring` is built from a scenario (`tether_sim.wiring.build_wiring`) and drives every
-way of running it: the in-process loop builds the controller through the same plug, the ROS
-runner starts one process per `NodeSpec`, and the launch file turns the same specs into
-launch_ros Node actions. The shape is that of a block diagram (Drake's DiagramBuilder,
-Basilisk's scenario blocks), kept as plain data so it can be printed, tested and written out.
+One `RunWiring` is decided when a scenario is resolved (`build_wiring`, part of the RunSpec)
+and drives every way of running it: the in-process loop builds the controller through the
+same plug, the ROS runner starts one process per `NodeSpec`, and the launch file turns the
+same specs into launch_ros Node actions. It is plain data, so it can be printed, tested and
+written out. Node parameters are node-level settings only (names, topics, which stage of a
+law a node runs); every node gets the run itself from the spec (`run_spec`), which whoever
+starts the nodes adds (`RunWiring.parameters`).
 
 A controller enters the wiring through a `ControllerPlug`, which lives next to the controller
 (its node module) and says, in one place, how the controller is built in one process and
@@ -14,13 +16,18 @@ one whose commands on /tether/command the simulator accepts.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping, Sequence
 
-from tether_msgs_py.topics import COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
+                                   STATE_TOPIC)
 
 __all__ = ["NodeSpec", "RunWiring", "ControllerPlug", "WiringContext", "controller_node",
-           "SIM_NODE", "RECORDER_NODE"]
+           "build_wiring", "SIM_NODE", "RECORDER_NODE", "RUN_SPEC_PARAMETER",
+           "SCENARIO_FILE_PARAMETER"]
+
+RUN_SPEC_PARAMETER = "run_spec"  # path of the run's run_spec.json (what the runner gives)
+SCENARIO_FILE_PARAMETER = "scenario_file"  # or a scenario YAML, resolved by the node itself
 
 SIM_NODE = "sim"
 RECORDER_NODE = "recorder"
@@ -55,7 +62,6 @@ class NodeSpec:
 class WiringContext:
     """What a plug may need besides its parameters and the model."""
 
-    scenario_file: str  # path of the scenario as run (nodes that need the model read it)
     control_period_s: float
 
 
@@ -63,27 +69,16 @@ class WiringContext:
 class ControllerPlug:
     """How one controller of a scenario's `controller.name` is built and wired.
 
-    build(params, model) -> controller: the pure controller for the in-process loop
-        (None: this controller exists only as ROS nodes, e.g. `external`); with
-        build_takes_context, build(params, model, context);
+    build(params, model, context) -> controller: the pure controller, for the in-process loop
+        and the controller nodes (None: this controller exists only as ROS nodes, e.g.
+        `external`);
     nodes(params, model, context) -> [NodeSpec]: the nodes that stand for it over ROS 2,
         upstream first; the last one answers on /tether/command.
     """
 
     name: str
-    build: Callable[[dict, Any], Any] | None
+    build: Callable[[dict, Any, WiringContext], Any] | None
     nodes: Callable[[dict, Any, WiringContext], Sequence[NodeSpec]]
-    # True: build(params, model, context) also gets the WiringContext (e.g. an estimator
-    # designed for the control period); False keeps the two-argument form of existing plugs
-    build_takes_context: bool = False
-
-    def make(self, params: dict, model, context: WiringContext):
-        """The in-process controller (None for a ROS-only plug)."""
-        if self.build is None:
-            return None
-        if self.build_takes_context:
-            return self.build(params, model, context)
-        return self.build(params, model)
 
 
 @dataclass(frozen=True)
@@ -115,8 +110,20 @@ class RunWiring:
                      if n.started_by_runner and n.name in self.state_subscribers)
 
     def parameters(self) -> dict[str, dict]:
-        """{node name: ros__parameters}, as written to the run's params files."""
-        return {n.name: dict(n.parameters) for n in self.nodes}
+        """{node name: ros__parameters} of every node the runner starts."""
+        return {n.name: dict(n.parameters) for n in self.nodes if n.started_by_runner}
+
+    def with_run(self, run_source: Mapping[str, Any], mcap_path: str = "") -> "RunWiring":
+        """This wiring with the run added to the parameters of every node the runner starts:
+        `run_source` is {"run_spec": path, "run_id": id} from the runner, or
+        {"scenario_file": path} from a launch file; `mcap_path` is the recorder's output."""
+        def added(n: NodeSpec) -> NodeSpec:
+            if not n.started_by_runner:
+                return n
+            extra = {"output_path": str(mcap_path)} if n.name == RECORDER_NODE else {}
+            return replace(n, parameters={**n.parameters, **run_source, **extra})
+
+        return replace(self, nodes=tuple(added(n) for n in self.nodes))
 
     def topics(self) -> dict[str, dict[str, list[str]]]:
         """{topic: {"publishers": [...], "subscribers": [...]}} over every node."""
@@ -159,3 +166,47 @@ def controller_node(name: str, package: str, executable: str, module: str,
     return NodeSpec(name=name, package=package, executable=executable, module=module,
                     parameters=dict(parameters), publishes=(command_topic, EVENTS_TOPIC),
                     subscribes=(STATE_TOPIC,) + tuple(extra_subscribes))
+
+
+def build_wiring(spec, model=None, mcap_path: str = "") -> RunWiring:
+    """The nodes of a run of `spec` (a RunSpec) in start order: recorder, the controller's
+    nodes (from its plug, upstream first), sim. The sim waits for every node that takes its
+    output (states, or measurements: an estimator) and accepts the plug's last node's
+    commands."""
+    controllers = _controller_nodes(spec, model)
+    command_node = controllers[-1].name if controllers else ""
+    if spec.controller_name is not None and not controllers:
+        raise ValueError(f"controller {spec.controller_name!r} wires no node")
+    recorder = NodeSpec(
+        name=RECORDER_NODE, package="tether_sim", executable="recorder",
+        module="tether_sim.nodes.recorder_node",
+        parameters={"output_path": str(mcap_path), "topics": list(spec.record_topics),
+                    "command_node": command_node},
+        subscribes=tuple(spec.record_topics))
+    waits_for = tuple(n.name for n in controllers
+                      if STATE_TOPIC in n.subscribes or MEASUREMENT_TOPIC in n.subscribes)
+    sim = NodeSpec(
+        name=SIM_NODE, package="tether_sim", executable="sim_node",
+        module="tether_sim.nodes.sim_node",
+        publishes=(CLOCK_TOPIC, STATE_TOPIC, EVENTS_TOPIC)
+        + ((MEASUREMENT_TOPIC,) if spec.measurement is not None else ()),
+        subscribes=(COMMAND_TOPIC,) if command_node else ())
+    # the controllers follow /clock (use_sim_time); the sim owns time
+    controllers = tuple(replace(n, parameters={**n.parameters, "use_sim_time": True})
+                        for n in controllers)
+    return RunWiring(scenario_name=spec.name, nodes=(recorder, *controllers, sim),
+                     command_node=command_node, state_subscribers=waits_for + (RECORDER_NODE,))
+
+
+def _controller_nodes(spec, model) -> tuple[NodeSpec, ...]:
+    plug = spec.controller_plug
+    if plug is None:
+        return ()
+    nodes = tuple(plug.nodes(dict(spec.controller_params or {}),
+                             model if model is not None else spec.build_model(),
+                             spec.wiring_context()))
+    names = [n.name for n in nodes]
+    if len(set(names)) != len(names) or {SIM_NODE, RECORDER_NODE} & set(names):
+        raise ValueError(f"controller {plug.name!r} wires nodes {names}: names must be unique "
+                         f"and not {SIM_NODE!r} or {RECORDER_NODE!r}")
+    return nodes

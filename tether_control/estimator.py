@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from tether_base.controller import Observation
+from tether_base.controller import ControllerBase, Observation
 from tether_base.errors import ParameterError
 from tether_control.lqr import PBH_RTOL, uncontrollable_modes
 
@@ -161,7 +161,7 @@ class SteadyStateKalman:
         return self.x
 
 
-class EstimatedFeedback:
+class EstimatedFeedback(ControllerBase):
     """A controller on the estimate: `estimator.estimate(measurement) -> Observation of the
     full state`, then `feedback.command(estimate)`. The two parts are the estimator node and
     the controller node of the ROS wiring; in one process they are called in turn.

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether_base.controller import ORBIT_RATE_OUTPUT, Command, StateFeedback
+from tether_base.events import Event
 from tether_base.validation import check_fields
 
 __all__ = ["HybridSwitchParams", "HybridSwitch", "HybridLqrController"]
@@ -57,7 +58,7 @@ class HybridSwitch:
         return min(1.0, max(0.0, (time_s - self.switch_time_s) / self.params.blend_time_s))
 
     def select(self, time_s: float, l1_m: float, thruster: Command, offset: Command):
-        """(command, events): events holds (kind, detail, value_names, values) at the switch."""
+        """(command, events): the switch Event when it latches at this state."""
         if tuple(thruster.channel_names) != tuple(offset.channel_names):
             raise ValueError(f"channel names differ: {thruster.channel_names} vs {offset.channel_names}")
         events = self.advance(time_s, l1_m)
@@ -70,9 +71,10 @@ class HybridSwitch:
         """Latch the switch when l1 first drops below the threshold; its event, else ()."""
         if self.switch_time_s is None and l1_m < self.params.threshold_l1_m:
             self.switch_time_s = float(time_s)
-            return (("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
-                     f"(threshold {self.params.threshold_l1_m:g} m), blending over "
-                     f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"), (float(l1_m), float(time_s))),)
+            return (Event("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
+                          f"(threshold {self.params.threshold_l1_m:g} m), blending over "
+                          f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"),
+                          (float(l1_m), float(time_s))),)
         return ()
 
     @staticmethod

@@ -43,6 +43,7 @@ import numpy as np
 
 from tether_base.controller import Command, StateFeedback
 from tether_base.errors import ParameterError, ScenarioError
+from tether_base.events import Event
 from tether_base.validation import check_fields
 
 __all__ = ["LyapunovGains", "LyapunovParams", "LyapunovController", "lyapunov_params_from",
@@ -204,9 +205,10 @@ class LyapunovController(StateFeedback):
         near = abs(q[2] - self.params.target_length_m) <= self.params.target_tolerance_m
         if self.params.phase != "stationkeep" and near and not self._target_reported:
             self._target_reported = True
-            events = (("manoeuvre_complete",
-                       f"{self.params.phase}: separation within {self.params.target_tolerance_m} m "
-                       f"of the target {self.params.target_length_m} m"),)
+            events = (Event("manoeuvre_complete",
+                            f"{self.params.phase}: separation within "
+                            f"{self.params.target_tolerance_m} m of the target "
+                            f"{self.params.target_length_m} m"),)
         return Command(CHANNELS, u, sat, self.params.phase, events)
 
 

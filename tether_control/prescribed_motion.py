@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from tether_base.controller import Command, Observation
+from tether_base.controller import Command, ControllerBase, Observation
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
 
@@ -61,7 +61,7 @@ class PrescribedMotionParams:
         object.__setattr__(self, "prescription", tuple(self.prescription))
 
 
-class PrescribedMotion:
+class PrescribedMotion(ControllerBase):
     """Feedforward from the constraint forces plus a PD correction (module docstring)."""
 
     name = "prescribed_motion"

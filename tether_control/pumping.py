@@ -60,7 +60,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tether_base.controller import ORBIT_RATE_OUTPUT, Command
+from tether_base.controller import ORBIT_RATE_OUTPUT, Command, ControllerBase
+from tether_base.events import Event
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
 
@@ -168,7 +169,7 @@ def _quintic(s: float) -> tuple[float, float, float]:
             60 * s * (1 - s) * (1 - 2 * s))
 
 
-class PumpingController:
+class PumpingController(ControllerBase):
     """The `pumping` controller: the quasi-equilibrium cycle, one stage, or a constant rate."""
 
     name = "pumping"
@@ -286,13 +287,13 @@ class PumpingController:
             self._ramp = (start, self._angle(stage), t)
         return self._event(stage, t, q, observation)
 
-    def _event(self, stage: str, t: float, q, observation) -> tuple:
+    def _event(self, stage: str, t: float, q, observation) -> Event:
         names = ("time_s", "length_m", "theta_rad", "semi_major_axis_m", "eccentricity",
                  "semi_latus_rectum_m", "cm_angular_momentum_m2_s")
         values = (t, float(q[I_L]), float(q[I_TH]), *(_output(observation, n) for n in names[3:]))
         detail = (f"{stage} begins at t = {t:.1f} s, l = {q[I_L]:.1f} m, "
                   f"theta = {math.degrees(q[I_TH]):.3f} deg")
-        return ("stage", detail, names, values)
+        return Event("stage", detail, names, values)
 
     def _advance(self, t: float, q, observation) -> list:
         """The cycle's switches, checked on the measured length (with tracking, less the

@@ -55,7 +55,7 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
     """Metrics and figures from a log alone (the scenario is read from the log's metadata)."""
     from tether_sim.analysis import RunData, check_expectations, compute_metrics
     from tether_sim.analysis.plots import write_figures
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
 
     data = RunData.from_log(mcap_path)
     if scenario is None and data.scenario_yaml:
@@ -125,7 +125,7 @@ def _move_run_dir(src: Path, dst: Path) -> None:
 
 def _load_scenario(path: str):
     """The scenario of `path`; its errors name the file (one line, exit 2 in `main`)."""
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     try:
         return load_scenario(path)
@@ -154,12 +154,14 @@ def cmd_run(args) -> int:
 
 
 def _run(args) -> int:
+    from tether_base.run_spec import RUN_SPEC_FILE
+
     scenario = _load_scenario(args.scenario)  # bad input fails here, before any folder exists
     if args.controller_node:
         if args.inprocess:
             raise ParameterError("--controller-node", args.controller_node,
                                  "a run over ROS 2 (your node is a ROS 2 node), not --inprocess")
-        from tether_sim.scenario import with_external_controller
+        from tether_base.scenario import with_external_controller
 
         scenario = with_external_controller(scenario, args.controller_node)
     from tether_sim.run_folders import (mark_stale_partials, release_space, reserve_space,
@@ -173,6 +175,7 @@ def _run(args) -> int:
     try:
         write_runner_file(partial)  # a .partial whose runner is gone is recognised as stale
         (partial / "scenario.yaml").write_text(scenario.source_yaml)
+        scenario.write(partial / RUN_SPEC_FILE)  # the resolved run, as every node reads it
         if args.inprocess:
             from tether_sim.inprocess import print_progress, run_inprocess
             from tether_sim.recording import write_record_log
@@ -184,12 +187,10 @@ def _run(args) -> int:
             print(f"  {scenario.run.n_steps / record.wall_time_s:,.0f} steps per wall second")
         else:
             from tether_sim.ros_runner import run_ros
-            from tether_sim.wiring import build_wiring
-
-            nodes = [n.name for n in build_wiring(scenario).nodes if n.started_by_runner]
+            nodes = [n.name for n in scenario.wiring.nodes if n.started_by_runner]
             print(f"running {scenario.name} over ROS 2 ({', '.join(nodes)} as separate "
                   f"processes): {scenario.run.n_steps} steps")
-            outcome = run_ros(partial / "scenario.yaml", partial, domain_id=args.domain_id,
+            outcome = run_ros(scenario, partial, domain_id=args.domain_id,
                               timeout_s=args.timeout, progress=not args.quiet)
             if not outcome.ok:  # never metrics from part of the data
                 raise RuntimeError(f"ROS run failed: {'; '.join(outcome.problems)}; exit codes "
@@ -301,18 +302,20 @@ def cmd_wiring(args) -> int:
     """The nodes, parameters and topics a run of the scenario would have."""
     import yaml
 
-    from tether_sim.scenario import load_scenario
-    from tether_sim.wiring import build_wiring
+    from tether_base.scenario import load_scenario
+    from tether_base.wiring import SCENARIO_FILE_PARAMETER
 
     scenario = load_scenario(args.scenario)
     if args.json:  # for the launch file, which runs under the ros2 CLI's Python, not ours
         import json
         from pathlib import Path
 
-        wiring = build_wiring(scenario, str(Path(args.scenario).resolve()), args.output_path)
+        wiring = scenario.wiring.with_run(
+            {SCENARIO_FILE_PARAMETER: str(Path(args.scenario).resolve())}, args.output_path)
         print(json.dumps(wiring.to_dict(), indent=1))
         return 0
-    wiring = build_wiring(scenario, str(args.scenario), f"<run folder>/{scenario.name}.mcap")
+    wiring = scenario.wiring.with_run({"run_spec": "<run folder>/run_spec.json"},
+                                      f"<run folder>/{scenario.name}.mcap")
     print(wiring.describe())
     if args.parameters:
         print(yaml.safe_dump(wiring.parameters(), sort_keys=False), end="")
@@ -363,7 +366,7 @@ def cmd_linearize(args) -> int:
     """A and B of the scenario's model at its equilibrium or initial state, eigenvalues in units of
     the orbit rate, controllability and observability ranks (tether_base.linear_analysis)."""
     from tether_base.linear_analysis import format_report, report
-    from tether_base.model_file import initial_state_kwargs
+    from tether_base.scenario import initial_state_kwargs
     from tether_base.registry import load_path, model_plug
 
     scenario = _load_scenario(args.scenario)
@@ -405,7 +408,7 @@ def cmd_lqr_study(args) -> int:
     model = scenario.build_model()
     own = scenario.controller_params if scenario.controller_name == "platform_lqr" else {}
     params = {k: v for k, v in (own or {}).items() if k not in ("feedback", "estimator", "nodes")}
-    controller = controller_plug("platform_lqr").make(params, model, scenario.wiring_context())
+    controller = controller_plug("platform_lqr").build(params, model, scenario.wiring_context())
     q_scales = np.logspace(np.log10(args.q_min), np.log10(args.q_max), args.q_count)
     r_scales = list(args.r)
     real_parts, design, table = {}, {}, {"q_scales": q_scales.tolist(), "r_scales": r_scales}

@@ -3,10 +3,12 @@
     result = run_ros("config/scenarios/retrieval.yaml", "runs/retrieval")
     result.mcap_path, result.exit_codes, result.steps_per_s, result.end_kind
 
-The nodes, their parameters and their start order come from the run's wiring
-(tether_sim.wiring.build_wiring): the recorder, the controller's nodes (from its plug), the sim
-last. Layout of the run directory (everything a node needs to be started again by hand):
+The scenario is resolved once, here, into a RunSpec (tether_base.run_spec); the nodes, their
+parameters and their start order come from its wiring: the recorder, the controller's nodes
+(from its plug), the sim last. Layout of the run directory (everything a node needs to be
+started again by hand):
     scenario.yaml            the scenario text the run used
+    run_spec.json            the resolved run every node reads (parameter run_spec)
     params/<node>.yaml       ROS 2 parameter files (`<node>: {ros__parameters: {...}}`) with
                              absolute paths into the run directory, e.g.
                              python -m tether_sim.nodes.sim_node --ros-args --params-file params/sim.yaml
@@ -56,12 +58,12 @@ from pathlib import Path
 import yaml
 
 from tether_base.dds import apply_dds_defaults
-from tether_base.run_identity import RUN_ID_PARAMETER, new_run_id
+from tether_base.run_identity import RUN_ID_PARAMETER
+from tether_base.run_spec import RUN_SPEC_FILE, RunSpec
+from tether_base.scenario import load_scenario
 from tether_base.threads import limit_math_threads
-from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
+from tether_base.wiring import RECORDER_NODE, RUN_SPEC_PARAMETER, SIM_NODE, RunWiring
 from tether_sim.domains import claim_domain
-from tether_sim.scenario import Scenario, load_scenario, parse_scenario
-from tether_sim.wiring import build_wiring
 
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
            "ros_environment", "node_command", "relocate_params_files"]
@@ -132,10 +134,11 @@ class RosRunResult:
 
 # ---- parameters ----------------------------------------------------------------------------
 
-def node_parameters(scenario: Scenario, scenario_file: str, mcap_path: str) -> dict[str, dict]:
-    """{node name: ros__parameters} of every node the runner starts (from the wiring)."""
-    wiring = build_wiring(scenario, scenario_file, mcap_path)
-    return {n.name: dict(n.parameters) for n in wiring.nodes if n.started_by_runner}
+def node_parameters(spec: RunSpec, spec_file: str, mcap_path: str) -> dict[str, dict]:
+    """{node name: ros__parameters} of every node the runner starts: the wiring's, with the
+    run (its spec file and id) and the recorder's output file."""
+    return spec.wiring.with_run({RUN_SPEC_PARAMETER: str(spec_file),
+                                 RUN_ID_PARAMETER: spec.run_id}, mcap_path).parameters()
 
 
 def write_params_files(params: dict[str, dict], directory: Path) -> dict[str, Path]:
@@ -309,10 +312,11 @@ def _parent_death_setup(parent_pid: int):
     return setup
 
 
-def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, *,
+def run_ros(scenario: str | os.PathLike | RunSpec, run_dir: str | os.PathLike, *,
             domain_id: int | None = None, timeout_s: float | None = None,
             progress: bool = True, recorder_wait_s: float = 15.0) -> RosRunResult:
-    """Run `scenario` with one process per node of its wiring; see the module docstring.
+    """Run `scenario` (a RunSpec, or a scenario file resolved here) with one process per node
+    of its wiring; see the module docstring.
 
     timeout_s: wall-time limit of the whole run (None: none); when it passes every child is
     stopped and the result has timed_out set.
@@ -321,29 +325,23 @@ def run_ros(scenario: str | os.PathLike | Scenario, run_dir: str | os.PathLike, 
         ScenarioError / ParameterError: the scenario is invalid (before anything starts).
     """
 
-    if isinstance(scenario, Scenario):
-        text = scenario.source_yaml
-        scenario = parse_scenario(text, scenario.path)
-    else:
-        scenario = load_scenario(scenario)
-        text = scenario.source_yaml
+    spec = scenario if isinstance(scenario, RunSpec) else load_scenario(scenario)
     run_dir = Path(run_dir).resolve()
     (run_dir / "logs").mkdir(parents=True, exist_ok=True)
-    scenario_file = run_dir / "scenario.yaml"
-    scenario_file.write_text(text)
-    mcap_path = run_dir / f"{scenario.name}.mcap"
+    (run_dir / "scenario.yaml").write_text(spec.source_yaml)
+    spec_file = spec.write(run_dir / RUN_SPEC_FILE)
+    mcap_path = run_dir / f"{spec.name}.mcap"
     for stale in (mcap_path, mcap_path.with_name(mcap_path.name + ".part")):
         stale.unlink(missing_ok=True)  # a run directory holds one run
-    wiring: RunWiring = build_wiring(scenario, str(scenario_file), str(mcap_path))
+    wiring: RunWiring = spec.wiring.with_run({RUN_SPEC_PARAMETER: str(spec_file),
+                                              RUN_ID_PARAMETER: spec.run_id}, str(mcap_path))
     started_here = [n for n in wiring.nodes if n.started_by_runner]
-    run_id = new_run_id()  # every node serves this run only (tether_base.run_identity)
-    param_files = write_params_files(
-        {n.name: {**n.parameters, RUN_ID_PARAMETER: run_id} for n in started_here},
-        run_dir / "params")
+    param_files = write_params_files(wiring.parameters(), run_dir / "params")
+    run_id = spec.run_id  # every node serves this run only (tether_base.run_identity)
     with contextlib.ExitStack() as held:
         if domain_id is None and not os.environ.get("ROS_DOMAIN_ID"):
             domain_id = held.enter_context(claim_domain())  # no other run on this machine has it
-        return _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path,
+        return _run_nodes(spec, wiring, started_here, param_files, run_dir, mcap_path,
                           domain_id, timeout_s, progress, recorder_wait_s, run_id)
 
 

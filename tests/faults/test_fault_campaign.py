@@ -15,6 +15,7 @@ folder below ~100 kB); both fixed.
 from __future__ import annotations
 
 import dataclasses
+from tether_sim.core.plant import build_plant
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -147,7 +148,7 @@ def _logged(record):
 def test_re_integration_finds_an_input_the_gate_would_not_pass():
     from bench.faults_reintegrate import check_applied_inputs, reintegrate
     from tether_sim.inprocess import run_inprocess
-    from tether_sim.scenario import load_scenario
+    from tether_base.scenario import load_scenario
 
     scenario = load_scenario(RETRIEVAL)
     scenario = dataclasses.replace(scenario,
@@ -174,7 +175,7 @@ def _with_input_at(scenario, step: int, u) -> SimpleNamespace:
     from tether_msgs_py.convert import state_to_dict
 
     model = scenario.build_model()
-    plant = scenario.build_plant(model)
+    plant = build_plant(scenario, model)
     controller = scenario.build_controller(model)
     states = []
     for k in range(scenario.run.n_steps + 1):

@@ -1,6 +1,6 @@
 """The `estimator` node: the sim's measurements in, the estimate of the whole state out.
 
-Run:  python -m tether_control.nodes.estimator_node --ros-args -p scenario_file:=my.yaml
+Run:  python -m tether_control.nodes.estimator_node --ros-args -p run_spec:=<run>/run_spec.json
 
 It builds the scenario's controller through its plug (as the in-process loop does) and keeps
 its estimator part (a controller with `feedback: estimate`, e.g. tether_control.platform3d_lqr:
@@ -15,7 +15,7 @@ Start-up: the measurement subscription (which the sim waits for, with this node'
 is made only once /tether/estimate has a matched subscriber (bounded by `startup_timeout_s`,
 else exit 2), so step 0 is published when the whole chain is connected.
 
-Parameters: scenario_file (required), startup_timeout_s (60 s), history_depth.
+Parameters: run_spec | scenario_file (the run), startup_timeout_s (60 s), history_depth.
 use_sim_time is rclpy's own.
 """
 
@@ -29,6 +29,7 @@ from tether_base.controller import Observation
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, StartupTimeout, declare, hot_qos,
                                       run_controller_node, stop_signals_held)
+from tether_base.node_spec import run_spec_of
 from tether_base.wiring import NodeSpec
 from tether_control.nodes.answer import EstimateOut, decode_measurement_observation
 from tether_msgs_py.cdr import CdrError
@@ -40,10 +41,9 @@ __all__ = ["EstimatorNode", "main", "NODE_NAME", "estimator_node"]
 NODE_NAME = "estimator"
 
 
-def estimator_node(name: str, context) -> NodeSpec:
-    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`)."""
+def estimator_node(name: str) -> NodeSpec:
+    """NodeSpec of this node under `name` (for a plug's `nodes`)."""
     return NodeSpec(name=name, package="tether_control", executable=NODE_NAME, module=__name__,
-                    parameters={"scenario_file": context.scenario_file},
                     publishes=(ESTIMATE_TOPIC, EVENTS_TOPIC), subscribes=(MEASUREMENT_TOPIC,))
 
 
@@ -55,19 +55,18 @@ class EstimatorNode:
 
         self.node = node
         name = node.get_name()
-        scenario_file = declare(node, "scenario_file", "", "scenario YAML whose controller's "
-                                "estimator this node runs (required)")
+        spec = run_spec_of(node)
         startup_timeout_s = declare(node, "startup_timeout_s", 60.0, "s to wait for a "
                                     f"subscriber of {ESTIMATE_TOPIC}", low=0.0)
         depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
                         low=1, high=10_000_000)
-        controller, model, _ = load_controller(name, scenario_file)
-        self.estimator = getattr(controller, "estimator", None)
-        if self.estimator is None:
-            raise NodeParameterError(name, "scenario_file", scenario_file,
-                                     f"a scenario whose controller has an estimator (controller "
+        controller, model, _ = load_controller(name, spec)
+        if controller.observes != "measurement":
+            raise NodeParameterError(name, "run_spec", spec.path or spec.name,
+                                     f"a run whose controller has an estimator (controller "
                                      f"{controller.name!r} acts on the state: no estimator node)")
-        scratch, _, x0 = load_controller(name, scenario_file)  # load the compiled model now
+        self.estimator = controller.estimator
+        scratch, _, x0 = load_controller(name, spec)  # load the compiled model now
         with stop_signals_held():
             scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))))
         self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))

@@ -16,12 +16,10 @@ Start-up: the output publisher is created only once both command topics have a m
 publisher (bounded by `startup_timeout_s`, else exit 2), so a sim waiting for a publisher
 from this node on /tether/command starts when the whole chain is connected.
 
-Parameters:
-    scenario_file (required): the tether length (threshold check), the coordinate 'l1' and the
-        channel names come from its model; threshold_l1_m (required, m, 0 < it < tether
-        length), blend_time_s (60 s, >= 0), thruster_topic (/tether/command/lqr_thruster),
-        offset_topic (/tether/command/lqr_offset), controller_name ("hybrid_switch"),
-        startup_timeout_s (60 s), history_depth.
+Parameters (node-level only): run_spec | scenario_file (the switch's threshold and blend are
+the spec's controller.params of controller hybrid; the model gives 'l1' and the channels),
+thruster_topic (/tether/command/lqr_thruster), offset_topic (/tether/command/lqr_offset),
+controller_name ("hybrid_switch"), startup_timeout_s (60 s), history_depth.
 """
 
 from __future__ import annotations
@@ -35,13 +33,15 @@ from tether_msgs_py.cdr import CdrError, CommandEncoder, decode_command, decode_
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
+from tether_base.node_spec import run_spec_of
 from tether_base.wiring import ControllerPlug
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import (COMMAND_TOPIC, EVENTS_TOPIC, STATE_TOPIC,
                                    controller_command_topic)
 
-__all__ = ["HybridSwitchNode", "main", "NODE_NAME", "build_hybrid", "LQR_NODES", "PLUG"]
+__all__ = ["HybridSwitchNode", "main", "NODE_NAME", "build_hybrid", "LQR_NODES", "PLUG",
+           "lqr_sections"]
 
 NODE_NAME = "hybrid_switch"
 
@@ -51,17 +51,15 @@ class HybridSwitchNode:
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
         from tether_control.hybrid_switch import HybridSwitch, HybridSwitchParams
-        from tether_control.nodes.lqr_controller import load_model
         from tether_base.errors import ParameterError
 
         self.node = node
         name = node.get_name()
-        scenario_file = declare(node, "scenario_file", "", "scenario YAML file whose elevator "
-                                "model gives the tether length, 'l1' and the channels (required)")
-        threshold_l1_m = declare(node, "threshold_l1_m", -1.0, "m, switch to offset control "
-                                 "when l1 first drops below it (required, on the tether)")
-        blend_time_s = declare(node, "blend_time_s", 60.0, "s, crossfade from the thruster to "
-                               "the offset command (0 = a plain switch)")
+        spec = run_spec_of(node)
+        if spec.controller_name != "hybrid":
+            raise NodeParameterError(name, "run_spec", spec.path or spec.name,
+                                     f"a run of controller hybrid, not {spec.controller_name!r}")
+        model = spec.build_model()
         thruster_node, offset_node = LQR_NODES  # the plug's defaults (below)
         topics = {"thruster": declare(node, "thruster_topic", controller_command_topic(thruster_node),
                                       "commands of the thruster-set controller"),
@@ -72,13 +70,12 @@ class HybridSwitchNode:
                                     "command publishers", low=0.0)
         depth = declare(node, "history_depth", DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
                         low=1, high=10_000_000)
-        model, _ = load_model(name, scenario_file)
         try:
-            params = HybridSwitchParams(threshold_l1_m=threshold_l1_m, blend_time_s=blend_time_s,
-                                        tether_length_m=float(model.params.tether_length_m))
+            params = HybridSwitchParams(tether_length_m=float(model.params.tether_length_m),
+                                        **_split_params(spec.controller_params)[0])
         except ParameterError as exc:
-            field = (getattr(exc, "field", "") or "").rsplit(".", 1)[-1] or "threshold_l1_m"
-            raise NodeParameterError(name, field, getattr(exc, "value", None), str(exc)) from None
+            raise NodeParameterError(name, "run_spec", spec.path or spec.name,
+                                     f"a valid hybrid switch ({exc})") from None
         self.switch = HybridSwitch(params)
         self.channel_names = tuple(model.input_names)
         self._l1_index = list(model.coordinate_names).index("l1")
@@ -213,7 +210,13 @@ def _split_params(params: dict) -> tuple[dict, dict[str, dict]]:
     return params, lqr
 
 
-def build_hybrid(params: dict, model):
+def lqr_sections(params: dict) -> dict[str, dict]:
+    """{section: ElevatorLqrParams fields} of controller.params: thruster and offset."""
+    lqr = _split_params(params)[1]
+    return {section: lqr[node] for node, (section, _) in LQR_NODES.items()}
+
+
+def build_hybrid(params: dict, model, context=None):
     """The in-process equivalent of the three nodes (same pure components)."""
     from tether_control.hybrid_switch import HybridLqrController, HybridSwitchParams
     from tether_control.nodes.lqr_controller import build_lqr
@@ -231,25 +234,19 @@ def _nodes(params: dict, model, context) -> list:
     from tether_control.hybrid_switch import HybridLqrController
     from tether_control.nodes.scenario_controller import scenario_controller_node
 
-    build_hybrid(params, model)  # the scenario's errors, named as in process
     if params.get("nodes", "one") == "one":
-        return [scenario_controller_node(ONE_NODE_NAME, context,
+        return [scenario_controller_node(ONE_NODE_NAME,
                                          {"controller_name": HybridLqrController.name})]
-    switch, lqr = _split_params(params)
     nodes = []
-    for node, lqr_params in lqr.items():
-        values = lqr_controller.node_parameters(lqr_params, context.scenario_file)
-        values.update(controller_name=node, command_topic="/tether/command/{controller_name}")
+    for node, (section, _) in LQR_NODES.items():
         nodes.append(controller_node(node, "tether_control", lqr_controller.NODE_NAME,
-                                     lqr_controller.__name__, values,
+                                     lqr_controller.__name__,
+                                     {"section": section, "controller_name": node,
+                                      "command_topic": "/tether/command/{controller_name}"},
                                      command_topic=controller_command_topic(node)))
     thruster_node, offset_node = LQR_NODES
-    values = {"scenario_file": context.scenario_file,
-              "threshold_l1_m": float(switch["threshold_l1_m"]),
-              "thruster_topic": controller_command_topic(thruster_node),
+    values = {"thruster_topic": controller_command_topic(thruster_node),
               "offset_topic": controller_command_topic(offset_node)}
-    if "blend_time_s" in switch:
-        values["blend_time_s"] = float(switch["blend_time_s"])
     nodes.append(controller_node(NODE_NAME, "tether_control", NODE_NAME, __name__, values,
                                  extra_subscribes=(values["thruster_topic"], values["offset_topic"])))
     return nodes

@@ -146,7 +146,7 @@ def _nodes(params: dict, model, context) -> list:
                             node_parameters(params, model))]
 
 
-def _build(params: dict, model):
+def _build(params: dict, model, context=None):
     from tether_control.lyapunov import build_lyapunov
 
     return build_lyapunov(params, model)

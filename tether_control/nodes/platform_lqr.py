@@ -8,7 +8,7 @@
     feedback: estimate, nodes: one   both in one scenario_controller node on /tether/measurement
                                      (the lock-step chain is as short as the full-state one's)
 
-Every node builds its part from the scenario file through this plug, as the in-process loop
+Every node builds its part from the run spec through this plug, as the in-process loop
 does, so the commands are the same on every path.
 """
 
@@ -34,16 +34,15 @@ def _nodes(params: dict, model, context) -> list:
     from tether_control.nodes.estimator_node import estimator_node
     from tether_control.nodes.scenario_controller import scenario_controller_node
 
-    controller = build(params, model, context)  # the scenario's errors, named as in process
-    if getattr(controller, "observes", "state") != "measurement":
-        return [scenario_controller_node(CONTROLLER_NODE, context)]
+    if params.get("feedback", "state") != "estimate":  # validated by the resolver's build
+        return [scenario_controller_node(CONTROLLER_NODE)]
     if params.get("nodes", "separate") == "one":
-        return [scenario_controller_node(CONTROLLER_NODE, context, subscribes=MEASUREMENT_TOPIC)]
-    return [estimator_node(ESTIMATOR_NODE, context),
-            scenario_controller_node(CONTROLLER_NODE, context,
+        return [scenario_controller_node(CONTROLLER_NODE, subscribes=MEASUREMENT_TOPIC)]
+    return [estimator_node(ESTIMATOR_NODE),
+            scenario_controller_node(CONTROLLER_NODE,
                                      {"stage": "feedback", "state_source": ESTIMATOR_NODE},
                                      subscribes=ESTIMATE_TOPIC)]
 
 
 # the registry entry of controller 'platform_lqr' (tether_base.registry.CONTROLLERS)
-PLUG = ControllerPlug(name="platform_lqr", build=build, nodes=_nodes, build_takes_context=True)
+PLUG = ControllerPlug(name="platform_lqr", build=build, nodes=_nodes)

@@ -1,6 +1,6 @@
 """The plug of controller `prescribed_motion` (tether_control.prescribed_motion) and its ROS 2
 wiring: one scenario_controller node on /tether/state (full-state feedback), which builds the
-controller from the scenario file through this plug exactly as the in-process loop does."""
+controller from the run spec through this plug exactly as the in-process loop does."""
 
 from __future__ import annotations
 
@@ -20,9 +20,8 @@ def build(params: dict, model, context=None):
 def _nodes(params: dict, model, context) -> list:
     from tether_control.nodes.scenario_controller import scenario_controller_node
 
-    build(params, model, context)  # the scenario's errors, named as in process
-    return [scenario_controller_node(CONTROLLER_NODE, context)]
+    return [scenario_controller_node(CONTROLLER_NODE)]
 
 
 # the registry entry of controller 'prescribed_motion' (tether_base.registry.CONTROLLERS)
-PLUG = ControllerPlug(name="prescribed_motion", build=build, nodes=_nodes, build_takes_context=True)
+PLUG = ControllerPlug(name="prescribed_motion", build=build, nodes=_nodes)

@@ -22,9 +22,8 @@ def build(params: dict, model, context=None):
 def _nodes(params: dict, model, context) -> list:
     from tether_control.nodes.scenario_controller import scenario_controller_node
 
-    build(params, model, context)  # the scenario's errors, named as in process
-    return [scenario_controller_node(NODE_NAME, context)]
+    return [scenario_controller_node(NODE_NAME)]
 
 
 # the registry entry of controller 'pumping' (tether_base.registry.CONTROLLERS)
-PLUG = ControllerPlug(name="pumping", build=build, nodes=_nodes, build_takes_context=True)
+PLUG = ControllerPlug(name="pumping", build=build, nodes=_nodes)

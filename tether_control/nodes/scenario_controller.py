@@ -1,15 +1,15 @@
 """The `scenario_controller` node: any controller a scenario names, as a ROS 2 node.
 
-Run:  python -m tether_control.nodes.scenario_controller --ros-args -p scenario_file:=my.yaml
+Run:  python -m tether_control.nodes.scenario_controller --ros-args -p run_spec:=<run>/run_spec.json
+      (or -p scenario_file:=my.yaml, resolved here as `tethersim run` resolves it)
 
-It reads the scenario's model and controller sections, builds the controller through its
-plug (tether_base.registry: a built-in name, an entry point or 'package.module:attribute')
-exactly as the in-process loop does, and answers every TetherState with an ActuatorCommand
+It builds the run spec's controller through its plug (tether_base.registry: a built-in name,
+an entry point or 'package.module:attribute') exactly as the in-process loop does, and answers every TetherState with an ActuatorCommand
 (tether_control.nodes.answer). So a controller of one's own becomes a node without writing
 one: its plug's `nodes` returns `scenario_controller_node(...)` (see docs/architecture.md,
 "Add a controller").
 
-Parameters: scenario_file (required), controller_name (the `controller` field of the
+Parameters: run_spec | scenario_file (the run), controller_name (the `controller` field of the
 commands; default: the controller's own `name`), command_topic (/tether/command),
 history_depth; for output feedback (tether_control.nodes.platform_lqr): state_topic (the
 TetherState topic it answers: /tether/state, /tether/measurement or /tether/estimate),
@@ -25,6 +25,7 @@ import dataclasses
 from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, declare, hot_qos, run_controller_node,
                                       stop_signals_held)
+from tether_base.node_spec import run_spec_of
 from tether_base.wiring import NodeSpec, controller_node
 from tether_base.controller import Observation
 from tether_control.nodes.answer import EstimateOut, StateAnswerer
@@ -39,11 +40,11 @@ __all__ = ["ScenarioControllerNode", "main", "NODE_NAME", "scenario_controller_n
 NODE_NAME = "scenario_controller"
 
 
-def scenario_controller_node(name: str, context, parameters: dict | None = None,
+def scenario_controller_node(name: str, parameters: dict | None = None,
                              subscribes: str = STATE_TOPIC) -> NodeSpec:
-    """NodeSpec of this node under `name` for the run's scenario (for a plug's `nodes`);
-    `subscribes`: the TetherState topic it answers (its `state_topic` parameter)."""
-    values = {"scenario_file": context.scenario_file, "controller_name": name, **(parameters or {})}
+    """NodeSpec of this node under `name` (for a plug's `nodes`); `subscribes`: the
+    TetherState topic it answers (its `state_topic` parameter)."""
+    values = {"controller_name": name, **(parameters or {})}
     if subscribes != STATE_TOPIC:
         values["state_topic"] = subscribes
     spec = controller_node(name, "tether_control", NODE_NAME, __name__, values)
@@ -52,31 +53,17 @@ def scenario_controller_node(name: str, context, parameters: dict | None = None,
     return dataclasses.replace(spec, subscribes=(subscribes,), publishes=spec.publishes + extra)
 
 
-def load_controller(node_name: str, path: str):
-    """(controller, model, initial state) of a scenario file, built as in process."""
-    import yaml
-
-    from tether_base.model_file import load_model_from_scenario
-    from tether_base.registry import controller_plug
-    from tether_base.wiring import WiringContext
-
-    if not path:
-        raise NodeParameterError(node_name, "scenario_file", path,
-                                 "required: the path of a scenario YAML file")
+def load_controller(node_name: str, spec):
+    """(controller, model, initial state) of a run spec, built as in process."""
     try:
-        model, x0 = load_model_from_scenario(path)
-        raw = yaml.safe_load(open(path).read()) or {}
-        section = raw.get("controller") or {}
-        plug = controller_plug(section.get("name"))
-        if plug.build is None:
-            raise ValueError(f"controller {plug.name!r} has no in-process form to run")
-        period = float(((raw.get("run") or {}).get("control_period_s")) or 0.0)
-        controller = plug.make(dict(section.get("params") or {}), model,
-                               WiringContext(scenario_file=path, control_period_s=period))
-    except (ValueError, OSError, TypeError) as exc:
-        raise NodeParameterError(node_name, "scenario_file", path,
-                                 f"must name a scenario with a controller this node can run ({exc})") from None
-    return controller, model, x0
+        model = spec.build_model()
+        controller = spec.build_controller(model)
+        if controller is None:
+            raise ValueError("the run has no controller")
+    except (ValueError, TypeError) as exc:
+        raise NodeParameterError(node_name, "run_spec", spec.path or spec.name,
+                                 f"a run with a controller this node can run ({exc})") from None
+    return controller, model, model.initial_state(**spec.initial_state_si)
 
 
 class ScenarioControllerNode(StateAnswerer):
@@ -85,8 +72,7 @@ class ScenarioControllerNode(StateAnswerer):
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
         self.node = node
-        scenario_file = declare(node, "scenario_file", "", "scenario YAML whose model and "
-                                "controller sections the node builds (required)")
+        spec = run_spec_of(node)
         name = declare(node, "controller_name", "", "controller field of the commands; '' = "
                        "the controller's own name")
         topic = declare(node, "command_topic", COMMAND_TOPIC, "topic of the commands")
@@ -103,21 +89,18 @@ class ScenarioControllerNode(StateAnswerer):
                         "its feedback part (behind an estimator node)")
         if stage not in ("", "feedback"):
             raise NodeParameterError(node.get_name(), "stage", stage, "'' or 'feedback'")
-        self.controller, model, x0 = load_controller(node.get_name(), scenario_file)
+        self.controller, model, x0 = load_controller(node.get_name(), spec)
         if stage == "feedback":
-            if not hasattr(self.controller, "feedback"):
+            if self.controller.observes != "measurement":
                 raise NodeParameterError(node.get_name(), "stage", stage, "'' for controller "
                                          f"{self.controller.name}: it has no estimator in front")
             self.controller = self.controller.feedback
         # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
-        scratch, _, _ = load_controller(node.get_name(), scenario_file)
+        scratch, _, _ = load_controller(node.get_name(), spec)
         snap = model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))
         with stop_signals_held():  # numba may compile here
-            if getattr(scratch, "observes", "state") == "measurement":
-                scratch.warm_up(Observation.of(snap))  # the estimator's prediction too
-            else:
-                scratch.command(Observation.of(snap))
-        self.name = name or getattr(self.controller, "name", node.get_name())
+            scratch.warm_up(Observation.of(snap))  # an estimator's prediction too
+        self.name = name or self.controller.name
         self._Event = Event
         self.command_pub = node.create_publisher(ActuatorCommand, topic, hot_qos(COMMAND_QOS, depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))

@@ -100,7 +100,7 @@ def write_generic_figures(data: RunData, out: Path, scenario, period, title: str
 def _scenario_period(data: RunData, scenario):
     """Orbit period (s) of the run's model: from the scenario, else the log's embedded one."""
     if scenario is None and data.scenario_yaml:  # e.g. a log analysed without its scenario
-        from tether_sim.scenario import parse_scenario
+        from tether_base.scenario import parse_scenario
 
         scenario = parse_scenario(data.scenario_yaml)
     return (scenario.build_model().orbit_period_s if scenario is not None else None), scenario

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from tether_sim.core.plant import build_plant
 from tether_base.errors import ScenarioError
 from tether_base.validation import field_prefix
 from tether_base.registry import build_model
@@ -42,7 +43,7 @@ _BASE_CACHE: dict[str, Any] = {}  # per process: base_hash -> (parsed base scena
 def _base(spec: CampaignSpec):
     hit = _BASE_CACHE.get(spec.base_hash)
     if hit is None:
-        from tether_sim.scenario import parse_scenario
+        from tether_base.scenario import parse_scenario
 
         # the first case's values applied: the base alone may be incomplete (an override of
         # one gain of four, the others varied); each case then overwrites them
@@ -60,7 +61,7 @@ def case_scenario(spec: CampaignSpec, case: Case, *, full_parse: bool = False):
     fast = (not full_parse and not spec.keep_logs and spec.seed_path is None
             and all(k.startswith(_FAST_SECTIONS) for k in values))
     if not fast:
-        from tether_sim.scenario import parse_scenario
+        from tether_base.scenario import parse_scenario
 
         data = scenario_data(spec, values, case.seed)
         scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False), spec.base_scenario_path)
@@ -119,7 +120,7 @@ def _execute(spec: CampaignSpec, case: Case, logs_dir: Path | None) -> tuple[dic
 
     scenario, model = case_scenario(spec, case)
     controller = scenario.build_controller(model)
-    plant = scenario.build_plant(model)
+    plant = build_plant(scenario, model)
     loop, _ = choose_loop(spec, scenario, model, controller, plant.x)
     if loop == "compiled":
         from tether_sim.core.batch import run_compiled

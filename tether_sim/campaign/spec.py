@@ -573,7 +573,7 @@ def scenario_data(spec: CampaignSpec, values: dict[str, Any], seed: int | None =
 def check_campaign(spec: CampaignSpec) -> None:
     """Build the first case with every value applied (a path the scenario does not know, or a
     value it refuses, fails here) and check the metric names against a short run's."""
-    from tether_sim.scenario import parse_scenario
+    from tether_base.scenario import parse_scenario
     from tether_sim.campaign.metrics import check_metric_names
 
     values = first_case_values(spec)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tether_sim.core.command_gate import GateEvent
+from tether_base.events import Event
 
 __all__ = ["CommandAdmission", "FOREIGN_RUN", "UNEXPECTED_PUBLISHER", "DROP_KINDS"]
 
@@ -32,7 +32,7 @@ class CommandAdmission:
             raise ValueError("a run needs a non-empty run_id")
         self.controller_node = self.controller_node or None
         self.dropped = dict.fromkeys(DROP_KINDS, 0)
-        self.pending_events: list[GateEvent] = []
+        self.pending_events: list[Event] = []
 
     def admit(self, run_id: str, publisher_node: str | None) -> bool:
         """True if the command is this run's; otherwise it is dropped and counted, and the
@@ -53,6 +53,6 @@ class CommandAdmission:
             return True
         self.dropped[kind] += 1
         if self.dropped[kind] == 1:
-            self.pending_events.append(GateEvent(
+            self.pending_events.append(Event(
                 kind, detail + " (reported once; the count is in run_complete)"))
         return False

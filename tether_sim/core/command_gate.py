@@ -24,8 +24,9 @@ from typing import Sequence
 import numpy as np
 
 from tether_base.errors import ParameterError
+from tether_base.events import Event
 
-__all__ = ["FallbackPolicy", "BoundsPolicy", "GateDecision", "CommandGate", "GateEvent"]
+__all__ = ["FallbackPolicy", "BoundsPolicy", "GateDecision", "CommandGate"]
 
 
 class FallbackPolicy(str, enum.Enum):
@@ -55,20 +56,12 @@ class BoundsPolicy(str, enum.Enum):
 
 
 @dataclass(frozen=True)
-class GateEvent:
-    kind: str
-    detail: str
-    value_names: tuple[str, ...] = ()
-    values: tuple[float, ...] = ()
-
-
-@dataclass(frozen=True)
 class GateDecision:
     """u to integrate (None: abort the run), whether it came from a command, and events."""
 
     u: np.ndarray | None
     from_command: bool
-    events: tuple[GateEvent, ...] = field(default_factory=tuple)
+    events: tuple[Event, ...] = field(default_factory=tuple)
 
 
 class CommandGate:
@@ -96,13 +89,13 @@ class CommandGate:
         self._out_of_range: set[tuple[str, bool]] = set()
 
     def _fallback(self, kind: str, detail: str, values=()) -> GateDecision:
-        events = [GateEvent(kind, detail, tuple(n for n, _ in values), tuple(v for _, v in values))]
+        events = [Event(kind, detail, tuple(n for n, _ in values), tuple(v for _, v in values))]
         if self.policy is FallbackPolicy.ABORT:
-            events.append(GateEvent("fallback", "abort: run ends"))
+            events.append(Event("fallback", "abort: run ends"))
             return GateDecision(None, False, tuple(events))
         if self.policy is FallbackPolicy.ZERO:
             self.u_last = np.zeros(len(self.input_names))
-        events.append(GateEvent("fallback", f"{self.policy.value}: applying "
+        events.append(Event("fallback", f"{self.policy.value}: applying "
                                 + ", ".join(f"{n}={v:.6g}" for n, v in zip(self.input_names, self.u_last)),
                                 self.input_names, tuple(float(v) for v in self.u_last)))
         return GateDecision(self.u_last.copy(), False, tuple(events))
@@ -145,7 +138,7 @@ class CommandGate:
                                   "streak)", list(zip(names, values)))
         self.clipped_commands += 1
         self.u_last = bounded
-        events = () if not new else (GateEvent(
+        events = () if not new else (Event(
             "command_clipped", "command outside the model's input limits clipped: "
             + "; ".join(words) + " (reported once per streak)", tuple(names), tuple(values)),)
         return GateDecision(bounded.copy(), True, events)

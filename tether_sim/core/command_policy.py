@@ -27,7 +27,8 @@ from typing import Sequence
 
 import numpy as np
 
-from tether_sim.core.command_gate import CommandGate, GateDecision, GateEvent
+from tether_base.events import Event
+from tether_sim.core.command_gate import CommandGate, GateDecision
 
 __all__ = ["CommandPolicy", "Offered"]
 
@@ -127,13 +128,13 @@ class CommandPolicy:
         return GateDecision(self._u_held, False)
 
     # ---- shared --------------------------------------------------------------------------
-    def _resumed_event(self) -> tuple[GateEvent, ...]:
+    def _resumed_event(self) -> tuple[Event, ...]:
         if not self._missing_streak:
             return ()
         n, self._missing_streak = self._missing_streak, 0
-        return (GateEvent("command_resumed", f"commands again after {n} step(s) of fallback",
+        return (Event("command_resumed", f"commands again after {n} step(s) of fallback",
                           ("fallback_steps",), (float(n),)),)
 
 
-def _with_events(decision: GateDecision, first: tuple[GateEvent, ...]) -> GateDecision:
+def _with_events(decision: GateDecision, first: tuple[Event, ...]) -> GateDecision:
     return dataclasses.replace(decision, events=first + decision.events) if first else decision

@@ -13,12 +13,10 @@ Wanner, Solving ODEs I, sec. II.4). The last step is shortened to land on the pe
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba
 import numpy as np
 
-from tether_base.validation import check_fields
+from tether_base.run_spec import IntegratorSettings
 
 __all__ = ["IntegratorSettings", "integrate_interval", "dopri5_interval", "N_WORK_ROWS"]
 
@@ -32,22 +30,6 @@ _A61, _A62, _A63, _A64, _A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -
 _B1, _B3, _B4, _B5, _B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
 # error coefficients b - b_hat
 _E1, _E3, _E4, _E5, _E6, _E7 = 71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40
-
-
-@dataclass(frozen=True)
-class IntegratorSettings:
-    """Tolerances and step limits of the compiled Dormand-Prince stepper."""
-
-    rtol: float = 1e-10
-    atol: float = 1e-10
-    max_step_s: float = 10.0
-    max_steps_per_period: int = 100_000
-
-    def __post_init__(self):
-        c = check_fields(self, "run.integrator.")
-        c.number("rtol", "atol", gt=0)
-        c.number("max_step_s", gt=0, unit="s")
-        c.integer("max_steps_per_period", gt=0)
 
 
 N_WORK_ROWS = 9  # xs, x_new, k1..k7

@@ -9,42 +9,26 @@ Impulsive events (optional model hooks, the `elevator` has them): a model with
 time); a model with `state_event_margin(x, u)` (> 0 while nothing happens) has its zero located
 within the period (by re-integration) and `on_state_event(x, u)` -> (x, notes, stop) applied
 (an end stop); stop = True ends the run: `stopped` holds the event and the loops end there.
-notes are (kind, detail, value_names, values), reported as PlantEvents at their time.
+notes are (kind, detail, value_names, values), reported as Events at their time.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from tether_sim.core.integrator import IntegratorSettings, integrate_interval
 from tether_base.errors import ParameterError, SimulationError
+from tether_base.events import Event
+from tether_base.run_spec import Impulse
 from tether_base.validation import number
 
-__all__ = ["Plant", "Impulse", "PlantEvent"]
+__all__ = ["Plant", "Impulse", "build_plant"]
 
 _STATUS = {1: "too many steps in one control period", 2: "step size underflow",
            3: "non-finite state"}
 _LOCATE_TOL_S = 1e-7  # time resolution of a located state event
-
-
-@dataclass(frozen=True)
-class Impulse:
-    """A velocity jump applied at the first control-step boundary at or after `time_s`."""
-
-    time_s: float
-    deltas: dict[str, float]  # state name -> increment (SI), e.g. {"theta_dot": 1e-4}
-
-
-@dataclass(frozen=True)
-class PlantEvent:
-    kind: str
-    time_s: float
-    detail: str
-    value_names: tuple[str, ...] = ()
-    values: tuple[float, ...] = ()
 
 
 class Plant:
@@ -71,7 +55,7 @@ class Plant:
                                      f"names of states {list(model.state_names)}")
         self._impulses = sorted(impulses, key=lambda i: i.time_s)
         self.total_steps = 0  # accepted integrator steps, for diagnostics
-        self.stopped: PlantEvent | None = None  # the event that ended the run (model hook)
+        self.stopped: Event | None = None  # the event that ended the run (model hook)
         self.initial_events = self.apply_due_impulses()
 
     @property
@@ -89,18 +73,18 @@ class Plant:
         snap.applied_inputs = self.u.copy()
         return snap
 
-    def apply_due_impulses(self) -> list[PlantEvent]:
+    def apply_due_impulses(self) -> list[Event]:
         events = []
         while self._impulses and self._impulses[0].time_s <= self.t + 1e-9 * self.dt:
             imp = self._impulses.pop(0)
             names = tuple(imp.deltas)
             for name, delta in imp.deltas.items():
                 self.x[self.model.state_names.index(name)] += delta
-            events.append(PlantEvent("impulse", self.t, f"impulse scheduled at {imp.time_s} s",
-                                     names, tuple(float(imp.deltas[n]) for n in names)))
+            events.append(Event("impulse", f"impulse scheduled at {imp.time_s} s", names,
+                                tuple(float(imp.deltas[n]) for n in names), time_s=self.t))
         return events
 
-    def advance(self, u: np.ndarray) -> list[PlantEvent]:
+    def advance(self, u: np.ndarray) -> list[Event]:
         """Integrate one control period holding u; returns slack/taut events crossed on the way."""
         u = np.asarray(u, float)
         if u.shape != self.u.shape or not np.all(np.isfinite(u)):
@@ -125,10 +109,9 @@ class Plant:
             # located by linear interpolation of the event function within the period
             frac = g_before / (g_before - g_after) if g_before != g_after else 1.0
             kind = "slack" if g_before > 0 else "taut"
-            events.append(PlantEvent(kind, t0 + frac * self.dt,
-                                     f"tether {kind} (event function {g_before:.4g} -> {g_after:.4g})",
-                                     ("event_function_before", "event_function_after"),
-                                     (float(g_before), float(g_after))))
+            events.append(Event(kind, f"tether {kind} (event function {g_before:.4g} -> "
+                                f"{g_after:.4g})", ("event_function_before", "event_function_after"),
+                                (float(g_before), float(g_after)), time_s=t0 + frac * self.dt))
         events.extend(self.apply_due_impulses())
         return events
 
@@ -153,7 +136,7 @@ class Plant:
             if g0 > 0 >= model.state_event_margin(x1, u):
                 t, x = self._locate(t, t_seg, x, u, p_seg)
                 x, notes, stop = model.on_state_event(x, u)
-                events.extend(PlantEvent(k, t, d, tuple(n), tuple(v)) for k, d, n, v in notes)
+                events.extend(Event(k, d, tuple(n), tuple(v), time_s=t) for k, d, n, v in notes)
                 if stop:
                     self.stopped = events[-1]
                     return x
@@ -161,7 +144,7 @@ class Plant:
             x, t = x1, t_seg
             if jump is not None:
                 x, notes = model.cross_discontinuity(x, jump[2])
-                events.extend(PlantEvent(k, t, d, tuple(n), tuple(v)) for k, d, n, v in notes)
+                events.extend(Event(k, d, tuple(n), tuple(v), time_s=t) for k, d, n, v in notes)
         return x
 
     def _locate(self, ta, tb, xa, u, p):
@@ -190,3 +173,12 @@ class Plant:
         if x_hi is None:
             x_hi = self._integrate(ta, hi, xa, u, p)
         return hi, x_hi
+
+
+def build_plant(spec, model=None, run_id: str | None = None) -> Plant:
+    """The Plant of a RunSpec (its model, initial state, control period, integrator and
+    impulses), stamping `run_id` (None: the spec's own) on every snapshot."""
+    model = model or spec.build_model()
+    x0 = model.initial_state(**spec.initial_state_si)
+    return Plant(model, x0, spec.run.control_period_s, spec.run.integrator,
+                 impulses=spec.impulses, run_id=spec.run_id if run_id is None else run_id)

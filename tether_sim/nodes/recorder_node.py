@@ -80,7 +80,10 @@ class RecorderNode:
         output_path = declare(node, "output_path", "", "MCAP file to write (required)")
         topics = declare(node, "topics", None, "topics to record (default: all four)",
                          ptype=Parameter.Type.STRING_ARRAY)
-        scenario_file = declare(node, "scenario_file", "", "scenario YAML embedded as metadata")
+        spec_file = declare(node, "run_spec", "", "the run's run_spec.json: its scenario is "
+                            "embedded as metadata")
+        scenario_file = declare(node, "scenario_file", "", "or a scenario YAML embedded as "
+                                "metadata (as it is: the recorder does not resolve it)")
         overwrite = declare(node, "overwrite", False, "replace an existing output file")
         command_node = declare(node, "command_node", "", "the only node whose /tether/command "
                                "messages are recorded (the sim's controller); '' = any node")
@@ -106,7 +109,15 @@ class RecorderNode:
             except ValueError as exc:
                 raise NodeParameterError(name, "topics", topic, str(exc)) from None
         scenario_yaml = None
-        if scenario_file:
+        if spec_file:
+            from tether_base.run_spec import RunSpec
+
+            try:
+                spec = RunSpec.read(spec_file)
+            except ValueError as exc:
+                raise NodeParameterError(name, "run_spec", spec_file, f"a run spec file ({exc})") from None
+            scenario_yaml, scenario_file = spec.source_yaml, spec_file
+        elif scenario_file:
             try:
                 with open(scenario_file, encoding="utf-8") as f:
                     scenario_yaml = f.read()

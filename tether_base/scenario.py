@@ -1,4 +1,7 @@
-"""Scenario files (config/scenarios/*.yaml): one file per run, validated on load.
+"""Scenario files (config/scenarios/*.yaml) resolved into a RunSpec: the one reader.
+
+`load_scenario(path)` / `parse_scenario(text)` read, validate and resolve a scenario once into
+a `tether_base.run_spec.RunSpec`; nothing else in the project parses scenario YAML.
 
 Layout (every key is checked; unknown keys are errors, so a typo never passes silently):
 
@@ -37,25 +40,23 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import yaml
 
-from tether_sim.core.integrator import IntegratorSettings
-from tether_sim.core.measurement import MeasurementSpec, parse_measurement
-from tether_sim.core.plant import Impulse, Plant
 from tether_base.errors import ParameterError, ScenarioError
+from tether_base.measurement_spec import parse_measurement
+from tether_base.registry import build_model, controller_plug
+from tether_base.run_identity import new_run_id
+from tether_base.run_spec import (Expectation, Impulse, IntegratorSettings, RunSettings,
+                                  RunSpec)
 from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text
 from tether_base.validation import NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer, number
+from tether_base.wiring import build_wiring
 from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, MEASUREMENT_TOPIC, TOPIC_TYPES
-from tether_base.model_file import initial_state_kwargs
-from tether_base.registry import build_model, controller_plug
-from tether_base.wiring import WiringContext
 
-__all__ = ["Scenario", "RunSettings", "Expectation", "load_scenario", "parse_scenario",
-           "with_external_controller"]
+__all__ = ["load_scenario", "parse_scenario", "with_external_controller",
+           "initial_state_kwargs"]
 
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect", "measurement"}
@@ -67,84 +68,18 @@ DEFAULT_MAX_STEPS = 10_000_000  # control periods per run unless run.max_steps s
 MIN_REAL_TIME_FACTOR = 1e-6  # a slower free-run pace than this is a hang, not a run
 
 
-@dataclass(frozen=True)
-class Expectation:
-    metric: str
-    value: float
-    tolerance: float
-    source: str
-    comparison: str = "abs"  # abs: |m - v| <= tol; max: m <= v + tol; min: m >= v - tol
-    # the controller whose run the number describes (None: the scenario's own); a run by
-    # another controller (e.g. `tethersim run --controller-node`) reports it as not applicable
-    controller: str | None = None
-
-
-@dataclass(frozen=True)
-class RunSettings:
-    duration_s: float
-    control_period_s: float
-    mode: str = "lockstep"
-    real_time_factor: float = 0.0
-    command_timeout_s: float = 2.0
-    fallback: str = "hold_last"
-    command_bounds: str = "clip"  # outside Model.input_limits: clip, or reject (the fallback)
-    startup_timeout_s: float = 30.0
-    integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
-    max_steps: int = DEFAULT_MAX_STEPS
-
-    @property
-    def n_steps(self) -> int:
-        """Number of control periods integrated (states 0..n_steps are published)."""
-        return int(math.ceil(self.duration_s / self.control_period_s - 1e-9))
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    description: str
-    model_name: str
-    model_params: dict[str, Any]
-    initial_state: dict[str, float]
-    impulses: tuple[Impulse, ...]
-    controller_name: str | None
-    controller_params: dict[str, Any]
-    run: RunSettings
-    record_topics: tuple[str, ...]
-    expect: tuple[Expectation, ...]
-    source_yaml: str
-    path: str | None = None
-    # the sim's sensors (tether_sim.core.measurement): None = no /tether/measurement
-    measurement: MeasurementSpec | None = None
-
-    def build_model(self):
-        return build_model(self.model_name, self.model_params)
-
-    def build_plant(self, model=None, run_id: str = "") -> Plant:
-        model = model or self.build_model()
-        x0 = model.initial_state(**initial_state_kwargs(self.initial_state))
-        return Plant(model, x0, self.run.control_period_s, self.run.integrator,
-                     impulses=self.impulses, run_id=run_id)
-
-    @property
-    def controller_plug(self):
-        """The ControllerPlug of controller.name (None when uncontrolled)."""
-        return None if self.controller_name is None else controller_plug(self.controller_name)
-
-    def build_controller(self, model=None):
-        """The pure controller for the in-process loop (None when uncontrolled)."""
-        plug = self.controller_plug
-        if plug is None:
-            return None
-        if plug.build is None:
-            raise ScenarioError(f"controller.name = {self.controller_name!r} runs only as ROS 2 "
-                                "nodes: run the scenario over ROS 2, not in process")
-        return plug.make(dict(self.controller_params or {}), model or self.build_model(),
-                         self.wiring_context())
-
-    def wiring_context(self, scenario_file: str | None = None) -> WiringContext:
-        return WiringContext(scenario_file=str(scenario_file if scenario_file is not None
-                                               else (self.path or "")),
-                             control_period_s=float(self.run.control_period_s))
+def initial_state_kwargs(spec: dict) -> dict[str, float]:
+    """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad."""
+    out = {}
+    for key, value in spec.items():
+        value = number(f"initial_state.{key}", value)
+        if key.endswith("_deg"):
+            out[key[:-4] + "_rad"] = math.radians(value)
+        elif key.endswith("_deg_s"):
+            out[key[:-6] + "_rad_s"] = math.radians(value)
+        else:
+            out[key] = float(value)
+    return out
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
@@ -241,12 +176,10 @@ def _parse_topics(record: dict) -> tuple[str, ...]:
     return tuple(dict.fromkeys(topics))
 
 
-def _check_node_parameters(scenario: "Scenario", model) -> None:
+def _check_node_parameters(scenario: RunSpec) -> None:
     """Every numeric parameter the run's nodes would get within the range a node parameter can
     take (node_runtime.declare), so a node never refuses what `tethersim check` accepted."""
-    from tether_sim.wiring import build_wiring
-
-    for node in build_wiring(scenario, model=model).nodes:
+    for node in scenario.wiring.nodes:
         for key, value in node.parameters.items():
             for v in (value if isinstance(value, (list, tuple)) else [value]):
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -294,11 +227,12 @@ def _parse_expect(raw) -> tuple[Expectation, ...]:
     return tuple(out)
 
 
-def parse_scenario(text: str, path: str | None = None) -> Scenario:
-    """Validate scenario YAML text; ScenarioError / ParameterError name the offending field."""
+def parse_scenario(text: str, path: str | None = None, run_id: str = "") -> RunSpec:
+    """The RunSpec of scenario YAML text (run_id: '' = a new random one); ScenarioError /
+    ParameterError name the offending field."""
     where = path or "<scenario>"
     try:
-        return _parse_scenario(text, path, where)
+        return _parse_scenario(text, path, where, run_id or new_run_id())
     except (ScenarioError, ParameterError):
         raise
     except (ValueError, TypeError, ArithmeticError, RecursionError, LookupError) as exc:
@@ -307,7 +241,7 @@ def parse_scenario(text: str, path: str | None = None) -> Scenario:
                             f"{' '.join(str(exc).split())}") from None
 
 
-def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
+def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> RunSpec:
     if len(text) > MAX_SCENARIO_BYTES:
         raise ScenarioError(f"{where}: the scenario is longer than {MAX_SCENARIO_BYTES:,} "
                             "characters")
@@ -330,17 +264,12 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
     with field_prefix("model.params"):  # the params dataclasses name fields relative to it
         model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
+    initial_si = initial_state_kwargs(initial)
     try:
-        model.initial_state(**initial_state_kwargs(initial))
+        model.initial_state(**initial_si)
     except TypeError as exc:
         raise ScenarioError(f"initial_state: {exc}") from None
-    impulses = []
-    for i, imp in enumerate(raw.get("impulses") or []):
-        imp = _mapping(imp, f"impulses[{i}]")
-        deltas = _mapping(imp.get("deltas"), f"impulses[{i}].deltas")
-        impulses.append(Impulse(_number(imp, "time_s", f"impulses[{i}]", minimum=0.0, exclusive=False),
-                                {str(k): number(f"impulses[{i}].deltas.{k}", v)
-                                 for k, v in deltas.items()}))
+    impulses = _parse_impulses(raw.get("impulses") or [], model.state_names)
     controller_raw = _mapping(raw.get("controller"), "controller")
     unknown = sorted(set(controller_raw) - {"name", "params", "node"})
     if unknown:
@@ -358,13 +287,14 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
     if unknown:
         raise ScenarioError(f"record: unknown field(s) {unknown}; known: ['topics']")
     topics = _parse_topics(record)
-    scenario = Scenario(
+    scenario = RunSpec(
         name=name,
         description=str(raw.get("description") or ""),
         model_name=model_raw["name"],
         model_params=model_params,
         initial_state=initial,
-        impulses=tuple(impulses),
+        initial_state_si=initial_si,
+        impulses=impulses,
         controller_name=controller_name,
         controller_params=controller_params,
         run=run,
@@ -372,34 +302,50 @@ def _parse_scenario(text: str, path: str | None, where: str) -> Scenario:
         expect=_parse_expect(raw.get("expect")),
         source_yaml=text,
         path=path,
+        run_id=run_id,
     )
-    # build once so every error shows at load time, not in the middle of a run
-    scenario.build_plant(model)
+    # the controller is built once here, so its errors show before anything runs
     plug = scenario.controller_plug
     controller = None
     if plug is not None and plug.build is not None:
-        controller = plug.make(dict(controller_params), model, WiringContext("", run.control_period_s))
-    elif plug is not None:  # a ROS-only controller: its node parameters hold the errors
-        plug.nodes(dict(controller_params), model, WiringContext("", run.control_period_s))
+        controller = plug.build(dict(controller_params), model, scenario.wiring_context())
     # the controller's estimator says what it measures; the section says it too, or agrees
-    wanted = getattr(controller, "measured_coordinates", None)
+    wanted = None if controller is None else controller.measured_coordinates
     measurement = parse_measurement(raw.get("measurement"), model.coordinate_names, wanted)
     if measurement is not None:
         if "topics" not in record:  # the default log keeps what output feedback saw
             topics = topics + tuple(t for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC) if t not in topics)
         scenario = dataclasses.replace(scenario, measurement=measurement, record_topics=topics)
-    _check_node_parameters(scenario, model)
+    scenario = dataclasses.replace(scenario, wiring=build_wiring(scenario, model))
+    _check_node_parameters(scenario)
     return scenario
 
 
-def with_external_controller(scenario: Scenario, node_name: str) -> Scenario:
+def _parse_impulses(raw, state_names) -> tuple[Impulse, ...]:
+    if not isinstance(raw, list):
+        raise ScenarioError(f"impulses must be a list of {{time_s, deltas}}, got {type(raw).__name__}")
+    impulses = []
+    for i, imp in enumerate(raw):
+        imp = _mapping(imp, f"impulses[{i}]")
+        deltas = _mapping(imp.get("deltas"), f"impulses[{i}].deltas")
+        unknown = sorted(set(map(str, deltas)) - set(state_names))
+        if unknown:
+            raise ParameterError("impulses.deltas", unknown, f"names of states {list(state_names)}")
+        impulses.append(Impulse(_number(imp, "time_s", f"impulses[{i}]", minimum=0.0,
+                                        exclusive=False),
+                                {str(k): number(f"impulses[{i}].deltas.{k}", v)
+                                 for k, v in deltas.items()}))
+    return tuple(impulses)
+
+
+def with_external_controller(scenario: RunSpec, node_name: str) -> RunSpec:
     """The scenario with its controller replaced by `external` node `node_name`.
 
     Its expectations stay, each marked as belonging to the scenario's own controller, so the
     analysis of the new run reports them as not applicable instead of grading a controller
     that did not run. The text records what was replaced (it is embedded in the log).
     """
-    data = yaml.safe_load(scenario.source_yaml)
+    data = load_yaml(scenario.source_yaml, scenario.path or scenario.name)
     original = scenario.controller_name or "none"
     data["controller"] = {"name": "external", "node": node_name}
     for item in data.get("expect") or []:
@@ -408,9 +354,9 @@ def with_external_controller(scenario: Scenario, node_name: str) -> Scenario:
     text = (f"# tethersim run --controller-node {node_name}: controller {original!r} of "
             f"{scenario.path or scenario.name} replaced by the external node\n"
             + yaml.safe_dump(data, sort_keys=False))
-    return parse_scenario(text, scenario.path)
+    return parse_scenario(text, scenario.path, scenario.run_id)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    # a regular UTF-8 file of at most MAX_SCENARIO_BYTES (not /dev/zero, not a directory)
-    return parse_scenario(read_scenario_text(path), str(path))
+def load_scenario(path: str | Path, run_id: str = "") -> RunSpec:
+    """The RunSpec of a scenario file: a regular UTF-8 file of at most MAX_SCENARIO_BYTES."""
+    return parse_scenario(read_scenario_text(path), str(path), run_id)
