@@ -110,9 +110,9 @@ def test_lqr_node_without_scenario_file_names_the_parameter(tmp_path, request):
 
 
 @pytest.mark.parametrize("override, needle", [
-    ({"input_set": "bogus"}, "parameter 'input_set'"),
+    ({"section": "bogus"}, "parameter 'section'"),
     ({"scenario_file": str(REPO / "config" / "scenarios" / "retrieval.yaml")},
-     "parameter 'scenario_file'"),
+     "parameter 'run_spec'"),
 ])
 def test_lqr_node_bad_parameter_is_named(tmp_path, request, override, needle):
     params = {"scenario_file": str(ELEVATOR), **override}
@@ -164,8 +164,10 @@ def test_cdr_codec_handles_the_elevator_messages():
 
 
 def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
-    """The params file the runner writes gives the node the scenario's ElevatorLqrParams."""
-    from tether_control.nodes.lqr_controller import controller_from_parameters
+    """The params file the runner writes names the run spec; the node's LQR is built from
+    the spec exactly as in process (no law value travels as a node parameter)."""
+    from tether_base.run_spec import RunSpec
+    from tether_control.nodes.lqr_controller import lqr_of_spec
     from tether_sim.ros_runner import node_parameters
 
     data = yaml.safe_load(ELEVATOR.read_text())
@@ -173,12 +175,13 @@ def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     scenario = load_scenario(path)
-    params = node_parameters(scenario, str(path), str(tmp_path / "x.mcap"))
+    spec_file = scenario.write(tmp_path / "run_spec.json")
+    params = node_parameters(scenario, str(spec_file), str(tmp_path / "x.mcap"))
     p = params["lqr_controller"]
-    assert params["sim"]["controller_node"] == "lqr_controller"
-    assert "lqr_controller" in params["sim"]["wait_for_subscribers"]
-    assert p["scenario_file"] == str(path) and p["use_sim_time"] is True
-    assert p["fine_below_l1_m"] == -1.0 and p["torque_max_Nm"] == 0.0
+    assert scenario.wiring.command_node == "lqr_controller"
+    assert "lqr_controller" in scenario.wiring.state_subscribers
+    assert p == {"use_sim_time": True, "run_spec": str(spec_file), "run_id": scenario.run_id}
     model = scenario.build_model()
-    node_ctl = controller_from_parameters("lqr_controller", p, model)
+    node_ctl = lqr_of_spec("lqr_controller", RunSpec.read(p["run_spec"]), model, "")
     assert node_ctl.params == scenario.build_controller(model).params
+    assert node_ctl.params.degree_of_stability == 3.0 and node_ctl.params.every_n_steps == 3

@@ -84,7 +84,7 @@ def test_lockstep_run_reproduces_inprocess_run(tmp_path, request):
 def _start_run(procs: NodeProcesses, tmp_path, scenario_path, **sim_overrides):
     scenario = load_scenario(scenario_path)
     mcap = tmp_path / "run.mcap"
-    params = node_parameters(scenario, str(scenario_path), str(mcap))
+    params = node_parameters(scenario, str(scenario.write(tmp_path / "run_spec.json")), str(mcap))
     params["sim"].update(progress_period_s=0.0001, **sim_overrides)
     files = write_params_files(params, tmp_path / "params")
     procs.start("recorder", RECORDER_MODULE, "--params-file", str(files["recorder"]))
