@@ -21,8 +21,13 @@ setup:
 demo: setup
 	$(VENV)/bin/tethersim run config/scenarios/retrieval.yaml
 
+# Bytecode is written for the test run even where PYTHONDONTWRITEBYTECODE is set: without it
+# every run compiles each test module again with pytest's assertion rewriting, and every node
+# process the tests start compiles the sources it imports (measured: collection 34 s -> 17 s on
+# the loaded 2-core machine, about 0.3 s of each node start; the files go to __pycache__/,
+# which git ignores).
 test: setup
-	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q
+	env -u PYTHONDONTWRITEBYTECODE ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q
 
 bench: setup
 	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m bench.run_all

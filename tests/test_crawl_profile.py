@@ -33,7 +33,12 @@ def test_phase_durations_closed_form():
 def test_lengths_sum_speed_continuous_and_derivatives_consistent(direction):
     p = CrawlProfile(10e3, 5.0, direction=direction)
     t = np.linspace(0.0, p.duration_s + 10.0, 20001)
-    rows = np.array([p.lengths(ti) for ti in t])
+    # lengths(t) is to_length_profile().evaluate(t), and each call builds (and validates) the
+    # profile again (~2.5 ms); build it once for the 20,001 samples and check that lengths()
+    # gives the same numbers on every 100th sample
+    profile = p.to_length_profile()
+    rows = np.array([profile.evaluate(ti) for ti in t])
+    assert all(p.lengths(ti) == tuple(rows[k]) for k, ti in enumerate(t) if k % 100 == 0)
     l1, l1d, l1dd, l2, l2d, l2dd = rows.T
     assert np.allclose(l1 + l2, 10e3, rtol=0, atol=1e-9)
     assert np.allclose(l1d, -l2d) and np.allclose(l1dd, -l2dd)

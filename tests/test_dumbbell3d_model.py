@@ -107,7 +107,13 @@ def test_equations_match_lagrange_from_abel_lagrangian():
     for q in (th, ph, r):
         eq = sp.diff(lag.diff(q.diff(t)), t) - lag.diff(q) - forces[q]
         eq = eq.subs(sp.Derivative(f, t), f_dot)
-        acc[q] = sp.solve(eq, q.diff(t, 2))[0]
+        # each equation is linear in its own second derivative and has no other one (the
+        # kinetic energy is diagonal), so q'' = -eq(q''=0) / (d eq / d q''): what sp.solve
+        # finds, in 0.2 s instead of 80 s
+        q_dd = q.diff(t, 2)
+        assert sp.diff(eq, q_dd, 2) == 0
+        assert not eq.has(*(c.diff(t, 2) for c in (th, ph, r) if c is not q))
+        acc[q] = -eq.subs(q_dd, 0) / eq.diff(q_dd)
     syms = sp.symbols("th ph r thd phd rd f")
     subs_order = lambda ex: ex.subs({th.diff(t): syms[3], ph.diff(t): syms[4], r.diff(t): syms[5]}).subs(
         {th: syms[0], ph: syms[1], r: syms[2], f: syms[6]})
