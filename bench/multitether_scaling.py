@@ -30,7 +30,7 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()
 
 from tether_sim.core.integrator import IntegratorSettings, integrate_interval  # noqa: E402
-from tether_sim.models import multitether_dynamics as dyn  # noqa: E402
+from tether_sim.models.multitether import dynamics as dyn  # noqa: E402
 from tether_sim.models.multitether import MultiTether, MultiTetherParams  # noqa: E402
 from bench.report import print_results  # noqa: E402
 

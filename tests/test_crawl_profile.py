@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tether_base.errors import ParameterError
-from tether_sim.models.crawl_profile import CrawlProfile
+from tether_sim.models.elevator.crawl_profile import CrawlProfile
 
 ORBIT_PERIOD_S = 92.6 * 60  # paper, sec. 5: 400 km orbit, period 92.6 min
 

@@ -10,8 +10,8 @@ import pytest
 
 from tether_sim.core import IntegratorSettings, Plant
 from tether_sim.inprocess import run_inprocess
-from tether_sim.models import elevator_generated as gen
-from tether_sim.models.crawl_profile import CrawlProfile
+from tether_sim.models.elevator import generated as gen
+from tether_sim.models.elevator.crawl_profile import CrawlProfile
 from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
 from tether_sim.scenario import parse_scenario
 

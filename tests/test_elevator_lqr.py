@@ -99,7 +99,7 @@ def test_gains_match_python_control(locked, free):
         a, b = theta_state_space(model, input_set, *STATION)
         k = a.shape[0] // 2
         Q, R = diagonal_weights([1e10] * 3 + [1.0] * (k - 3) + [1e5] * 3 + [1.0] * (k - 3),
-                                p.input_weights())
+                                p.input_weights(model.input_sets[input_set]))
         k_pc, _, _ = control.lqr(a + p.h * np.eye(a.shape[0]), b, Q, R)
         # the Schur solver's relative Riccati residual decides how well conditioned this is
         if d.riccati_residual_rel < 1e-12:

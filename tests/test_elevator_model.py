@@ -11,7 +11,7 @@ import pytest
 
 from tether_sim.core import IntegratorSettings, Plant
 from tether_base.errors import ParameterError
-from tether_sim.models import elevator_generated as gen
+from tether_sim.models.elevator import generated as gen
 from tether_sim.models.elevator import (
     Elevator, ElevatorParams, LengthProfile, crawl_tensions, equilibrium_tensions)
 
@@ -29,9 +29,9 @@ def locked():
 
 
 def test_generated_code_is_up_to_date():
-    src = pathlib.Path(gen.__file__).with_name("elevator_derivation.py").read_bytes()
+    src = pathlib.Path(gen.__file__).with_name("derivation.py").read_bytes()
     assert hashlib.sha256(src).hexdigest() == gen.GENERATOR_SHA256, (
-        "rerun: python -m tether_sim.models.elevator_derivation")
+        "rerun: python -m tether_sim.models.elevator.derivation")
 
 
 def _distinct(poles):
@@ -187,7 +187,7 @@ def test_crawl_tensions_closed_form_and_the_slack_onset_of_fig_13():
     retrieval (Fig. 13) l1'' jumps from 0 to c^2 l1 = V^2 / l_exp = 0.01 m/s^2, and
     m2 (1 - mu2) l1'' = 46.5 N exceeds the 40.7 N at-rest tension: segment 1 goes slack whatever
     the controller does (thrusters and offset act normal to the segments)."""
-    from tether_sim.models.crawl_profile import CrawlProfile
+    from tether_sim.models.elevator.crawl_profile import CrawlProfile
 
     crawl = CrawlProfile(tether_length_m=1000.0, max_speed_m_s=1.0)
     model = Elevator(ElevatorParams(tether_length_m=1000.0, length_profile=crawl.to_length_profile()))

@@ -1,4 +1,4 @@
-"""Elevator figures in the layout of Modi, Bachmann & Misra 1993 (tether_sim.analysis.elevator_plots)."""
+"""Elevator figures in the layout of Modi, Bachmann & Misra 1993 (tether_sim.models.elevator.plots)."""
 
 from dataclasses import replace
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tether_sim.analysis import RunData
-from tether_sim.analysis.elevator_plots import attitude_figure, retrieval_figure
+from tether_sim.models.elevator.plots import attitude_figure, retrieval_figure
 from tether_sim.analysis.plots import write_figures
 from tether_sim.inprocess import run_inprocess
 from tether_sim.scenario import load_scenario

@@ -179,7 +179,8 @@ def test_analyze_script_runs_on_an_in_process_log(examples_on_path, tmp_path):
 def test_protocol_page_lists_the_channels_of_every_model():
     """docs/protocol.md is the contract a user's node is written from: every model's input
     channels (and outputs) must be on it, for each reel mode."""
-    from tether_base.registry import MODELS, build_model
+    from tether_base.registry import build_model
+    from tether_sim.models import MODELS
 
     page = (REPO / "docs" / "protocol.md").read_text()
     models = [build_model("dumbbell3d", {"reel_mode": mode}) for mode in ("tension", "rate")]

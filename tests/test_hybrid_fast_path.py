@@ -23,7 +23,7 @@ import yaml
 
 from tether_base.controller import Observation
 from tether_control.elevator_lqr import theta_state_space
-from tether_control.lqr import INPUT_SETS, design_lqr
+from tether_control.lqr import design_lqr
 from tether_sim.scenario import parse_scenario
 
 HYBRID = Path("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
@@ -74,7 +74,7 @@ class _ReferenceLqr:
         self.moving = [k for k in range(len(self.phases) - 1)
                        if any(self.phases[k][j] != 0.0 for j in (2, 3, 6, 7))]
         names = list(model.input_names)
-        self.cols = [names.index(c) for c in INPUT_SETS[self.p.input_set]]
+        self.cols = [names.index(c) for c in model.input_sets[self.p.input_set]]
         self.n_att = 4
         self.K = None
         self.fine = False

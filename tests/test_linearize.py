@@ -155,9 +155,10 @@ def test_elevator_stationkeeping_5km_values():
 
 
 def test_elevator_report_has_the_controllers_input_sets():
-    from tether_control.lqr import INPUT_SETS  # tether_base.elevator_inputs, the one table
+    from tether_sim.models.elevator import INPUT_SETS  # the one table, carried by the model
 
-    _, systems = systems_of(SCENARIOS / "elevator_stationkeeping_offset_500m.yaml")
+    model, systems = systems_of(SCENARIOS / "elevator_stationkeeping_offset_500m.yaml")
+    assert model.input_sets is INPUT_SETS  # what the LQR designs with (Elevator.input_sets)
     assert systems["attitude"].input_sets == INPUT_SETS  # offset free: every set
 
 

@@ -9,9 +9,10 @@ import scipy.linalg as sla
 from scipy.signal import place_poles
 
 from tether_control.lqr import (
-    INPUT_SETS, GainSchedule, design_lqr, diagonal_weights, pole_criterion, select_inputs,
+    GainSchedule, design_lqr, diagonal_weights, pole_criterion, select_inputs,
 )
 from tether_base.errors import ParameterError
+from tether_sim.models.elevator import INPUT_SETS  # the model's named sets, as the LQR reads them
 
 DOUBLE_INT = (np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]))
 
@@ -133,7 +134,7 @@ def test_paper_scale_weights(input_set, r):
     # R between 1e-5 and 1e-10. With Q/R up to 1e20 double precision leaves a relative residual
     # ~1e-8 even after the Newton refinement (python-control, unrefined: ~1e-7)
     A, B = gyroscopic_plant(np.random.default_rng(0))
-    Bs = select_inputs(B, INPUT_SETS["hybrid"], input_set)
+    Bs = select_inputs(B, INPUT_SETS["hybrid"], input_set, INPUT_SETS)
     Q, R = diagonal_weights([1e10, 1e10, 1e10, 1.0, 1e5, 1e5, 1e5, 1.0], [r] * Bs.shape[1])
     d = design_lqr(A, Bs, Q, R, degree_of_stability=1.0, input_set=input_set)
     assert d.riccati_residual_rel < (1e-9 if r == 1e-5 else 1e-7)
@@ -174,8 +175,8 @@ def test_criterion_all_poles_and_helpers():
 def test_select_inputs_order():
     B = np.arange(8.0).reshape(2, 4)
     names = INPUT_SETS["hybrid"]  # T_alpha, T_gamma, M_psi, F_x
-    np.testing.assert_array_equal(select_inputs(B, names, "offset_thruster"), B[:, [3, 1, 2]])
-    np.testing.assert_array_equal(select_inputs(B, names, "thruster"), B[:, :3])
+    np.testing.assert_array_equal(select_inputs(B, names, "offset_thruster", INPUT_SETS), B[:, [3, 1, 2]])
+    np.testing.assert_array_equal(select_inputs(B, names, "thruster", INPUT_SETS), B[:, :3])
     np.testing.assert_array_equal(select_inputs(B, names, ("M_psi_Nm",)), B[:, [2]])
 
 
@@ -183,13 +184,13 @@ def test_select_inputs_errors():
     B = np.zeros((2, 4))
     names = INPUT_SETS["hybrid"]
     with pytest.raises(ParameterError, match=r"input_set = 'wheel_only'.*one of"):
-        select_inputs(B, names, "wheel_only")
+        select_inputs(B, names, "wheel_only", INPUT_SETS)
     with pytest.raises(ParameterError, match=r"input_set.*unknown: \['F_y_N'\]"):
         select_inputs(B, names, ("F_x_N", "F_y_N"))
     with pytest.raises(ParameterError, match=r"input_set.*unknown: \['F_x_N'\]"):
-        select_inputs(B[:, :3], names[:3], "offset_thruster")
+        select_inputs(B[:, :3], names[:3], "offset_thruster", INPUT_SETS)
     with pytest.raises(ParameterError, match=r"^B = 'shape \(2, 3\)'"):
-        select_inputs(B[:, :3], names, "thruster")
+        select_inputs(B[:, :3], names, "thruster", INPUT_SETS)
 
 
 # --- bad input -------------------------------------------------------------------------------

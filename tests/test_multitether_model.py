@@ -15,7 +15,7 @@ from tether_base.errors import ParameterError, ScenarioError
 from tether_base.registry import build_model
 from tether_sim.core import IntegratorSettings, Plant
 from tether_sim.core.integrator import integrate_interval
-from tether_sim.models import multitether_dynamics as dyn
+from tether_sim.models.multitether import dynamics as dyn
 from tether_sim.models.multitether import (MultiTether, MultiTetherParams,
                                            elastic_equilibrium_length)
 

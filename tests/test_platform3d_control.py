@@ -18,7 +18,7 @@ import yaml
 from tether_base.errors import ParameterError, ScenarioError
 from tether_control.platform3d_lqr import (Platform3dLqr, Platform3dLqrParams, build_platform_controller,
                                            least_damped_mode)
-from tether_sim.analysis.platform3d_metrics import platform3d_metrics
+from tether_sim.models.platform3d.metrics import platform3d_metrics
 from tether_sim.analysis.run_data import RunData
 from tether_sim.inprocess import run_inprocess
 from tether_sim.models.platform3d import Platform3D, Platform3DParams

@@ -16,11 +16,11 @@ import pytest
 from tether_base.errors import ParameterError
 from tether_base.registry import build_model, load_path, model_plug
 from tether_sim.core import IntegratorSettings, Plant
-from tether_sim.models import platform3d_generated as gen
+from tether_sim.models.platform3d import generated as gen
 from tether_sim.models.platform3d import (
     Platform3D, Platform3DParams, first_order_equilibrium, in_plane_equilibrium_closed_form,
     stationkeeping_equilibrium)
-from tether_sim.models.platform3d_linear import (
+from tether_sim.models.platform3d.linear import (
     OUTPUT_SETS, analysis_report, controllability_matrix, linearize_at_equilibrium,
     nondimensional, note_groups, note_matrices, observability_matrix, pbh_margin, rank, subsystems)
 
@@ -48,9 +48,9 @@ def linear(model):
 
 
 def test_generated_code_is_up_to_date():
-    src = pathlib.Path(gen.__file__).with_name("platform3d_derivation.py").read_bytes()
+    src = pathlib.Path(gen.__file__).with_name("derivation.py").read_bytes()
     assert hashlib.sha256(src).hexdigest() == gen.GENERATOR_SHA256, (
-        "rerun: python -m tether_sim.models.platform3d_derivation")
+        "rerun: python -m tether_sim.models.platform3d.derivation")
 
 
 # ---- equilibrium ----------------------------------------------------------------------------

@@ -102,7 +102,7 @@ def test_reel_only_cycle_gain_is_the_libration_rates_loan():
 
 
 def test_figures_are_written(tmp_path):
-    from tether_sim.analysis.pumping_plots import write_pumping_figures
+    from tether_sim.models.pumping.plots import write_pumping_figures
 
     scenario, _, data, _ = _run("pumping_quasi_equilibrium")
     paths = write_pumping_figures(data, tmp_path, scenario, scenario.build_model().orbit_period_s,

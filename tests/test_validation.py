@@ -208,7 +208,7 @@ def test_dataclasses_share_the_rules():
 def test_elevator_length_profile_records_reject_booleans_and_bad_lengths():
     """The profile's records go through the same rules (YAML `true` is not 1 m)."""
     from tether_base.errors import ParameterError
-    from tether_sim.models.elevator_config import build
+    from tether_sim.models.elevator.config import build
 
     record = [0.0, 500.0, 0.0, 0.0, 0.0, 500.0, 0.0, 0.0, 0.0]
     build({"tether_length_m": 1000.0, "length_profile": {"phases": [record]}})  # valid

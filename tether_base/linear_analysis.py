@@ -13,9 +13,9 @@ How ranks are judged. The Kalman rank counts the singular values of [B, AB, ...,
 something only when A and B have entries of comparable size, hence the scaled variables, and
 when the powers of A do not spread the blocks over many decades: the test runs on A / rho, rho
 the spectral radius (time in units of 1/(rho omega); the rank is the same in exact arithmetic,
-each block k is only multiplied by rho^-k). Measured: the elevator at l2 = 10 m (rho = 92) has
-singular values down to 1e-12 of the largest with A, 2e-6 with A / rho. The
-rank alone hides how close a mode is to being lost, so every rank comes with its
+each block k is only multiplied by rho^-k). Measured: a two-segment tether system at a 10 m
+segment (rho = 92) has singular values down to 1e-12 of the largest with A, 2e-6 with
+A / rho. The rank alone hides how close a mode is to being lost, so every rank comes with its
 Popov-Belevitch-Hautus margin min over the eigenvalues s of A of sigma_min([A - s I, B]),
 in the system's own units: 0 for a mode out of reach, small for one the input barely reaches.
 """

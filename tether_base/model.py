@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -162,18 +162,24 @@ class ModelDefaults:
 
 @dataclass(frozen=True)
 class ModelPlug:
-    """How one model of a scenario's `model.name` is built and analysed.
+    """Everything generic code reaches of one model, named by a scenario's `model.name`.
+
+    A model is a package (tether_sim/models/<name>/ for the project's) whose `PLUG` is this;
+    the members other than `build` are import paths 'module:function', so reading a plug
+    imports neither the model nor matplotlib.
 
     build(params) -> model: from the scenario's `model.params` (unknown keys are errors);
-    figures: import path 'module:function' of the model's own figure layouts,
-        function(data, out_dir, scenario, period_s, title) -> [paths]; None: the generic
-        time histories only. A path, so building a model never imports matplotlib;
-    metrics: import path of function(data, scenario, model) -> {name: value} with the
-        model's own metrics, added to the generic ones; None: the generic ones only;
-    linear_analysis: import path of function(model, x0, at) -> [tether_base.linear_analysis.
-        LinearSystem] for `tethersim linearize` (x0 the scenario's initial state, at
-        "equilibrium", "initial" or None for the model's own choice); None: the model does
-        not linearize (the command says so).
+    figures: function(data, out_dir, scenario, period_s, title) -> [paths] of the model's own
+        figure layouts; None: the generic time histories only;
+    metrics: function(data, scenario, model) -> {name: value} with the model's own metrics,
+        added to the generic ones; None: the generic ones only;
+    linear_analysis: function(model, x0, at) -> [tether_base.linear_analysis.LinearSystem] for
+        `tethersim linearize` (x0 the scenario's initial state, at "equilibrium", "initial" or
+        None for the model's own choice); None: the model does not linearize (the command says
+        so);
+    studies: command name -> function(subparsers) of the `tethersim` subcommands the model
+        contributes: the function adds its argparse parser and sets its `func(args) -> exit
+        code` default; names are unique over all models.
     """
 
     name: str
@@ -181,6 +187,7 @@ class ModelPlug:
     figures: str | None = None
     metrics: str | None = None
     linear_analysis: str | None = None
+    studies: Mapping[str, str] = field(default_factory=dict)
 
 
 def linearize(rhs: Callable[[float, np.ndarray, np.ndarray], np.ndarray], x0, u0,

@@ -1,7 +1,7 @@
 """The model of a scenario file, for nodes that need the model but not the run (a controller
 designing on the model's linearization): read without the simulator's scenario parser.
 
-    model, x0 = load_model_from_scenario("config/scenarios/elevator_retrieval_hybrid_1km.yaml")
+    model, x0 = load_model_from_scenario("config/scenarios/<scenario>.yaml")
 """
 
 from __future__ import annotations

@@ -1,46 +1,48 @@
 """Every model and controller a scenario can name, as import paths.
 
 A scenario's `model.name` / `controller.name` is looked up, in order:
-1. the built-in tables below (one line per model or controller of the project);
+1. the built-in tables, which live with the code they name: `MODELS_TABLE` and
+   `CONTROLLERS_TABLE` are the import paths of those tables (name -> plug path);
 2. Python entry points of the groups `tethersim.models` / `tethersim.controllers` (an
    installed package of a user's own registers there);
 3. a `package.module:attribute` path (a module on PYTHONPATH; the ROS runner passes its
    PYTHONPATH on to the nodes, so the same path works in every process).
 
 A model entry points at a `tether_base.model.ModelPlug`, a controller entry at a
-`tether_base.wiring.ControllerPlug`. Entries are import paths, not imports, so neither
-`tether_sim` nor `tether_control` imports the other: each is loaded when a scenario names it.
+`tether_base.wiring.ControllerPlug`. Entries are import paths, not imports, so this layer
+names no model or controller and neither `tether_sim` nor `tether_control` imports the other:
+each is loaded when a scenario names it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
+import warnings
 from importlib.metadata import entry_points
 from typing import Any
 
 from tether_base.errors import ScenarioError
 
-__all__ = ["MODELS", "CONTROLLERS", "model_plug", "find_model_plug", "controller_plug",
-           "build_model", "load_path", "construct"]
+__all__ = ["MODELS_TABLE", "CONTROLLERS_TABLE", "MODEL_GROUP", "CONTROLLER_GROUP",
+           "builtin_models", "builtin_controllers", "model_plug", "find_model_plug",
+           "model_plugs", "model_studies", "controller_plug", "build_model", "load_path",
+           "construct"]
 
-MODELS: dict[str, str] = {
-    "dumbbell3d": "tether_sim.models.dumbbell3d_config:PLUG",
-    "elevator": "tether_sim.models.elevator_config:PLUG",
-    "platform3d": "tether_sim.models.platform3d_config:PLUG",
-    "pumping": "tether_sim.models.pumping_config:PLUG",
-    "multitether": "tether_sim.models.multitether_config:PLUG",
-}
+MODELS_TABLE = "tether_sim.models:MODELS"
+CONTROLLERS_TABLE = "tether_control:CONTROLLERS"
+MODEL_GROUP = "tethersim.models"
+CONTROLLER_GROUP = "tethersim.controllers"
 
-CONTROLLERS: dict[str, str] = {
-    "lyapunov": "tether_control.nodes.lyapunov_controller:PLUG",
-    "lqr": "tether_control.nodes.lqr_controller:PLUG",
-    "hybrid": "tether_control.nodes.hybrid_switch:PLUG",
-    "external": "tether_control.external:PLUG",
-    "platform_lqr": "tether_control.nodes.platform_lqr:PLUG",
-    "pumping": "tether_control.nodes.pumping:PLUG",
-    "prescribed_motion": "tether_control.nodes.prescribed_motion:PLUG",
-}
+
+def builtin_models() -> dict[str, str]:
+    """The project's models: registry name -> import path of its plug."""
+    return _load(MODELS_TABLE, "the built-in model table")
+
+
+def builtin_controllers() -> dict[str, str]:
+    """The project's controllers: registry name -> import path of its plug."""
+    return _load(CONTROLLERS_TABLE, "the built-in controller table")
 
 
 def _load(path: str, what: str):
@@ -81,7 +83,7 @@ def _lookup(name: Any, table: dict[str, str], group: str, what: str):
 def model_plug(name: str):
     from tether_base.model import ModelPlug
 
-    return _resolve(name, MODELS, "tethersim.models", "model.name", ModelPlug)
+    return _resolve(name, builtin_models(), MODEL_GROUP, "model.name", ModelPlug)
 
 
 def find_model_plug(*names: str | None):
@@ -96,6 +98,38 @@ def find_model_plug(*names: str | None):
     return None
 
 
+def model_plugs() -> list:
+    """The plug of every built-in model, then of every installed one (entry points); an
+    entry point that fails to load is skipped with a warning, so one broken package does not
+    take the command line down."""
+    from tether_base.model import ModelPlug
+
+    plugs = [_load(path, f"model {name!r}") for name, path in builtin_models().items()]
+    for ep in entry_points(group=MODEL_GROUP):
+        try:
+            plug = ep.load()
+        except Exception as exc:  # noqa: BLE001 -- a user's package: report, go on
+            warnings.warn(f"entry point {ep.name!r} of {MODEL_GROUP}: cannot load ({exc})")
+            continue
+        if isinstance(plug, ModelPlug):
+            plugs.append(plug)
+    return plugs
+
+
+def model_studies() -> dict[str, str]:
+    """Command name -> import path of every model's studies (ModelPlug.studies), for the
+    command line; two models contributing one name is an error."""
+    studies: dict[str, str] = {}
+    owner: dict[str, str] = {}
+    for plug in model_plugs():
+        for command, path in plug.studies.items():
+            if command in studies:
+                raise ScenarioError(f"study {command!r} of model {plug.name!r}: model "
+                                    f"{owner[command]!r} already has a study of that name")
+            studies[command], owner[command] = path, plug.name
+    return studies
+
+
 def load_path(path: str, what: str = "import path"):
     """The object an 'package.module:attribute' path names."""
     return _load(path, what)
@@ -104,7 +138,8 @@ def load_path(path: str, what: str = "import path"):
 def controller_plug(name: str):
     from tether_base.wiring import ControllerPlug
 
-    return _resolve(name, CONTROLLERS, "tethersim.controllers", "controller.name", ControllerPlug)
+    return _resolve(name, builtin_controllers(), CONTROLLER_GROUP, "controller.name",
+                    ControllerPlug)
 
 
 def build_model(name: str, params: dict | None):

@@ -63,8 +63,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tether_base.controller import Command, StateFeedback
-from tether_control.lqr import (INPUT_SETS, GainSchedule, InterpolatedDesign, LqrDesign,
-                                _sorted_poles, diagonal_weights, select_inputs)
+from tether_control.lqr import (GainSchedule, InterpolatedDesign, LqrDesign, _sorted_poles,
+                                diagonal_weights, select_inputs)
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
 
@@ -72,7 +72,8 @@ __all__ = ["ElevatorLqrParams", "ElevatorLqrController", "theta_state_space",
            "DEFAULT_INPUT_WEIGHTS", "DEFAULT_DEGREE_OF_STABILITY"]
 
 _P = "controller.params."
-# per input set (module docstring); R applies to u~ = u / thetadot^2
+# per input set of the model (Elevator.input_sets; module docstring); R applies to
+# u~ = u / thetadot^2
 DEFAULT_DEGREE_OF_STABILITY = {"thruster": 3.75, "offset_thruster": 0.5, "hybrid": 2.75}
 DEFAULT_INPUT_WEIGHTS = {
     "thruster": {"thruster_weight": 1e-6, "wheel_weight": 1e-6, "offset_force_weight": 1e-9},
@@ -83,7 +84,7 @@ DEFAULT_INPUT_WEIGHTS = {
 
 @dataclass(frozen=True)
 class ElevatorLqrParams:
-    input_set: str = "thruster"  # key of tether_control.lqr.INPUT_SETS
+    input_set: str = "thruster"  # a set of the model's `input_sets` with defaults here
     angle_weight: float = 1e10        # Q on psi, alpha, gamma (1/rad^2)
     angle_rate_weight: float = 1e5    # Q on psi', alpha', gamma' (per (rad/rad)^2)
     offset_weight: float = 1.0        # Q on x (1/m^2), offset-free model only
@@ -111,7 +112,7 @@ class ElevatorLqrParams:
 
     def __post_init__(self):
         c = check_fields(self, _P)
-        c.choice("input_set", options=sorted(INPUT_SETS))
+        c.choice("input_set", options=sorted(DEFAULT_DEGREE_OF_STABILITY))
         c.number("angle_weight", "angle_rate_weight", "offset_weight", "offset_rate_weight", ge=0)
         c.number("thruster_weight", "wheel_weight", "offset_force_weight", gt=0, optional=True)
         c.number("length_tolerance_m", gt=0, unit="m")
@@ -143,10 +144,11 @@ class ElevatorLqrParams:
         v = getattr(self, name)
         return float(v) if v is not None else DEFAULT_INPUT_WEIGHTS[self.input_set][name]
 
-    def input_weights(self) -> list[float]:
+    def input_weights(self, channels) -> list[float]:
+        """R weights of the set's `channels` (model.input_sets[input_set]), in their order."""
         t, w, f = (self.weight(n) for n in ("thruster_weight", "wheel_weight", "offset_force_weight"))
         by_name = {"T_alpha_N": t, "T_gamma_N": t, "M_psi_Nm": w, "F_x_N": f}
-        return [by_name[c] for c in INPUT_SETS[self.input_set]]
+        return [by_name[c] for c in channels]
 
     def limits(self) -> dict[str, float]:
         return {"T_alpha_N": self.thrust_max_N, "T_gamma_N": self.thrust_max_N,
@@ -155,12 +157,13 @@ class ElevatorLqrParams:
 
 def theta_state_space(model, input_set: str, l1_m, l2_m, l1_prime=0.0, l2_prime=0.0,
                       l1_second=0.0, l2_second=0.0):
-    """(A_th, B_th) of x_th = [q, q'] with inputs u~ of the set (module docstring)."""
+    """(A_th, B_th) of x_th = [q, q'] with inputs u~ of the model's set `input_set` (module
+    docstring)."""
     mm, cc, kk, _, bb = model.theta_form(l1_m, l2_m, l1_prime, l2_prime, l1_second, l2_second)
     k = mm.shape[0]
     a = np.block([[np.zeros((k, k)), np.eye(k)],
                   [-np.linalg.solve(mm, kk), -np.linalg.solve(mm, cc)]])
-    bs = select_inputs(bb, model.input_names, input_set)
+    bs = select_inputs(bb, model.input_names, input_set, model.input_sets)
     b = np.vstack([np.zeros_like(bs), np.linalg.solve(mm, bs)])
     return a, b
 
@@ -176,13 +179,17 @@ class ElevatorLqrController(StateFeedback):
         self.params = params
         self.model = model
         self.channel_names = tuple(model.input_names)
+        if params.input_set not in model.input_sets:
+            raise ParameterError(_P + "input_set", params.input_set,
+                                 f"one of the model's input sets {sorted(model.input_sets)}")
+        set_channels = model.input_sets[params.input_set]
         if params.input_set != "thruster" and not model.offset_free:
             raise ParameterError(_P + "input_set", params.input_set,
                                  "'thruster' with the offset locked (F_x needs model offset: free)")
         self.n_att = 4 if model.offset_free else 3
         qa = [params.angle_weight] * 3 + [params.offset_weight] * (self.n_att - 3)
         qr = [params.angle_rate_weight] * 3 + [params.offset_rate_weight] * (self.n_att - 3)
-        Q, R = diagonal_weights(qa + qr, params.input_weights())
+        Q, R = diagonal_weights(qa + qr, params.input_weights(set_channels))
         fine_l1 = (params.fine_below_l1_m if params.fine_below_l1_m is not None
                    else model.params.tether_length_m / 10)
         self.fine_below_l1_m = fine_l1
@@ -210,14 +217,14 @@ class ElevatorLqrController(StateFeedback):
         self._phases = model.params.profile.phases
         self._phase_starts = [float(r[0]) for r in self._phases]
         self._seg_of_phase = {seg[0]: i for i, seg in enumerate(self._segments)}
-        self._cols = [self.channel_names.index(c) for c in INPUT_SETS[params.input_set]]
+        self._cols = [self.channel_names.index(c) for c in set_channels]
         # where u_set goes in the command: a slice when the set's channels are contiguous and
         # in order (thruster), else an index array (converted once, not per command)
         c0 = self._cols[0]
         self._put = (slice(c0, c0 + len(self._cols)) if self._cols == list(range(c0, c0 + len(self._cols)))
                      else np.array(self._cols, dtype=np.intp))
         self._n_channels = len(self.channel_names)
-        self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
+        self._limits = np.array([params.limits()[c] for c in set_channels])
         self._neg_limits = -self._limits
         self._unlimited = bool(np.all(np.isinf(self._limits)))
         self._z = np.empty(2 * self.n_att)  # [q, q_dot] of the attitude, filled per command
@@ -350,7 +357,7 @@ class ElevatorLqrController(StateFeedback):
 
     def set_command(self, q, q_dot, orbit_rate_rad_s: float, time_s: float | None = None):
         """command_at's law on the input set only: (u (m_set,), saturated (m_set,) or None when
-        no channel is limited), in INPUT_SETS order (channels: self._cols). For callers that
+        no channel is limited), in the input set's order (channels: self._cols). For callers that
         combine commands (HybridLqrController) without building a Command per controller."""
         thd = float(orbit_rate_rad_s)
         if not (math.isfinite(thd) and thd > 0):

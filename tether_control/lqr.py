@@ -33,16 +33,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from tether_base.elevator_inputs import ELEVATOR_INPUT_SETS
 from tether_base.errors import ParameterError
 from tether_base.validation import finite_vector, number
 
-__all__ = ["INPUT_SETS", "GainSchedule", "GainTable", "InterpolatedDesign", "LqrDesign",
+__all__ = ["GainSchedule", "GainTable", "InterpolatedDesign", "LqrDesign",
            "design_lqr", "lqr_gain_derivative", "refine_lqr", "design_dlqr", "diagonal_weights",
            "dominant_poles", "pole_criterion", "select_inputs", "uncontrollable_modes"]
-
-# Elevator input sets (issue 3, item 4; paper secs. 4, 5.3). Column order of the returned B.
-INPUT_SETS = ELEVATOR_INPUT_SETS
 
 DOMINANCE_RATIO = 5.0
 # Relative tolerances (documented here, used below).
@@ -109,9 +105,10 @@ def diagonal_weights(state_weights: Sequence[float], input_weights: Sequence[flo
             np.diag(finite_vector("input_weights", input_weights, gt=0)))
 
 
-def select_inputs(B, all_input_names: Sequence[str], input_set: str | Sequence[str]) -> np.ndarray:
-    """The columns of B for `input_set` (a key of INPUT_SETS or a sequence of input names),
-    in the set's order.
+def select_inputs(B, all_input_names: Sequence[str], input_set: str | Sequence[str],
+                  input_sets: Mapping[str, Sequence[str]] | None = None) -> np.ndarray:
+    """The columns of B for `input_set`, in the set's order: a sequence of input names, or the
+    name of one of `input_sets` (a model's named groups, e.g. the elevator's `input_sets`).
 
     Raises:
         ParameterError: unknown set ("input_set"), an input the model does not have, or a
@@ -122,9 +119,10 @@ def select_inputs(B, all_input_names: Sequence[str], input_set: str | Sequence[s
     if B.ndim != 2 or B.shape[1] != len(names):
         raise ParameterError("B", f"shape {B.shape}", f"(n, {len(names)}) for inputs {names}")
     if isinstance(input_set, str):
-        if input_set not in INPUT_SETS:
-            raise ParameterError("input_set", input_set, f"one of {sorted(INPUT_SETS)}")
-        wanted = INPUT_SETS[input_set]
+        known = input_sets or {}
+        if input_set not in known:
+            raise ParameterError("input_set", input_set, f"one of {sorted(known)}")
+        wanted = tuple(known[input_set])
     else:
         wanted = tuple(input_set)
     missing = [w for w in wanted if w not in names]

@@ -17,7 +17,7 @@ PD term on the residual brings the system back to the prescription:
     length, radius   m_i (w_n^2 e + 2 zeta w_n e_dot)  (pull more when too long; e = c - c(t))
     spin             -I_kk k_spin (omega_k - w(t))
 The residual between the prescription and the simulated motion is a metric of the run
-(tether_sim.analysis.multitether_metrics: prescription_residual_max_m / _rad_s).
+(tether_sim.models.multitether.metrics: prescription_residual_max_m / _rad_s).
 
 This package does not import the simulator: the model object comes through the plug and is
 used through its declared members (tether_sim.models.multitether.MultiTether docstring).

@@ -7,7 +7,7 @@
     tethersim export runs/retrieval-.../retrieval.mcap --csv retrieval.csv  # one row per step
     tethersim check config/scenarios/retrieval.yaml          # validate a scenario only
     tethersim linearize config/scenarios/platform_transient_uncontrolled.yaml  # A, B, poles, ranks
-    tethersim lqr-study config/scenarios/platform_transient_lqr.yaml --out runs/study  # note Figs. 2-3
+    tethersim poles --l1-m 5000 500 --l2-m 5000 500          # a study a model contributes
 
 A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>.mcap, metrics.json,
 figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import signal
 import sys
 import time
@@ -34,21 +33,12 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()
 
 from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
+from tether_sim.cli_support import json_safe, load_scenario_naming_file  # noqa: E402
 
 __all__ = ["main"]
 
 NO_CONTROLLER_WARNING = ("no controller: the sim integrates zero commands; commands published "
                          "on /tether/command are ignored")
-
-
-def _json_safe(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    return value
 
 
 def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
@@ -65,7 +55,7 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
               "expectations": (check_expectations(metrics, scenario.expect, scenario.controller_name)
                                if scenario else [])}
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "metrics.json").write_text(json.dumps(_json_safe(result), indent=2) + "\n")
+    (out_dir / "metrics.json").write_text(json.dumps(json_safe(result), indent=2) + "\n")
     title = f"{scenario.name}: {scenario.description[:90]}" if scenario else str(mcap_path)
     write_figures(data, out_dir / "figures", scenario, title=scenario.name if scenario else title)
     return result
@@ -123,19 +113,6 @@ def _move_run_dir(src: Path, dst: Path) -> None:
             metrics.write_text(json.dumps(data, indent=2) + "\n")
 
 
-def _load_scenario(path: str):
-    """The scenario of `path`; its errors name the file (one line, exit 2 in `main`)."""
-    from tether_sim.scenario import load_scenario
-
-    try:
-        return load_scenario(path)
-    except (ScenarioError, ParameterError) as exc:
-        shown = path if len(path) <= 200 else path[:200] + "..."
-        if shown not in str(exc):
-            exc.args = (f"{shown}: {exc}",)  # str() of both error types is args[0]
-        raise
-
-
 def cmd_run(args) -> int:
     # SIGTERM at any moment of a run (folder set-up, the run, the analysis) ends it through the
     # failure path below, not by the default action that left the folder .partial; the
@@ -154,7 +131,7 @@ def cmd_run(args) -> int:
 
 
 def _run(args) -> int:
-    scenario = _load_scenario(args.scenario)  # bad input fails here, before any folder exists
+    scenario = load_scenario_naming_file(args.scenario)  # bad input fails here, before any folder exists
     if args.controller_node:
         if args.inprocess:
             raise ParameterError("--controller-node", args.controller_node,
@@ -288,7 +265,7 @@ def cmd_replay(args) -> int:
 
 
 def cmd_check(args) -> int:
-    s = _load_scenario(args.scenario)
+    s = load_scenario_naming_file(args.scenario)
     controller = f"controller {s.controller_name}" if s.controller_name is not None else "no controller"
     print(f"{s.name}: model {s.model_name}, {controller}, "
           f"{s.run.n_steps} steps of {s.run.control_period_s} s, {len(s.expect)} expectations")
@@ -319,46 +296,6 @@ def cmd_wiring(args) -> int:
     return 0
 
 
-def _format_poles(poles) -> str:
-    """Conjugate pairs as re +/- im j (one entry each), real roots alone, by size."""
-    import numpy as np
-
-    shown = sorted((z for z in np.asarray(poles) if z.imag >= -1e-12), key=abs)
-    return ", ".join(f"{z.real:.4f} ± {z.imag:.4f}j" if z.imag > 1e-9 else f"{z.real:.4f}"
-                     for z in shown)
-
-
-def cmd_poles(args) -> int:
-    """Open-loop poles of the linearised elevator model (Modi et al. 1993 sec. 4), units of n, and
-    optionally the closed-loop poles of the default LQR design of an input set."""
-    from tether_base.registry import controller_plug
-    from tether_sim.models.elevator import Elevator, ElevatorParams, LengthProfile
-
-    if len(args.l1_m) != len(args.l2_m):
-        raise ParameterError("--l2-m", args.l2_m, f"as many values as --l1-m ({len(args.l1_m)})")
-    offsets = ("locked", "free") if args.offset == "both" else (args.offset,)
-    masses = {"elevator_mass_kg": args.elevator_mass_kg, "platform_mass_kg": args.platform_mass_kg}
-    masses = {k: v for k, v in masses.items() if v is not None}
-    print(f"poles in units of the orbit rate n ({', '.join(f'{k} = {v:g}' for k, v in masses.items()) or 'paper masses'})")
-    for l1, l2 in zip(args.l1_m, args.l2_m, strict=True):
-        for offset in offsets:
-            params = ElevatorParams(offset=offset, tether_length_m=l1 + l2,
-                                    length_profile=LengthProfile.constant(l1, l2), **masses)
-            model = Elevator(params)
-            poles = model.open_loop_poles(l1, l2)
-            unstable = poles.real.max()
-            print(f"l1 = {l1:g} m, l2 = {l2:g} m, offset {offset}: open loop {_format_poles(poles)}"
-                  + (f"  (unstable root {unstable:.4f})" if unstable > 1e-9 else ""))
-            # the offset sets need x free (the controller says so); a locked row shows the poles only
-            if args.input_set and (offset == "free" or args.input_set == "thruster"):
-                c = controller_plug("lqr").build({"input_set": args.input_set}, model)
-                d = c.redesign([l1, l2, 0.0, 0.0, 0.0, 0.0])
-                print(f"    {args.input_set} LQR (defaults, h = {c.params.h:g}): closed loop "
-                      f"{_format_poles(d.closed_loop_poles)}; dominant: "
-                      f"{_format_poles(d.dominant_poles())}; criterion (left of -1, within 45 deg) {'met' if d.meets_criterion() else 'not met'}")
-    return 0
-
-
 def cmd_linearize(args) -> int:
     """A and B of the scenario's model at its equilibrium or initial state, eigenvalues in units of
     the orbit rate, controllability and observability ranks (tether_base.linear_analysis)."""
@@ -366,7 +303,7 @@ def cmd_linearize(args) -> int:
     from tether_base.model_file import initial_state_kwargs
     from tether_base.registry import load_path, model_plug
 
-    scenario = _load_scenario(args.scenario)
+    scenario = load_scenario_naming_file(args.scenario)
     plug = model_plug(scenario.model_name)
     if plug.linear_analysis is None:
         print(f"tethersim: error: model {scenario.model_name!r} of {args.scenario} does not "
@@ -377,7 +314,7 @@ def cmd_linearize(args) -> int:
     function = load_path(plug.linear_analysis, f"model {scenario.model_name!r}: linear_analysis")
     systems = function(model, x0, args.at)
     if args.json:
-        print(json.dumps(_json_safe({"scenario": scenario.name, "model": scenario.model_name,
+        print(json.dumps(json_safe({"scenario": scenario.name, "model": scenario.model_name,
                                      "at": args.at or "the model's default", **report(systems)}),
                          indent=1))
         return 0
@@ -386,54 +323,16 @@ def cmd_linearize(args) -> int:
     return 0
 
 
-def cmd_lqr_study(args) -> int:
-    """The note's Figs. 2-3 for a platform3d scenario: Re of the least-damped oscillatory
-    closed-loop mode of each subsystem vs Q = q I, one curve per R = r I (a figure and a JSON
-    table), with the scenario's own design marked where its weights are multiples of I."""
-    import numpy as np
+def add_model_studies(subparsers) -> None:
+    """The subcommands every registered model contributes (ModelPlug.studies): each study's
+    function adds its own parser; this module names no model."""
+    from tether_base.registry import load_path, model_studies
 
-    from tether_base.registry import controller_plug
-    from tether_sim.analysis.platform3d_plots import DPI, weight_study_figure
-
-    scenario = _load_scenario(args.scenario)
-    if scenario.model_name != "platform3d":
-        raise ScenarioError(f"lqr-study is the platform3d LQR's study (the note's Figs. 2-3); "
-                            f"{args.scenario} has model {scenario.model_name!r}")
-    if not (0 < args.q_min < args.q_max) or args.q_count < 2 or any(not r > 0 for r in args.r):
-        raise ParameterError("--q-min/--q-max/--q-count/--r", (args.q_min, args.q_max, args.q_count, args.r),
-                             "0 < q_min < q_max, q_count >= 2 and every r > 0")
-    model = scenario.build_model()
-    own = scenario.controller_params if scenario.controller_name == "platform_lqr" else {}
-    params = {k: v for k, v in (own or {}).items() if k not in ("feedback", "estimator", "nodes")}
-    controller = controller_plug("platform_lqr").make(params, model, scenario.wiring_context())
-    q_scales = np.logspace(np.log10(args.q_min), np.log10(args.q_max), args.q_count)
-    r_scales = list(args.r)
-    real_parts, design, table = {}, {}, {"q_scales": q_scales.tolist(), "r_scales": r_scales}
-    for name in ("in_plane", "out_of_plane"):
-        real_parts[name] = controller.weight_study(q_scales, r_scales, name)
-        table[name] = real_parts[name].tolist()
-        mode = controller.design.least_damped(name)
-        q_w = np.asarray(getattr(controller.params, f"{name}_state_weights"), float)
-        r_w = np.asarray(getattr(controller.params, f"{name}_input_weights"), float)
-        scalar = q_w.ndim == 1 and np.all(q_w == q_w[0]) and r_w.ndim == 1 and np.all(r_w == r_w[0])
-        if mode is not None and scalar and q_w[0] > 0:
-            design[name] = (float(q_w[0] / r_w[0]), mode.real)  # the same poles as q/r, r = 1
-            table[f"{name}_design"] = {"q_over_r": design[name][0], "least_damped": [mode.real, mode.imag]}
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    fig = weight_study_figure(q_scales, r_scales, real_parts, design, scenario.name)
-    png = out / f"{scenario.name}_lqr_study.png"
-    fig.savefig(png, dpi=DPI)
-    (out / f"{scenario.name}_lqr_study.json").write_text(json.dumps(_json_safe(table), indent=1))
-    print(f"least-damped oscillatory mode, real part in units of the orbit rate (Q = q I, R = r I)")
-    for name in ("in_plane", "out_of_plane"):
-        for r, row in zip(r_scales, real_parts[name]):
-            cells = "  ".join(f"{v:+.4f}" for v in row[:: max(1, len(row) // 6)])
-            print(f"  {name:<13} R = {r:<6g} q = {q_scales[0]:g} .. {q_scales[-1]:g}: {cells}")
-        if name in design:
-            print(f"  {name:<13} design (Q/R = {design[name][0]:g}): {design[name][1]:+.4f}")
-    print(f"figure: {png}")
-    return 0
+    for command, path in model_studies().items():
+        if command in subparsers.choices:
+            raise ScenarioError(f"a model's study {command!r} ({path}) has the name of a "
+                                "tethersim command")
+        load_path(path, f"study {command!r}")(subparsers)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -484,16 +383,6 @@ def build_parser() -> argparse.ArgumentParser:
     wir.add_argument("--json", action="store_true", help="the wiring as JSON (the launch file reads it)")
     wir.add_argument("--output-path", default="", help="with --json: the recorder's MCAP file")
     wir.set_defaults(func=cmd_wiring)
-    pol = sub.add_parser("poles", help="elevator model: linearised poles for given lengths and masses")
-    pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0], help="station-elevator segment(s), m")
-    pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0], help="elevator-platform segment(s), m")
-    pol.add_argument("--offset", choices=("locked", "free", "both"), default="both",
-                     help="trolley offset x locked, free, or both (default both)")
-    pol.add_argument("--elevator-mass-kg", type=float, default=None, help="default: the paper's 5000 kg")
-    pol.add_argument("--platform-mass-kg", type=float, default=None, help="default: the paper's 10000 kg")
-    pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,
-                     help="also report the default LQR design's closed-loop poles")
-    pol.set_defaults(func=cmd_poles)
     lin = sub.add_parser("linearize", help="A, B, eigenvalues (units of the orbit rate), "
                          "controllability and observability ranks of a scenario's model")
     lin.add_argument("scenario", help="scenario YAML file")
@@ -503,16 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
     lin.add_argument("--json", action="store_true", help="the whole report as JSON")
     lin.add_argument("--no-matrices", action="store_true", help="text without A and B")
     lin.set_defaults(func=cmd_linearize)
-    stu = sub.add_parser("lqr-study", help="platform3d: least-damped closed-loop mode vs the "
-                         "LQR weights Q = q I, R = r I (the note's Figs. 2-3)")
-    stu.add_argument("scenario", help="a platform3d scenario YAML file")
-    stu.add_argument("--out", default=".", help="folder for the figure and the JSON table")
-    stu.add_argument("--q-min", type=float, default=1e-2, help="smallest Q scale (default 0.01)")
-    stu.add_argument("--q-max", type=float, default=1e3, help="largest Q scale (default 1000)")
-    stu.add_argument("--q-count", type=int, default=41, help="Q scales, log spaced (default 41)")
-    stu.add_argument("--r", type=float, nargs="+", default=[0.1, 1.0, 10.0],
-                     help="R scales, one curve each (default 0.1 1 10)")
-    stu.set_defaults(func=cmd_lqr_study)
+    add_model_studies(sub)  # e.g. `tethersim poles`: the commands the models contribute
     from tether_sim.campaign.cli import add_parser as add_sweep_parser
 
     add_sweep_parser(sub)  # `tethersim sweep`: campaigns (tether_sim/campaign, docs/campaigns.md)

@@ -1,16 +1,15 @@
 """Metrics of a run, named with units, and the check of a scenario's `expect:` block.
 
+The generic metrics every run gets are defined here; a model's own come from its plug
+(`ModelPlug.metrics`, found by TetherState.model) and are defined in its package.
+
 Definitions (so a number in a report means one thing):
-  time_to_target_orbits   first time after which the separation stays within 1 % of the
-                          commanded length change |r0 - r_f| of the target r_f.
   settling_time_orbits    first time after which every angle coordinate (theta, phi; psi,
                           alpha, gamma) stays below 10 % of the largest initial angle.
-  *_nondim                tension scaled by m n^2 L (Abel 2006, eq. 4.1), L the controller's
-                          reference length, n the mean motion.
   energy_relative_drift   max |H - H0| / |H0| of the model's energy integral over the run.
   impulse_<channel>s      integral |u| dt of a command channel (T_alpha_N -> impulse_T_alpha_Ns
                           in N s, M_psi_Nm -> impulse_M_psi_Nms in N m s), exact for held commands.
-  max_abs_x_m             largest trolley offset |x| (elevator model).
+  max_abs_x_m             largest |x| of a coordinate named x (an offset, in m).
 """
 
 from __future__ import annotations
@@ -23,10 +22,8 @@ import numpy as np
 from tether_base.registry import find_model_plug, load_path
 from tether_sim.analysis.run_data import RunData
 
-__all__ = ["compute_metrics", "check_expectations", "time_inside_band_from", "dumbbell3d_metrics",
-           "elevator_metrics", "TARGET_BAND"]
+__all__ = ["compute_metrics", "check_expectations", "time_inside_band_from"]
 
-TARGET_BAND = 0.01  # fraction of the length change
 ANGLE_COORDINATES = ("theta", "phi", "psi", "alpha", "gamma")  # rad in the state, deg in metrics
 SETTLE_FRACTION = 0.10
 RATE_UNITS = ("_m_s", "_rad_s", "_m2_s", "_N_m_s", "_kg_m2_s")  # "..._s" names that are not times
@@ -90,7 +87,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     h0 = data.energy_J[0]
     if h0 != 0:
         metrics["energy_relative_drift"] = float(np.max(np.abs(data.energy_J - h0)) / abs(h0))
-    if "x" in data.coordinate_names:  # an offset coordinate (the elevator's trolley)
+    if "x" in data.coordinate_names:  # by convention an offset along the body axis, in m
         metrics["max_abs_x_m"] = float(np.abs(data.coordinate("x")).max())
     if data.command_values.size:
         held_s = _hold_durations_s(data)
@@ -114,38 +111,6 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         metrics["duration_orbits"] = metrics["duration_s"] / period
         metrics["orbit_period_s"] = period
     return metrics
-
-
-def elevator_metrics(data: RunData, scenario, model) -> dict[str, Any]:
-    """The end of the prescribed manoeuvre (start of the profile's last, resting phase)."""
-    profile = model.params.profile
-    return {"manoeuvre_end_s": float(profile.phases[-1][0])} if len(profile.phases) > 1 else {}
-
-
-def dumbbell3d_metrics(data: RunData, scenario, model) -> dict[str, Any]:
-    """Abel 2006's measures: time to the target length (band TARGET_BAND of the change) and
-    tensions in units of m n^2 L (L = the controller's reference length)."""
-    t, tension = data.time_s, data.tension_N[:, 0]
-    th, ph, r = data.coordinate("theta"), data.coordinate("phi"), data.coordinate("r")
-    out: dict[str, Any] = dict(final_theta_deg=float(np.degrees(th[-1])),
-                               final_phi_deg=float(np.degrees(ph[-1])),
-                               initial_length_m=float(r[0]), final_length_m=float(r[-1]))
-    cp = scenario.controller_params
-    target = cp.get("target_length_m")
-    if target is not None:
-        change = abs(r[0] - target)
-        if change > 0:
-            inside = np.abs(r - target) <= TARGET_BAND * change
-            out["time_to_target_s"] = time_inside_band_from(t, inside)
-    ref = cp.get("reference_length_m")
-    if ref is not None:
-        n = 2 * math.pi / model.orbit_period_s
-        scale = model.params.subsatellite_mass_kg * n * n * ref
-        out.update(initial_tension_nondim=float(tension[0] if data.command_values.size == 0
-                                                else data.command_values[0, 0]) / scale,
-                   final_tension_nondim=float(tension[-1]) / scale,
-                   max_tension_nondim=float(tension.max()) / scale)
-    return out
 
 
 def check_expectations(metrics: dict[str, Any], expectations,

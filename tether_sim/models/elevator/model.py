@@ -10,7 +10,7 @@ Earth. The system mass centre follows a Keplerian orbit (true anomaly theta); th
 not feed back on it (the paper's assumption).
 
 Equations of motion: M(q) q_ddot + h(q, q_dot, orbit) = Q(q, u) + Q_tension, generated from the
-paper's energies by `python -m tether_sim.models.elevator_derivation` into elevator_generated.py.
+paper's energies by `python -m tether_sim.models.elevator.derivation` into generated.py.
 Modes:
   * tether_mode "rigid": l1, l2 are prescribed by a LengthProfile (their accelerations come from
     it; l, l_dot are still states so functions of the state alone see them). The tensions are the
@@ -63,7 +63,8 @@ import numpy as np
 from tether_base.errors import ParameterError
 from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, finite_vector
 from tether_base.model import ModelDefaults, StateSnapshot
-from tether_sim.models.elevator_generated import (
+from tether_sim.models.elevator.inputs import INPUT_SETS
+from tether_sim.models.elevator.generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, linear_theta_form, mass_matrix)
 
 __all__ = ["Elevator", "ElevatorParams", "ElevatorOrbitParams", "NutationDamperParams",
@@ -547,6 +548,8 @@ class Elevator(ModelDefaults):
     name = "elevator"
     tether_names = ("l1", "l2")
     input_names = ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N")
+    # the paper's actuator groups by name (inputs.py): what an LQR of this model designs for
+    input_sets = INPUT_SETS
     output_names = ("orbit_rate_rad_s", "T1_N", "T2_N", "elevator_distance_from_station_m")
 
     def __init__(self, params: ElevatorParams | None = None):
@@ -599,7 +602,7 @@ class Elevator(ModelDefaults):
 
     @property
     def prm(self) -> tuple:
-        """Parameter tuple of the generated functions (elevator_generated.PARAM_NAMES)."""
+        """Parameter tuple of the generated functions (generated.PARAM_NAMES)."""
         return tuple(float(v) for v in self.packed[:10])
 
     # ---- state construction ----------------------------------------------------------------

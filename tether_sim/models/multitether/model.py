@@ -42,7 +42,7 @@ import numpy as np
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.model import ModelDefaults, StateSnapshot
 from tether_base.validation import NODE_FLOAT_MAX, check_fields, choice, finite_vector, number
-from tether_sim.models import multitether_dynamics as dyn
+from tether_sim.models.multitether import dynamics as dyn
 
 __all__ = ["MultiTether", "MultiTetherParams", "Prescription", "parse_prescriptions",
            "LAWS", "elastic_equilibrium_length"]

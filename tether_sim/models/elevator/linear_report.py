@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from tether_base.elevator_inputs import ELEVATOR_INPUT_SETS  # the paper's, shared with the LQR
 from tether_base.errors import ParameterError
 from tether_base.linear_analysis import LinearSystem
 
@@ -86,7 +85,7 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
     input_units = tuple(f"{u.rsplit('_', 1)[0]} / {k:.4g} {'N m' if u.endswith('_Nm') else 'N'}"
                         for u, k in zip(model.input_names, unit))
     # the offset sets need x free (as the controller requires)
-    input_sets = {k: v for k, v in ELEVATOR_INPUT_SETS.items()
+    input_sets = {k: v for k, v in model.input_sets.items()
                   if model.offset_free or "F_x_N" not in v}
     output_sets = {"all states": names}
     if model.offset_free:

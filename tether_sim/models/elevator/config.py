@@ -1,18 +1,17 @@
-"""`elevator` built from a scenario's `model.params` (the registry entry points here)."""
+"""`elevator` built from a scenario's `model.params` (the package's PLUG builds with it)."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from tether_base.errors import ScenarioError
-from tether_base.model import ModelPlug
 from tether_base.registry import construct
 from tether_base.validation import finite_vector
-from tether_sim.models.crawl_profile import CrawlProfile
-from tether_sim.models.elevator import (Elevator, ElevatorOrbitParams, ElevatorParams,
-                                        LengthProfile, NutationDamperParams)
+from tether_sim.models.elevator.crawl_profile import CrawlProfile
+from tether_sim.models.elevator.model import (Elevator, ElevatorOrbitParams, ElevatorParams,
+                                              LengthProfile, NutationDamperParams)
 
-__all__ = ["build", "PLUG", "length_profile"]
+__all__ = ["build", "length_profile"]
 
 
 def length_profile(cfg: Any, tether_length_m: float) -> LengthProfile | None:
@@ -49,10 +48,3 @@ def build(params: dict[str, Any]) -> Elevator:
     profile = length_profile(params.pop("length_profile", None), tether_length)
     return Elevator(construct(ElevatorParams, {**params, "orbit": orbit, "nutation_damper": damper,
                                                "length_profile": profile}, "model.params"))
-
-
-# the registry entry of model 'elevator' (tether_base.registry.MODELS)
-PLUG = ModelPlug(name="elevator", build=build,
-                 figures="tether_sim.analysis.elevator_plots:write_elevator_figures",
-                 metrics="tether_sim.analysis.metrics:elevator_metrics",
-                 linear_analysis="tether_sim.models.elevator_linear_report:linear_systems")

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from tether_sim.analysis.pumping_metrics import stage_table
+from tether_sim.models.pumping.metrics import stage_table
 from tether_sim.analysis.panels import finish_panels, stacked_panels
 from tether_sim.analysis.run_data import RunData
 

@@ -1,6 +1,6 @@
 """`tethersim linearize` for `platform3d`: the note's subsystems at the stationkeeping equilibrium.
 
-Scaling: the note's own nondimensional variables (platform3d_linear: tau = omega t,
+Scaling: the note's own nondimensional variables (linear.py: tau = omega t,
 eps = (l - l_c)/l_c, angles in rad, rates d/dtau; torques in I_xi omega^2, u_T = -Delta T /
 (m l_c omega^2)); their entries are O(1), so the relative rank threshold of
 tether_base.linear_analysis is meaningful. Beside each exact subsystem the note's printed
@@ -16,7 +16,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.linear_analysis import LinearSystem
-from tether_sim.models.platform3d_linear import (INPUT_SETS, OUTPUT_SETS, IN_PLANE_INPUTS,
+from tether_sim.models.platform3d.linear import (INPUT_SETS, OUTPUT_SETS, IN_PLANE_INPUTS,
                                                  IN_PLANE_STATES, OUT_OF_PLANE_INPUTS,
                                                  OUT_OF_PLANE_STATES, nondimensional,
                                                  note_matrices, subsystems)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
-from tether_sim.models.elevator import LengthProfile
+from tether_sim.models.elevator.model import LengthProfile
 
 __all__ = ["CrawlProfile"]
 
