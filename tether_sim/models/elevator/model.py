@@ -306,10 +306,43 @@ def _dynamics(x, u, p):
     free_x = p[P_OFFSET_FREE] > 0.5
     elastic = p[P_ELASTIC] > 0.5
     theta, t = x[2 * nc], x[2 * nc + 1]
-    _, thd, thdd, grav = orbit_terms(theta, p)
-    l1c, l1cd, l1dd, l2c, l2cd, l2dd = _profile_eval(p, t, int(p[P_PROFILE_OFF]), int(p[P_PHASE_CAP]))
+    _, theta_dot, theta_ddot, grav = orbit_terms(theta, p)
+    lengths = _profile_eval(p, t, int(p[P_PROFILE_OFF]), int(p[P_PHASE_CAP]))
     held = p[P_X_HELD] if free_x else 0.0
     fixed_x = not free_x or held != 0.0  # x prescribed: locked at 0, or resting on an end stop
+    _fill_coordinates(x, p, w, nc, free_x, elastic, held, lengths)
+    mass, net_force, damp_alpha, damp_gamma = _mass_and_forces(u, p, w, theta_dot, theta_ddot, grav)
+    tension1_N, tension2_N = 0.0, 0.0
+    if elastic:
+        tension1_N, tension2_N = _elastic_tensions(p, w, lengths[0], lengths[3])
+    n_free = _reduced_system(p, w, mass, net_force, damp_alpha, damp_gamma, tension1_N,
+                             tension2_N, fixed_x, elastic)
+    if not _cholesky_solve_in_place(p, w + W_A, w + W_B, n_free):
+        return False
+    _scatter_accelerations(p, w, fixed_x, elastic)
+    stop_force_N = _end_stop_force(p, w, mass, net_force) if held != 0.0 else 0.0
+    if not elastic:
+        tension1_N, tension2_N = _length_constraint_forces(p, w, mass, net_force)
+    p[w + W_T] = tension1_N
+    p[w + W_T + 1] = tension2_N
+    p[w + W_T + 2] = stop_force_N
+    return True
+
+
+# the steps of _dynamics below are inlined into it (inline="always"), so the kernel compiles
+# as one function, as it did before the split: the same machine arithmetic, results bit-identical
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _is_prescribed(i, fixed_x, elastic):
+    """Coordinate i (full order psi, alpha, gamma, x, l1, l2) is prescribed, not solved for:
+    x when locked or on an end stop, the lengths when the tether is rigid."""
+    return (i == 3 and fixed_x) or (i >= 4 and not elastic)
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _fill_coordinates(x, p, w, nc, free_x, elastic, held, lengths):
+    """Workspace q, q_dot of all six coordinates from the state, and the accelerations of the
+    prescribed ones (x: 0; l1, l2: the profile's)."""
+    l1c, l1cd, l1dd, l2c, l2cd, l2dd = lengths
     k = 0
     for j in range(6):
         if j == 3 and not free_x:
@@ -330,105 +363,142 @@ def _dynamics(x, u, p):
     p[w + W_QDD + 3] = 0.0
     p[w + W_QDD + 4] = l1dd
     p[w + W_QDD + 5] = l2dd
-    q0, q1, q2, q3, q4, q5 = p[w], p[w + 1], p[w + 2], p[w + 3], p[w + 4], p[w + 5]
-    d0, d1, d2, d3, d4, d5 = p[w + 6], p[w + 7], p[w + 8], p[w + 9], p[w + 10], p[w + 11]
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _mass_and_forces(u, p, w, theta_dot, theta_ddot, grav):
+    """(M row-major, Q - h with the damper's reaction on psi, damper moments on alpha and
+    gamma) at the workspace's q, q_dot; M is also copied into the workspace."""
+    psi, alpha, gamma, offset, l1, l2 = p[w], p[w + 1], p[w + 2], p[w + 3], p[w + 4], p[w + 5]
+    psi_d, alpha_d, gamma_d = p[w + 6], p[w + 7], p[w + 8]
+    offset_d, l1_d, l2_d = p[w + 9], p[w + 10], p[w + 11]
     prm = _prm(p)
-    m = mass_matrix(q0, q1, q2, q3, q4, q5, prm)
-    h = bias_vector(q0, q1, q2, q3, q4, q5, d0, d1, d2, d3, d4, d5, thd, thdd, grav, prm)
-    f = generalized_forces(q0, q1, q2, q3, q4, q5, u[0], u[1], u[2], u[3], prm)
+    mass = mass_matrix(psi, alpha, gamma, offset, l1, l2, prm)
+    bias = bias_vector(psi, alpha, gamma, offset, l1, l2, psi_d, alpha_d, gamma_d, offset_d,
+                       l1_d, l2_d, theta_dot, theta_ddot, grav, prm)
+    force = generalized_forces(psi, alpha, gamma, offset, l1, l2, u[0], u[1], u[2], u[3], prm)
     for i in range(36):
-        p[w + W_M + i] = m[i]
-    fb = (f[0] - h[0], f[1] - h[1], f[2] - h[2], f[3] - h[3], f[4] - h[4], f[5] - h[5])
+        p[w + W_M + i] = mass[i]
+    net_force = (force[0] - bias[0], force[1] - bias[1], force[2] - bias[2],
+                 force[3] - bias[3], force[4] - bias[4], force[5] - bias[5])
     # nutation damper (module docstring)
-    dk, dc = p[P_DAMP_K], p[P_DAMP_C]
+    damper_k, damper_c = p[P_DAMP_K], p[P_DAMP_C]
     orbit_ref = p[P_DAMP_ORBIT] > 0.5  # angles and rates from the local vertical, not the station
-    ref, ref_d = (q0, d0) if orbit_ref else (0.0, 0.0)
-    damp_a = -m[7] * (dk * thd * thd * (q1 + ref) + dc * thd * (d1 + ref_d))
-    damp_g = -m[14] * (dk * thd * thd * (q2 + ref) + dc * thd * (d2 + ref_d))
+    ref, ref_d = (psi, psi_d) if orbit_ref else (0.0, 0.0)
+    damp_alpha = -mass[7] * (damper_k * theta_dot * theta_dot * (alpha + ref)
+                             + damper_c * theta_dot * (alpha_d + ref_d))
+    damp_gamma = -mass[14] * (damper_k * theta_dot * theta_dot * (gamma + ref)
+                              + damper_c * theta_dot * (gamma_d + ref_d))
     if orbit_ref:  # a moment on the segment from outside the system also does work through psi
-        fb = (fb[0] + damp_a + damp_g, fb[1], fb[2], fb[3], fb[4], fb[5])
-    t1 = 0.0
-    t2 = 0.0
-    if elastic:
-        ea = p[P_EA]
-        t1 = max(0.0, ea * (q4 - l1c) / l1c)
-        t2 = max(0.0, ea * (q5 - l2c) / l2c)
-    # reduced system over the solved-for coordinates
-    nf = 0
+        net_force = (net_force[0] + damp_alpha + damp_gamma, net_force[1], net_force[2],
+                     net_force[3], net_force[4], net_force[5])
+    return mass, net_force, damp_alpha, damp_gamma
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _elastic_tensions(p, w, l1_commanded_m, l2_commanded_m):
+    """(T1, T2) in N of the EA stretch law at the workspace lengths; 0 when slack."""
+    ea = p[P_EA]
+    tension1_N = max(0.0, ea * (p[w + W_Q + 4] - l1_commanded_m) / l1_commanded_m)
+    tension2_N = max(0.0, ea * (p[w + W_Q + 5] - l2_commanded_m) / l2_commanded_m)
+    return tension1_N, tension2_N
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _reduced_system(p, w, mass, net_force, damp_alpha, damp_gamma, tension1_N, tension2_N,
+                    fixed_x, elastic):
+    """The workspace's A (row stride 6) and b of the solved-for coordinates: their rows of M,
+    the prescribed accelerations moved to the right-hand side. Returns their count."""
+    n_free = 0
     for i in range(6):
-        if (i == 3 and fixed_x) or (i >= 4 and not elastic):
+        if _is_prescribed(i, fixed_x, elastic):
             continue
-        b = fb[i]
+        b = net_force[i]
         if i == 1:
-            b += damp_a
+            b += damp_alpha
         elif i == 2:
-            b += damp_g
+            b += damp_gamma
         elif i == 4:
-            b -= t1
+            b -= tension1_N
         elif i == 5:
-            b -= t2
-        nj = 0
+            b -= tension2_N
+        col = 0
         for j in range(6):
-            prescribed = (j == 3 and fixed_x) or (j >= 4 and not elastic)
-            if prescribed:
-                b -= m[i * 6 + j] * p[w + W_QDD + j]
+            if _is_prescribed(j, fixed_x, elastic):
+                b -= mass[i * 6 + j] * p[w + W_QDD + j]
             else:
-                p[w + W_A + nf * 6 + nj] = m[i * 6 + j]
-                nj += 1
-        p[w + W_B + nf] = b
-        nf += 1
-    # Cholesky A = L L^T in place (A row stride 6), then two triangular solves on b
-    a0, b0 = w + W_A, w + W_B
-    for j in range(nf):
+                p[w + W_A + n_free * 6 + col] = mass[i * 6 + j]
+                col += 1
+        p[w + W_B + n_free] = b
+        n_free += 1
+    return n_free
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _cholesky_solve_in_place(p, a0, b0, n):
+    """Solve A y = b in place: A (at p[a0], row stride 6) becomes its Cholesky factor L, b (at
+    p[b0]) becomes y. False if A is not positive definite."""
+    for j in range(n):
         s = p[a0 + j * 6 + j]
-        for kk in range(j):
-            s -= p[a0 + j * 6 + kk] ** 2
+        for k in range(j):
+            s -= p[a0 + j * 6 + k] ** 2
         if not s > 0.0:
             return False
-        dj = math.sqrt(s)
-        p[a0 + j * 6 + j] = dj
-        for i in range(j + 1, nf):
+        diag = math.sqrt(s)
+        p[a0 + j * 6 + j] = diag
+        for i in range(j + 1, n):
             s = p[a0 + i * 6 + j]
-            for kk in range(j):
-                s -= p[a0 + i * 6 + kk] * p[a0 + j * 6 + kk]
-            p[a0 + i * 6 + j] = s / dj
-    for i in range(nf):
+            for k in range(j):
+                s -= p[a0 + i * 6 + k] * p[a0 + j * 6 + k]
+            p[a0 + i * 6 + j] = s / diag
+    for i in range(n):
         s = p[b0 + i]
-        for kk in range(i):
-            s -= p[a0 + i * 6 + kk] * p[b0 + kk]
+        for k in range(i):
+            s -= p[a0 + i * 6 + k] * p[b0 + k]
         p[b0 + i] = s / p[a0 + i * 6 + i]
-    for i in range(nf - 1, -1, -1):
+    for i in range(n - 1, -1, -1):
         s = p[b0 + i]
-        for kk in range(i + 1, nf):
-            s -= p[a0 + kk * 6 + i] * p[b0 + kk]
+        for k in range(i + 1, n):
+            s -= p[a0 + k * 6 + i] * p[b0 + k]
         p[b0 + i] = s / p[a0 + i * 6 + i]
+    return True
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _scatter_accelerations(p, w, fixed_x, elastic):
+    """The solved accelerations (workspace b) into the full q_ddot of the workspace."""
     k = 0
     for i in range(6):
-        if (i == 3 and fixed_x) or (i >= 4 and not elastic):
+        if _is_prescribed(i, fixed_x, elastic):
             continue
-        p[w + W_QDD + i] = p[b0 + k]
+        p[w + W_QDD + i] = p[w + W_B + k]
         k += 1
-    f_stop = 0.0
-    if held != 0.0:
-        # force of the end stop on the trolley: (M q_ddot)_x = fb_x + F_stop
-        f_stop = -fb[3]
-        for j in range(6):
-            f_stop += m[18 + j] * p[w + W_QDD + j]
-    if not elastic:
-        # constraint forces of the prescribed lengths: -T_i = (M q_ddot + h - Q)_li
-        for r in range(2):
-            i = 4 + r
-            s = fb[i]
-            for j in range(6):
-                s -= m[i * 6 + j] * p[w + W_QDD + j]
-            if r == 0:
-                t1 = s
-            else:
-                t2 = s
-    p[w + W_T] = t1
-    p[w + W_T + 1] = t2
-    p[w + W_T + 2] = f_stop
-    return True
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _end_stop_force(p, w, mass, net_force):
+    """Force of the end stop on the trolley (N): (M q_ddot)_x = (Q - h)_x + F_stop."""
+    stop_force_N = -net_force[3]
+    for j in range(6):
+        stop_force_N += mass[18 + j] * p[w + W_QDD + j]
+    return stop_force_N
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _length_constraint_forces(p, w, mass, net_force):
+    """(T1, T2) in N of a rigid tether, the constraint forces of the prescribed lengths:
+    -T_i = (M q_ddot + h - Q)_li."""
+    return (_constraint_force(p, w, mass, net_force, 4),
+            _constraint_force(p, w, mass, net_force, 5))
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _constraint_force(p, w, mass, net_force, i):
+    """(Q - h)_i - (M q_ddot)_i of coordinate i."""
+    s = net_force[i]
+    for j in range(6):
+        s -= mass[i * 6 + j] * p[w + W_QDD + j]
+    return s
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)

@@ -60,10 +60,6 @@ KIND_SPIN, KIND_LENGTH, KIND_RADIUS = 0, 1, 2
 PROFILE_POLYNOMIAL, PROFILE_SINUSOID, PROFILE_SMOOTHSTEP = 0, 1, 2
 
 
-def state_size(n: int) -> int:
-    return 15 + 7 * n
-
-
 @numba.njit(cache=True, fastmath=FASTMATH)
 def layout(n):
     """Offsets (positions, velocities, hub velocity, omega, collector velocities, l0, works)."""
@@ -301,7 +297,7 @@ def dynamics(t, x, u, p, xdot, lam):
     """Write x_dot; lam (one per prescription) gets the multipliers. Returns 0, or 1 + k when
     the constraints are dependent (k: the first prescription found in a dependent set)."""
     n = int(p[P_N])
-    i_p, i_v0, i_w, i_v, i_l0, i_work = layout(n)
+    _, i_v0, i_w, _, _, i_work = layout(n)
     n_presc = int(p[P_N_PRESC])
     c = np.empty((3, 3))
     rotation_matrix(x, c)
@@ -315,6 +311,29 @@ def dynamics(t, x, u, p, xdot, lam):
     wx, wy, wz = x[i_w], x[i_w + 1], x[i_w + 2]
     power = hub_force[0] * x[i_v0] + hub_force[1] * x[i_v0 + 1] + hub_force[2] * x[i_v0 + 2]
     power += hub_torque[0] * wx + hub_torque[1] * wy + hub_torque[2] * wz
+    power, damper_power = _tether_loads(t, x, u, p, c, geo, hub_force, hub_torque, xdot, power)
+    hub_acc = _free_hub_accelerations(p, wx, wy, wz, hub_force, hub_torque)
+    status = 0
+    if n_presc > 0:
+        status = _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam)
+        if status != 0:
+            return status
+        power = _add_constraint_power(t, x, p, c, geo, lam, power)
+    _write_kinematics(x, xdot, hub_acc, n)
+    xdot[i_work] = damper_power
+    xdot[i_work + 1] = power
+    return status
+
+
+# the steps of dynamics and _constrained are inlined into them (inline="always"), so each
+# compiles as one function, as before the split: the same machine arithmetic, bit-identical results
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _tether_loads(t, x, u, p, c, geo, hub_force, hub_torque, xdot, power):
+    """Each tether's pull on its collector and the hub, the collectors' accelerations before
+    constraints (into xdot, until the solve), the unstretched lengths' rates, and the power of
+    the loads: returns (power, damper power) in W, `power` added to."""
+    n = int(p[P_N])
+    _, _, _, i_v, i_l0, _ = layout(n)
     damper_power = 0.0
     tb0 = int(p[P_TETHER0])
     for i in range(n):
@@ -328,7 +347,6 @@ def dynamics(t, x, u, p, xdot, lam):
         fz = u[3 * i + 2] - tension * ez
         power += (u[3 * i] * x[i_v + 3 * i] + u[3 * i + 1] * x[i_v + 3 * i + 1]
                   + u[3 * i + 2] * x[i_v + 3 * i + 2])
-        # the collector's acceleration before constraints; xdot holds it until the solve
         xdot[i_v + 3 * i] = fx / mass
         xdot[i_v + 3 * i + 1] = fy / mass
         xdot[i_v + 3 * i + 2] = fz / mass
@@ -359,7 +377,13 @@ def dynamics(t, x, u, p, xdot, lam):
         else:
             k = int(p[tb + T_PRESC])
             xdot[i_l0 + i] = profile_value(p, int(p[P_PRESC0]) + PS * k, t)[1]
-    # hub: the gyroscopic term on the right-hand side
+    return power, damper_power
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _free_hub_accelerations(p, wx, wy, wz, hub_force, hub_torque):
+    """(a_O [3, I], omega_dot [3, R]) of the hub before constraints; the gyroscopic term
+    -omega x I omega is added to hub_torque first."""
     inertia = p[P_INERTIA:P_INERTIA + 9]
     iw0 = inertia[0] * wx + inertia[1] * wy + inertia[2] * wz
     iw1 = inertia[3] * wx + inertia[4] * wy + inertia[5] * wz
@@ -375,37 +399,45 @@ def dynamics(t, x, u, p, xdot, lam):
     for j in range(3):
         hub_acc[3 + j] = (inv[3 * j] * hub_torque[0] + inv[3 * j + 1] * hub_torque[1]
                           + inv[3 * j + 2] * hub_torque[2])
-    status = 0
-    if n_presc > 0:
-        status = _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam)
-        if status != 0:
-            return status
-        # the constraint forces' power: lambda_k (J_k v) (the prescribed-length tethers' -T d_dot)
-        jc = np.empty(3)
-        jh = np.empty(6)
-        for k in range(n_presc):
-            _, col, _, _ = constraint_row(t, x, p, c, k, geo, jc, jh)
-            jv = 0.0
-            for j in range(3):
-                jv += jh[j] * x[i_v0 + j] + jh[3 + j] * x[i_w + j]
-                if col >= 0:
-                    jv += jc[j] * x[i_v + 3 * col + j]
-            power += lam[k] * jv
+    return hub_acc
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _add_constraint_power(t, x, p, c, geo, lam, power):
+    """`power` plus the constraint forces' power lambda_k (J_k v) (the prescribed-length
+    tethers' -T d_dot)."""
+    n = int(p[P_N])
+    _, i_v0, i_w, i_v, _, _ = layout(n)
+    jc = np.empty(3)
+    jh = np.empty(6)
+    for k in range(int(p[P_N_PRESC])):
+        _, col, _, _ = constraint_row(t, x, p, c, k, geo, jc, jh)
+        jv = 0.0
+        for j in range(3):
+            jv += jh[j] * x[i_v0 + j] + jh[3 + j] * x[i_w + j]
+            if col >= 0:
+                jv += jc[j] * x[i_v + 3 * col + j]
+        power += lam[k] * jv
+    return power
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _write_kinematics(x, xdot, hub_acc, n):
+    """The position and attitude rates and the hub's accelerations into xdot:
+    R0_dot = v0, p_i_dot = v_i, q_dot = 1/2 q (x) (0, omega)."""
+    i_p, i_v0, i_w, i_v, _, _ = layout(n)
     for j in range(3):
         xdot[j] = x[i_v0 + j]
         xdot[i_v0 + j] = hub_acc[j]
         xdot[i_w + j] = hub_acc[3 + j]
     for j in range(3 * n):
         xdot[i_p + j] = x[i_v + j]
-    # q_dot = 1/2 q (x) (0, omega)
+    wx, wy, wz = x[i_w], x[i_w + 1], x[i_w + 2]
     qw, qa, qb, qd = x[3], x[4], x[5], x[6]
     xdot[3] = 0.5 * (-qa * wx - qb * wy - qd * wz)
     xdot[4] = 0.5 * (qw * wx + qb * wz - qd * wy)
     xdot[5] = 0.5 * (qw * wy + qd * wx - qa * wz)
     xdot[6] = 0.5 * (qw * wz + qa * wy - qb * wx)
-    xdot[i_work] = damper_power
-    xdot[i_work + 1] = power
-    return status
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -419,25 +451,19 @@ def _collector_block(jc_all, k, nk, mass, s_blk):
             s_blk[r, s] = acc / mass
 
 
-@numba.njit(cache=True, fastmath=FASTMATH)
-def _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam):
-    """Add J^T lambda to the accelerations (xdot's collector part and hub_acc) so that
-    J a = gamma, eliminating each collector's constraints onto the hub (module docstring).
-    Rows are sorted at packing: hub-only (spin) rows first, then by collector."""
-    n = int(p[P_N])
-    _, _, _, i_v, _, _ = layout(n)
-    n_presc = int(p[P_N_PRESC])
-    m_hub = p[P_HUB_MASS]
-    inertia = p[P_INERTIA:P_INERTIA + 9]
-    # hub effective mass K = M_h + sum_i J_h^T S_i^-1 J_h and its right-hand side g
-    big_k = np.zeros((6, 6))
-    g = np.zeros(6)
-    for j in range(3):
-        big_k[j, j] = m_hub
-        g[j] = hub_force[j]
-        g[3 + j] = hub_torque[j]
-        for m in range(3):
-            big_k[3 + j, 3 + m] = inertia[3 * j + m]
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _rows_end(col_of, k, n_presc):
+    """One past the last constraint row from k on the same collector (rows sorted by it)."""
+    end = k
+    while end < n_presc and col_of[end] == col_of[k]:
+        end += 1
+    return end
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _constraint_rows(t, x, p, c, geo, n_presc):
+    """(J_c rows [n, 3], J_h rows [n, 6], gamma [n], collector of each row or -1) of every
+    prescription."""
     jc_all = np.empty((n_presc, 3))
     jh_all = np.empty((n_presc, 6))
     gamma = np.empty(n_presc)
@@ -450,22 +476,54 @@ def _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam):
             jc_all[k, j] = jc[j]
         for j in range(6):
             jh_all[k, j] = jh[j]
-    tb0 = int(p[P_TETHER0])
-    s_blk = np.zeros((6, 6))
-    low = np.zeros((6, 6))
-    y = np.zeros(6)
-    rhs = np.zeros(6)
-    sol = np.zeros(6)
+    return jc_all, jh_all, gamma, col_of
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam):
+    """Add J^T lambda to the accelerations (xdot's collector part and hub_acc) so that
+    J a = gamma, eliminating each collector's constraints onto the hub (module docstring).
+    Rows are sorted at packing: hub-only (spin) rows first, then by collector."""
+    n_presc = int(p[P_N_PRESC])
+    m_hub = p[P_HUB_MASS]
+    inertia = p[P_INERTIA:P_INERTIA + 9]
+    # hub effective mass K = M_h + sum_i J_h^T S_i^-1 J_h and its right-hand side g
+    big_k = np.zeros((6, 6))
+    g = np.zeros(6)
+    for j in range(3):
+        big_k[j, j] = m_hub
+        g[j] = hub_force[j]
+        g[3 + j] = hub_torque[j]
+        for m in range(3):
+            big_k[3 + j, 3 + m] = inertia[3 * j + m]
+    rows = _constraint_rows(t, x, p, c, geo, n_presc)
+    col_of = rows[3]
+    scratch = (np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6))
     n_hub = 0
     while n_hub < n_presc and col_of[n_hub] < 0:
         n_hub += 1
-    # per collector: S_i, b_i = gamma_i - J_c a_free_i; K += J_h^T S^-1 J_h, g += J_h^T S^-1 b
+    status = _eliminate_collectors(p, rows, n_hub, xdot, big_k, g, scratch)
+    if status != 0:
+        return status
+    if not _solve_hub(rows, n_hub, big_k, g, hub_acc, lam, scratch):
+        return 1
+    _back_substitute(p, rows, n_hub, hub_acc, xdot, lam, scratch)
+    return 0
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _eliminate_collectors(p, rows, n_hub, xdot, big_k, g, scratch):
+    """Per collector: S_i, b_i = gamma_i - J_c a_free_i; K += J_h^T S^-1 J_h, g += J_h^T S^-1
+    b. Returns 0, or 1 + k when the rows from k are dependent."""
+    jc_all, jh_all, gamma, col_of = rows
+    s_blk, low, y, rhs, sol = scratch
+    n_presc = gamma.size
+    i_v = layout(int(p[P_N]))[3]
+    tb0 = int(p[P_TETHER0])
     k = n_hub
     while k < n_presc:
         col = col_of[k]
-        end = k
-        while end < n_presc and col_of[end] == col:
-            end += 1
+        end = _rows_end(col_of, k, n_presc)
         nk = end - k
         _collector_block(jc_all, k, nk, p[tb0 + TS * col + T_MASS], s_blk)
         if not _cholesky(s_blk, nk, low):
@@ -489,49 +547,66 @@ def _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam):
                 else:
                     g[a6] += acc
         k = end
-    # the hub: K a_h = g + J_hh^T lambda_h, J_hh a_h = gamma_h (bordered, n_hub <= 3)
+    return 0
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _solve_hub(rows, n_hub, big_k, g, hub_acc, lam, scratch):
+    """The hub: K a_h = g + J_hh^T lambda_h, J_hh a_h = gamma_h (bordered, n_hub <= 3), into
+    hub_acc and lam[:n_hub]. False when K or the hub rows are dependent."""
+    _, jh_all, gamma, _ = rows
+    _, low, y, rhs, sol = scratch
     low_k = np.zeros((6, 6))
     if not _cholesky(big_k, 6, low_k):
-        return 1
+        return False
     k_inv_g = np.zeros(6)
     _chol_solve(low_k, g, 6, y, k_inv_g)
     for j in range(6):
         hub_acc[j] = k_inv_g[j]
-    if n_hub > 0:
-        k_inv_jt = np.zeros((6, 6))  # columns: K^-1 J_hh^T
-        col_vec = np.zeros(6)
-        out = np.zeros(6)
-        for r in range(n_hub):
+    if n_hub == 0:
+        return True
+    k_inv_jt = np.zeros((6, 6))  # columns: K^-1 J_hh^T
+    col_vec = np.zeros(6)
+    out = np.zeros(6)
+    for r in range(n_hub):
+        for j in range(6):
+            col_vec[j] = jh_all[r, j]
+        _chol_solve(low_k, col_vec, 6, y, out)
+        for j in range(6):
+            k_inv_jt[j, r] = out[j]
+    schur = np.zeros((6, 6))
+    for r in range(n_hub):
+        acc = gamma[r]
+        for j in range(6):
+            acc -= jh_all[r, j] * k_inv_g[j]
+        rhs[r] = acc
+        for s in range(n_hub):
+            acc = 0.0
             for j in range(6):
-                col_vec[j] = jh_all[r, j]
-            _chol_solve(low_k, col_vec, 6, y, out)
-            for j in range(6):
-                k_inv_jt[j, r] = out[j]
-        schur = np.zeros((6, 6))
-        for r in range(n_hub):
-            acc = gamma[r]
-            for j in range(6):
-                acc -= jh_all[r, j] * k_inv_g[j]
-            rhs[r] = acc
-            for s in range(n_hub):
-                acc = 0.0
-                for j in range(6):
-                    acc += jh_all[r, j] * k_inv_jt[j, s]
-                schur[r, s] = acc
-        if not _cholesky(schur, n_hub, low):
-            return 1
-        _chol_solve(low, rhs, n_hub, y, sol)
-        for r in range(n_hub):
-            lam[r] = sol[r]
-            for j in range(6):
-                hub_acc[j] += k_inv_jt[j, r] * sol[r]
-    # back-substitution: lambda_i = S_i^-1 (b_i - J_h a_h), a_i = a_free_i + J_c^T lambda_i / m_i
+                acc += jh_all[r, j] * k_inv_jt[j, s]
+            schur[r, s] = acc
+    if not _cholesky(schur, n_hub, low):
+        return False
+    _chol_solve(low, rhs, n_hub, y, sol)
+    for r in range(n_hub):
+        lam[r] = sol[r]
+        for j in range(6):
+            hub_acc[j] += k_inv_jt[j, r] * sol[r]
+    return True
+
+
+@numba.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _back_substitute(p, rows, n_hub, hub_acc, xdot, lam, scratch):
+    """lambda_i = S_i^-1 (b_i - J_h a_h), a_i = a_free_i + J_c^T lambda_i / m_i per collector."""
+    jc_all, jh_all, gamma, col_of = rows
+    s_blk, low, y, rhs, sol = scratch
+    n_presc = gamma.size
+    i_v = layout(int(p[P_N]))[3]
+    tb0 = int(p[P_TETHER0])
     k = n_hub
     while k < n_presc:
         col = col_of[k]
-        end = k
-        while end < n_presc and col_of[end] == col:
-            end += 1
+        end = _rows_end(col_of, k, n_presc)
         nk = end - k
         mass = p[tb0 + TS * col + T_MASS]
         _collector_block(jc_all, k, nk, mass, s_blk)
@@ -552,7 +627,6 @@ def _constrained(t, x, p, c, geo, hub_force, hub_torque, hub_acc, xdot, lam):
                 acc += jc_all[k + r, j] * sol[r]
             xdot[i_v + 3 * col + j] += acc / mass
         k = end
-    return 0
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
