@@ -11,7 +11,7 @@ from scipy.integrate import quad
 from tether_sim.core import IntegratorSettings, Plant
 from tether_base.errors import ParameterError, ScenarioError
 from tether_sim.models import build_model
-from tether_sim.models.dumbbell3d import (
+from tether_sim.models.dumbbell3d.model import (
     DragParams, Dumbbell3D, Dumbbell3DParams, OrbitParams, _GL_NODES, _GL_WEIGHTS,
     drag_force_on_subsatellite,
 )

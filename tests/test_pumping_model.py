@@ -12,8 +12,8 @@ from scipy.integrate import solve_ivp
 from tether_base.errors import ParameterError, ScenarioError
 from tether_control.pumping import PumpingParams as LawParams
 from tether_control.pumping import stage_law
-from tether_sim.models.pumping import (I_L, I_NU, I_R, I_TH, Pumping, PumpingParams, end_gravity,
-                                       orbit_elements)
+from tether_sim.models.pumping.model import (I_L, I_NU, I_R, I_TH, Pumping, PumpingParams,
+                                             end_gravity, orbit_elements)
 from tether_sim.scenario import parse_scenario
 
 MU = 3.986004418e14

@@ -25,7 +25,7 @@ __all__ = ["RETRIEVAL_MIN_CHANGE_M", "attitude_figure", "retrieval_figure",
            "write_elevator_figures"]
 
 RETRIEVAL_MIN_CHANGE_M = 1.0  # l1 max - min above which the retrieval figure is written
-DPI = 110  # as plots.py
+DPI = 110  # as tether_sim.analysis.plots
 FIGSIZE = (7, 9)
 
 # command channel -> axis label, in the paper's panel order

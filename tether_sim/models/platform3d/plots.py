@@ -26,7 +26,7 @@ from tether_sim.analysis.run_data import RunData
 __all__ = ["transient_figure", "control_figure", "estimate_figure", "weight_study_figure",
            "write_platform3d_figures"]
 
-DPI = 110  # as plots.py
+DPI = 110  # as tether_sim.analysis.plots
 # (coordinate, axis label, what it is): in the note's order
 PANELS = (("theta", r"$\theta - \theta_{eq}$ (deg)", "platform pitch"),
           ("alpha", r"$\alpha - \alpha_{eq}$ (deg)", "tether in-plane swing"),
