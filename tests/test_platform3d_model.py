@@ -5,7 +5,6 @@ B_out (eqs. 5-9 as read in docs/platform3d.md), its controllability and observab
 independent Newton-Euler form of the same mechanics, and the model's own integral of motion.
 The sympy generator is not run here (about 20 s); its hash is checked instead."""
 
-import dataclasses
 import hashlib
 import math
 import pathlib
@@ -22,7 +21,7 @@ from tether_sim.models.platform3d import (
     stationkeeping_equilibrium)
 from tether_sim.models.platform3d_linear import (
     OUTPUT_SETS, analysis_report, controllability_matrix, linearize_at_equilibrium,
-    nondimensional, note_groups, note_matrices, observability_matrix, pbh_margin, rank, subsystems)
+    nondimensional, note_matrices, observability_matrix, pbh_margin, rank, subsystems)
 
 SCENARIO = pathlib.Path(__file__).resolve().parents[1] / "config/scenarios/platform_transient_uncontrolled.yaml"
 # the note's initial conditions of Figs. 4-5: every variational state 0.05 in the note's units

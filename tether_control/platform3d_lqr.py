@@ -32,8 +32,7 @@ noise is the sim's (`measurement` section of the scenario).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
