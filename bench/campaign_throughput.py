@@ -141,10 +141,14 @@ metrics: [max_tension_N, max_abs_theta_deg, time_to_target_orbits]
 
 def _mc_body(samples: int) -> str:
     return f"""parameters:
-  - {{path: initial_state.theta_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
-  - {{path: initial_state.phi_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
-  - {{path: initial_state.theta_dot_deg_s, kind: random, distribution: normal, params: {{mean: 0.0, std: 0.005}}}}
-  - {{path: initial_state.phi_dot_deg_s, kind: random, distribution: normal, params: {{mean: 0.0, std: 0.005}}}}
+  - {{path: initial_state.theta_deg, kind: random, distribution: normal,
+      params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: initial_state.phi_deg, kind: random, distribution: normal,
+      params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: initial_state.theta_dot_deg_s, kind: random, distribution: normal,
+      params: {{mean: 0.0, std: 0.005}}}}
+  - {{path: initial_state.phi_dot_deg_s, kind: random, distribution: normal,
+      params: {{mean: 0.0, std: 0.005}}}}
 samples: {samples}
 seed: 7
 metrics: [max_tension_N, settling_time_orbits, time_to_target_orbits, max_abs_theta_deg,
@@ -193,8 +197,10 @@ def table_memory(n_runs: int) -> dict:
         with tempfile.TemporaryDirectory() as tmp:
             spec = _spec(f"""overrides: {{run.duration_orbits: 0.004}}
 parameters:
-  - {{path: initial_state.theta_deg, kind: random, distribution: normal, params: {{mean: 5.0, std: 1.0}}}}
-  - {{path: model.params.subsatellite_mass_kg, kind: random, distribution: normal, params: {{mean: 500.0, std: 25.0}}}}
+  - {{path: initial_state.theta_deg, kind: random, distribution: normal,
+      params: {{mean: 5.0, std: 1.0}}}}
+  - {{path: model.params.subsatellite_mass_kg, kind: random, distribution: normal,
+      params: {{mean: 500.0, std: 25.0}}}}
 samples: {n}
 metrics: [max_tension_N, max_abs_theta_deg, final_length_m, time_to_target_orbits, events_slack]
 """, Path(tmp) / "mem")
@@ -210,7 +216,8 @@ metrics: [max_tension_N, max_abs_theta_deg, final_length_m, time_to_target_orbit
             out[f"{key}_output_on_disk_mb"] = sum(
                 f.stat().st_size for f in (Path(tmp) / "mem").rglob("*") if f.is_file()) / 2**20
             del outcome, table
-    out["campaign_memory_table_bytes_per_row"] = out[f"campaign_memory_{n_runs}_table_mb"] * 2**20 / n_runs
+    out["campaign_memory_table_bytes_per_row"] = (
+        out[f"campaign_memory_{n_runs}_table_mb"] * 2**20 / n_runs)
     # what keeping the runs' time histories would cost, for scale: the RunRecord (every
     # published message) of one run of the Monte Carlo below, 4 orbits of the retrieval
     from tether_sim.scenario import load_scenario

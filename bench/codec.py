@@ -61,10 +61,13 @@ def measure(loops: int = 20000) -> dict:
         enc_new = new.StateEncoder(snap)
         data = enc_new.encode(snap, sec, nsec)
         # field by field, not bytes: rclpy leaves the CDR alignment padding uninitialised
-        if serialize_message is not None and deserialize_message(data, TetherState) != state_to_msg(snap):
+        if (serialize_message is not None
+                and deserialize_message(data, TetherState) != state_to_msg(snap)):
             raise RuntimeError(f"{label}: the codec's bytes are not the state rclpy encodes")
-        out[f"codec_state_{label}_encode_us_generated"] = _best_us(lambda: enc_new.encode(snap, sec, nsec), loops)
-        out[f"codec_state_{label}_decode_us_generated"] = _best_us(lambda: new.decode_state_inputs(data), loops)
+        out[f"codec_state_{label}_encode_us_generated"] = _best_us(
+            lambda: enc_new.encode(snap, sec, nsec), loops)
+        out[f"codec_state_{label}_decode_us_generated"] = _best_us(
+            lambda: new.decode_state_inputs(data), loops)
         if serialize_message is not None:
             def rclpy_encode():
                 return serialize_message(state_to_msg(snap))

@@ -38,7 +38,8 @@ def solve_ivp_reference(model, controller, x0, dt, steps, rtol, atol):
     return x
 
 
-def run(steps_compiled: int | None = None, steps_python: int = 5000, steps_scipy: int = 1000) -> dict:
+def run(steps_compiled: int | None = None, steps_python: int = 5000,
+        steps_scipy: int = 1000) -> dict:
     scenario = load_scenario(SCENARIO)
     model = scenario.build_model()
     controller = scenario.build_controller(model)
@@ -51,7 +52,8 @@ def run(steps_compiled: int | None = None, steps_python: int = 5000, steps_scipy
     t_compiled = _best_of(lambda: run_compiled(model, controller, x0, dt, n_compiled, s), 3)
     run_inprocess(scenario, n_steps=10)
     t_python = _best_of(lambda: run_inprocess(scenario, n_steps=steps_python), 1)
-    t_scipy = _best_of(lambda: solve_ivp_reference(model, controller, x0, dt, steps_scipy, s.rtol, s.atol), 1)
+    t_scipy = _best_of(
+        lambda: solve_ivp_reference(model, controller, x0, dt, steps_scipy, s.rtol, s.atol), 1)
     out = {
         "scenario": scenario.name,
         "control_period_s": dt,
@@ -63,8 +65,9 @@ def run(steps_compiled: int | None = None, steps_python: int = 5000, steps_scipy
     out["compiled_orbits_per_s"] = out["compiled_steps_per_s"] * dt / period
     out["python_loop_orbits_per_s"] = out["python_loop_steps_per_s"] * dt / period
     out["solve_ivp_restarted_orbits_per_s"] = out["solve_ivp_restarted_steps_per_s"] * dt / period
-    out["compiled_over_solve_ivp"] = out["compiled_steps_per_s"] / out["solve_ivp_restarted_steps_per_s"]
-    out["python_loop_over_solve_ivp"] = out["python_loop_steps_per_s"] / out["solve_ivp_restarted_steps_per_s"]
+    scipy_steps_per_s = out["solve_ivp_restarted_steps_per_s"]
+    out["compiled_over_solve_ivp"] = out["compiled_steps_per_s"] / scipy_steps_per_s
+    out["python_loop_over_solve_ivp"] = out["python_loop_steps_per_s"] / scipy_steps_per_s
     return out
 
 

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-HYBRID = Path(__file__).resolve().parent.parent / "config/scenarios/elevator_retrieval_hybrid_1km.yaml"
+HYBRID = (Path(__file__).resolve().parent.parent
+          / "config/scenarios/elevator_retrieval_hybrid_1km.yaml")
 
 
 def scenario(schedule: str, duration_s: float | None = None):
@@ -71,7 +72,8 @@ class _TimedScenario:
 def run(repeats: int = 3, duration_s: float | None = None) -> dict:
     from tether_sim.inprocess import run_inprocess
 
-    cases = {"exact": scenario("exact", duration_s), "interpolated": scenario("interpolated", duration_s)}
+    cases = {"exact": scenario("exact", duration_s),
+             "interpolated": scenario("interpolated", duration_s)}
     for sc in cases.values():
         run_inprocess(sc, n_steps=5)  # compile, import
     best = {k: float("inf") for k in cases}
@@ -108,14 +110,16 @@ def run(repeats: int = 3, duration_s: float | None = None) -> dict:
         "hybrid_exact_over_interpolated": best["exact"] / best["interpolated"],
         "hybrid_exact_controller_s_per_orbit": ctrl_s["exact"] / orbits,
         "hybrid_interpolated_controller_s_per_orbit": ctrl_s["interpolated"] / orbits,
-        "hybrid_exact_controller_over_interpolated_controller": ctrl_s["exact"] / ctrl_s["interpolated"],
+        "hybrid_exact_controller_over_interpolated_controller":
+            ctrl_s["exact"] / ctrl_s["interpolated"],
         # the loop without its controllers (mean of the two runs): the limit of any schedule
         "hybrid_loop_without_controllers_s_per_orbit": loop / orbits,
         "hybrid_exact_over_loop_without_controllers": best["exact"] / loop,
         "hybrid_table_build_s": build,
         "hybrid_table_knots": knots,
         "hybrid_table_schur_knots": schur,
-        "hybrid_schedule_max_angle_diff_deg": float(np.degrees(np.abs(qi[:, :3] - qe[:, :3]).max())),
+        "hybrid_schedule_max_angle_diff_deg":
+            float(np.degrees(np.abs(qi[:, :3] - qe[:, :3]).max())),
         "hybrid_schedule_max_offset_diff_m": float(np.abs(qi[:, 3] - qe[:, 3]).max()),
     })
     return out

@@ -96,7 +96,8 @@ def dense_step(t, x, u, p, p_free, xdot, lam):
 
 def system(n: int) -> MultiTether:
     presc = [{"coordinate": "hub_spin_z", "profile": {"kind": "constant", "value": 0.05}}]
-    presc += [{"coordinate": f"tether_{i + 1}_length", "profile": {"kind": "constant", "value": 100.0}}
+    presc += [{"coordinate": f"tether_{i + 1}_length",
+               "profile": {"kind": "constant", "value": 100.0}}
               for i in range(n)]
     return MultiTether(MultiTetherParams(n_tethers=n, tether_law="prescribed_length",
                                          prescription=presc))
@@ -114,7 +115,8 @@ def _per_call_us(fn, repeats: int) -> float:
 
 
 def run(quick: bool = False) -> dict:
-    settings = IntegratorSettings(rtol=1e-10, atol=1e-10, max_step_s=10.0, max_steps_per_period=10_000_000)
+    settings = IntegratorSettings(rtol=1e-10, atol=1e-10, max_step_s=10.0,
+                                  max_steps_per_period=10_000_000)
     out: dict = {}
     rows = []
     for n in SIZES:
@@ -124,10 +126,11 @@ def run(quick: bool = False) -> dict:
         p_free = model.compile_prescription(())
         period = model.orbit_period_s
         span = period / (8 if quick else 1)
-        integrate_interval(model.rhs_kernel, 0.0, 1.0, x0, u, model.packed, settings, 0.01)  # compile
+        # the first call compiles
+        integrate_interval(model.rhs_kernel, 0.0, 1.0, x0, u, model.packed, settings, 0.01)
         t = time.perf_counter()
-        _, _, accepted, status = integrate_interval(model.rhs_kernel, 0.0, span, x0, u, model.packed,
-                                                    settings, 0.01)
+        _, _, accepted, status = integrate_interval(model.rhs_kernel, 0.0, span, x0, u,
+                                                    model.packed, settings, 0.01)
         wall = (time.perf_counter() - t) * period / span
         assert status == 0
         calls = 6 * accepted * period / span  # FSAL Dormand-Prince: 6 new stages per accepted step
@@ -145,7 +148,8 @@ def run(quick: bool = False) -> dict:
         agree = float(np.max(np.abs(xdot_dense[i_v0:] - xdot[i_v0:])) / scale)
         lam_agree = float(np.max(np.abs(lam_dense - lam)) / np.max(np.abs(lam)))
         if agree > 1e-9 or lam_agree > 1e-9:
-            raise RuntimeError(f"N = {n}: the dense and O(N) solves differ ({agree:.3g}, {lam_agree:.3g})")
+            raise RuntimeError(f"N = {n}: the dense and O(N) solves differ "
+                               f"({agree:.3g}, {lam_agree:.3g})")
         rows.append((n, wall, calls, on_us, dense_us))
         out[f"multitether_N{n}_wall_s_per_spin_period"] = wall
         out[f"multitether_N{n}_rhs_calls_per_spin_period"] = calls

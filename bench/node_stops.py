@@ -62,7 +62,8 @@ def run(stops: int, domain: int, burst: int = 200) -> dict:
     try:
         for i in range(stops):
             busy = i % 2 == 1  # alternate idle stops and stops right after a burst
-            proc = subprocess.Popen([sys.executable, "-m", "tether_control.nodes.lyapunov_controller",
+            proc = subprocess.Popen([sys.executable, "-m",
+                                     "tether_control.nodes.lyapunov_controller",
                                      "--ros-args", "--params-file", str(PARAMS)],
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env,
                                     start_new_session=True)

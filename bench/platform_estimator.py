@@ -95,10 +95,12 @@ def run(duration_s: float | None = None, round_trips: int = 3000) -> dict:
                 raise RuntimeError(f"ROS run {name} failed: {result.problems}")
         out[f"platform_{name}_ros_steps_per_s"] = result.steps_per_s
     out["platform_bare_round_trips_per_s_after"] = rclpy_pingpong.measure(round_trips)
-    bare = 0.5 * (out["platform_bare_round_trips_per_s_before"] + out["platform_bare_round_trips_per_s_after"])
+    bare = 0.5 * (out["platform_bare_round_trips_per_s_before"]
+                  + out["platform_bare_round_trips_per_s_after"])
     out["platform_bare_round_trips_per_s"] = bare
     for name in LAYOUTS:
-        out[f"platform_{name}_steps_over_bare_round_trips"] = out[f"platform_{name}_ros_steps_per_s"] / bare
+        out[f"platform_{name}_steps_over_bare_round_trips"] = (
+            out[f"platform_{name}_ros_steps_per_s"] / bare)
     out["platform_estimator_update_us"] = estimator_update_us()
     return out
 

@@ -103,18 +103,21 @@ def elevator_hybrid(duration_s: float | None) -> dict:
                 raise RuntimeError(f"ROS hybrid run ({nodes}) failed: {result.exit_codes}")
         out.update({f"elevator_hybrid_{nodes}_ros_wall_s_per_orbit": result.wall_time_s / orbits,
                     f"elevator_hybrid_{nodes}_ros_steps_per_s": result.steps_per_s,
-                    f"elevator_hybrid_{nodes}_ros_over_inprocess": result.wall_time_s / inprocess_wall})
+                    f"elevator_hybrid_{nodes}_ros_over_inprocess":
+                        result.wall_time_s / inprocess_wall})
     return out
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the benchmarks)")
+    parser.add_argument("--quick", action="store_true",
+                        help="shorter runs (smoke test of the benchmarks)")
     args = parser.parse_args(argv)
     apply_dds_defaults()  # loopback discovery and loopback-only sockets (tether_base.dds)
     os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
     out = {"date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()), "cpus": os.cpu_count()}
-    out["bare_rclpy_round_trips_per_s_before"] = rclpy_pingpong.measure(1000 if args.quick else 3000)
+    out["bare_rclpy_round_trips_per_s_before"] = rclpy_pingpong.measure(
+        1000 if args.quick else 3000)
     out.update(ros_lockstep(2000.0 if args.quick else None))
     out["bare_rclpy_round_trips_per_s_after"] = rclpy_pingpong.measure(1000 if args.quick else 3000)
     out.update(inprocess_loop.run(steps_compiled=20000 if args.quick else None,
@@ -129,14 +132,17 @@ def main(argv=None) -> int:
     out.update(multitether_scaling.run(quick=args.quick))
     # campaigns: 1 and 2 workers, Dask vs the local pool, table memory, the 10,000-run Monte Carlo
     out.update(campaign_throughput.run(args.quick))
-    out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(["--repeats", "50" if args.quick else "200"])
-    out.update(lqr_schedule.run(repeats=1 if args.quick else 3, duration_s=1150.0 if args.quick else None))
+    out["lqr_gain_update_us_8x4"] = lqr_gain_update.main(
+        ["--repeats", "50" if args.quick else "200"])
+    out.update(lqr_schedule.run(repeats=1 if args.quick else 3,
+                                duration_s=1150.0 if args.quick else None))
     # HybridLqrController.command per step, steady state, one BLAS thread (target <= 35 us)
     out.update(hybrid_controller_step.run(repeats=2 if args.quick else 5))
     out.update(codec.measure(loops=2000 if args.quick else 20000))
     out.update(wait_set.measure(1000 if args.quick else 3000))
     out.update(mcap_writer.measure(300 if args.quick else 2000))
-    bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"] + out["bare_rclpy_round_trips_per_s_after"])
+    bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"]
+                  + out["bare_rclpy_round_trips_per_s_after"])
     out["bare_rclpy_round_trips_per_s"] = bare
     # per-step time of the lock-step loop over the bare round trip (target <= 1.3)
     out["lockstep_step_time_over_bare_round_trip"] = bare / out["ros_lockstep_steps_per_s"]
@@ -144,8 +150,10 @@ def main(argv=None) -> int:
     for nodes in ("one", "chain"):
         out[f"hybrid_{nodes}_steps_over_bare_round_trips"] = (
             out[f"elevator_hybrid_{nodes}_ros_steps_per_s"] / bare)
-    out["python_loop_over_ros_lockstep"] = out["python_loop_steps_per_s"] / out["ros_lockstep_steps_per_s"]
-    out["ros_lockstep_orbits_per_s"] = out["ros_lockstep_steps_per_s"] * out["control_period_s"] / out["orbit_period_s"]
+    lockstep_steps_per_s = out["ros_lockstep_steps_per_s"]
+    out["python_loop_over_ros_lockstep"] = out["python_loop_steps_per_s"] / lockstep_steps_per_s
+    out["ros_lockstep_orbits_per_s"] = (
+        lockstep_steps_per_s * out["control_period_s"] / out["orbit_period_s"])
     RESULTS.write_text(json.dumps(out, indent=2) + "\n")
     for k, v in out.items():
         print(f"{k:48s} {v:,.4g}" if isinstance(v, float) else f"{k:48s} {v}")

@@ -21,7 +21,8 @@ import subprocess
 import sys
 import time
 
-from bench.rclpy_pingpong import PAYLOAD, _qos, time_round_trips  # the same message and QoS as the bare round trip
+# the same message and QoS as the bare round trip
+from bench.rclpy_pingpong import PAYLOAD, _qos, time_round_trips
 
 MODES = ("executor", "events_executor", "wait_set", "hot_loop_fallback")
 
@@ -36,7 +37,8 @@ def pong(max_wall_s: float = 300.0) -> None:
     rclpy.init()
     node = rclpy.create_node("bench_wait_pong")
     pub = node.create_publisher(Float64MultiArray, "bench/wait_pong", _qos())
-    sub = node.create_subscription(Float64MultiArray, "bench/wait_ping", pub.publish, _qos(), raw=True)
+    sub = node.create_subscription(Float64MultiArray, "bench/wait_ping", pub.publish, _qos(),
+                                   raw=True)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     loop = HotLoop(node, [(sub, pub.publish, False)], executor)
@@ -65,7 +67,8 @@ def ping(mode: str, round_trips: int, warmup: int = 300, timeout_s: float = 60.0
     node = rclpy.create_node(f"bench_wait_ping_{mode}")
     pub = node.create_publisher(Float64MultiArray, "bench/wait_ping", _qos())
     got = []
-    sub = node.create_subscription(Float64MultiArray, "bench/wait_pong", got.append, _qos(), raw=True)
+    sub = node.create_subscription(Float64MultiArray, "bench/wait_pong", got.append, _qos(),
+                                   raw=True)
     if mode == "events_executor":
         from rclpy.experimental import EventsExecutor
 
@@ -111,7 +114,8 @@ def measure(round_trips: int = 3000) -> dict:
                     f"print(json.dumps(ping({mode!r}, {round_trips})))")
             res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                                  text=True, timeout=300, check=True)
-            out[f"wait_round_trips_per_s_{mode}"] = float(json.loads(res.stdout.strip().splitlines()[-1]))
+            last_line = res.stdout.strip().splitlines()[-1]
+            out[f"wait_round_trips_per_s_{mode}"] = float(json.loads(last_line))
     finally:
         try:
             os.killpg(proc.pid, signal.SIGINT)

@@ -21,7 +21,8 @@ MASS_KG, TARGET_M, KP, KD = 500.0, 1000.0, 1.0, 2.0  # the retrieval scenario's 
 
 def pd_tension(r_m: float, r_dot_m_s: float, n_rad_s: float) -> tuple[float, bool]:
     """(tension N, clipped?) of the law above."""
-    raw = MASS_KG * n_rad_s * n_rad_s * (3.0 * r_m + KP * (r_m - TARGET_M)) + MASS_KG * n_rad_s * KD * r_dot_m_s
+    raw = (MASS_KG * n_rad_s * n_rad_s * (3.0 * r_m + KP * (r_m - TARGET_M))
+           + MASS_KG * n_rad_s * KD * r_dot_m_s)
     return max(raw, 0.0), raw < 0.0
 
 
@@ -31,8 +32,9 @@ class PdTensionNode(Node):
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)  # the sim's QoS
         # a deep history: at thousands of steps per second the recorder asks for re-sends of
         # what it missed, and only what is still in the history can be re-sent
-        self.pub = self.create_publisher(ActuatorCommand, "/tether/command",
-                                         QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
+        self.pub = self.create_publisher(
+            ActuatorCommand, "/tether/command",
+            QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(TetherState, "/tether/state", self.on_state, qos)
         self.run_id = None  # the run this node serves: the first one it hears of
 

@@ -44,8 +44,10 @@ def _project_python() -> str | None:
 
 def _wiring(scenario_file: str, output_path: str) -> dict:
     python = _project_python()
-    command = ([python, "-P", "-m", "tether_sim.cli"] if python else [shutil.which("tethersim") or "tethersim"])
-    out = subprocess.run(command + ["wiring", scenario_file, "--json", "--output-path", output_path],
+    command = ([python, "-P", "-m", "tether_sim.cli"] if python
+               else [shutil.which("tethersim") or "tethersim"])
+    out = subprocess.run(command + ["wiring", scenario_file, "--json",
+                                    "--output-path", output_path],
                          check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
 
@@ -90,7 +92,8 @@ def generate_launch_description():
                                                    default_value="LOCALHOST")),
         DeclareLaunchArgument("scenario_file", description="scenario YAML to run"),
         DeclareLaunchArgument(
-            "output_path", default_value=os.path.abspath(f"run_{time.strftime('%Y%m%d_%H%M%S')}.mcap"),
+            "output_path",
+            default_value=os.path.abspath(f"run_{time.strftime('%Y%m%d_%H%M%S')}.mcap"),
             description="MCAP log to write (must not exist)"),
         OpaqueFunction(function=_nodes),
     ])

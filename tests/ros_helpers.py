@@ -27,7 +27,8 @@ CONTROLLER_MODULE = "tether_control.nodes.lyapunov_controller"
 RECORDER_MODULE = "tether_sim.nodes.recorder_node"
 
 
-def shortened_scenario(source: Path, path: Path, duration_s: float, drop_expect: bool = False) -> Path:
+def shortened_scenario(source: Path, path: Path, duration_s: float,
+                       drop_expect: bool = False) -> Path:
     """A copy of a scenario that runs `duration_s` of sim time (tests need short runs)."""
     data = yaml.safe_load(Path(source).read_text())
     data["run"].pop("duration_orbits", None)
@@ -63,7 +64,8 @@ def ros_env(domain_id: int) -> dict:
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     apply_dds_defaults(env)  # and loopback-only sockets, as the runner gives its nodes
     env["ROS_DOMAIN_ID"] = str(domain_id)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    inherited = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + inherited)
     env["PYTHONUNBUFFERED"] = "1"
     return env
 

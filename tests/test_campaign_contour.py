@@ -37,7 +37,8 @@ def test_contour_pivots_each_metric_onto_the_grid(tmp_path):
     grid = pd.read_csv(tmp_path / "contour.csv", comment="#", index_col=0)
     assert grid.shape == (2, 3)
     for _, row in table.iterrows():  # every run's metric lands in its cell
-        cell = grid.loc[row["controller.params.stage_angle_deg"], str(row["model.params.mass_factor"])]
+        cell = grid.loc[row["controller.params.stage_angle_deg"],
+                        str(row["model.params.mass_factor"])]
         assert cell == pytest.approx(row["final_delta_a_m"], rel=1e-12)
     # the retrieval's gain is the length exchange 2 (m_r/M)(l0^2 - l^2)/a, and l(t) is nearly
     # the same for every mass factor here (the reel, braking at the taut limit, sets it), so the
@@ -49,11 +50,13 @@ def test_contour_pivots_each_metric_onto_the_grid(tmp_path):
 
 
 @pytest.mark.parametrize("analysis,message", [
-    ("{kind: contour, x: model.params.mass_factor, y: model.params.mass_factor, z: [final_delta_a_m]}",
+    ("{kind: contour, x: model.params.mass_factor, y: model.params.mass_factor, "
+     "z: [final_delta_a_m]}",
      "two different inputs"),
     ("{kind: contour, x: model.params.mass_factor, y: run.duration_s, z: [final_delta_a_m]}",
      "analysis.y"),
-    ("{kind: contour, x: model.params.mass_factor, y: controller.params.stage_angle_deg, z: [nope]}",
+    ("{kind: contour, x: model.params.mass_factor, y: controller.params.stage_angle_deg, "
+     "z: [nope]}",
      "nope"),
 ])
 def test_bad_contour_sections_are_errors(analysis, message, tmp_path):

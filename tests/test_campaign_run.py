@@ -39,7 +39,8 @@ def _spec(text, out):
 
 
 def _table(out):
-    return pd.read_parquet(Path(out) / "results.parquet").drop(columns=["wall_time_s", "cpu_time_s"])
+    return pd.read_parquet(Path(out) / "results.parquet").drop(
+        columns=["wall_time_s", "cpu_time_s"])
 
 
 def test_a_200_run_grid_gives_the_same_table_on_the_local_pool_and_on_dask(tmp_path):
@@ -113,7 +114,8 @@ def test_a_killed_worker_loses_no_completed_result_and_resume_finishes(tmp_path)
     campaign.write_text(GRID_200.replace("0.004", "0.2").replace("num: 10", "num: 20")
                         + f"output: {out}\nexecutor: {{kind: local, workers: 2, chunk_size: 5}}\n")
     cmd = [sys.executable, "-m", "tether_sim.campaign.cli", str(campaign), "--quiet"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
     try:
         deadline = time.monotonic() + 120
         parts = out / "parts"
@@ -134,7 +136,8 @@ def test_a_killed_worker_loses_no_completed_result_and_resume_finishes(tmp_path)
 
     before = read_parts(out / "parts")
     assert 0 < len(before) < 400
-    again = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    again = subprocess.run(cmd + ["--resume"], cwd=ROOT, capture_output=True, text=True,
+                           timeout=300)
     assert again.returncode == 0, again.stderr
     assert f"{len(before)} done before" in again.stdout
     final = pd.read_parquet(out / "results.parquet")
@@ -174,7 +177,8 @@ def test_compiled_and_python_loops_give_the_same_metrics():
     # the controller's own event (manoeuvre_complete) is not rebuilt from the arrays
     skip = {"run_id", "controllers", "events", "events_manoeuvre_complete"}
     numeric = [k for k, v in mp.items() if isinstance(v, (int, float)) and k not in skip]
-    assert {"max_tension_N", "time_to_target_s", "ise_tension_nondim", "energy_relative_drift"} <= set(numeric)
+    assert {"max_tension_N", "time_to_target_s", "ise_tension_nondim",
+            "energy_relative_drift"} <= set(numeric)
     for key in numeric:
         a, b = mp[key], mc.get(key)
         assert b is not None, key
@@ -185,7 +189,8 @@ def test_compiled_and_python_loops_give_the_same_metrics():
     for f, s in zip(fast, slow):
         np.testing.assert_array_equal(f, s)
     np.testing.assert_array_equal(slack_margins(model, batch.states, batch.applied_inputs),
-                                  slack_margins(model, batch.states, batch.applied_inputs, generic=True))
+                                  slack_margins(model, batch.states, batch.applied_inputs,
+                                                generic=True))
 
 
 def test_slack_events_of_the_compiled_path_match_the_plant():
@@ -255,7 +260,8 @@ metrics: [ise_length_nondim, ise_tension_nondim]
     assert report["best_cost"] < report["initial_cost"]
     again = run_campaign(spec, resume=True, progress=False)
     assert again.n_run == 0  # every evaluation replayed from the table
-    assert json.loads((tmp_path / "opt" / "optimum.json").read_text())["best_values"] == report["best_values"]
+    optimum = json.loads((tmp_path / "opt" / "optimum.json").read_text())
+    assert optimum["best_values"] == report["best_values"]
 
 
 def test_a_killed_dask_worker_is_replaced_and_the_campaign_completes(tmp_path):

@@ -33,7 +33,8 @@ def test_grid_and_list_expand_to_their_product_first_parameter_slowest():
     cases = expand_cases(spec)
     assert count_cases(spec) == len(cases) == 15
     assert [c.values["initial_state.theta_deg"] for c in cases[:4]] == [0.0, 0.0, 0.0, 2.5]
-    assert [c.values["model.params.subsatellite_mass_kg"] for c in cases[:4]] == [400, 500, 600, 400]
+    masses_kg = [c.values["model.params.subsatellite_mass_kg"] for c in cases[:4]]
+    assert masses_kg == [400, 500, 600, 400]
     assert [c.index for c in cases] == list(range(15))
     assert len({c.case_id for c in cases}) == 15 and len({c.seed for c in cases}) == 15
 
@@ -48,7 +49,8 @@ def test_cases_are_deterministic_and_ids_follow_the_inputs():
 
 RANDOM = """
 parameters:
-  - {path: initial_state.theta_deg, kind: random, distribution: normal, params: {mean: 5.0, std: 1.0}}
+  - {path: initial_state.theta_deg, kind: random, distribution: normal,
+     params: {mean: 5.0, std: 1.0}}
   - {path: model.params.subsatellite_mass_kg, kind: random, distribution: uniform,
      params: {low: 450.0, high: 550.0}}
 samples: 2000
@@ -67,7 +69,8 @@ def test_random_draws_follow_their_distribution_and_are_independent_of_other_par
     assert abs(theta.std() - 1.0) < 0.1
     assert mass.min() >= 450.0 and mass.max() < 550.0 and abs(mass.mean() - 500) < 4 * 28.9 / 44.7
     # a parameter added in front leaves the others' draws unchanged (streams per parameter)
-    more = campaign(RANDOM.replace("parameters:\n", "parameters:\n  - {path: initial_state.phi_deg, "
+    more = campaign(RANDOM.replace("parameters:\n",
+                                   "parameters:\n  - {path: initial_state.phi_deg, "
                                    "kind: random, distribution: lognormal, params: {mean: 1.0, "
                                    "sigma: 0.1}, seed: 3}\n"), check=False)
     theta2 = np.array([c.values["initial_state.theta_deg"] for c in expand_cases(more)])
@@ -113,18 +116,18 @@ def test_set_path_creates_missing_mappings():
     # unknown parameter: the scenario refuses it, naming the field
     ("parameters:\n  - {path: model.params.no_such_mass_kg, kind: list, values: [1.0]}\n"
      "metrics: [max_tension_N]\n", "no_such_mass_kg"),
-    ("parameters:\n  - {path: initial_state.psi_deg, kind: list, values: [1.0]}\nmetrics: [max_tension_N]\n",
-     "psi"),
-    ("parameters:\n  - {path: controller.params.kk1, kind: list, values: [1.0]}\nmetrics: [max_tension_N]\n",
-     "kk1"),
+    ("parameters:\n  - {path: initial_state.psi_deg, kind: list, values: [1.0]}\n"
+     "metrics: [max_tension_N]\n", "psi"),
+    ("parameters:\n  - {path: controller.params.kk1, kind: list, values: [1.0]}\n"
+     "metrics: [max_tension_N]\n", "kk1"),
     ("parameters:\n  - {path: nonsense.x, kind: list, values: [1.0]}\nmetrics: [max_tension_N]\n",
      "must start with one of"),
     # a value the scenario refuses
     ("parameters:\n  - {path: model.params.subsatellite_mass_kg, kind: list, values: [-5.0]}\n"
      "metrics: [max_tension_N]\n", "subsatellite_mass_kg"),
     # empty ranges
-    ("parameters:\n  - {path: initial_state.theta_deg, kind: grid, values: []}\nmetrics: [max_tension_N]\n",
-     "empty range"),
+    ("parameters:\n  - {path: initial_state.theta_deg, kind: grid, values: []}\n"
+     "metrics: [max_tension_N]\n", "empty range"),
     ("parameters:\n  - {path: initial_state.theta_deg, kind: grid, start: 0, stop: 1, num: 0}\n"
      "metrics: [max_tension_N]\n", "empty range"),
     ("parameters:\n  - {path: initial_state.theta_deg, kind: grid, start: 1, stop: 1, num: 5}\n"
@@ -133,7 +136,8 @@ def test_set_path_creates_missing_mappings():
      "params: {low: 2, high: 1}}\nsamples: 3\nmetrics: [max_tension_N]\n", "empty range"),
     # sample counts
     ("parameters:\n  - {path: initial_state.theta_deg, kind: random, distribution: normal, "
-     "params: {mean: 5, std: 1}}\nsamples: -3\nmetrics: [max_tension_N]\n", "negative sample count"),
+     "params: {mean: 5, std: 1}}\nsamples: -3\nmetrics: [max_tension_N]\n",
+     "negative sample count"),
     ("parameters:\n  - {path: initial_state.theta_deg, kind: random, distribution: normal, "
      "params: {mean: 5, std: 1}}\nmetrics: [max_tension_N]\n", "samples is required"),
     ("parameters:\n  - {path: initial_state.theta_deg, kind: random, distribution: poisson, "

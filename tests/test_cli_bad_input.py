@@ -39,12 +39,17 @@ CASES = [
      r"run\.control_period_s = 0\.0 .*must be a finite number in \(0, 1e\+12\] s"),
     ("control period negative", set_in(["run", "control_period_s"], -1.0),
      r"run\.control_period_s = -1\.0 .*must be a finite number in \(0, 1e\+12\] s"),
-    ("unknown model", set_in(["model", "name"], "dumbell"), r"model\.name = 'dumbell' is not a known model"),
-    ("unknown controller", set_in(["controller", "name"], "pid"), r"controller\.name = 'pid' is not a known controller"),
-    ("unknown field", set_in(["run", "control_period"], 1.0), r"run: unknown field\(s\) \['control_period'\]"),
-    ("eccentricity", set_in(["model", "params", "orbit", "eccentricity"], 1.5), r"orbit\.eccentricity = 1\.5 .*\[0, 1\)"),
+    ("unknown model", set_in(["model", "name"], "dumbell"),
+     r"model\.name = 'dumbell' is not a known model"),
+    ("unknown controller", set_in(["controller", "name"], "pid"),
+     r"controller\.name = 'pid' is not a known controller"),
+    ("unknown field", set_in(["run", "control_period"], 1.0),
+     r"run: unknown field\(s\) \['control_period'\]"),
+    ("eccentricity", set_in(["model", "params", "orbit", "eccentricity"], 1.5),
+     r"orbit\.eccentricity = 1\.5 .*\[0, 1\)"),
     ("bad fallback", set_in(["run", "fallback"], "panic"), r"run\.fallback = 'panic'"),
-    ("rate reel with lyapunov", set_in(["model", "params", "reel_mode"], "rate"), r"reel_mode: tension"),
+    ("rate reel with lyapunov", set_in(["model", "params", "reel_mode"], "rate"),
+     r"reel_mode: tension"),
 ]
 
 
@@ -77,7 +82,8 @@ def test_missing_file(tmp_path, capsys):
 def test_exit_code_of_the_installed_entry_point(tmp_path):
     path = scenario_with(tmp_path, set_in(["run", "control_period_s"], 0.0))
     proc = subprocess.run([sys.executable, "-m", "tether_sim.cli", "run", str(path), "--inprocess",
-                           "--out", str(tmp_path / "runs")], capture_output=True, text=True, timeout=120)
+                           "--out", str(tmp_path / "runs")],
+                          capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "run.control_period_s" in proc.stderr
 
@@ -90,7 +96,8 @@ def test_inprocess_run_leaves_a_complete_folder(tmp_path):
     assert not folder.name.endswith((".partial", ".failed"))
     names = {p.name for p in folder.iterdir()}
     assert {"scenario.yaml", "retrieval.mcap", "metrics.json", "figures"} <= names
-    assert {p.name for p in (folder / "figures").iterdir()} >= {"overview.png", "time_histories.png"}
+    figures = {p.name for p in (folder / "figures").iterdir()}
+    assert figures >= {"overview.png", "time_histories.png"}
     import json
 
     metrics = json.loads((folder / "metrics.json").read_text())["metrics"]
@@ -118,7 +125,7 @@ def _no_orbits(key, value):
 
 NESTED = "name: x\nmodel: " + "[" * 5000 + "]" * 5000 + "\n"
 ALIAS_BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
-    f"{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)}, *{chr(97 + i)}, *{chr(97 + i)}, *{chr(97 + i)}]\n"
+    f"{chr(98 + i)}: &{chr(98 + i)} [" + ", ".join([f"*{chr(97 + i)}"] * 4) + "]\n"
     for i in range(9))
 DUPLICATE = BASE.read_text().replace("run:\n", "run:\n  control_period_s: 5.0\n", 1)
 
@@ -127,7 +134,8 @@ FILE_CASES = [
     ("duration 1e308", lambda: _base_with(_no_orbits("duration_s", 1e308)),
      r"run\.duration_s = 1e\+308 is not allowed: must be a finite number in \(0, 1e\+12\] s"),
     ("duration orbits", lambda: _base_with(set_in(["run", "duration_orbits"], 1e11)),
-     r"run\.duration_orbits = 100000000000\.0 is not allowed: must be a finite number in \(0, [0-9.e+]+\] orbits"),
+     r"run\.duration_orbits = 100000000000\.0 is not allowed: "
+     r"must be a finite number in \(0, [0-9.e+]+\] orbits"),
     ("control period 1e308", lambda: _base_with(set_in(["run", "control_period_s"], 1e308)),
      r"run\.control_period_s = 1e\+308 is not allowed: must be a finite number in \(0, 1e\+12\] s"),
     ("mass 1e308", lambda: _base_with(set_in(["model", "params", "subsatellite_mass_kg"], 1e308)),
@@ -151,14 +159,17 @@ FILE_CASES = [
     ("max_steps not an integer", lambda: _base_with(set_in(["run", "max_steps"], 1e7)),
      r"run\.max_steps = 10000000\.0 is not allowed: must be an integer in \[1, "),
     ("real time factor 1e-300", lambda: _base_with(set_in(["run", "real_time_factor"], 1e-300)),
-     r"run\.real_time_factor = 1e-300 is not allowed: must be a finite number in \[1e-06, 1e\+12\]"),
-    ("alias bomb", lambda: ALIAS_BOMB, r"malformed YAML at line 1, column 4: anchor &a is not allowed"),
+     r"run\.real_time_factor = 1e-300 is not allowed: "
+     r"must be a finite number in \[1e-06, 1e\+12\]"),
+    ("alias bomb", lambda: ALIAS_BOMB,
+     r"malformed YAML at line 1, column 4: anchor &a is not allowed"),
     ("too large", lambda: BASE.read_text() + "#" * 1_000_001 + "\n",
      r"the file is larger than 1,000,000 bytes"),
     # 9: errors, not exceptions
     ("not utf-8", lambda: BASE.read_bytes().replace(b"retrieval", b"retri\xe9val", 1),
      r"not UTF-8 text \(byte 0xe9 at line \d+, offset \d+\)"),
-    ("deeply nested", lambda: NESTED, r"malformed YAML at line 2, column \d+: nested deeper than 50"),
+    ("deeply nested", lambda: NESTED,
+     r"malformed YAML at line 2, column \d+: nested deeper than 50"),
     ("duplicate key", lambda: DUPLICATE,
      r"malformed YAML at line \d+, column 3: duplicate key 'control_period_s'"),
     ("rtol text", lambda: _base_with(set_in(["run", "integrator"], {"rtol": "abc"})),

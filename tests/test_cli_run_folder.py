@@ -85,4 +85,5 @@ def test_relocate_rewrites_only_paths_below_the_old_folder(tmp_path):
     assert relocate_params_files(new, old) == [new / "params" / "sim.yaml"]
     p = yaml.safe_load((new / "params" / "sim.yaml").read_text())["sim"]["ros__parameters"]
     assert p == {"scenario_file": str(new.resolve() / "scenario.yaml"), "mode": "lockstep",
-                 "other": str(tmp_path / "x.partial2" / "a.yaml"), "topics": [str(new.resolve() / "t")]}
+                 "other": str(tmp_path / "x.partial2" / "a.yaml"),
+                 "topics": [str(new.resolve() / "t")]}

@@ -85,7 +85,8 @@ def test_the_shipped_definition_matches_an_independent_decoder():
     snap = _snapshot()
     data = cdr.StateEncoder(snap).encode(snap, 3, 500)
     decoded = _rosbags_decode(data, None)
-    assert (decoded.header.stamp.sec, decoded.header.stamp.nanosec, decoded.header.frame_id) == (3, 500, "lvlh")
+    header = decoded.header
+    assert (header.stamp.sec, header.stamp.nanosec, header.frame_id) == (3, 500, "lvlh")
     assert decoded.tension.tolist() == [350.0] and decoded.true_anomaly == 0.25
     assert decoded.run_id == "0123abcd" and decoded.applied_inputs.tolist() == [340.0, 0.0]
     assert cdr.decode_state_inputs(data) == (3, 500, 12, "0123abcd", tuple(snap.q.tolist()),

@@ -39,7 +39,8 @@ def test_lengths_sum_speed_continuous_and_derivatives_consistent(direction):
     assert np.allclose(l1d, -l2d) and np.allclose(l1dd, -l2dd)
     assert np.abs(l2d).max() == pytest.approx(5.0, rel=1e-9)  # never faster than V_max
     # speed continuous at the phase boundaries; the exponential phases begin and end at
-    # c l0 = (5 / 1000) 10 = 0.05 m/s, so the crawl starts at that speed and jumps to rest at the stop
+    # c l0 = (5 / 1000) 10 = 0.05 m/s, so the crawl starts at that speed and jumps to rest at
+    # the stop
     dt = t[1] - t[0]
     jumps = np.abs(np.diff(l2d))
     big = np.nonzero(jumps > np.abs(l2dd).max() * dt * 1.01)[0]

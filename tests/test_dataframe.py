@@ -29,7 +29,7 @@ def _run(name: str, n_steps: int):
 
 @pytest.fixture(scope="module")
 def retrieval_log(tmp_path_factory) -> Path:
-    """dumbbell3d retrieval (Lyapunov controller), 40 steps, written as the in-process runner does."""
+    """dumbbell3d retrieval (Lyapunov controller), 40 steps, logged as in-process runs are."""
     scenario, record = _run("retrieval.yaml", 40)
     return write_record_log(record, scenario, tmp_path_factory.mktemp("log") / "retrieval.mcap")
 
@@ -65,7 +65,8 @@ def test_one_row_per_step_with_the_documented_columns(retrieval):
     np.testing.assert_array_equal(df["r_m"], data.coordinate("r"))
     np.testing.assert_array_equal(df["tension_tether_N"], data.tension_N[:, 0])
     np.testing.assert_array_equal(df["length_tether_m"], data.length_m[:, 0])
-    np.testing.assert_array_equal(df["unstretched_length_tether_m"], data.unstretched_length_m[:, 0])
+    np.testing.assert_array_equal(df["unstretched_length_tether_m"],
+                                  data.unstretched_length_m[:, 0])
     np.testing.assert_array_equal(df["energy_J"], data.energy_J)
     np.testing.assert_array_equal(df["angular_momentum_kg_m2_s"], data.angular_momentum)
     for name in data.output_names:
@@ -81,7 +82,8 @@ def test_command_k_is_on_row_k(retrieval):
     for channel in data.command_channels:
         np.testing.assert_array_equal(df[f"cmd_{channel}"], data.channel(channel))
         np.testing.assert_array_equal(df[f"cmd_{channel}_saturated"].to_numpy(bool),
-                                      data.command_saturated[:, data.command_channels.index(channel)])
+                                      data.command_saturated[
+                                          :, data.command_channels.index(channel)])
     assert list(df["mode"]) == data.command_modes
 
 
@@ -187,7 +189,8 @@ def test_missing_pandas_names_the_extra(retrieval, monkeypatch):
 def test_cli_export_csv(retrieval_log, retrieval, tmp_path):
     out = tmp_path / "run.csv"
     proc = subprocess.run([sys.executable, "-m", "tether_sim.cli", "export", str(retrieval_log),
-                           "--csv", str(out)], cwd=REPO, capture_output=True, text=True, timeout=120)
+                           "--csv", str(out)],
+                          cwd=REPO, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "41 steps" in proc.stdout
     _assert_round_trip(retrieval.to_dataframe(), pd.read_csv(out))
@@ -215,6 +218,7 @@ def test_cli_export_arguments(retrieval_log, tmp_path, capsys):
         with pytest.raises(SystemExit) as exc:
             cli.main(argv)
         assert exc.value.code == 2
-    assert cli.main(["export", str(tmp_path / "missing.mcap"), "--csv", str(tmp_path / "a.csv")]) == 2
+    assert cli.main(["export", str(tmp_path / "missing.mcap"),
+                     "--csv", str(tmp_path / "a.csv")]) == 2
     assert "missing.mcap" in capsys.readouterr().err
     assert not (tmp_path / "a.csv").exists()

@@ -71,7 +71,8 @@ def test_jacobi_integral_conserved_over_ten_orbits_elastic(rate_model):
     period = rate_model.params.orbit.period_s
     x0 = equilibrium_rate_mode(rate_model)
     x0[0], x0[1], x0[2] = 0.4, 0.3, x0[2] * 1.0001
-    plant = Plant(rate_model, x0, 100.0, IntegratorSettings(rtol=1e-12, atol=1e-12, max_step_s=100.0))
+    plant = Plant(rate_model, x0, 100.0,
+                  IntegratorSettings(rtol=1e-12, atol=1e-12, max_step_s=100.0))
     h0 = rate_model.energy(x0, np.zeros(2))[0]
     worst = 0.0
     for _ in range(int(10 * period / 100.0)):
@@ -85,7 +86,8 @@ def test_jacobi_integral_changes_by_thrust_work(rate_model):
     x = equilibrium_rate_mode(rate_model)
     x[4] = 1e-4
     u = np.array([0.0, 2.0])
-    grad = np.array([(rate_model.energy(x + dx, u)[0] - rate_model.energy(x - dx, u)[0]) / (2 * dx.max())
+    grad = np.array([(rate_model.energy(x + dx, u)[0] - rate_model.energy(x - dx, u)[0])
+                     / (2 * dx.max())
                      for dx in np.eye(x.size) * np.maximum(1e-6, 1e-7 * np.abs(x))])
     h_dot = grad @ rate_model.rhs(0.0, x, u)
     assert h_dot == pytest.approx(2.0 * x[2] * x[4], rel=1e-5)
@@ -109,10 +111,12 @@ def test_equations_match_lagrange_from_abel_lagrangian():
         eq = eq.subs(sp.Derivative(f, t), f_dot)
         acc[q] = sp.solve(eq, q.diff(t, 2))[0]
     syms = sp.symbols("th ph r thd phd rd f")
-    subs_order = lambda ex: ex.subs({th.diff(t): syms[3], ph.diff(t): syms[4], r.diff(t): syms[5]}).subs(
+    subs_order = lambda ex: ex.subs(  # noqa: E731
+        {th.diff(t): syms[3], ph.diff(t): syms[4], r.diff(t): syms[5]}).subs(
         {th: syms[0], ph: syms[1], r: syms[2], f: syms[6]})
     fns = {q: sp.lambdify((*syms, m, mu, p, e, tension, thrust), subs_order(acc[q])) for q in acc}
-    model = Dumbbell3D(Dumbbell3DParams(orbit=OrbitParams(semi_major_axis_m=8.0e6, eccentricity=0.1)))
+    model = Dumbbell3D(Dumbbell3DParams(
+        orbit=OrbitParams(semi_major_axis_m=8.0e6, eccentricity=0.1)))
     rng = np.random.default_rng(1)
     for _ in range(5):
         x = np.array([rng.uniform(-1, 1), rng.uniform(-0.8, 0.8), rng.uniform(1e3, 1e5),
@@ -129,7 +133,8 @@ def test_equations_match_lagrange_from_abel_lagrangian():
 
 def test_true_anomaly_follows_kepler_over_one_orbit():
     # closed form: after one period the true anomaly has advanced by exactly 2 pi
-    model = Dumbbell3D(Dumbbell3DParams(orbit=OrbitParams(semi_major_axis_m=9.0e6, eccentricity=0.2)))
+    model = Dumbbell3D(Dumbbell3DParams(
+        orbit=OrbitParams(semi_major_axis_m=9.0e6, eccentricity=0.2)))
     period = model.params.orbit.period_s
     x0 = model.initial_state(r_m=1e3)
     steps = 1000
@@ -150,14 +155,16 @@ def test_drag_on_subsatellite_and_tether_matches_quadrature():
     big_r = o.semi_major_axis_m
 
     def rho(h):  # Abel eq. (4.34)
-        return drag.reference_density_kg_m3 * math.exp((drag.reference_altitude_m - h) / drag.scale_height_m)
+        return drag.reference_density_kg_m3 * math.exp(
+            (drag.reference_altitude_m - h) / drag.scale_height_m)
 
     # the subsatellite, straight below at rest in the orbiting frame, moves at n (R - r)
     v_sub = n * (big_r - r)
     expected = -0.5 * drag.subsatellite_drag_coefficient * drag.subsatellite_area_m2 * rho(
         big_r - r - o.earth_radius_m) * v_sub**2
     tether, _ = quad(lambda s: (s / r) * 0.5 * drag.tether_drag_coefficient * drag.tether_diameter_m
-                     * rho(big_r - s - o.earth_radius_m) * (n * (big_r - s)) ** 2, 0, r, epsrel=1e-12)
+                     * rho(big_r - s - o.earth_radius_m) * (n * (big_r - s)) ** 2,
+                     0, r, epsrel=1e-12)
     assert force[1] == pytest.approx(expected - tether, rel=1e-8)
     assert abs(force[0]) < 1e-12 * abs(force[1]) and abs(force[2]) < 1e-12 * abs(force[1])
 

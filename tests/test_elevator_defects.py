@@ -49,7 +49,8 @@ def test_crawl_stop_keeps_the_momenta_and_jumps_the_angle_rates(offset):
     runs = []
     for p in (before, params):
         model = Elevator(p)
-        plant = Plant(model, model.initial_state(**start), 3.0, IntegratorSettings(rtol=1e-11, atol=1e-11))
+        plant = Plant(model, model.initial_state(**start), 3.0,
+                      IntegratorSettings(rtol=1e-11, atol=1e-11))
         events = plant.advance(U0)
         runs.append((model, plant.x, events))
     (m_b, x_b, ev_b), (m_a, x_a, ev_a) = runs

@@ -19,7 +19,8 @@ STATION = [5000.0, 5000.0, 0.0, 0.0, 0.0, 0.0]  # l1, l2, l1', l2', l1'', l2''
 
 
 def _model(offset, lengths=(5000.0, 5000.0)):
-    return build_model("elevator", {"offset": offset, "length_profile": {"constant": list(lengths)}})
+    return build_model("elevator",
+                       {"offset": offset, "length_profile": {"constant": list(lengths)}})
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +126,8 @@ def test_si_gain_conversion_equals_time_domain_model(locked):
 
 
 def test_schedule_redesigns_during_crawl():
-    m = build_model("elevator", {"offset": "locked", "length_profile": {"crawl": {"max_speed_m_s": 5.0}}})
+    m = build_model("elevator", {"offset": "locked",
+                                 "length_profile": {"crawl": {"max_speed_m_s": 5.0}}})
     c = ElevatorLqrController(ElevatorLqrParams(every_n_steps=3), m)
     x = m.initial_state(time_s=500.0)
     q, q_dot, w = m.observe(x)

@@ -151,11 +151,13 @@ def test_appendix_iii_entries(free):
     checks = {
         "M11": (mm[0, 0], m11), "M14": (mm[0, 3], m14), "M23": (mm[1, 2], m3 * (1 - mu2) * l1 * l2),
         "M44": (mm[3, 3], m123 * (1 - mu1)), "K11": (kk[0, 0], k11), "K14": (kk[0, 3], 3 * m14),
-        "K21": (kk[1, 0], 3 * (m23 * (1 - mu1) * l1 * yb + m23 * (1 - mu2) * l1**2 + m3 * (1 - mu2) * l1 * l2)),
+        "K21": (kk[1, 0], 3 * (m23 * (1 - mu1) * l1 * yb + m23 * (1 - mu2) * l1**2
+                               + m3 * (1 - mu2) * l1 * l2)),
         "K44": (kk[3, 3], 0.0), "C11": (cc[0, 0], c11), "C42": (cc[3, 1], c42), "P4": (pp[3], p4),
         "B11": (bb[0, 0], yb + l1), "B12": (bb[0, 1], yb + l1 + l2), "B13": (bb[0, 2], 1.0),
         "B22": (bb[1, 1], l1), "B32": (bb[2, 1], l2), "B44": (bb[3, 3], 1.0),
-        "B14": (bb[0, 3], yb),  # not legible in the OCR; the paper's Q_psi F_x ybar term (notes 6.10)
+        # not legible in the OCR; the paper's Q_psi F_x ybar term (notes 6.10)
+        "B14": (bb[0, 3], yb),
     }
     for name, (got, want) in checks.items():
         assert got == pytest.approx(want, rel=1e-12, abs=1e-9), name
@@ -190,7 +192,8 @@ def test_crawl_tensions_closed_form_and_the_slack_onset_of_fig_13():
     from tether_sim.models.crawl_profile import CrawlProfile
 
     crawl = CrawlProfile(tether_length_m=1000.0, max_speed_m_s=1.0)
-    model = Elevator(ElevatorParams(tether_length_m=1000.0, length_profile=crawl.to_length_profile()))
+    model = Elevator(ElevatorParams(tether_length_m=1000.0,
+                                    length_profile=crawl.to_length_profile()))
     t_decel = sum(crawl.phase_durations_s[:2])
     for t in (10.0, 500.0, t_decel - 1.0, t_decel + 0.5, t_decel + 20.0, t_decel + 200.0):
         l1, _, a1, l2, _, a2 = model.params.profile.evaluate(t)
@@ -263,7 +266,8 @@ def test_poles_command_reports_the_printed_poles_and_the_trends(capsys):
     5 km values (sec. 4) and the unstable root growing with length and elevator mass."""
     from tether_sim.cli import main
 
-    assert main(["poles", "--l1-m", "5000", "500", "--l2-m", "5000", "500", "--offset", "free"]) == 0
+    assert main(["poles", "--l1-m", "5000", "500", "--l2-m", "5000", "500",
+                 "--offset", "free"]) == 0
     out = capsys.readouterr().out
     assert "1.7318j" in out and "5.3116j" in out and "28.8144j" in out
     roots = [float(line.rsplit("unstable root ", 1)[1].rstrip(")")) for line in out.splitlines()

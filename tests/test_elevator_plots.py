@@ -1,4 +1,5 @@
-"""Elevator figures in the layout of Modi, Bachmann & Misra 1993 (tether_sim.analysis.elevator_plots)."""
+"""Elevator figures in the layout of Modi, Bachmann & Misra 1993
+(tether_sim.analysis.elevator_plots)."""
 
 from dataclasses import replace
 
@@ -46,7 +47,8 @@ def test_attitude_panels_angles_inputs_offset(hybrid):
     assert fig.axes[-1].get_xlabel() == "time (orbits)"
     assert fig.axes[0].get_xlim()[1] == pytest.approx(1200 / period, rel=0.1)
     # one dashed switch-over line per panel, labelled once
-    assert all(len([ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]) == 1 for ax in fig.axes)
+    assert all(len([ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]) == 1
+               for ax in fig.axes)
     assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["switch-over"]
 
 
@@ -58,7 +60,8 @@ def test_retrieval_panels_and_slack_shading(hybrid):
     tension[:, 1] = np.abs(tension[:, 1]) + 1.0
     tension[:, 0] = np.abs(tension[:, 0]) + 1.0
     tension[100, 0] = tension[200:210, 0] = -1.0
-    fig = retrieval_figure(replace(data, tension_N=tension), scenario.build_model().params.orbit.period_s)
+    fig = retrieval_figure(replace(data, tension_N=tension),
+                           scenario.build_model().params.orbit.period_s)
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert labels == ["l$_1$ (km)", r"$\dot{l}_1$ (m/s)", "T$_1$ (kN)", "T$_2$ (kN)"]
     assert len(fig.axes[2].patches) == 2 and not fig.axes[3].patches

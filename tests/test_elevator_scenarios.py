@@ -67,9 +67,10 @@ def test_offset_control_trends_of_figs_6_to_8():
     """Modi et al. 1993 sec. 5.1.2: with the 1 km tether (Fig. 7) T_gamma and F_x are smaller
     than with 10 km (Fig. 6); with the light elevator and platform (Fig. 8) the efforts drop
     again and the offset amplitude grows (the paper: beyond 20 m)."""
-    f6, f7, f8 = (_run(f"config/scenarios/{n}.yaml")[2] for n in ("elevator_stationkeeping_offset_5km",
-                                        "elevator_stationkeeping_offset_500m",
-                                        "elevator_stationkeeping_offset_500m_light"))
+    f6, f7, f8 = (_run(f"config/scenarios/{n}.yaml")[2]
+                  for n in ("elevator_stationkeeping_offset_5km",
+                            "elevator_stationkeeping_offset_500m",
+                            "elevator_stationkeeping_offset_500m_light"))
     for key in ("impulse_T_gamma_Ns", "impulse_F_x_Ns"):
         assert f7[key] < 0.3 * f6[key] and f8[key] < 0.5 * f7[key], key
     assert f8["max_abs_x_m"] > 3 * f7["max_abs_x_m"] and f8["max_abs_x_m"] > 15.0

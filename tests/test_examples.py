@@ -70,7 +70,8 @@ def test_pd_law_in_process_retrieves_toward_its_target(examples_on_path):
 
 
 @pytest.mark.ros
-def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path, tmp_path, request):
+def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path, tmp_path,
+                                                                request):
     pytest.importorskip("rclpy")
     from ros_helpers import NodeProcesses, domain_for, group_alive, ros_env
 
@@ -111,7 +112,8 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
         np.testing.assert_allclose(plant.x[3:6], data.q_dot[k + 1], rtol=1e-12, atol=1e-12)
 
     # the same law in process, through its plug: the same numbers
-    reference = run_inprocess(parse_scenario(_short_retrieval({"name": "pd_tension_plug:CONTROLLER"})))
+    reference = run_inprocess(parse_scenario(
+        _short_retrieval({"name": "pd_tension_plug:CONTROLLER"})))
     np.testing.assert_allclose(data.q, [s["q"] for s in reference.states], rtol=0, atol=1e-9)
     np.testing.assert_allclose(data.command_values, [c["values"] for c in reference.commands],
                                rtol=0, atol=1e-9)
@@ -122,7 +124,8 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
 
 
 @pytest.mark.ros
-def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path, tmp_path, request):
+def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path, tmp_path,
+                                                                request):
     pytest.importorskip("rclpy")
     from ros_helpers import NodeProcesses, domain_for, ros_env
 

@@ -207,7 +207,8 @@ def test_commands_on_the_same_state_differ_by_the_gain_error_only(hybrid):
 
 def test_off_the_path_the_update_is_exact(hybrid):
     scenario, model, _ = hybrid
-    c = ElevatorLqrController(ElevatorLqrParams(input_set="thruster", schedule="interpolated"), model)
+    c = ElevatorLqrController(ElevatorLqrParams(input_set="thruster", schedule="interpolated"),
+                              model)
     x = model.initial_state(time_s=600.0)
     q, q_dot, w = model.observe(x)
     c.command_at(q, q_dot, w, time_s=600.0)  # first design: exact
@@ -215,7 +216,8 @@ def test_off_the_path_the_update_is_exact(hybrid):
         q_off = q.copy()
         q_off[-2] += 1.0
         c.command_at(q_off, q_dot, w, time_s=600.0 + step)
-    assert c.schedule.n_designs == 3 and c.schedule.table.n_designs + c.schedule.table.n_refined == 0
+    table = c.schedule.table
+    assert c.schedule.n_designs == 3 and table.n_designs + table.n_refined == 0
     for step in range(11, 16):  # on the path at the profile's lengths: the table
         x = model.initial_state(time_s=600.0 + step)
         q, q_dot, w = model.observe(x)
@@ -224,10 +226,11 @@ def test_off_the_path_the_update_is_exact(hybrid):
     assert c.closed_loop_poles().real.max() < -c.params.h
 
 
-@pytest.mark.parametrize("extra, field", [({"sample_period_s": 1.0}, "schedule"),
-                                          ({"schedule_rtol": 0.0}, "schedule_rtol"),
-                                          ({"schedule_min_spacing_s": 100.0}, "schedule_min_spacing_s"),
-                                          ({"schedule": "spline"}, "schedule")])
+@pytest.mark.parametrize("extra, field", [
+    ({"sample_period_s": 1.0}, "schedule"),
+    ({"schedule_rtol": 0.0}, "schedule_rtol"),
+    ({"schedule_min_spacing_s": 100.0}, "schedule_min_spacing_s"),
+    ({"schedule": "spline"}, "schedule")])
 def test_bad_schedule_parameters_name_the_field(extra, field):
     with pytest.raises(ParameterError, match=rf"^controller\.params\.{field} = "):
         ElevatorLqrParams(**{"schedule": "interpolated", **extra})

@@ -164,7 +164,8 @@ def compared():
         w = _weight(switch_time, t, blend)
         row = {"step": step, "cmd": cmd, "w": w, "z": np.linalg.norm(np.r_[q[:4], q_dot[:4]])}
         for name, (thr, off) in refs.items():
-            (u_t, k_t), (u_o, k_o) = thr.command(step, q, q_dot, thd, t), off.command(step, q, q_dot, thd, t)
+            u_t, k_t = thr.command(step, q, q_dot, thd, t)
+            u_o, k_o = off.command(step, q, q_dot, thd, t)
             row[name] = (1.0 - w) * u_t + w * u_o
             row[name + "_scale"] = max(np.linalg.norm(k_t), np.linalg.norm(k_o))
         rows.append(row)

@@ -13,9 +13,11 @@ OFFSET = Command(CH, np.array([0.0, 3.0, 1.0, 5.0]), np.zeros(4, bool), "offset_
 
 
 def test_switches_once_with_an_event_and_blends_continuously():
-    sw = HybridSwitch(HybridSwitchParams(threshold_l1_m=100.0, tether_length_m=1000.0, blend_time_s=60.0))
+    sw = HybridSwitch(HybridSwitchParams(threshold_l1_m=100.0, tether_length_m=1000.0,
+                                         blend_time_s=60.0))
     outputs, events = [], []
-    l1 = np.concatenate([np.linspace(300, 50, 251), np.linspace(50, 200, 151)])  # comes back out too
+    # in to 50 m, and back out again
+    l1 = np.concatenate([np.linspace(300, 50, 251), np.linspace(50, 200, 151)])
     for t, length in enumerate(l1):
         cmd, ev = sw.select(float(t), float(length), THRUSTER, OFFSET)
         outputs.append(cmd.values)
@@ -28,11 +30,13 @@ def test_switches_once_with_an_event_and_blends_continuously():
     np.testing.assert_allclose(outputs[t_switch + 60], OFFSET.values)
     np.testing.assert_allclose(outputs[-1], OFFSET.values)
     # the largest change between consecutive steps is the blend rate, 1/60 of the difference
-    assert np.abs(np.diff(outputs, axis=0)).max() == pytest.approx(np.abs(OFFSET.values - THRUSTER.values).max() / 60)
+    blend_rate = np.abs(OFFSET.values - THRUSTER.values).max() / 60
+    assert np.abs(np.diff(outputs, axis=0)).max() == pytest.approx(blend_rate)
 
 
 def test_plain_switch_without_blend():
-    sw = HybridSwitch(HybridSwitchParams(threshold_l1_m=100.0, tether_length_m=1000.0, blend_time_s=0.0))
+    sw = HybridSwitch(HybridSwitchParams(threshold_l1_m=100.0, tether_length_m=1000.0,
+                                         blend_time_s=0.0))
     cmd, ev = sw.select(5.0, 99.0, THRUSTER, OFFSET)
     assert ev and cmd.mode == "offset"
     np.testing.assert_array_equal(cmd.values, OFFSET.values)

@@ -41,7 +41,8 @@ def _foreign_env(domain_id: int, tmp_path: Path) -> dict:
     """What a ros2 CLI of another environment hands its child, and nothing of ours."""
     fake = tmp_path / "other_ros" / "site-packages"  # another installation's rclpy
     (fake / "rclpy").mkdir(parents=True, exist_ok=True)
-    (fake / "rclpy" / "__init__.py").write_text("raise ImportError('rclpy of another installation')\n")
+    (fake / "rclpy" / "__init__.py").write_text(
+        "raise ImportError('rclpy of another installation')\n")
     (fake / "my_plugins").mkdir(exist_ok=True)  # a user's own package directory: must stay
     return {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", str(tmp_path)),
             "AMENT_PREFIX_PATH": str(PREFIX), "ROS_DOMAIN_ID": str(domain_id),
@@ -75,7 +76,8 @@ _PROBE = textwrap.dedent("""
     while time.monotonic() < deadline and not wanted <= seen:
         rclpy.spin_once(node, timeout_sec=0.1)
         seen = set(node.get_node_names()) | {
-            "/tether/state@" + i.node_name for i in node.get_publishers_info_by_topic("/tether/state")}
+            "/tether/state@" + i.node_name
+            for i in node.get_publishers_info_by_topic("/tether/state")}
     print(json.dumps(sorted(seen & wanted)))
     node.destroy_node()
     rclpy.shutdown()
@@ -140,10 +142,12 @@ def test_sim_controller_recorder_and_replay_from_the_installed_executables(tmp_p
     log = tmp_path / "run.mcap"
     with InstalledProcesses(env, tmp_path / "logs") as procs:
         procs.start_exe("controller", "tether_control/lyapunov_controller", "--ros-args",
-                        "--params-file", str(SHARE / "config" / "params" / "lyapunov_controller.yaml"))
-        procs.start_exe("recorder", "tether_sim/recorder", "--ros-args", "-p", f"output_path:={log}",
+                        "--params-file",
+                        str(SHARE / "config" / "params" / "lyapunov_controller.yaml"))
+        procs.start_exe("recorder", "tether_sim/recorder", "--ros-args",
+                        "-p", f"output_path:={log}", "-p", f"scenario_file:={scenario}")
+        procs.start_exe("sim", "tether_sim/sim_node", "--ros-args",
                         "-p", f"scenario_file:={scenario}")
-        procs.start_exe("sim", "tether_sim/sim_node", "--ros-args", "-p", f"scenario_file:={scenario}")
         sim_code = procs.wait("sim", 120)
         recorder_code = procs.wait("recorder", 60)
         # the controller stops by itself after the sim's end (RunPeer), else on SIGINT

@@ -23,12 +23,14 @@ from tether_sim.scenario import load_scenario
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "config/scenarios"
 PLATFORM = SCENARIOS / "platform_transient_uncontrolled.yaml"
-ELEVATOR_UNDAMPED = sorted(p.name for p in SCENARIOS.glob("elevator_*.yaml") if "damper" not in p.name)
+ELEVATOR_UNDAMPED = sorted(p.name for p in SCENARIOS.glob("elevator_*.yaml")
+                           if "damper" not in p.name)
 
 
 def systems_of(path, at=None, params=None):
     scenario = load_scenario(path)
-    model = scenario.build_model() if params is None else model_plug(scenario.model_name).build(params)
+    model = (scenario.build_model() if params is None
+             else model_plug(scenario.model_name).build(params))
     x0 = model.initial_state(**initial_state_kwargs(scenario.initial_state))
     function = load_path(model_plug(scenario.model_name).linear_analysis)
     return model, {s.label: s for s in function(model, x0, at)}
@@ -57,7 +59,8 @@ def test_platform_open_loop_eigenvalues(platform):
     # +/-1.4151, +/-1.9972i, +/-0.0675i (units of omega); the note's matrices +/-1.7321 (sqrt 3) ...
     def magnitudes(system):
         z = analyse(system)["eigenvalues"]
-        return sorted(abs(v.real) for v in z if v.real > 1e-6), sorted(v.imag for v in z if v.imag > 1e-6)
+        return (sorted(abs(v.real) for v in z if v.real > 1e-6),
+                sorted(v.imag for v in z if v.imag > 1e-6))
 
     assert magnitudes(platform["in_plane"]) == (pytest.approx([1.2654, 1.7308], abs=1e-4),
                                                 pytest.approx([2.3620], abs=1e-4))
@@ -81,12 +84,15 @@ def test_platform_rank_table(platform):
     # the note's observability statements: length and rate "still observable"; pitch and rate
     # "unobservable" -- by the note's matrices rank 2; the exact linearization rank 6 with a PBH
     # margin 130 times below length-and-rate's (docs/platform3d.md explains the coupling)
-    assert ours["observability"]["length and rate"][0] == note["observability"]["length and rate"][0] == 6
+    length_rank = ours["observability"]["length and rate"][0]
+    assert length_rank == note["observability"]["length and rate"][0] == 6
     assert note["observability"]["pitch and rate"][0] == 2
     assert ours["observability"]["pitch and rate"][0] == 6
     assert ours["observability"]["pitch and rate"][1] == pytest.approx(0.0004, rel=0.1)
-    assert ours["observability"]["pitch and rate"][1] < ours["observability"]["length and rate"][1] / 100
-    out, out_note = analyse(platform["out_of_plane"]), analyse(platform["out_of_plane (note's matrices)"])
+    pitch_margin = ours["observability"]["pitch and rate"][1]
+    assert pitch_margin < ours["observability"]["length and rate"][1] / 100
+    out = analyse(platform["out_of_plane"])
+    out_note = analyse(platform["out_of_plane (note's matrices)"])
     for name in ("roll, yaw and rates (C_out)", "roll and rate", "yaw and rate"):
         assert out["observability"][name][0] == out_note["observability"][name][0] == 6
     assert out["controllability"]["roll and yaw torques"][1] == pytest.approx(0.031, rel=0.05)
@@ -190,7 +196,8 @@ def test_linear_system_errors_name_the_field():
 def test_report_is_json_ready(platform):
     data = json.loads(json.dumps(report(platform.values())))
     first = data["systems"][0]
-    assert first["label"] == "in_plane" and len(first["a"]) == 6 and len(first["eigenvalues"][0]) == 2
+    assert first["label"] == "in_plane" and len(first["a"]) == 6
+    assert len(first["eigenvalues"][0]) == 2
 
 
 def test_cli_json_platform():
@@ -199,7 +206,8 @@ def test_cli_json_platform():
     data = json.loads(proc.stdout)
     by_label = {s["label"]: s for s in data["systems"]}
     assert data["model"] == "platform3d"
-    pitch = {row["output_set"]: row for row in by_label["in_plane"]["observability"]}["pitch and rate"]
+    pitch = {row["output_set"]: row
+             for row in by_label["in_plane"]["observability"]}["pitch and rate"]
     pitch_note = {row["output_set"]: row for row in
                   by_label["in_plane (note's matrices)"]["observability"]}["pitch and rate"]
     assert (pitch["rank"], pitch["n"], pitch_note["rank"]) == (6, 6, 2)
@@ -213,6 +221,7 @@ def test_cli_text_elevator_and_errors(tmp_path):
     assert "±1.7318i, ±5.3032i, ±7.2797i" in proc.stdout and "thruster" in proc.stdout
     # dumbbell3d has no linear_analysis (docs/linearize.md says why): exit 2, the model named
     proc = cli("linearize", SCENARIOS / "stationkeeping.yaml")
-    assert proc.returncode == 2 and "'dumbbell3d'" in proc.stderr and "does not linearize" in proc.stderr
+    assert proc.returncode == 2
+    assert "'dumbbell3d'" in proc.stderr and "does not linearize" in proc.stderr
     proc = cli("linearize", tmp_path / "missing.yaml")
     assert proc.returncode == 2 and proc.stderr.startswith("tethersim: error: ")

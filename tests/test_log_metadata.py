@@ -53,6 +53,7 @@ def test_inprocess_and_ros_logs_have_identical_channels_and_schemas(tmp_path, re
         for topic in local:
             assert ros[topic] == local[topic], topic
             # and it is the contract's QoS, not merely the same text twice
-            assert local[topic][1] == {"offered_qos_profiles": to_rosbag2_yaml(qos_for_topic(topic))}
+            assert local[topic][1] == {
+                "offered_qos_profiles": to_rosbag2_yaml(qos_for_topic(topic))}
     finally:
         assert not [n for n, pid in result.pids.items() if group_alive(pid)]

@@ -58,7 +58,8 @@ DT_NS = 500_000_000  # control period 0.5 s
 
 def stamp(step: int, base_sec: int = 0) -> dict:
     ns = step * DT_NS
-    return {"stamp": {"sec": base_sec + ns // 10**9, "nanosec": ns % 10**9}, "frame_id": "orbit_lvlh"}
+    return {"stamp": {"sec": base_sec + ns // 10**9, "nanosec": ns % 10**9},
+            "frame_id": "orbit_lvlh"}
 
 
 def state_msg(step: int) -> dict:
@@ -123,16 +124,19 @@ def expected_messages(n_steps: int = 8) -> list[tuple[str, int, dict]]:
     out = []
     for k in range(n_steps):
         t = k * DT_NS
-        out += [(CLOCK, t, clock_msg(k)), (STATE, t, state_msg(k)), (COMMAND, t + 1000, command_msg(k))]
+        out += [(CLOCK, t, clock_msg(k)), (STATE, t, state_msg(k)),
+                (COMMAND, t + 1000, command_msg(k))]
         if k == 5:
             out.append((EVENTS, t + 2000, event_msg(k)))
     return out
 
 
 def write_log(path: Path, messages, **kwargs) -> None:
-    with McapLogWriter(path, metadata={"run": {"id": "test-001", "git": "c5491da"}}, **kwargs) as writer:
+    metadata = {"run": {"id": "test-001", "git": "c5491da"}}
+    with McapLogWriter(path, metadata=metadata, **kwargs) as writer:
         for topic, type_name in TYPES.items():
-            writer.add_topic(topic, type_name, to_rosbag2_yaml(QosSpec(depth=100)) if topic == STATE else None)
+            qos = to_rosbag2_yaml(QosSpec(depth=100)) if topic == STATE else None
+            writer.add_topic(topic, type_name, qos)
         writer.add_scenario(SCENARIO_YAML)
         for topic, t, msg in messages:
             writer.write_message(topic, msg, t)
@@ -142,7 +146,8 @@ def plain(value):
     """rosbags/mcap decoded message -> dicts and lists (independent of tether_sim.logs)."""
     if dataclasses.is_dataclass(value):
         fields = [  # rosbags adds __msgtype__ and constants (UPPER_CASE) as dataclass fields
-            f.name for f in dataclasses.fields(value) if not f.name.startswith("__") and not f.name.isupper()
+            f.name for f in dataclasses.fields(value)
+            if not f.name.startswith("__") and not f.name.isupper()
         ]
         return {name: plain(getattr(value, name)) for name in fields}
     if isinstance(value, np.ndarray):
@@ -196,7 +201,8 @@ def test_extra_msg_dirs_and_same_package_types(tmp_path):
     msg_dir.mkdir(parents=True)
     (msg_dir / "Sample.msg").write_text("float64 t  # s\nstring label 'a # not a comment'\n")
     (msg_dir / "Probe.msg").write_text(
-        "int32 LIMIT=3  # constant, not a field\nstd_msgs/Header header\nSample[] samples\nSample best\n"
+        "int32 LIMIT=3  # constant, not a field\n"
+        "std_msgs/Header header\nSample[] samples\nSample best\n"
     )
     probe = {
         "header": stamp(1),
@@ -209,7 +215,8 @@ def test_extra_msg_dirs_and_same_package_types(tmp_path):
         writer.write_message("/probe", probe, 7)
     assert [message_to_dict(m) for _, _, m in open_log(path).messages()] == [probe]
     with AnyReader([path]) as reader:
-        assert [plain(reader.deserialize(raw, c.msgtype)) for c, _, raw in reader.messages()] == [probe]
+        assert [plain(reader.deserialize(raw, c.msgtype))
+                for c, _, raw in reader.messages()] == [probe]
 
 
 # -- round trips -----------------------------------------------------------------------------------
@@ -252,14 +259,16 @@ def test_mcap_ros2_reader_decodes(log_path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # the module warns on import
         from mcap_ros2.reader import read_ros2_messages
-    got = [(m.channel.topic, m.log_time_ns, plain(m.ros_msg)) for m in read_ros2_messages(str(log_path))]
+    got = [(m.channel.topic, m.log_time_ns, plain(m.ros_msg))
+           for m in read_ros2_messages(str(log_path))]
     assert got == expected_messages()
 
 
 def test_numpy_input_and_raw_cdr_path_decode_equal(tmp_path):
     path = tmp_path / "np.mcap"
     msg = state_msg(1)
-    as_numpy = {**msg, "q": np.array(msg["q"]), "q_dot": np.asarray(msg["q_dot"]), "step": np.uint64(1)}
+    as_numpy = {**msg, "q": np.array(msg["q"]), "q_dot": np.asarray(msg["q_dot"]),
+                "step": np.uint64(1)}
     with McapLogWriter(path, metadata=None) as writer:
         writer.add_topic(STATE, TYPES[STATE])
         writer.write_message(STATE, as_numpy, 1)
@@ -276,7 +285,7 @@ def test_metadata_roundtrip(log_path):
     }
 
 
-# -- robustness: signals, kill, truncation -------------------------------------------------------------
+# -- robustness: signals, kill, truncation ---------------------------------------------------------
 
 CHILD = textwrap.dedent(
     """
@@ -292,7 +301,8 @@ CHILD = textwrap.dedent(
     step = 0
     try:
         while True:
-            writer.write_message("/tether/state", {{"step": step, "q": [0.1, -2.5e-7, step * 1.5]}}, step)
+            writer.write_message("/tether/state",
+                                 {{"step": step, "q": [0.1, -2.5e-7, step * 1.5]}}, step)
             step += 1
             if step % 100 == 0 and sys.argv[2] == "flush":
                 writer.flush()
@@ -427,13 +437,14 @@ def test_truncated_copy_yields_a_correct_prefix(tmp_path, fraction):
     assert sum(info.message_count for info in log.topics().values()) == len(got)
 
 
-# -- errors ---------------------------------------------------------------------------------------------
+# -- errors ----------------------------------------------------------------------------------------
 
 
 def test_reader_errors(tmp_path, log_path):
     with pytest.raises(LogNotFoundError, match="does not exist"):
         open_log(tmp_path / "missing.mcap")
-    assert issubclass(LogNotFoundError, FileNotFoundError) and issubclass(LogFormatError, ValueError)
+    assert issubclass(LogNotFoundError, FileNotFoundError)
+    assert issubclass(LogFormatError, ValueError)
     empty = tmp_path / "empty.mcap"
     empty.write_bytes(b"")
     with pytest.raises(LogFormatError, match="empty"):
@@ -479,7 +490,8 @@ def test_writer_rejects_bad_input_and_writes_nothing_of_it(tmp_path):
         (dict(state_msg(1), q=[0.1, "x"]), r"q\[1\] = 'x' \(str\) is not a valid float64"),
         (dict(state_msg(1), step=1.5), r"step = 1.5 \(float\) is not a valid uint64"),
         (dict(state_msg(1), coordinate_names="theta"), r"coordinate_names must be a sequence"),
-        (dict(state_msg(1), header={"stamp": {"sec": 2**31}}), r"stamp.sec = 2147483648 is out of range"),
+        (dict(state_msg(1), header={"stamp": {"sec": 2**31}}),
+         r"stamp.sec = 2147483648 is out of range"),
     ]
     for msg, match in bad:
         with pytest.raises(LogWriteError, match=match):
@@ -492,7 +504,8 @@ def test_writer_rejects_bad_input_and_writes_nothing_of_it(tmp_path):
         writer.add_topic("tether/state", TYPES[STATE])
     with pytest.raises(MessageDefinitionError, match="not of the form 'pkg/msg/Name'"):
         writer.add_topic("/x", "TetherState")
-    with pytest.raises(MessageDefinitionError, match="no .msg definition for 'tether_msgs/msg/Nope'"):
+    with pytest.raises(MessageDefinitionError,
+                       match="no .msg definition for 'tether_msgs/msg/Nope'"):
         writer.add_topic("/x", "tether_msgs/msg/Nope")
     with pytest.raises(LogWriteError, match="log_time_ns = -5"):
         writer.write(STATE, writer.encode(STATE, state_msg(1)), -5)
@@ -531,7 +544,7 @@ def test_abort_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-# -- the ROS path: rclpy-serialized CDR written raw -----------------------------------------------------
+# -- the ROS path: rclpy-serialized CDR written raw ------------------------------------------------
 
 
 def test_rclpy_serialized_bytes_decode_equal(tmp_path):
@@ -548,7 +561,8 @@ def test_rclpy_serialized_bytes_decode_equal(tmp_path):
     clock = Clock()
     clock.clock.sec, clock.clock.nanosec = -3, 999_999_999
     expected = {
-        "/array": {"layout": {"dim": [{"label": "coord", "size": 3, "stride": 3}], "data_offset": 1},
+        "/array": {"layout": {"dim": [{"label": "coord", "size": 3, "stride": 3}],
+                              "data_offset": 1},
                    "data": [1e-300, -1.2345678901234567e5, 2.0e4]},
         CLOCK: {"clock": {"sec": -3, "nanosec": 999_999_999}},
     }
@@ -560,8 +574,10 @@ def test_rclpy_serialized_bytes_decode_equal(tmp_path):
         writer.write(CLOCK, serialize_message(clock), 2)
         writer.write_message("/array", expected["/array"], 3)  # in-process encoder, same topic
     with AnyReader([path]) as reader:
-        got = [(c.topic, plain(reader.deserialize(raw, c.msgtype))) for c, _, raw in reader.messages()]
-    assert got == [("/array", expected["/array"]), (CLOCK, expected[CLOCK]), ("/array", expected["/array"])]
+        got = [(c.topic, plain(reader.deserialize(raw, c.msgtype)))
+               for c, _, raw in reader.messages()]
+    assert got == [("/array", expected["/array"]), (CLOCK, expected[CLOCK]),
+                   ("/array", expected["/array"])]
 
     try:
         from tether_msgs.msg import TetherState

@@ -22,7 +22,8 @@ def model():
 
 
 def params(model, phase="retrieve", **kw):
-    return LyapunovParams(phase=phase, target_length_m=kw.pop("target", 1e3), reference_length_m=1e5,
+    return LyapunovParams(phase=phase, target_length_m=kw.pop("target", 1e3),
+                          reference_length_m=1e5,
                           subsatellite_mass_kg=model.params.subsatellite_mass_kg,
                           mean_motion_rad_s=model.params.orbit.mean_motion_rad_s, **kw)
 
@@ -32,8 +33,10 @@ def random_states(model, count, seed=3):
     n = model.params.orbit.mean_motion_rad_s
     for _ in range(count):
         yield model.initial_state(theta_rad=rng.uniform(-0.6, 0.6), phi_rad=rng.uniform(-0.5, 0.5),
-                                  r_m=rng.uniform(2e3, 1e5), theta_dot_rad_s=rng.uniform(-0.3, 0.3) * n,
-                                  phi_dot_rad_s=rng.uniform(-0.3, 0.3) * n, r_dot_m_s=rng.uniform(-20, 20))
+                                  r_m=rng.uniform(2e3, 1e5),
+                                  theta_dot_rad_s=rng.uniform(-0.3, 0.3) * n,
+                                  phi_dot_rad_s=rng.uniform(-0.3, 0.3) * n,
+                                  r_dot_m_s=rng.uniform(-20, 20))
 
 
 def test_table1_gain_sets():
@@ -44,7 +47,7 @@ def test_table1_gain_sets():
 
 
 def test_vdot_along_the_model_equals_closed_form(model):
-    """V' from the gradient of V times the model's own dynamics equals -K3 l'^2 - K4 (l^2+K2) p'^2."""
+    """V' from the gradient of V times the model's dynamics equals -K3 l'^2 - K4 (l^2+K2) p'^2."""
     n = model.params.orbit.mean_motion_rad_s
     for phase in ("retrieve", "deploy"):
         p = params(model, phase, target=5e4)
@@ -63,9 +66,11 @@ def test_vdot_along_the_model_equals_closed_form(model):
                 xp, xm = x.copy(), x.copy()
                 xp[j] += h
                 xm[j] -= h
-                grad[j] = (lyapunov_function(xp[:3], xp[3:6], n, p) - lyapunov_function(xm[:3], xm[3:6], n, p)) / (2 * h)
+                grad[j] = (lyapunov_function(xp[:3], xp[3:6], n, p)
+                           - lyapunov_function(xm[:3], xm[3:6], n, p)) / (2 * h)
             v_dot_tau = grad @ xdot[:6] / n  # d/dtau = (1/n) d/dt
-            assert v_dot_tau == pytest.approx(lyapunov_rate_closed_form(q, qd, n, p), rel=1e-5, abs=1e-12)
+            assert v_dot_tau == pytest.approx(lyapunov_rate_closed_form(q, qd, n, p),
+                                              rel=1e-5, abs=1e-12)
             assert v_dot_tau <= 1e-12
         assert checked > 10
 

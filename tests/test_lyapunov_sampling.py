@@ -82,7 +82,8 @@ def continuous(name: str, spacing_s: float = GRID_S):
     """(time, states, commands, saturated) of the continuous law at multiples of spacing_s."""
     sc = scenario(name)
     model, controller, x0 = _setup(sc)
-    law, packed, observe, p = controller.law_kernel, controller.packed, model.observe_kernel, model.packed
+    law, packed = controller.law_kernel, controller.packed
+    observe, p = model.observe_kernel, model.packed
     q, q_dot = np.empty(3), np.empty(3)
     u, sat = np.empty(2), np.zeros(2, dtype=bool)
     xdot = np.empty(x0.size)
@@ -127,7 +128,8 @@ def run_data(model, controller, time_s, states, commands, saturated, held) -> Ru
     energy = np.empty(n)
     h_z = np.empty(n)
     for k in range(n):
-        tension[k, 0], unstretched[k, 0] = model.tension_and_unstretched_length(states[k], u_state[k])
+        tension[k, 0], unstretched[k, 0] = model.tension_and_unstretched_length(states[k],
+                                                                                u_state[k])
         energy[k], h_z[k] = model.energy(states[k], u_state[k])
     return RunData(
         scenario_yaml=None, model=model.name, coordinate_names=tuple(model.coordinate_names),
@@ -276,7 +278,8 @@ def print_table():
     for name in NAMES:
         keys = TABLE_KEYS[name]
         cont = metrics(name, continuous_data(name))
-        print(f"\n{name}\n| period | " + " | ".join(keys) + " | max dtheta deg | max dphi deg | max dr m |")
+        print(f"\n{name}\n| period | " + " | ".join(keys)
+              + " | max dtheta deg | max dphi deg | max dr m |")
         print("| --- " * (len(keys) + 4) + "|")
         for p in TABLE_PERIODS:
             m = metrics(name, sampled_data(name, p))

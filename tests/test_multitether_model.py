@@ -124,7 +124,8 @@ def test_final_spin_after_reel_in_is_the_angular_momentum_prediction():
     xs = run(model, x0, 600.0, samples=4)
     i_p, _, i_w, i_v, _, _ = dyn.layout(4)
     izz, m, a = model.inertia[2, 2], pr.collector_mass_kg, pr.attachment_radius_m
-    predicted = pr.spin_rate_rad_s * (izz + 4 * m * (a + 100.0) ** 2) / (izz + 4 * m * (a + 50.0) ** 2)
+    predicted = (pr.spin_rate_rad_s * (izz + 4 * m * (a + 100.0) ** 2)
+                 / (izz + 4 * m * (a + 50.0) ** 2))
     x = xs[-1]
     # the collectors' mean rate about O and the hub's spin, against the prediction
     pos = x[i_p:i_p + 12].reshape(4, 3)
@@ -175,7 +176,8 @@ def test_small_oscillations_match_the_characteristic_equation():
     params = dict(n_tethers=4, axial_stiffness_N=50.0, unstretched_length_m=10.0,
                   attachment_radius_m=2.0, spin_rate_rad_s=spin,
                   prescription=[{"coordinate": f"hub_spin_{c}",
-                                 "profile": {"kind": "constant", "value": spin if c == "z" else 0.0}}
+                                 "profile": {"kind": "constant",
+                                             "value": spin if c == "z" else 0.0}}
                                 for c in "xyz"])
     model = MultiTether(MultiTetherParams(**params))
     pr = model.params
@@ -184,7 +186,8 @@ def test_small_oscillations_match_the_characteristic_equation():
     length = elastic_equilibrium_length(m, spin, a, pr.axial_stiffness_N, pr.unstretched_length_m)
     b = k / m + 3 * spin**2 + spin**2 * a / length
     c = (k / m - spin**2) * spin**2 * a / length
-    roots = np.sqrt(np.array([(b - math.sqrt(b * b - 4 * c)) / 2, (b + math.sqrt(b * b - 4 * c)) / 2]))
+    roots = np.sqrt(np.array([(b - math.sqrt(b * b - 4 * c)) / 2,
+                              (b + math.sqrt(b * b - 4 * c)) / 2]))
     zeta_root = spin * math.sqrt((a + length) / length * (1 + 4 * m / pr.hub_mass_kg))
     x0 = model.initial_state(radial_offset_m=1e-4, normal_offset_m=1e-4)
     dt, n_samples = 1.0, 2400
@@ -203,7 +206,8 @@ def test_small_oscillations_match_the_characteristic_equation():
 
     def fitted(signal, guesses):
         def residual(z):
-            model_sig = z[-1] + sum(z[3 * j + 1] * np.cos(z[3 * j] * t) + z[3 * j + 2] * np.sin(z[3 * j] * t)
+            model_sig = z[-1] + sum(z[3 * j + 1] * np.cos(z[3 * j] * t)
+                                    + z[3 * j + 2] * np.sin(z[3 * j] * t)
                                     for j in range(len(guesses)))
             return model_sig - signal
         z0 = []
@@ -247,10 +251,12 @@ def test_spin_up_constraint_torque_and_tether_forces_by_hand():
         positions.append(pos)
         length = float(np.linalg.norm(pos - attach))
         tethers.append({"attachment_m": attach.tolist(), "unstretched_length_m": length})
-        presc += [{"coordinate": f"tether_{i + 1}_length", "profile": {"kind": "constant", "value": length}},
-                  {"coordinate": f"collector_{i + 1}_radius", "profile": {"kind": "constant", "value": radius}}]
-    model = MultiTether(MultiTetherParams(n_tethers=n, tethers=tethers, tether_law="prescribed_length",
-                                          prescription=presc))
+        presc += [{"coordinate": f"tether_{i + 1}_length",
+                   "profile": {"kind": "constant", "value": length}},
+                  {"coordinate": f"collector_{i + 1}_radius",
+                   "profile": {"kind": "constant", "value": radius}}]
+    model = MultiTether(MultiTetherParams(n_tethers=n, tethers=tethers,
+                                          tether_law="prescribed_length", prescription=presc))
     i_p, i_v0, i_w, i_v, _, _ = dyn.layout(n)
     x0 = model.initial_state()  # both prescriptions met: the collectors trail their A_i
     for i, pos in enumerate(positions):
@@ -277,13 +283,15 @@ def test_spin_up_constraint_torque_and_tether_forces_by_hand():
             tension = m * alpha * radius / (-e @ t_hat)
             radial_force = -m * w**2 * radius + tension * (e @ u_hat)
             assert abs(out[f"constraint_tether_{i + 1}_length_N"] / tension - 1.0) < 1e-9
-            assert abs(out[f"constraint_collector_{i + 1}_radius_N"] - radial_force) < 1e-9 * tension
+            radius_force = out[f"constraint_collector_{i + 1}_radius_N"]
+            assert abs(radius_force - radial_force) < 1e-9 * tension
             # the prescribed coordinates held to the integrator's tolerance
             assert abs(out[f"prescription_residual_tether_{i + 1}_length_m"]) < 1e-9
             assert abs(out[f"prescription_residual_collector_{i + 1}_radius_m"]) < 1e-9
         assert abs(out["prescription_residual_hub_spin_z_rad_s"]) < 1e-12
         # the actuators' work is the kinetic energy gained (rigid turning: no elastic energy)
-        assert abs(snap.energy - model.energy(x0)[0] - out["actuator_work_J"]) < 1e-8 * max(snap.energy, 1.0)
+        gained = snap.energy - model.energy(x0)[0]
+        assert abs(gained - out["actuator_work_J"]) < 1e-8 * max(snap.energy, 1.0)
 
 
 def test_baumgarte_drift_decays_as_its_closed_form():
@@ -301,15 +309,17 @@ def test_baumgarte_drift_decays_as_its_closed_form():
     xs = run(model, x0, 30.0, samples=6)
     for t, x in zip(times, xs):
         residual = model.tether_lengths(x)[0][0] - 100.0
-        assert abs(residual - c0 * (1 + b * t) * math.exp(-b * t)) < 1e-11, (t, residual)  # 8.5e-14 measured
+        # within 1e-11 (8.5e-14 measured)
+        assert abs(residual - c0 * (1 + b * t) * math.exp(-b * t)) < 1e-11, (t, residual)
         assert abs(model.tether_lengths(x)[0][1] - 100.0) < 1e-9  # the others stay on it
     assert model.tensions(xs[-1], u)[0] > 0
 
 def test_constrained_solver_equals_the_dense_kkt_solve():
     # the O(N) elimination against a dense [M J^T; J 0] solve of the same step (mixed
     # prescriptions: a spin, tether lengths, a radius; an off-axis inertia; arbitrary state)
-    presc = [{"coordinate": "hub_spin_x", "profile": {"kind": "sinusoid", "offset": 0.01, "amplitude": 0.02,
-                                                       "angular_frequency_rad_s": 0.3}},
+    presc = [{"coordinate": "hub_spin_x",
+              "profile": {"kind": "sinusoid", "offset": 0.01, "amplitude": 0.02,
+                          "angular_frequency_rad_s": 0.3}},
              {"coordinate": "tether_1_length", "profile": {"kind": "constant", "value": 100.0}},
              {"coordinate": "tether_2_length", "profile": {"kind": "constant", "value": 100.0}},
              {"coordinate": "collector_3_radius", "profile": {"kind": "constant", "value": 90.0}}]
@@ -350,7 +360,8 @@ def test_constrained_solver_equals_the_dense_kkt_solve():
     c_mat, geo = np.empty((3, 3)), np.empty(dyn.N_GEO)
     dyn.rotation_matrix(x, c_mat)
     jc, jh = np.empty(3), np.empty(6)
-    expected = [dyn.constraint_row(1.3, x, model.packed, c_mat, k, geo, jc, jh)[0] for k in range(4)]
+    expected = [dyn.constraint_row(1.3, x, model.packed, c_mat, k, geo, jc, jh)[0]
+                for k in range(4)]
     assert np.allclose(gamma, expected, rtol=1e-10, atol=1e-12)
 
 
@@ -389,7 +400,8 @@ def test_generalized_mass_matrix_of_eq_15():
                 assert np.all(block == 0.0)
             else:
                 dyn.tether_geometry(x, model.packed, c_mat, i, geo)
-                diag = masses[i] * np.array([1.0, geo[3] ** 2 * math.cos(angles[i, 1]) ** 2, geo[3] ** 2])
+                diag = masses[i] * np.array([1.0, geo[3] ** 2 * math.cos(angles[i, 1]) ** 2,
+                                             geo[3] ** 2])
                 assert np.allclose(block, np.diag(diag), rtol=1e-12, atol=1e-9 * diag.max())
 
 
@@ -419,9 +431,11 @@ def test_slack_tether_carries_no_tension_and_is_reported():
     (dict(n_tethers=2, tethers=[{"attachment_m": [30.0, 0, 0]}, {}]), r"tethers\[0\].attachment_m"),
     (dict(attachment_radius_m=5.0), "attachment_radius_m"),
     (dict(n_tethers=2, tethers=[{"attachment_m": [0, 0, 0]}, {}]), "0 < |a|"),
-    (dict(prescription=[{"coordinate": "tether_9_length", "profile": {"kind": "constant", "value": 1}}]),
+    (dict(prescription=[{"coordinate": "tether_9_length",
+                         "profile": {"kind": "constant", "value": 1}}]),
      "tether_<i>_length"),
-    (dict(prescription=[{"coordinate": "tether_1_length", "profile": {"kind": "constant", "value": 1}}]),
+    (dict(prescription=[{"coordinate": "tether_1_length",
+                         "profile": {"kind": "constant", "value": 1}}]),
      "law prescribed_length"),
 ])
 def test_bad_parameters_are_refused_by_name(params, match):
@@ -435,7 +449,8 @@ def test_over_constraining_prescription_names_the_coordinates():
     presc = [{"coordinate": "tether_2_length", "profile": {"kind": "constant", "value": 100.0}},
              {"coordinate": "collector_2_radius", "profile": {"kind": "constant", "value": 102.0}}]
     tethers = [{}, {"law": "prescribed_length"}, {}, {}]
-    with pytest.raises(ScenarioError, match=r"tether_2_length.*collector_2_radius.*over-constrained"):
+    with pytest.raises(ScenarioError,
+                       match=r"tether_2_length.*collector_2_radius.*over-constrained"):
         MultiTether(MultiTetherParams(tethers=tethers, prescription=presc))
     with pytest.raises(ParameterError, match="given twice"):
         MultiTether(MultiTetherParams(prescription=[

@@ -33,10 +33,12 @@ def test_feedforward_reproduces_the_constrained_accelerations():
     # reference: M a = f + J^T lambda, J a = gamma (the model's constraint solution). On the
     # prescription (zero residual) the commands are exactly the constraint forces, so the
     # unconstrained model driven by them has the constrained accelerations.
-    presc = [{"coordinate": "hub_spin_z", "profile": {"kind": "polynomial", "coefficients": [0.05, 1e-3]}},
+    presc = [{"coordinate": "hub_spin_z",
+              "profile": {"kind": "polynomial", "coefficients": [0.05, 1e-3]}},
              {"coordinate": "tether_1_length", "profile": {"kind": "constant", "value": 100.0}},
-             {"coordinate": "tether_3_length", "profile": {"kind": "sinusoid", "offset": 100.0,
-                                                           "amplitude": 0.0, "angular_frequency_rad_s": 0.1}},
+             {"coordinate": "tether_3_length",
+              "profile": {"kind": "sinusoid", "offset": 100.0, "amplitude": 0.0,
+                          "angular_frequency_rad_s": 0.1}},
              {"coordinate": "collector_2_radius", "profile": {"kind": "constant", "value": 0.0}}]
     params = {"tethers": [{"law": "known_tension"}, {}, {"law": "known_tension"}, {}]}
     x0 = build_model("multitether", params).initial_state()
@@ -48,7 +50,8 @@ def test_feedforward_reproduces_the_constrained_accelerations():
     snap = model.snapshot(0, 0.0, x, u_held)
     cmd = ctrl.command(Observation.of(snap))
     assert np.all(ctrl.residual == pytest.approx(0.0, abs=1e-9))
-    constrained, lam = model.constraint_solution(0.0, x, u_held, model.compile_prescription(ctrl.prescriptions, 0.0))
+    compiled = model.compile_prescription(ctrl.prescriptions, 0.0)
+    constrained, lam = model.constraint_solution(0.0, x, u_held, compiled)
     driven = model.rhs(0.0, x, cmd.values)
     assert np.allclose(driven, constrained, rtol=1e-12, atol=1e-12)
     assert not np.any(cmd.saturated)
@@ -58,7 +61,8 @@ def test_feedforward_reproduces_the_constrained_accelerations():
     assert values["hub_torque_z_N_m"] > 0
     assert values["tether_1_tension_N"] > 0 and values["tether_3_tension_N"] > 0
     for a in "xyz":
-        assert values[f"hub_force_{a}_N"] == pytest.approx(-values[f"collector_2_force_{a}_N"], abs=1e-12)
+        assert values[f"hub_force_{a}_N"] == pytest.approx(-values[f"collector_2_force_{a}_N"],
+                                                           abs=1e-12)
 
 
 def scan_metrics(tmp_path, **controller):
@@ -87,14 +91,18 @@ def test_scan_followed_under_zero_order_hold(tmp_path):
 
 def test_bad_prescriptions_are_refused_by_name():
     with pytest.raises(ParameterError, match="known_tension"):
-        controller_for({}, [{"coordinate": "tether_1_length", "profile": {"kind": "constant", "value": 100}}])
+        controller_for({}, [{"coordinate": "tether_1_length",
+                             "profile": {"kind": "constant", "value": 100}}])
     with pytest.raises(ParameterError, match="prescription"):
         controller_for({}, [])
     # the radial layout: tether length and collector radius are one constraint (d = r - a)
-    with pytest.raises(ScenarioError, match="tether_1_length.*collector_1_radius.*over-constrained"):
+    with pytest.raises(ScenarioError,
+                       match="tether_1_length.*collector_1_radius.*over-constrained"):
         controller_for({"tethers": [{"law": "known_tension"}, {}, {}, {}]},
-                       [{"coordinate": "tether_1_length", "profile": {"kind": "constant", "value": 100}},
-                        {"coordinate": "collector_1_radius", "profile": {"kind": "constant", "value": 102}}])
+                       [{"coordinate": "tether_1_length",
+                         "profile": {"kind": "constant", "value": 100}},
+                        {"coordinate": "collector_1_radius",
+                         "profile": {"kind": "constant", "value": 102}}])
     with pytest.raises(ParameterError, match="profile.kind"):
         controller_for({}, [{"coordinate": "hub_spin_z", "profile": {"kind": "ramp", "value": 1}}])
 

@@ -16,8 +16,8 @@ import scipy.linalg as sla
 import yaml
 
 from tether_base.errors import ParameterError, ScenarioError
-from tether_control.platform3d_lqr import (Platform3dLqr, Platform3dLqrParams, build_platform_controller,
-                                           least_damped_mode)
+from tether_control.platform3d_lqr import (Platform3dLqr, Platform3dLqrParams,
+                                           build_platform_controller, least_damped_mode)
 from tether_sim.analysis.platform3d_metrics import platform3d_metrics
 from tether_sim.analysis.run_data import RunData
 from tether_sim.inprocess import run_inprocess
@@ -48,12 +48,14 @@ def test_gains_solve_each_subsystems_riccati_equation(model):
     c = Platform3dLqr(Platform3dLqrParams(), model)
     nl = model.note_linearization()
     for states, inputs, design in ((nl.in_plane_states, nl.in_plane_inputs, c.design.in_plane),
-                                   (nl.out_of_plane_states, nl.out_of_plane_inputs, c.design.out_of_plane)):
+                                   (nl.out_of_plane_states, nl.out_of_plane_inputs,
+                                    c.design.out_of_plane)):
         a = nl.a_nd[np.ix_(states, states)]
         b = nl.b_nd[np.ix_(states, inputs)]
         s = sla.solve_continuous_are(a, b, np.eye(6), np.eye(2))
         np.testing.assert_allclose(design.K, b.T @ s, rtol=1e-8, atol=1e-10)
-        np.testing.assert_allclose(c.design.gain_nd[np.ix_(inputs, states)], b.T @ s, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(c.design.gain_nd[np.ix_(inputs, states)], b.T @ s,
+                                   rtol=1e-8, atol=1e-10)
         assert np.all(np.linalg.eigvals(a - b @ design.K).real < 0)
 
 
@@ -61,14 +63,17 @@ def test_full_loop_poles_are_the_subsystems_poles_when_h2_is_zero(model):
     """h2 = 0 decouples the subsystems (note), so A - B K of the 12-state model has exactly the
     poles of the two designs."""
     c = Platform3dLqr(Platform3dLqrParams(), model)
-    both = np.concatenate((c.design.in_plane.closed_loop_poles, c.design.out_of_plane.closed_loop_poles))
+    both = np.concatenate((c.design.in_plane.closed_loop_poles,
+                           c.design.out_of_plane.closed_loop_poles))
     key = lambda p: (round(p.real, 8), round(p.imag, 8))  # noqa: E731
     np.testing.assert_allclose(sorted(c.design.closed_loop_poles, key=key), sorted(both, key=key),
                                atol=1e-9)
 
 
 def test_command_is_the_note_gain_mapped_to_si(model):
-    """u_SI = U_s (-K_nd) S (x - x_eq): tension modulation = -m l_c omega^2 u_T, torques I_xi omega^2 u."""
+    """u_SI = U_s (-K_nd) S (x - x_eq).
+
+    Tension modulation = -m l_c omega^2 u_T, torques I_xi omega^2 u."""
     c = Platform3dLqr(Platform3dLqrParams(), model)
     nl = model.note_linearization()
     rng = np.random.default_rng(3)
@@ -76,7 +81,8 @@ def test_command_is_the_note_gain_mapped_to_si(model):
     x = nl.x_eq + dx
     u = c.command_at(x[:6], x[6:], model.params.orbit_rate_rad_s).values
     p = model.params
-    w, l_c, m, i_xi = p.orbit_rate_rad_s, p.reference_length_m, p.subsatellite_mass_kg, p.roll_inertia_kg_m2
+    w, l_c = p.orbit_rate_rad_s, p.reference_length_m
+    m, i_xi = p.subsatellite_mass_kg, p.roll_inertia_kg_m2
     x_nd = dx / np.r_[l_c, [1.0] * 5, l_c * w, [w] * 5]
     u_nd = -c.design.gain_nd @ x_nd
     np.testing.assert_allclose(u, u_nd * np.r_[-m * l_c * w**2, [i_xi * w**2] * 3], rtol=1e-12)
@@ -113,7 +119,9 @@ def test_without_offset_the_out_of_plane_swing_is_out_of_reach():
 
 
 @pytest.mark.parametrize("field, value, words", [
-    ("in_plane_state_weights", [[1, 2, 0, 0, 0, 0], [2, 1, 0, 0, 0, 0]] + [[0] * i + [1] + [0] * (5 - i) for i in range(2, 6)],
+    ("in_plane_state_weights",
+     [[1, 2, 0, 0, 0, 0], [2, 1, 0, 0, 0, 0]]
+     + [[0] * i + [1] + [0] * (5 - i) for i in range(2, 6)],
      "positive semidefinite"),
     ("out_of_plane_input_weights", [1.0, 0.0], "positive definite"),
     ("in_plane_state_weights", [1.0, 1.0], "6 numbers"),
@@ -145,10 +153,12 @@ def test_estimator_refuses_an_unobservable_output_set(model):
 def test_estimator_refuses_unknown_coordinates_and_bad_weights(model):
     with pytest.raises(ParameterError, match="unknown"):
         build_platform_controller({"feedback": "estimate",
-                                   "estimator": {"measured_coordinates": ["l", "beta"]}}, model, 10.0)
+                                   "estimator": {"measured_coordinates": ["l", "beta"]}},
+                                  model, 10.0)
     with pytest.raises(ParameterError, match="positive definite"):
         build_platform_controller({"feedback": "estimate",
-                                   "estimator": {"measurement_weights": [1e-6] * 7 + [0.0]}}, model, 10.0)
+                                   "estimator": {"measurement_weights": [1e-6] * 7 + [0.0]}},
+                                  model, 10.0)
     with pytest.raises(ParameterError, match="feedback: estimate"):
         build_platform_controller({"estimator": {}}, model)
 

@@ -23,7 +23,8 @@ from tether_sim.models.platform3d_linear import (
     OUTPUT_SETS, analysis_report, controllability_matrix, linearize_at_equilibrium,
     nondimensional, note_matrices, observability_matrix, pbh_margin, rank, subsystems)
 
-SCENARIO = pathlib.Path(__file__).resolve().parents[1] / "config/scenarios/platform_transient_uncontrolled.yaml"
+SCENARIO = (pathlib.Path(__file__).resolve().parents[1]
+            / "config/scenarios/platform_transient_uncontrolled.yaml")
 # the note's initial conditions of Figs. 4-5: every variational state 0.05 in the note's units
 # (eps = 0.05 -> l = 105 m, eps' = 0.05 -> 5.5e-3 m/s, 0.05 omega = 5.5e-5 rad/s)
 NOTE_INITIAL = dict(delta_length_m=5.0, length_rate_m_s=5.5e-3, delta_theta_rad=0.05,
@@ -270,7 +271,8 @@ def test_open_loop_eigenvalues(note):
     assert real_in[-1] == pytest.approx(math.sqrt(3), abs=2e-3)
     printed = note_matrices(note.params)
     for ours, theirs in ((sub.a_in, printed["a_in"]), (sub.a_out, printed["a_out"])):
-        e1, e2 = np.sort_complex(np.linalg.eigvals(ours)), np.sort_complex(np.linalg.eigvals(theirs))
+        e1 = np.sort_complex(np.linalg.eigvals(ours))
+        e2 = np.sort_complex(np.linalg.eigvals(theirs))
         assert np.abs(e1 - e2).max() < 0.03
 
 
@@ -291,7 +293,8 @@ def test_both_subsystems_controllable(note):
 def test_no_offset_loses_out_of_plane_control_through_the_platform():
     # concluding remarks: "For the case of no attachment offset, rotation of the platform will not
     # affect the subsatellite out-of-plane swing": the swing mode is out of the torques' reach
-    model = Platform3D(Platform3DParams(attachment_offset_roll_m=0.0, attachment_offset_pitch_m=0.0))
+    model = Platform3D(Platform3DParams(attachment_offset_roll_m=0.0,
+                                        attachment_offset_pitch_m=0.0))
     sub = linear(model)
     assert rank(controllability_matrix(sub.a_out, sub.b_out)) == 4
     assert pbh_margin(sub.a_out, sub.b_out) < 1e-12
@@ -319,7 +322,8 @@ def test_observability_statements(note):
     # length-and-rate (PBH margin) -- the note's "unobservable" at its order
     p = note.params
     coupling = (p.attachment_offset_roll_m * note.equilibrium.tension_N
-                * math.sin(note.equilibrium.alpha_rad) / (p.pitch_inertia_kg_m2 * p.orbit_rate_rad_s**2))
+                * math.sin(note.equilibrium.alpha_rad)
+                / (p.pitch_inertia_kg_m2 * p.orbit_rate_rad_s**2))
     assert sub.a_in[4, 2] == pytest.approx(coupling, rel=1e-5)
     pitch = ours["in_plane"]["observability"]["pitch and rate"][1]
     length = ours["in_plane"]["observability"]["length and rate"][1]
@@ -339,7 +343,8 @@ def test_output_sets_are_the_notes():
 
 # ---- integral of motion ---------------------------------------------------------------------
 def _worst_drift(model, x0, u, orbits, rtol=1e-12, period_s=20.0):
-    plant = Plant(model, x0, period_s, IntegratorSettings(rtol=rtol, atol=rtol, max_step_s=period_s))
+    plant = Plant(model, x0, period_s,
+                  IntegratorSettings(rtol=rtol, atol=rtol, max_step_s=period_s))
     h0 = model.energy(x0, u)[0]
     worst = 0.0
     for _ in range(int(orbits * model.orbit_period_s / period_s)):
@@ -405,7 +410,8 @@ def test_attitude_limit_ends_the_run():
 def test_mass_matrix_well_conditioned_up_to_the_attitude_limit(note):
     # cos(80 deg) = 0.17: the nondimensional mass matrix stays regular across the range the
     # angles are allowed in (it is singular only at cos(phi) = 0 or cos(gamma) = 0)
-    scale = np.diag(1 / np.sqrt([note.params.dynamic_mass_kg] + [note.params.roll_inertia_kg_m2] * 5))
+    scale = np.diag(1 / np.sqrt([note.params.dynamic_mass_kg]
+                                + [note.params.roll_inertia_kg_m2] * 5))
     for angle in (0.0, 0.5, math.radians(80.0)):
         x = note.equilibrium.state.copy()
         x[3] = x[5] = angle

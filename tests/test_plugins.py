@@ -213,9 +213,10 @@ def test_toy_model_and_controller_over_ros_equal_in_process(toy_module, tmp_path
     reference = run_inprocess(parse_scenario(scenario_path.read_text()))
     data = RunData.from_log(result.mcap_path)
     assert data.model == "toy_pitch" and list(data.step) == list(range(n_steps + 1))
-    np.testing.assert_allclose(data.q[:, 0], [s["q"][0] for s in reference.states], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(data.command_values[:, 0], [c["values"][0] for c in reference.commands],
-                               rtol=0, atol=1e-6)
+    np.testing.assert_allclose(data.q[:, 0], [s["q"][0] for s in reference.states],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data.command_values[:, 0],
+                               [c["values"][0] for c in reference.commands], rtol=0, atol=1e-6)
     # the PD law takes energy out: kd = 3 n damps the libration (closed-loop damping ratio
     # kd / (2 sqrt(3 + kp)) = 0.67), so after 300 s (0.33 orbit rad) theta has shrunk
     assert abs(data.q[-1, 0]) < 0.9 * math.radians(10.0)

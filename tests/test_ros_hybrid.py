@@ -1,9 +1,10 @@
 """Hybrid control over ROS 2: sim, lqr_thruster, lqr_offset, hybrid_switch and recorder.
 
 A shortened hybrid retrieval (1150 s: the switch at ~1053 s, l1 < 80 m, and its 60 s blend) in
-lock-step equals the in-process run (HybridLqrController) with one state and one command per step and exactly one switch
-Event; a threshold off the tether stops the node with exit 1 naming the parameter; no process
-outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on loopback.
+lock-step equals the in-process run (HybridLqrController) with one state and one command per step
+and exactly one switch Event; a threshold off the tether stops the node with exit 1 naming the
+parameter; no process outlives its test. Each test uses its own ROS_DOMAIN_ID (180..189) and DDS on
+loopback.
 """
 
 from __future__ import annotations
@@ -64,8 +65,9 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request, nodes):  # 
     result = run_ros(scenario_path, tmp_path / "run", domain_id=domain_for(request.node.nodeid),
                      timeout_s=120, progress=False)
     try:
-        assert result.ok, run_failure(result, "sim", *(("hybrid_switch", "lqr_thruster", "lqr_offset")
-                                                       if nodes == "chain" else ("hybrid_controller",)))
+        controllers = (("hybrid_switch", "lqr_thruster", "lqr_offset") if nodes == "chain"
+                       else ("hybrid_controller",))
+        assert result.ok, run_failure(result, "sim", *controllers)
         assert result.end_kind == "run_complete" and result.steps == n
         assert {p.name for p in (result.run_dir / "params").iterdir()} == LAYOUT_PARAMS[nodes]
         for node, topic in (("lqr_thruster", "/tether/command/lqr_thruster"),
@@ -96,7 +98,8 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request, nodes):  # 
         assert switches[0].values[1] == float(ref_switch[0]["step"]) * scenario.run.control_period_s
         data = RunData.from_log(result.mcap_path)
         ref_q = np.array([s["q"] for s in ref.states])
-        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 6)  # offset free: 6
+        assert list(data.step) == list(range(n + 1))
+        assert data.q.shape == ref_q.shape == (n + 1, 6)  # offset free: 6 coordinates
         np.testing.assert_allclose(data.q, ref_q, rtol=0, atol=1e-9)
         np.testing.assert_allclose(data.q_dot, np.array([s["q_dot"] for s in ref.states]),
                                    rtol=0, atol=1e-9)

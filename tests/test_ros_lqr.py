@@ -75,7 +75,9 @@ def test_elevator_lockstep_run_equals_inprocess_run(tmp_path, request, source):
         ref_q = np.array([s["q"] for s in ref.states])
         ref_qd = np.array([s["q_dot"] for s in ref.states])
         ref_t = np.array([s["tension"] for s in ref.states])
-        assert list(data.step) == list(range(n + 1)) and data.q.shape == ref_q.shape == (n + 1, 5 + scenario.build_model().offset_free)
+        assert list(data.step) == list(range(n + 1))
+        n_q = 5 + scenario.build_model().offset_free
+        assert data.q.shape == ref_q.shape == (n + 1, n_q)
         np.testing.assert_allclose(data.q, ref_q, rtol=0, atol=1e-9)
         np.testing.assert_allclose(data.q_dot, ref_qd, rtol=0, atol=1e-9)
         np.testing.assert_allclose(data.tension_N, ref_t, rtol=0, atol=1e-9)
@@ -135,15 +137,18 @@ def test_cdr_codec_handles_the_elevator_messages():
     model = scenario.build_model()
     plant, ctl = scenario.build_plant(model), scenario.build_controller(model)
     s = plant.snapshot()
-    plant.advance(ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"), time_s=s.time_s).values)
+    plant.advance(ctl.command_at(s.q, s.q_dot, s.output("orbit_rate_rad_s"),
+                                 time_s=s.time_s).values)
     s = plant.snapshot()
     assert (len(s.q), len(s.tether_names)) == (5, 2)
     sec, nsec = divmod(time_to_ns(s.time_s), 1_000_000_000)
-    mine, ref = deserialize_message(cdr.StateEncoder(s).encode(s, sec, nsec), TetherState), state_to_msg(s)
+    mine = deserialize_message(cdr.StateEncoder(s).encode(s, sec, nsec), TetherState)
+    ref = state_to_msg(s)
     for name in TetherState.get_fields_and_field_types():
         a, b = getattr(mine, name), getattr(ref, name)
         if name == "header":
-            assert (a.stamp.sec, a.stamp.nanosec, a.frame_id) == (b.stamp.sec, b.stamp.nanosec, b.frame_id)
+            assert ((a.stamp.sec, a.stamp.nanosec, a.frame_id)
+                    == (b.stamp.sec, b.stamp.nanosec, b.frame_id))
         else:
             assert (list(a) == list(b)) if not isinstance(a, (str, int, float)) else a == b, name
     got = cdr.decode_state_inputs(serialize_message(ref))
@@ -168,7 +173,8 @@ def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
     from tether_sim.ros_runner import node_parameters
 
     data = yaml.safe_load(ELEVATOR.read_text())
-    data["controller"]["params"].update(degree_of_stability=3.0, thrust_max_N=500.0, every_n_steps=3)
+    data["controller"]["params"].update(degree_of_stability=3.0, thrust_max_N=500.0,
+                                        every_n_steps=3)
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     scenario = load_scenario(path)

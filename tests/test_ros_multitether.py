@@ -14,7 +14,8 @@ from tether_sim.inprocess import run_inprocess
 from tether_sim.scenario import parse_scenario
 
 pytestmark = pytest.mark.ros
-SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "multitether_radial_scan.yaml"
+SCENARIO = (Path(__file__).resolve().parents[1] / "config" / "scenarios"
+            / "multitether_radial_scan.yaml")
 N_STEPS = 60
 
 

@@ -52,7 +52,8 @@ def test_state_encoder_matches_rclpy(snapshot):
     for name in TetherState.get_fields_and_field_types():
         a, b = getattr(mine, name), getattr(ref, name)
         if name == "header":
-            assert (a.stamp.sec, a.stamp.nanosec, a.frame_id) == (b.stamp.sec, b.stamp.nanosec, b.frame_id)
+            assert ((a.stamp.sec, a.stamp.nanosec, a.frame_id)
+                    == (b.stamp.sec, b.stamp.nanosec, b.frame_id))
         else:
             assert list(a) == list(b) if not isinstance(a, (str, int, float)) else a == b, name
 
@@ -131,7 +132,8 @@ def _awkward_messages():
     from tether_msgs.msg import Event
 
     header = Header(stamp=Time(sec=2**31 - 1, nanosec=999_999_999), frame_id="lvlh \u00b5")
-    state = TetherState(header=header, step=2**64 - 1, model="abcd", coordinate_names=["\u03b8", "r"],
+    state = TetherState(header=header, step=2**64 - 1, model="abcd",
+                        coordinate_names=["\u03b8", "r"],
                         q=[], q_dot=[math.nan, -0.0], tether_names=[], tension=[5e-324],
                         length=[], unstretched_length=[1.0, 2.0, 3.0], length_rate=[-math.inf],
                         orbit_radius=6.878e6, true_anomaly=-0.0, semi_major_axis=math.inf,
@@ -144,7 +146,8 @@ def _awkward_messages():
     return [state, command, event, Clock(clock=Time(sec=7, nanosec=123))]
 
 
-@pytest.mark.parametrize("index", range(4), ids=["TetherState", "ActuatorCommand", "Event", "Clock"])
+@pytest.mark.parametrize("index", range(4),
+                         ids=["TetherState", "ActuatorCommand", "Event", "Clock"])
 def test_generic_codec_both_directions_against_rclpy(index):
     """The layout and the decoder built from the .msg field list agree with rclpy on every
     field of every hot message type (rclpy's bytes are decoded, ours deserialized by rclpy)."""

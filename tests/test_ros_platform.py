@@ -14,7 +14,8 @@ from tether_sim.inprocess import run_inprocess
 from tether_sim.scenario import parse_scenario
 
 pytestmark = pytest.mark.ros
-SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "platform_transient_estimator.yaml"
+SCENARIO = (Path(__file__).resolve().parents[1] / "config" / "scenarios"
+            / "platform_transient_estimator.yaml")
 N_STEPS = 300
 
 
@@ -48,7 +49,8 @@ def test_estimator_chain_over_ros_equals_in_process(nodes, tmp_path, request):
     np.testing.assert_allclose(log.q, [s["q"] for s in reference.states], rtol=0, atol=1e-9)
     np.testing.assert_allclose(log.command_values, [c["values"] for c in reference.commands],
                                rtol=0, atol=1e-9)
-    np.testing.assert_allclose(log.estimate_q, [e["q"] for e in reference.estimates], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log.estimate_q, [e["q"] for e in reference.estimates],
+                               rtol=0, atol=1e-9)
     counts = {t: 0 for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC)}
     for topic, _, msg in open_log(result.mcap_path).messages(topics=list(counts)):
         counts[topic] += 1

@@ -281,16 +281,17 @@ rclpy.spin(node)
 
 def test_end_event_that_reached_the_recorder_but_not_the_runner_is_not_an_early_stop(
         tmp_path, request, monkeypatch):
-    """Seen once in CI: the sim's run_complete reached the recorder (which closed its log and
-    exited 0) but not the runner, and the sim, lingering for an acknowledgement, was killed as
-    if the recorder had died mid-run. Made here: the runner's monitor ignores end events, and
-    a subscriber of /tether/events that stops itself holds the sim in its linger (linger_s, 10 s)."""
+    """Seen once in CI: the sim's run_complete reached the recorder (which closed its log and exited
+    0) but not the runner, and the sim, lingering for an acknowledgement, was killed as if the
+    recorder had died mid-run. Made here: the runner's monitor ignores end events, and a subscriber
+    of /tether/events that stops itself holds the sim in its linger (linger_s, 10 s)."""
     import yaml
 
     from tether_sim import run_monitor
 
     # paced (free run, 4 s of sim a second): the listener has 5 s to match the sim before the end
-    path = write_scenario(tmp_path / "free_tether.yaml", 20.0, mode="free_run", real_time_factor=4.0)
+    path = write_scenario(tmp_path / "free_tether.yaml", 20.0, mode="free_run",
+                          real_time_factor=4.0)
     data = yaml.safe_load(path.read_text())
     del data["controller"], data["expect"]
     path.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -38,7 +38,8 @@ def test_command_step_beyond_int64_is_dropped_and_counted(run):
     assert data.unmatched_commands == 1
     np.testing.assert_array_equal(data.command_step, np.arange(11))
     metrics = compute_metrics(data, scenario)
-    assert metrics["n_commands"] == 11 and metrics["unmatched_commands"] == 1  # said in metrics.json
+    # said in metrics.json
+    assert metrics["n_commands"] == 11 and metrics["unmatched_commands"] == 1
 
 
 def test_more_commands_than_states_are_plotted_at_their_states(run, tmp_path):

@@ -181,7 +181,8 @@ _ROGUE = textwrap.dedent("""
         seen.append(1)
         for run_id in ("not-this-run", s.run_id):  # a foreign run, then the run's own id
             c = ActuatorCommand()
-            c.header.stamp, c.step, c.run_id, c.controller = s.header.stamp, s.step, run_id, "lyapunov"
+            c.header.stamp, c.step = s.header.stamp, s.step
+            c.run_id, c.controller = run_id, "lyapunov"
             c.channel_names = list(s.input_names)
             c.values = [1e12 if n == "tension_N" else 0.0 for n in s.input_names]
             c.saturated = [False] * len(s.input_names)

@@ -191,7 +191,8 @@ def test_controller_stops_by_itself_once_the_sim_has_ended(tmp_path, request):
     path = write_scenario(tmp_path / "short.yaml", 30.0)
     params = node_parameters(load_scenario(path), str(path), str(tmp_path / "run.mcap"))
     files = write_params_files(params, tmp_path / "params")
-    with NodeProcesses(ros_env(domain_in(190, request.node.nodeid, 10)), tmp_path / "logs") as procs:
+    env = ros_env(domain_in(190, request.node.nodeid, 10))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
         procs.start("recorder", RECORDER_MODULE, "--params-file", str(files["recorder"]))
         procs.start("lyapunov_controller", CONTROLLER_MODULE, "--params-file",
                     str(files["lyapunov_controller"]))

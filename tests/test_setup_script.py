@@ -79,9 +79,11 @@ def test_a_first_setup_prints_one_line_per_step_and_logs_the_rest(scratch):
     import re
 
     for name in ("venv", "pip upgrade", "requirements", "tether_msgs", "project"):
-        assert any(re.fullmatch(rf"\[setup\] {re.escape(name)}.* \.\.\. \d+ s", x) for x in lines), (name, lines)
+        assert any(re.fullmatch(rf"\[setup\] {re.escape(name)}.* \.\.\. \d+ s", x)
+                   for x in lines), (name, lines)
     log = (scratch / ".venv" / "setup.log").read_text()
-    assert "Collecting fake-package-120" in log and "fake pip: -m pip install -r requirements.txt" in log
+    assert "Collecting fake-package-120" in log
+    assert "fake pip: -m pip install -r requirements.txt" in log
     assert str(scratch / ".venv" / "setup.log") in lines[-1]
 
     # up to date: one line, the log of the run that did the work is kept

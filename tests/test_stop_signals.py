@@ -3,6 +3,7 @@
 A signal raised inside llvmlite's ctypes callbacks is printed as "Exception ignored" and lost:
 CI once saw that traceback from a sim stopped during its warm-up compile.
 """
+import signal
 import subprocess
 import sys
 import textwrap
@@ -69,7 +70,7 @@ def test_sigint_ignored_by_the_parent_still_stops_a_node():
             print("raised")
     """)
     out = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60,
-                         preexec_fn=lambda: __import__("signal").signal(2, __import__("signal").SIG_IGN))
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     assert out.stdout.strip() == "raised", out.stdout + out.stderr
 
 

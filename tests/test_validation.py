@@ -147,7 +147,8 @@ def _parse(edit):
      "model.params.subsatellite_mass_kg", "a finite number > 0 kg"),
     (lambda d: d["model"]["params"]["orbit"].update(eccentricity=NAN),
      "model.params.orbit.eccentricity", "a finite number in [0, 1)"),
-    (lambda d: d["controller"]["params"].update(gains={"k1": 0.93, "k2": 2e-4, "k3": NAN, "k4": 1.8}),
+    (lambda d: d["controller"]["params"].update(
+        gains={"k1": 0.93, "k2": 2e-4, "k3": NAN, "k4": 1.8}),
      "controller.params.gains.k3", "a finite number >= 0"),
     (lambda d: d["controller"]["params"].update(target_length_m=INF),
      "controller.params.target_length_m", "a finite number > 0 m"),

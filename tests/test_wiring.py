@@ -53,7 +53,8 @@ def test_hybrid_chain_wiring_names_the_switch_everywhere():
     assert wiring.command_node == "hybrid_switch"
     sim = wiring.node("sim").parameters
     # the sim waits for every node that reads states, and takes commands from the switch only
-    assert sim["wait_for_subscribers"] == ["lqr_thruster", "lqr_offset", "hybrid_switch", "recorder"]
+    assert sim["wait_for_subscribers"] == ["lqr_thruster", "lqr_offset", "hybrid_switch",
+                                           "recorder"]
     assert sim["controller_node"] == "hybrid_switch"
     topics = wiring.topics()
     assert topics["/tether/command/lqr_thruster"] == {"publishers": ["lqr_thruster"],
@@ -70,7 +71,8 @@ def test_sim_alone_waits_for_the_nodes_the_runner_starts():
     """The sim's defaults are the wiring's (a hybrid sim once waited for 'hybrid_controller')."""
     from tether_sim.nodes.sim_node import default_peers
 
-    for name in ("retrieval", "elevator_retrieval_hybrid_1km", "elevator_retrieval_uncontrolled_5ms"):
+    for name in ("retrieval", "elevator_retrieval_hybrid_1km",
+                 "elevator_retrieval_uncontrolled_5ms"):
         scenario = load_scenario(SCENARIOS / f"{name}.yaml")
         wiring = build_wiring(scenario, "s.yaml")
         started = {n.name for n in wiring.nodes if n.started_by_runner} - {"sim"}
@@ -89,7 +91,8 @@ def test_shipped_params_files_agree_with_the_retrieval_wiring():
         shipped = yaml.safe_load((REPO / "config" / "params" / f"{node}.yaml").read_text())
         shipped = shipped[node]["ros__parameters"]
         for key, value in wiring.node(node).parameters.items():
-            if node == "sim" and key not in ("scenario_file", "wait_for_subscribers", "controller_node"):
+            if node == "sim" and key not in ("scenario_file", "wait_for_subscribers",
+                                             "controller_node"):
                 continue  # the shipped sim file says "the scenario's" (0 / '') for the run settings
             assert key in shipped, f"{node}.{key} missing from config/params/{node}.yaml"
             if isinstance(value, float):
@@ -316,7 +319,8 @@ def _commands(scenario, model) -> np.ndarray:
     loop, whose commands equal run_inprocess's (tests/test_batch.py)."""
     names = list(model.input_names)
     if scenario.name.endswith("_thesis"):
-        result = run_compiled(model, scenario.build_controller(model), scenario.build_plant(model).x,
+        result = run_compiled(model, scenario.build_controller(model),
+                              scenario.build_plant(model).x,
                               scenario.run.control_period_s, scenario.run.n_steps,
                               scenario.run.integrator)
         assert result.clipped_commands == 0

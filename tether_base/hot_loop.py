@@ -23,7 +23,8 @@ import sys
 import time
 from typing import Any, Callable, Sequence
 
-__all__ = ["HotLoop", "ContextShutdown", "rclpy_version", "internals_usable", "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
+__all__ = ["HotLoop", "ContextShutdown", "rclpy_version", "internals_usable",
+           "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
 
 CHECKED_RCLPY_MAJOR = 9  # ROS 2 Kilted; the internals below were read and tested against 9.1
 FORCE_ENV = "TETHERSIM_HOT_LOOP"  # "executor": the public fallback; anything else: automatic

@@ -30,8 +30,9 @@ import numpy as np
 from tether_base.errors import ParameterError
 
 __all__ = ["RANK_RTOL", "LinearSystem", "controllability_matrix", "observability_matrix", "rank",
-           "controllability_rank", "observability_rank", "pbh_margin", "selection_matrix", "eigenvalues_in_orbit_rate", "analyse", "report",
-           "format_report", "format_eigenvalues"]
+           "controllability_rank", "observability_rank", "pbh_margin", "selection_matrix",
+           "eigenvalues_in_orbit_rate", "analyse", "report", "format_report",
+           "format_eigenvalues"]
 
 RANK_RTOL = 1e-9  # singular values above this times the largest count toward the rank
 
@@ -73,9 +74,11 @@ class LinearSystem:
         n, m = len(self.state_names), len(self.input_names)
         where = f"linear system {self.label!r} of {self.model}"
         if a.shape != (n, n):
-            raise ParameterError(f"{where}: a", f"shape {a.shape}", f"({n}, {n}) for {self.state_names}")
+            raise ParameterError(f"{where}: a", f"shape {a.shape}",
+                                 f"({n}, {n}) for {self.state_names}")
         if b.shape != (n, m):
-            raise ParameterError(f"{where}: b", f"shape {b.shape}", f"({n}, {m}) for {self.input_names}")
+            raise ParameterError(f"{where}: b", f"shape {b.shape}",
+                                 f"({n}, {m}) for {self.input_names}")
         for what, sets, known in (("input_sets", self.input_sets, self.input_names),
                                   ("output_sets", self.output_sets, self.state_names)):
             for name, members in sets.items():
@@ -86,7 +89,8 @@ class LinearSystem:
         for what, units, names in (("state_units", self.state_units, self.state_names),
                                    ("input_units", self.input_units, self.input_names)):
             if units and len(units) != len(names):
-                raise ParameterError(f"{where}: {what}", list(units), f"one per name of {list(names)}")
+                raise ParameterError(f"{where}: {what}", list(units),
+                                     f"one per name of {list(names)}")
         if not (self.time_unit_s > 0 and self.orbit_rate_rad_s > 0):
             raise ParameterError(f"{where}: time_unit_s, orbit_rate_rad_s",
                                  (self.time_unit_s, self.orbit_rate_rad_s), "numbers > 0")
@@ -269,12 +273,15 @@ def format_report(systems, matrices: bool = True) -> str:
         lines.append(f"{s.model} {s.label} at the {s.operating_point}: {n} states, "
                      f"time unit {s.time_unit}, orbit rate {s.orbit_rate_rad_s:.6g} rad/s")
         if s.state_units:
-            lines.append("  states: " + ", ".join(f"{x} [{u}]" for x, u in zip(s.state_names, s.state_units)))
+            lines.append("  states: " + ", ".join(
+                f"{x} [{u}]" for x, u in zip(s.state_names, s.state_units)))
         if s.input_units:
-            lines.append("  inputs: " + ", ".join(f"{x} [{u}]" for x, u in zip(s.input_names, s.input_units)))
+            lines.append("  inputs: " + ", ".join(
+                f"{x} [{u}]" for x, u in zip(s.input_names, s.input_units)))
         for note in s.notes:
             lines.append(f"  note: {note}")
-        lines.append(f"  eigenvalues (units of the orbit rate): {format_eigenvalues(r['eigenvalues'])}")
+        lines.append("  eigenvalues (units of the orbit rate): "
+                     + format_eigenvalues(r["eigenvalues"]))
         if s.label in shown_beside:
             lines.append("  ranks: in the second column of the tables of "
                          + ", ".join(o.label for o in systems if o.compared_to == s.label))

@@ -23,7 +23,8 @@ from tether_base.hot_loop import HotLoop
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
-    "HotLoop", "node_session", "run_controller_node", "message_class", "install_sigterm_exit", "stop_signals_held", "run_main", "hot_qos",
+    "HotLoop", "node_session", "run_controller_node", "message_class", "install_sigterm_exit",
+    "stop_signals_held", "run_main", "hot_qos",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -74,8 +75,10 @@ def declare(node, name: str, default: Any, description: str, *, low: float | int
             hi = int(high if high is not None else _BIG_INT)
             descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
         else:
-            lo, hi = float(low if low is not None else -_BIG), float(high if high is not None else _BIG)
-            descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+            lo = float(low if low is not None else -_BIG)
+            hi = float(high if high is not None else _BIG)
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
         allowed = f"must be in [{lo}, {hi}] ({description})"
     try:
         param = node.declare_parameter(name, ptype if ptype is not None else default, descriptor)
@@ -118,7 +121,8 @@ def message_class(type_name: str):
     try:
         return getattr(module, parts[2])
     except AttributeError:
-        raise ValueError(f"message type {type_name!r}: no {parts[2]} in {parts[0]}.{parts[1]}") from None
+        raise ValueError(
+            f"message type {type_name!r}: no {parts[2]} in {parts[0]}.{parts[1]}") from None
 
 
 _held_signals: list[int] | None = None  # stop signals held by `stop_signals_held` (else None)
@@ -198,7 +202,8 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         # a signal during start-up shuts the context down under whatever rclpy call runs then
         # ("rcl node's context is invalid"): that is the stop, not a node error
         if not isinstance(exc, ContextShutdown) and not rclpy.ok():
-            raise ContextShutdown(f"stopped during start-up ({type(exc).__name__}: {exc})") from None
+            raise ContextShutdown(
+                f"stopped during start-up ({type(exc).__name__}: {exc})") from None
         raise
     finally:
         if node is not None:
@@ -207,8 +212,8 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
 
 
 def _linger_for_acks(ctl, limit_s: float) -> None:
-    """Wait (bounded) until the recorder acknowledged the node's last commands (or estimates): a sample the
-    transport dropped is re-sent only while its writer exists."""
+    """Wait (bounded) until the recorder acknowledged the node's last commands (or estimates): a
+    sample the transport dropped is re-sent only while its writer exists."""
     from rclpy.duration import Duration
 
     pub = _output_of(ctl)

@@ -32,8 +32,8 @@ from typing import Callable
 
 from tether_base.publisher_names import participant_of
 
-__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR", "new_run_id",
-           "check_run_id", "outputs_matched", "RunMembership", "RunPeer"]
+__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR",
+           "new_run_id", "check_run_id", "outputs_matched", "RunMembership", "RunPeer"]
 
 RUN_ID_PARAMETER = "run_id"
 RUN_WAITING = "run_waiting"
@@ -144,7 +144,8 @@ class RunPeer:
             try:
                 check_run_id(run_id)
             except ValueError as exc:
-                raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id, str(exc)) from None
+                raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id,
+                                         str(exc)) from None
         self._pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
                                              to_rclpy(EVENTS_QOS))
@@ -158,12 +159,12 @@ class RunPeer:
         return self.membership.run_id
 
     def from_sim(self, info) -> bool:
-        """True if a /tether/state message (its rclpy message info) comes from the served
-        run's sim: the participant that published its run_waiting Event (or, if a state comes
-        first, the first state's); with a `state_source` other than the sim, from that node's
-        participant (of its peer_ready, or the first state's). A state from another
-        participant, even with the run's id, is refused (counted in `foreign_states`, said once on the node's log): a process that
-        copied the id cannot feed the controller states of its own."""
+        """True if a /tether/state message (its rclpy message info) comes from the served run's sim:
+        the participant that published its run_waiting Event (or, if a state comes first, the first
+        state's); with a `state_source` other than the sim, from that node's participant (of its
+        peer_ready, or the first state's). A state from another participant, even with the run's id,
+        is refused (counted in `foreign_states`, said once on the node's log): a process that copied
+        the id cannot feed the controller states of its own."""
         publisher = participant_of(info)
         if publisher is None:  # no publisher id from this middleware: cannot tell
             return True

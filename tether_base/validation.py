@@ -26,7 +26,8 @@ import numpy as np
 from tether_base.errors import ParameterError
 
 __all__ = ["number", "integer", "choice", "boolean", "finite_vector", "check_fields",
-           "FieldChecker", "field_prefix", "describe_range", "NODE_FLOAT_MAX", "NODE_INT_MAX", "MAX_MU_M3_S2"]
+           "FieldChecker", "field_prefix", "describe_range", "NODE_FLOAT_MAX", "NODE_INT_MAX",
+           "MAX_MU_M3_S2"]
 
 # The range of every numeric ROS node parameter without a bound of its own ("no practical
 # limit"): tether_base.node_runtime.declare gives the descriptors these bounds, and the scenario
@@ -109,7 +110,7 @@ def integer(field: str, value: Any, *, gt=None, ge=None, lt=None, le=None, unit:
 
 
 def choice(field: str, value: Any, options: Iterable) -> Any:
-    """`value` if it is one of `options` (compared by ==, so unhashable input is refused cleanly)."""
+    """`value` if it is one of `options` (compared by ==: unhashable input is refused cleanly)."""
     options = list(options)
     # bool == 1 is True in Python; a boolean never stands for a numeric option
     if not isinstance(value, bool) and value in options:
@@ -136,8 +137,8 @@ def finite_vector(field: str, values: Any, size: int | None = None, *, gt=None, 
     if not shape_ok or (size is not None and len(values) != size) or not values:
         count = f"{size}" if size is not None else "a non-empty sequence of"
         bounds = describe_range(gt, ge, lt, le, unit)
-        raise ParameterError(field, values, f"{count} finite numbers" + (f" {bounds}" if bounds else "")
-                             + (f" ({note})" if note else ""))
+        raise ParameterError(field, values, f"{count} finite numbers"
+                             + (f" {bounds}" if bounds else "") + (f" ({note})" if note else ""))
     return np.array([number(f"{field}[{i}]", v, gt=gt, ge=ge, lt=lt, le=le, unit=unit)
                      for i, v in enumerate(values)], dtype=float)
 
@@ -179,7 +180,8 @@ class FieldChecker:
 
 
 def check_fields(obj, prefix: str = "") -> FieldChecker:
-    """`check_fields(self, "orbit.").number("semi_major_axis_m", gt=0, unit="m")` in __post_init__."""
+    """In __post_init__:
+    `check_fields(self, "orbit.").number("semi_major_axis_m", gt=0, unit="m")`."""
     return FieldChecker(obj, prefix)
 
 

@@ -144,7 +144,8 @@ class ElevatorLqrParams:
         return float(v) if v is not None else DEFAULT_INPUT_WEIGHTS[self.input_set][name]
 
     def input_weights(self) -> list[float]:
-        t, w, f = (self.weight(n) for n in ("thruster_weight", "wheel_weight", "offset_force_weight"))
+        t, w, f = (self.weight(n)
+                   for n in ("thruster_weight", "wheel_weight", "offset_force_weight"))
         by_name = {"T_alpha_N": t, "T_gamma_N": t, "M_psi_Nm": w, "F_x_N": f}
         return [by_name[c] for c in INPUT_SETS[self.input_set]]
 
@@ -195,7 +196,8 @@ class ElevatorLqrController(StateFeedback):
         names["schedule"] = _P + "schedule"
         self._n_table = model.params.orbit.mean_motion_rad_s  # orbit rate the table is built for
         self._segments = self._profile_segments() if params.schedule == "interpolated" else []
-        path = (self._plant_on_path, [seg[1:3] for seg in self._segments]) if self._segments else None
+        path = ((self._plant_on_path, [seg[1:3] for seg in self._segments])
+                if self._segments else None)
         self.schedule = GainSchedule(Q, R, params.h, params.every_n_steps,
                                      input_set=params.input_set, names=names, sample_period=sample,
                                      schedule=params.schedule, path=path, rtol=params.schedule_rtol,
@@ -214,7 +216,8 @@ class ElevatorLqrController(StateFeedback):
         # where u_set goes in the command: a slice when the set's channels are contiguous and
         # in order (thruster), else an index array (converted once, not per command)
         c0 = self._cols[0]
-        self._put = (slice(c0, c0 + len(self._cols)) if self._cols == list(range(c0, c0 + len(self._cols)))
+        contiguous = self._cols == list(range(c0, c0 + len(self._cols)))
+        self._put = (slice(c0, c0 + len(self._cols)) if contiguous
                      else np.array(self._cols, dtype=np.intp))
         self._n_channels = len(self.channel_names)
         self._limits = np.array([params.limits()[c] for c in INPUT_SETS[params.input_set]])
@@ -369,7 +372,8 @@ class ElevatorLqrController(StateFeedback):
                     at = self._path_point(q, q_dot, thd, time_s, on_profile)
                     plant = lambda: theta_state_space(self.model, self.params.input_set, *lengths)  # noqa: E731
                     # due() just answered for this step: redesign without asking it again
-                    self.design = self.schedule.redesign_now(self.step, None, None, at=at, plant=plant)
+                    self.design = self.schedule.redesign_now(self.step, None, None, at=at,
+                                                             plant=plant)
                     self._design_lengths = lengths
         self.step += 1
         n, z = self.n_att, self._z

@@ -40,7 +40,8 @@ __all__ = ["KalmanDesign", "design_steady_state_kalman", "SteadyStateKalman",
 
 
 def unobservable_modes(a, c, rtol: float = PBH_RTOL) -> np.ndarray:
-    """Eigenvalues of A that the outputs C x cannot see (PBH test on the dual pair), stable or not."""
+    """Eigenvalues of A that the outputs C x cannot see (PBH test on the dual pair), stable or not.
+    """
     return uncontrollable_modes(np.asarray(a, float).T, np.asarray(c, float).T, rtol=rtol,
                                 only_unstable=False)
 
@@ -110,14 +111,16 @@ def weight_matrix(field: str, value, size: int, strict: bool) -> np.ndarray:
     if arr.ndim == 1 and arr.size == size:
         arr = np.diag(arr)
     if arr.shape != (size, size) or not np.all(np.isfinite(arr)):
-        raise ParameterError(field, value, f"{size} finite numbers (a diagonal) or a {size}x{size} matrix")
+        raise ParameterError(field, value,
+                             f"{size} finite numbers (a diagonal) or a {size}x{size} matrix")
     if np.linalg.norm(arr - arr.T) > 1e-10 * max(np.linalg.norm(arr), 1e-300):
         raise ParameterError(field, value, "a symmetric matrix")
     lam = np.linalg.eigvalsh(arr)
     if strict and not lam[0] > 1e-14 * max(lam[-1], 0.0):
         raise ParameterError(field, value, f"positive definite (smallest eigenvalue {lam[0]:.4g})")
     if not strict and lam[0] < -1e-12 * max(1.0, lam[-1]):
-        raise ParameterError(field, value, f"positive semidefinite (smallest eigenvalue {lam[0]:.4g})")
+        raise ParameterError(field, value,
+                             f"positive semidefinite (smallest eigenvalue {lam[0]:.4g})")
     return 0.5 * (arr + arr.T)
 
 
@@ -156,7 +159,8 @@ class SteadyStateKalman:
             return self.x
         else:
             u = np.zeros(d.b_d.shape[1]) if u_previous is None else np.asarray(u_previous, float)
-            prior = self._predict(self.x, u) if self._predict is not None else d.a_d @ self.x + d.b_d @ u
+            prior = (self._predict(self.x, u) if self._predict is not None
+                     else d.a_d @ self.x + d.b_d @ u)
         self.x = prior + d.gain @ (np.asarray(y, float) - d.c @ prior)
         return self.x
 

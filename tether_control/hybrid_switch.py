@@ -59,10 +59,12 @@ class HybridSwitch:
     def select(self, time_s: float, l1_m: float, thruster: Command, offset: Command):
         """(command, events): events holds (kind, detail, value_names, values) at the switch."""
         if tuple(thruster.channel_names) != tuple(offset.channel_names):
-            raise ValueError(f"channel names differ: {thruster.channel_names} vs {offset.channel_names}")
+            raise ValueError(f"channel names differ: {thruster.channel_names} "
+                             f"vs {offset.channel_names}")
         events = self.advance(time_s, l1_m)
         w = self.weight(time_s)
-        values = (1.0 - w) * np.asarray(thruster.values, float) + w * np.asarray(offset.values, float)
+        values = ((1.0 - w) * np.asarray(thruster.values, float)
+                  + w * np.asarray(offset.values, float))
         saturated = np.asarray(thruster.saturated if w < 0.5 else offset.saturated, bool)
         return Command(tuple(thruster.channel_names), values, saturated, self.mode(w)), events
 
@@ -72,7 +74,8 @@ class HybridSwitch:
             self.switch_time_s = float(time_s)
             return (("switch", f"thruster -> offset control at l1 = {l1_m:.1f} m "
                      f"(threshold {self.params.threshold_l1_m:g} m), blending over "
-                     f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"), (float(l1_m), float(time_s))),)
+                     f"{self.params.blend_time_s:g} s", ("l1_m", "time_s"),
+                     (float(l1_m), float(time_s))),)
         return ()
 
     @staticmethod
@@ -112,7 +115,8 @@ class HybridLqrController(StateFeedback):
         # StateFeedback.command, with the orbit rate's index kept while the output names repeat
         names = observation.output_names
         if names != self._out_names:
-            self._rate_index = list(names).index(ORBIT_RATE_OUTPUT) if ORBIT_RATE_OUTPUT in names else None
+            self._rate_index = (list(names).index(ORBIT_RATE_OUTPUT)
+                                if ORBIT_RATE_OUTPUT in names else None)
             self._out_names = names
         if self._rate_index is None:
             rate = observation.output(ORBIT_RATE_OUTPUT)  # raises the KeyError naming the outputs

@@ -307,10 +307,12 @@ def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
     ol = np.linalg.eigvals(A)
     residual = (grow * ad).T @ S @ (grow * ad) - S - (grow * ad).T @ S @ (grow * bd) @ K + qd
     scale = np.linalg.norm(S) + np.linalg.norm(qd)
-    return LqrDesign(K=K, S=S, closed_loop_poles=poles[order], open_loop_poles=ol[np.argsort(-ol.real)],
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles[order],
+                     open_loop_poles=ol[np.argsort(-ol.real)],
                      degree_of_stability=degree_of_stability,
                      riccati_residual=float(np.linalg.norm(residual)),
-                     riccati_residual_rel=float(np.linalg.norm(residual) / scale), input_set=input_set)
+                     riccati_residual_rel=float(np.linalg.norm(residual) / scale),
+                     input_set=input_set)
 
 
 # ---- interpolated gain schedule -------------------------------------------------------------
@@ -414,7 +416,8 @@ class GainTable:
     def __init__(self, plant_at: Callable, segments: Sequence[tuple[float, float]],
                  design: Callable, Q, R, degree_of_stability: float, rtol: float,
                  max_spacing: float, min_spacing: float):
-        for field, v in (("rtol", rtol), ("max_spacing", max_spacing), ("min_spacing", min_spacing)):
+        for field, v in (("rtol", rtol), ("max_spacing", max_spacing),
+                         ("min_spacing", min_spacing)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(field, v, "a finite number > 0")
         if min_spacing > max_spacing:
@@ -422,7 +425,8 @@ class GainTable:
         self.plant_at, self.segments = plant_at, [tuple(map(float, s)) for s in segments]
         self.design, self.Q, self.R = design, np.asarray(Q, float), np.asarray(R, float)
         self.h = float(degree_of_stability)
-        self.rtol, self.max_spacing, self.min_spacing = float(rtol), float(max_spacing), float(min_spacing)
+        self.rtol = float(rtol)
+        self.max_spacing, self.min_spacing = float(max_spacing), float(min_spacing)
         self._built: dict[int, tuple] = {}
         self._lookup: dict[int, tuple] = {}  # per built segment, the hot path's form (gain)
         self._knot_values: dict[int, tuple] = {}
@@ -591,7 +595,8 @@ class GainSchedule:
         self.n_updates = 0          # gain updates, exact or interpolated
         nm = dict(names or {})
         if schedule not in ("exact", "interpolated"):
-            raise ParameterError(nm.get("schedule", "schedule"), schedule, "'exact' or 'interpolated'")
+            raise ParameterError(nm.get("schedule", "schedule"), schedule,
+                                 "'exact' or 'interpolated'")
         self.schedule = schedule
         self.table: GainTable | None = None
         if schedule == "interpolated":

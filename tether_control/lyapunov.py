@@ -13,10 +13,12 @@ With lambda frozen the angular motion conserves V1, so along the dynamics
     V = 1/2 [lambda'^2 + K1 (lambda - lambda_f)^2 + (K2 + lambda^2) V1]  = H + 3/2 lambda^2
         + 1/2 K1 (lambda - lambda_f)^2 + 1/2 K2 V1
 is positive definite for K1, K2 > 0, and
-    V' = lambda' [-T + 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda)(theta'(1+theta')cos^2 phi + phi'^2)]
+    V' = lambda' [-T + 3 lambda + K1 (lambda - lambda_f)
+                  - (2 K2/lambda)(theta'(1+theta')cos^2 phi + phi'^2)]
          + F phi' (lambda^2 + K2)/lambda.
 Choosing
-    T = 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda) [theta'(1 + theta') cos^2 phi + phi'^2] + K3 lambda'
+    T = 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda) [theta'(1 + theta') cos^2 phi + phi'^2]
+        + K3 lambda'
     F = -K4 lambda phi'
 gives V' = -K3 lambda'^2 - K4 (lambda^2 + K2) phi'^2 <= 0 (Abel eq. 4.27). Note the minus sign
 on the K2 term: the OCR of eq. (4.25) shows a plus, the dimensional eq. (4.30) a minus; the
@@ -216,12 +218,14 @@ def lyapunov_params_from(params: dict[str, Any], model) -> LyapunovParams:
     gains = params.pop("gains", None)
     flat_gains = {k: params.pop(k) for k in ("k1", "k2", "k3", "k4") if k in params}
     if gains is not None and flat_gains:
-        raise ScenarioError("controller.params: give gains either as a 'gains' mapping or as k1..k4")
+        raise ScenarioError(
+            "controller.params: give gains either as a 'gains' mapping or as k1..k4")
     gains = gains if gains is not None else (flat_gains or None)
     known = {f.name for f in dataclasses.fields(LyapunovParams)}
     unknown = sorted(set(params) - known)
     if unknown:
-        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: {sorted(known | {'k1', 'k2', 'k3', 'k4'})}")
+        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; "
+                            f"known: {sorted(known | {'k1', 'k2', 'k3', 'k4'})}")
     if gains is not None:
         missing = sorted({"k1", "k2", "k3", "k4"} - set(gains))
         if missing:
@@ -236,7 +240,9 @@ def lyapunov_params_from(params: dict[str, Any], model) -> LyapunovParams:
 
 
 def build_lyapunov(params: dict[str, Any], model) -> "LyapunovController":
-    """The in-process controller of a scenario's controller.params (model: dumbbell3d, tension mode)."""
+    """The in-process controller of a scenario's controller.params.
+
+    Model: dumbbell3d, in tension mode."""
     if tuple(model.input_names) != CHANNELS:
         raise ScenarioError(
             f"controller lyapunov commands {list(CHANNELS)} but model {model.name} takes "

@@ -258,7 +258,8 @@ class Platform3dEstimator:
         names = list(model.coordinate_names)
         missing = [c for c in params.measured_coordinates if c not in names]
         if missing:
-            raise ParameterError(_P + "estimator.measured_coordinates", list(params.measured_coordinates),
+            raise ParameterError(_P + "estimator.measured_coordinates",
+                                 list(params.measured_coordinates),
                                  f"coordinates of the model {names}; unknown: {missing}")
         self.coordinate_names = tuple(names)
         self.measured = tuple(params.measured_coordinates)
@@ -274,7 +275,8 @@ class Platform3dEstimator:
         self.design = design_steady_state_kalman(
             nl.a_nd, nl.b_nd, c, period_nd, weight_matrix(_P + "estimator.process_weights",
                                                           params.process_weights, n, strict=False),
-            weight_matrix(_P + "estimator.measurement_weights", weights, len(self.rows), strict=True),
+            weight_matrix(_P + "estimator.measurement_weights", weights, len(self.rows),
+                          strict=True),
             output_set=_P + "estimator.measured_coordinates")
         self.s_diag = np.diag(nl.state_scale).copy()
         self.u_scale = np.diag(nl.input_scale).copy()

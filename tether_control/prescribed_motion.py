@@ -70,7 +70,8 @@ class PrescribedMotion:
         self.params = params
         self.model = model
         self.channel_names = tuple(model.input_names)
-        self.prescriptions = model.parse_prescription(list(params.prescription), _P + "prescription")
+        self.prescriptions = model.parse_prescription(list(params.prescription),
+                                                      _P + "prescription")
         # no Baumgarte terms in the feedforward: the PD below is the one feedback (the two
         # together at a 1 s hold made the spin loop's gain 2 per step: unstable)
         self.packed = model.compile_prescription(self.prescriptions, stabilisation_rate_1_s=0.0)
@@ -80,13 +81,15 @@ class PrescribedMotion:
             if pr.kind == "length" and model.tether_laws[pr.target] != "known_tension":
                 raise ParameterError(f"{_P}prescription", pr.coordinate,
                                      f"a tether of law known_tension (tether {pr.target + 1} is "
-                                     f"{model.tether_laws[pr.target]}: its tension is not a command)")
+                                     f"{model.tether_laws[pr.target]}: "
+                                     "its tension is not a command)")
         self._spin = [(k, pr.target, model.channel_index(f"hub_torque_{axes[pr.target]}_N_m"))
                       for k, pr in enumerate(self.prescriptions) if pr.kind == "spin"]
         self._length = [(k, pr.target, model.channel_index(f"tether_{pr.target + 1}_tension_N"))
                         for k, pr in enumerate(self.prescriptions) if pr.kind == "length"]
         self._radius = [(k, pr.target,
-                         [model.channel_index(f"collector_{pr.target + 1}_force_{a}_N") for a in axes])
+                         [model.channel_index(f"collector_{pr.target + 1}_force_{a}_N")
+                          for a in axes])
                         for k, pr in enumerate(self.prescriptions) if pr.kind == "radius"]
         self._hub_force = [model.channel_index(f"hub_force_{a}_N") for a in axes]
         self.residual = np.zeros(len(self.prescriptions))  # of the last observation (SI)

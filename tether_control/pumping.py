@@ -30,7 +30,8 @@ gives no stiffness (d/dtheta of sin cos is cos 2 theta = 0). The libration equat
 is solved for the length rate that gives a wanted theta_ddot (everything else is measured or
 computed from the measured state with exact gravity):
     l_dot = (r sin(theta) (c1 - c2) - l (theta_ddot_cmd + nu_ddot)) / (2 psi_dot),
-    theta_ddot_cmd = theta_ddot_ref - 2 zeta w (theta_dot - theta_dot_ref) - w^2 (theta - theta_ref),
+    theta_ddot_cmd = theta_ddot_ref - 2 zeta w (theta_dot - theta_dot_ref)
+                     - w^2 (theta - theta_ref),
 so the libration error obeys e_ddot + 2 zeta w e_dot + w^2 e = 0 with the reel alone. At the
 stage's angle with theta_dot = 0 this is the exact quasi-equilibrium rate, which the thesis's
 second-order law approximates (to 3e-5 relative at l = 100 km, r = 8000 km). At a switch the
@@ -109,7 +110,8 @@ class PumpingParams:
         c.choice("law", options=LAWS)
         c.choice("transition", options=TRANSITIONS)
         c.number("retrieval_angle_deg", gt=0, lt=90, unit="deg", note="retrieval needs theta > 0")
-        c.number("deployment_angle_deg", gt=-90, lt=0, unit="deg", note="deployment needs theta < 0")
+        c.number("deployment_angle_deg", gt=-90, lt=0, unit="deg",
+                 note="deployment needs theta < 0")
         c.number("stage_angle_deg", gt=-90, lt=90, unit="deg")
         c.number("length_factor", gt=0, lt=1)
         c.number("rate_m_s", ge=-1e3, le=1e3, unit="m/s")
@@ -147,7 +149,8 @@ class StageLaw:
     def acceleration_m_s2(self, time_s: float) -> float:
         """d/dt of rate_m_s: (a + 2 b l) l_dot."""
         l = self.length_m(time_s)
-        return (self.a_per_s + 2.0 * self.b_per_m_s * l) * (self.a_per_s * l + self.b_per_m_s * l * l)
+        return ((self.a_per_s + 2.0 * self.b_per_m_s * l)
+                * (self.a_per_s * l + self.b_per_m_s * l * l))
 
 
 def stage_law(angle_rad: float, start_time_s: float, start_length_m: float, radius_m: float,
@@ -206,10 +209,12 @@ class PumpingController:
         if p.mode == "cycle":
             events.extend(self._advance(t, q, observation))
         if self.stage == "slew":
-            return self._out(0.0, self._slew_couple(t, q, q_dot, observation), "slew", events, observation)
+            return self._out(0.0, self._slew_couple(t, q, q_dot, observation), "slew", events,
+                             observation)
         if self.stage == "hold":
             return self._out(self._track(t, q, hold=True), 0.0, "hold", events, observation)
-        return self._out(self._track(t, q, q_dot, observation), 0.0, self.stage, events, observation)
+        return self._out(self._track(t, q, q_dot, observation), 0.0, self.stage, events,
+                         observation)
 
     def _track(self, t, q, q_dot=None, observation=None, hold: bool = False) -> float:
         """Rate command: the law's rate inverted through the reel servo (r + tau_reel r_dot,
@@ -221,7 +226,8 @@ class PumpingController:
         if self.params.libration_feedback_bandwidth > 0 and q_dot is not None:
             return self._with_feedback(t, q, q_dot, observation)
         t_mid = t + 0.5 * self.control_period_s
-        return (self.law.rate_m_s(t_mid) + self._reel_time_constant_s * self.law.acceleration_m_s2(t_mid)
+        return (self.law.rate_m_s(t_mid)
+                + self._reel_time_constant_s * self.law.acceleration_m_s2(t_mid)
                 + error / self.params.length_tracking_time_s)
 
     def _with_feedback(self, t, q, q_dot, observation) -> float:
@@ -337,7 +343,8 @@ class PumpingController:
         psi_dot = nu_dot + thd
         c1, c2, along = self._gravity_terms(r, th, l)
         nu_ddot = (along - 2.0 * r_dot * nu_dot) / r
-        # l psi_ddot = -2 l_dot psi_dot + r sin(theta)(c1 - c2) + tau/(m_r l), psi_ddot = theta_ddot + nu_ddot
+        # l psi_ddot = -2 l_dot psi_dot + r sin(theta)(c1 - c2) + tau/(m_r l),
+        # psi_ddot = theta_ddot + nu_ddot
         free = (-2.0 * l_dot * psi_dot + r * math.sin(th) * (c1 - c2)) / l
         return self._reduced_mass_kg * l * l * (thdd_cmd + nu_ddot - free)
 
@@ -347,7 +354,8 @@ class PumpingController:
         r, th, l, l_dot = float(q[I_R]), float(q[I_TH]), float(q[I_L]), float(q_dot[I_L])
         psi_dot = observation.output(ORBIT_RATE_OUTPUT) + float(q_dot[I_TH])
         pull = self._mu / r**3 * l * (3.0 * math.cos(th) ** 2 - 1.0) + l * psi_dot**2
-        return min(rate, l_dot + self._reel_time_constant_s * self.params.taut_fraction * max(pull, 0.0))
+        return min(rate, l_dot + self._reel_time_constant_s * self.params.taut_fraction
+                   * max(pull, 0.0))
 
     def _out(self, rate: float, couple: float, mode: str, events, observation) -> Command:
         rate = self._taut_limit(rate, observation.q, observation.q_dot, observation)

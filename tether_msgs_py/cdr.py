@@ -35,8 +35,8 @@ from tether_msgs_py.msg_definitions import load_msg_text, normalize_type_name, p
 from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, STATE_TYPE
 
 __all__ = ["CdrError", "WireField", "Layout", "MessageCodec", "codec", "StateEncoder",
-           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_measurement", "decode_command", "run_id_of",
-           "header_stamp_ns", "ENCAPSULATION_LE"]
+           "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_measurement",
+           "decode_command", "run_id_of", "header_stamp_ns", "ENCAPSULATION_LE"]
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 
@@ -93,7 +93,8 @@ def _flatten(type_name: str, prefix: str, msg_dirs: tuple, seen: tuple) -> list[
         elif f.is_array:
             out.append(WireField(path, f.type_name, "sequence"))
         else:
-            out.append(WireField(path, f.type_name, "string" if f.type_name == "string" else "scalar"))
+            kind = "string" if f.type_name == "string" else "scalar"
+            out.append(WireField(path, f.type_name, kind))
     return out
 
 
@@ -102,7 +103,8 @@ def _default(field: WireField):
         return ""
     if field.kind == "sequence":
         return []
-    zero = False if field.type_name == "bool" else (0.0 if field.type_name.startswith("float") else 0)
+    zero = (False if field.type_name == "bool"
+            else 0.0 if field.type_name.startswith("float") else 0)
     return [zero] * field.length if field.kind == "array" else zero
 
 
@@ -239,7 +241,8 @@ class MessageCodec:
                 else:
                     values = list(value)
                     if f.kind == "array" and len(values) != f.length:
-                        raise CdrError(f"{f.path} is a {f.type_name}[{f.length}], got {len(values)}")
+                        raise CdrError(
+                            f"{f.path} is a {f.type_name}[{f.length}], got {len(values)}")
                     if f.kind == "sequence":
                         put("I", 4, [len(values)])
                     put(code, size, values)
@@ -342,7 +345,9 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
         flush()
         if f.kind == "string":
             if var:
-                body.append(f"n = U32(data, pos)[0]; {var} = str(data[pos + 4:pos + 3 + n], 'utf-8') if n else ''; pos += 4 + n")
+                body.append(f"n = U32(data, pos)[0]; "
+                            f"{var} = str(data[pos + 4:pos + 3 + n], 'utf-8') if n else ''; "
+                            f"pos += 4 + n")
             else:
                 body.append("pos += 4 + U32(data, pos)[0]")
             g, r = 1, 0
@@ -352,7 +357,8 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
                 body.append(f"{var} = []")
                 body.append("for _ in range(n):")
                 body.append("    pos += (4 - pos) & 3; m = U32(data, pos)[0]")
-                body.append(f"    {var}.append(str(data[pos + 4:pos + 3 + m], 'utf-8') if m else ''); pos += 4 + m")
+                body.append(f"    {var}.append(str(data[pos + 4:pos + 3 + m], 'utf-8') "
+                            f"if m else ''); pos += 4 + m")
             else:
                 body.append("for _ in range(n):")
                 body.append("    pos += ((4 - pos) & 3) + 4 + U32(data, pos + ((4 - pos) & 3))[0]")
@@ -366,7 +372,8 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
                 cache = f"C{ord(code)}"
                 env.setdefault(cache, {})
                 env["mk"] = _sequence_struct
-                body.append(f"{var} = ({cache}.get(n) or mk({cache}, '{code}', n)).unpack_from(data, pos)")
+                body.append(f"{var} = ({cache}.get(n) or mk({cache}, '{code}', n))"
+                            f".unpack_from(data, pos)")
             body.append(f"pos += n * {size}" if size > 1 else "pos += n")
             g, r = min(size, 4), 0
     flush()
@@ -374,7 +381,8 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
     name = type_name.rsplit("/", 1)[-1]
     src = ["def decode(data):",
            "    if len(data) < 4 or data[1] != 1:",
-           f"        raise CdrError('{name}: not little-endian CDR (encapsulation 00 01 expected)')",
+           f"        raise CdrError('{name}: not little-endian CDR "
+           "(encapsulation 00 01 expected)')",
            "    pos = 4",
            "    try:"]
     src += [f"        {line}" for line in body]
@@ -454,7 +462,8 @@ class StateEncoder:
             if f.path not in s or f.path in _STAMP:
                 continue
             if f.kind == "scalar":
-                conv = float if f.type_name.startswith("float") else (bool if f.type_name == "bool" else int)
+                conv = (float if f.type_name.startswith("float")
+                        else bool if f.type_name == "bool" else int)
                 self._scalars.append((f.path, s[f.path][0], conv))
             else:
                 self._arrays.append((f.path, s[f.path][0], s[f.path][1]))
@@ -465,7 +474,8 @@ class StateEncoder:
     def matches(self, snap) -> bool:
         """True if `snap` has the strings and array sizes this layout was built for."""
         return (tuple(len(getattr(snap, n)) for n, _, _ in self._arrays) == self._shape
-                and all((getattr(snap, p) if isinstance(v, str) else [str(x) for x in getattr(snap, p)]) == v
+                and all((getattr(snap, p) if isinstance(v, str)
+                         else [str(x) for x in getattr(snap, p)]) == v
                         for p, v in self._strings))
 
     def encode(self, snap, sec: int, nanosec: int) -> bytes:
@@ -500,8 +510,10 @@ class CommandEncoder:
     def __init__(self, controller: str, channel_names: Sequence[str], frame_id: str = "",
                  msg_dirs: Iterable[os.PathLike | str] = ()):
         self._codec = codec(COMMAND_TYPE, msg_dirs)
-        self._controller, self._channels, self._frame_id = controller, tuple(channel_names), frame_id
-        self._by_mode: dict[tuple[str, str], tuple[struct.Struct, list, int, int, int, int, int]] = {}
+        self._controller, self._channels = controller, tuple(channel_names)
+        self._frame_id = frame_id
+        self._by_mode: dict[tuple[str, str],
+                            tuple[struct.Struct, list, int, int, int, int, int]] = {}
 
     def _layout(self, mode: str, run_id: str):
         n = len(self._channels)

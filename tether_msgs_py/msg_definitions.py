@@ -227,7 +227,8 @@ def parse_ros2msg_schema(schema_text: str, type_name: str) -> dict[str, list[Fie
         header, _, body = block.strip("\n").partition("\n")
         if not header.startswith("MSG:"):
             raise MessageDefinitionError(
-                f"schema of {root!r}: dependency block starts with {header!r}, expected 'MSG: pkg/Name'"
+                f"schema of {root!r}: dependency block starts with {header!r}, "
+                "expected 'MSG: pkg/Name'"
             )
         full = normalize_type_name(header[4:].strip())
         out[full] = parse_fields(body, full.split("/")[0])

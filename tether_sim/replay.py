@@ -2,7 +2,8 @@
 
     python -m tether_sim.replay runs/retrieval/retrieval.mcap --rate 100
     python -m tether_sim.replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
-    python -m tether_sim.replay --ros-args --params-file replay.yaml   # replay: {ros__parameters: ...}
+    python -m tether_sim.replay --ros-args --params-file replay.yaml
+        (replay.yaml: replay: {ros__parameters: ...})
     ros2 run tether_sim replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
 
 Every recorded message is published on its topic with its type, in the log's order, as the
@@ -240,7 +241,8 @@ def replay(mcap_path: str | os.PathLike, rate: float = 0.0, topics: Iterable[str
     """
     _check_rate(rate)
     log, wanted, classes = _open(mcap_path, topics)
-    wait_s = default_wait_s(rate) if wait_for_subscribers_s is None else float(wait_for_subscribers_s)
+    wait_s = (default_wait_s(rate) if wait_for_subscribers_s is None
+              else float(wait_for_subscribers_s))
     with _Session(NODE_NAME + f"_{os.getpid()}", ros_args, domain_id) as node:
         return _publish(node, log, wanted, classes, rate, wait_s, linger_s, say)
 
@@ -307,7 +309,8 @@ def replay_node(argv: list[str] | None = None) -> int:
     from tether_base.node_runtime import NodeParameterError
     from tether_sim.logs import LogError
 
-    faulthandler.enable()  # SIGABRT (or a crash in native code) leaves every thread's stack on stderr
+    # SIGABRT (or a crash in native code) leaves every thread's stack on stderr
+    faulthandler.enable()
     argv = list(sys.argv if argv is None else argv)
     args = build_parser().parse_args(remove_ros_args(argv)[1:])
     try:

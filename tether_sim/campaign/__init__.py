@@ -1,4 +1,5 @@
-"""Campaigns: parameter sweeps, Monte Carlo and gain tuning over in-process runs (`tethersim sweep`).
+"""Campaigns (`tethersim sweep`): parameter sweeps, Monte Carlo and gain tuning over in-process
+runs.
 
 A campaign file (docs/campaigns.md) names a base scenario, the values to vary (dotted paths
 into the scenario mapping), the metrics to collect and where to write the results table. The

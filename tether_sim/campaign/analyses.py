@@ -135,7 +135,8 @@ def run_analysis(spec, table, output: Path) -> dict:
         metrics = a.get("metrics") or list(spec.metrics)
         summary = summary_table(table, metrics)
         summary.to_csv(output / "summary.csv", index=False)
-        fig = figures.histograms(spec, table, metrics, int(a.get("bins", 40)), output / "summary.png")
+        fig = figures.histograms(spec, table, metrics, int(a.get("bins", 40)),
+                                 output / "summary.png")
         return {"summary": str(output / "summary.csv"), "figure": str(fig)}
     if kind == "threshold":
         result = largest_regular(table, a["x"], a["regular"])

@@ -12,9 +12,9 @@ it. The rest of what /tether/state would carry is rebuilt here:
                          model.slack_margin between consecutive states (Plant.advance), and
                          the gate's (command_clipped per streak, nonfinite_command, fallback);
   run_started/complete   as the Python loop publishes them.
-Not rebuilt: the command modes, the controller's own events (e.g. the Lyapunov law's manoeuvre_complete) and the
-model's extra outputs beyond the orbit rate: metrics that need them use the Python loop
-(`loop: python`). tests/test_campaign_run.py checks the two paths' metrics agree.
+Not rebuilt: the command modes, the controller's own events (e.g. the Lyapunov law's
+manoeuvre_complete) and the model's extra outputs beyond the orbit rate: metrics that need them use
+the Python loop (`loop: python`). tests/test_campaign_run.py checks the two paths' metrics agree.
 """
 
 from __future__ import annotations
@@ -116,7 +116,8 @@ def _gate_events(time_s, commands, low, high) -> list[dict]:
     code = np.concatenate([above, below], axis=1).astype(np.int64) @ weights  # the out-of-range set
     rows = np.nonzero(finite)[0]
     c = code[rows]
-    prev = np.concatenate([[0], c[:-1]])  # a non-finite command leaves the gate's streaks as they are
+    # a non-finite command leaves the gate's streaks as they are
+    prev = np.concatenate([[0], c[:-1]])
     events = [(int(k), "command_clipped") for k in rows[(c & ~prev) != 0]]
     for k in np.nonzero(~finite)[0]:
         events += [(int(k), "nonfinite_command"), (int(k), "fallback")]

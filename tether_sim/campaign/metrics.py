@@ -43,7 +43,8 @@ def abel_cost_integrals(data: RunData, scenario, model) -> dict[str, float]:
     scale = model.params.subsatellite_mass_kg * n * n * big_l  # m n^2 L, N
     tau = n * data.time_s
     lam = data.coordinate("r") / big_l
-    out = {"ise_length_nondim": float(np.trapezoid((lam - float(cp["target_length_m"]) / big_l) ** 2, tau)),
+    target = float(cp["target_length_m"]) / big_l
+    out = {"ise_length_nondim": float(np.trapezoid((lam - target) ** 2, tau)),
            "ise_theta_rad2": float(np.trapezoid(data.coordinate("theta") ** 2, tau)),
            "ise_phi_rad2": float(np.trapezoid(data.coordinate("phi") ** 2, tau))}
     if data.command_values.size:

@@ -79,7 +79,8 @@ def run_optimize(spec, output: Path, *, resume=False, progress=True, stream=None
 
     bounds = None
     if any(v.lower is not None or v.upper is not None for v in opt.variables):
-        bounds = [(None if v.lower is None else v.lower / s, None if v.upper is None else v.upper / s)
+        bounds = [(None if v.lower is None else v.lower / s,
+                   None if v.upper is None else v.upper / s)
                   for v, s in zip(opt.variables, scale)]
     try:
         result = minimize(cost, np.array([v.initial for v in opt.variables]) / scale,

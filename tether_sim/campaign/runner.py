@@ -53,7 +53,8 @@ def run_campaign(spec: CampaignSpec, *, executor: str | None = None, workers: in
         return run_optimize(spec, output, resume=resume, progress=progress, stream=stream,
                             analyse=analyse)
     kind = executor or spec.executor.kind
-    address = address if address is not None else (spec.executor.address if kind == "dask" else None)
+    if address is None:
+        address = spec.executor.address if kind == "dask" else None
     workers = workers or spec.executor.workers
     started = time.monotonic()
     cases = expand_cases(spec)

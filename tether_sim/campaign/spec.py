@@ -385,12 +385,14 @@ def _parse_optimize(raw: Any) -> OptimizeSpec:
             raise ScenarioError(f"{where}: lower = {lower} must be below upper = {upper}")
         if (lower is not None and initial < lower) or (upper is not None and initial > upper):
             raise ScenarioError(f"{where}.initial = {initial} is outside [lower, upper]")
-        out_vars.append(Variable(_check_path(v.get("path"), f"{where}.path"), initial, lower, upper))
+        out_vars.append(Variable(_check_path(v.get("path"), f"{where}.path"),
+                                 initial, lower, upper))
     if len({v.path for v in out_vars}) != len(out_vars):
         raise ScenarioError("optimize.variables: a path is named twice")
     cost = raw.get("cost")
     if not isinstance(cost, list) or not cost:
-        raise ScenarioError("optimize.cost must be a non-empty list of {metric, weight, target, power}")
+        raise ScenarioError(
+            "optimize.cost must be a non-empty list of {metric, weight, target, power}")
     terms = []
     for i, c in enumerate(cost):
         where = f"optimize.cost[{i}]"
@@ -546,7 +548,8 @@ def first_case_values(spec: CampaignSpec) -> dict[str, Any]:
     for p in spec.parameters:
         if p.kind == "random":
             d = p.dist_params
-            centre = {"normal": d.get("mean"), "uniform": 0.5 * (d.get("low", 0) + d.get("high", 0)),
+            centre = {"normal": d.get("mean"),
+                      "uniform": 0.5 * (d.get("low", 0) + d.get("high", 0)),
                       "lognormal": math.exp(d.get("mean", 0.0))}[p.distribution]
             values[p.paths[0]] = centre
         else:

@@ -16,7 +16,8 @@ from .errors import (
     MessageDefinitionError,
     TruncatedLogWarning,
 )
-from tether_msgs_py.msg_definitions import build_ros2msg_schema, find_msg_file, load_msg_text, normalize_type_name
+from tether_msgs_py.msg_definitions import (
+    build_ros2msg_schema, find_msg_file, load_msg_text, normalize_type_name)
 from .reader import LogMessage, McapLog, RawLogMessage, TopicInfo, message_to_dict, open_log
 from .writer import (
     SCENARIO_METADATA_KEY,

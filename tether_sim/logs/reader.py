@@ -95,7 +95,8 @@ class McapLog:
                 header = reader.get_header()
             except Exception as err:
                 raise LogFormatError(
-                    f"{self.path} is truncated or damaged: its MCAP header record is unreadable ({err})"
+                    f"{self.path} is truncated or damaged: "
+                    f"its MCAP header record is unreadable ({err})"
                 ) from None
             if header.profile != "ros2":
                 raise LogFormatError(
@@ -150,15 +151,21 @@ class McapLog:
                     return
                 yield record
 
-    def _iter_records(self, topics: set[str] | None) -> Iterator[tuple[Schema | None, Channel, Message]]:
+    def _iter_records(
+        self, topics: set[str] | None
+    ) -> Iterator[tuple[Schema | None, Channel, Message]]:
         if self._indexed():
             with self.path.open("rb") as f:
                 try:
-                    yield from SeekingReader(f, validate_crcs=True).iter_messages(topics=topics, log_time_order=True)
+                    yield from SeekingReader(f, validate_crcs=True).iter_messages(
+                        topics=topics, log_time_order=True
+                    )
                 except LogError:
                     raise
                 except Exception as err:
-                    raise LogFormatError(f"{self.path}: damaged data ({type(err).__name__}: {err})") from None
+                    raise LogFormatError(
+                        f"{self.path}: damaged data ({type(err).__name__}: {err})"
+                    ) from None
             return
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
@@ -170,7 +177,9 @@ class McapLog:
             elif isinstance(record, Message):
                 channel = channels.get(record.channel_id)
                 if channel is None:
-                    raise LogFormatError(f"{self.path}: message on unknown channel id {record.channel_id}")
+                    raise LogFormatError(
+                        f"{self.path}: message on unknown channel id {record.channel_id}"
+                    )
                 if topics is None or channel.topic in topics:
                     yield schemas.get(channel.schema_id), channel, record
 
@@ -212,7 +221,9 @@ class McapLog:
                 channel_topic[record.id] = record.topic
                 if record.topic not in found:
                     found[record.topic] = TopicInfo(
-                        schema.name if schema else "", 0, record.metadata.get("offered_qos_profiles", "")
+                        schema.name if schema else "",
+                        0,
+                        record.metadata.get("offered_qos_profiles", ""),
                     )
             elif isinstance(record, Message) and record.channel_id in channel_topic:
                 topic = channel_topic[record.channel_id]
@@ -227,7 +238,9 @@ class McapLog:
             LogFormatError: damaged data in a complete log.
         """
         for schema, channel, message in self._iter_records(self._check_topics(topics)):
-            yield RawLogMessage(channel.topic, message.log_time, message.data, schema.name if schema else "")
+            yield RawLogMessage(
+                channel.topic, message.log_time, message.data, schema.name if schema else ""
+            )
 
     def messages(self, topics: Iterable[str] | str | None = None) -> Iterator[LogMessage]:
         """Yield LogMessage(topic, log_time_ns, decoded message), optionally for some topics.
@@ -300,7 +313,9 @@ def message_to_dict(message: Any) -> Any:
         return {name: message_to_dict(getattr(message, name)) for name in type(message).__slots__}
     if dataclasses.is_dataclass(message) and not isinstance(message, type):
         names = [  # rosbags: skip __msgtype__ and constants (UPPER_CASE names)
-            f.name for f in dataclasses.fields(message) if not f.name.startswith("__") and not f.name.isupper()
+            f.name
+            for f in dataclasses.fields(message)
+            if not f.name.startswith("__") and not f.name.isupper()
         ]
         return {name: message_to_dict(getattr(message, name)) for name in names}
     if isinstance(message, (list, tuple)):

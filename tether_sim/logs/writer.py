@@ -1,9 +1,9 @@
 """Stream ROS 2 messages to an MCAP log with rosbag2 conventions, with or without ROS.
 
 Format: MCAP profile ``ros2``, chunked and compressed (zstd by default), one schema per type
-(encoding ``ros2msg``, text from :mod:`tether_msgs_py.msg_definitions`), one channel per topic (message
-encoding ``cdr``, channel metadata ``offered_qos_profiles`` as rosbag2 writes it), the scenario
-as the metadata record ``scenario`` with key ``yaml``. Readable by ``rosbags`` and
+(encoding ``ros2msg``, text from :mod:`tether_msgs_py.msg_definitions`), one channel per topic
+(message encoding ``cdr``, channel metadata ``offered_qos_profiles`` as rosbag2 writes it), the
+scenario as the metadata record ``scenario`` with key ``yaml``. Readable by ``rosbags`` and
 ``mcap-ros2-support``.
 
 Two ways in:
@@ -80,7 +80,11 @@ __all__ = [
 SCENARIO_METADATA_NAME = "scenario"
 SCENARIO_METADATA_KEY = "yaml"
 
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+_COMPRESSION = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+}
 _INT_RANGES = {
     "byte": (0, 2**8 - 1), "char": (-(2**7), 2**7 - 1),
     "int8": (-(2**7), 2**7 - 1), "uint8": (0, 2**8 - 1),
@@ -130,7 +134,9 @@ def _check_scalar(value: Any, type_name: str, where: str) -> Any:
     elif isinstance(value, int) and not isinstance(value, bool):
         low, high = _INT_RANGES[type_name]
         if not low <= value <= high:
-            raise LogWriteError(f"{where} = {value} is out of range for {type_name}: [{low}, {high}]")
+            raise LogWriteError(
+                f"{where} = {value} is out of range for {type_name}: [{low}, {high}]"
+            )
         return value
     raise LogWriteError(f"{where} = {value!r} ({type(value).__name__}) is not a valid {type_name}")
 
@@ -170,15 +176,22 @@ class McapLogWriter:
     ) -> None:
         if compression not in _COMPRESSION:
             raise LogWriteError(
-                f"compression = {compression!r} is not allowed: must be one of {sorted(_COMPRESSION)}"
+                f"compression = {compression!r} is not allowed: "
+                f"must be one of {sorted(_COMPRESSION)}"
             )
         if not isinstance(chunk_size, int) or chunk_size <= 0:
-            raise LogWriteError(f"chunk_size = {chunk_size!r} is not allowed: must be an int > 0 (bytes)")
-        initial = [(name, self._check_metadata(name, data)) for name, data in (metadata or {}).items()]
+            raise LogWriteError(
+                f"chunk_size = {chunk_size!r} is not allowed: must be an int > 0 (bytes)"
+            )
+        initial = [
+            (name, self._check_metadata(name, data)) for name, data in (metadata or {}).items()
+        ]
         self.path = Path(path)
         self.part_path = self.path.with_name(self.path.name + ".part")
         if self.path.exists() and not overwrite:
-            raise LogExistsError(f"log {self.path} already exists; pass overwrite=True to replace it")
+            raise LogExistsError(
+                f"log {self.path} already exists; pass overwrite=True to replace it"
+            )
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self._stream = open(self.part_path, "wb" if overwrite else "xb")
@@ -187,7 +200,9 @@ class McapLogWriter:
                 f"{self.part_path} exists: a partial log from an interrupted recording, or another "
                 "writer is writing it; remove it or pass overwrite=True"
             ) from None
-        self._mcap = _McapWriter(self._stream, chunk_size=chunk_size, compression=_COMPRESSION[compression])
+        self._mcap = _McapWriter(
+            self._stream, chunk_size=chunk_size, compression=_COMPRESSION[compression]
+        )
         self._mcap.start(profile="ros2", library=_library_identifier())
         self._msg_dirs = tuple(msg_dirs)
         self._schemas: dict[str, _Schema] = {}
@@ -261,9 +276,9 @@ class McapLogWriter:
         """Register ``topic`` (absolute ROS name) with message type 'pkg/msg/Name'.
 
         ``qos_profile_yaml`` is the publishers' offered QoS in rosbag2 YAML (written by
-        :func:`tether_msgs_py.qos.to_rosbag2_yaml`, the one writer of it, so the recorder's and
-        the in-process logs' channels are identical); None records it as unknown (empty string). Adding a topic
-        again with the same type is a no-op.
+        :func:`tether_msgs_py.qos.to_rosbag2_yaml`, the one writer of it, so the recorder's and the
+        in-process logs' channels are identical); None records it as unknown (empty string). Adding
+        a topic again with the same type is a no-op.
 
         Raises:
             LogWriteError: bad topic name, or the topic exists with another type.
@@ -271,7 +286,8 @@ class McapLogWriter:
         """
         if not isinstance(topic, str) or not topic.startswith("/") or len(topic) < 2:
             raise LogWriteError(
-                f"topic = {topic!r} is not allowed: must be an absolute ROS name like '/tether/state'"
+                f"topic = {topic!r} is not allowed: "
+                "must be an absolute ROS name like '/tether/state'"
             )
         try:
             full = normalize_type_name(type_name)
@@ -283,7 +299,9 @@ class McapLogWriter:
             known = self._topics.get(topic)
             if known is not None:
                 if known.type_name != full:
-                    raise LogWriteError(f"topic {topic} already has type {known.type_name}, not {full}")
+                    raise LogWriteError(
+                        f"topic {topic} already has type {known.type_name}, not {full}"
+                    )
                 return
             try:
                 schema = self._schema(full)
@@ -297,7 +315,9 @@ class McapLogWriter:
     @staticmethod
     def _check_metadata(name: str, data: Mapping[str, str]) -> dict[str, str]:
         if not isinstance(name, str) or not name:
-            raise LogWriteError(f"metadata name = {name!r} is not allowed: must be a non-empty string")
+            raise LogWriteError(
+                f"metadata name = {name!r} is not allowed: must be a non-empty string"
+            )
         if not isinstance(data, Mapping) or not all(
             isinstance(k, str) and isinstance(v, str) for k, v in data.items()
         ):
@@ -325,7 +345,8 @@ class McapLogWriter:
         info = self._topics.get(topic)
         if info is None:
             raise LogWriteError(
-                f"topic {topic!r} was not added; call add_topic first (known: {sorted(self._topics)})"
+                f"topic {topic!r} was not added; call add_topic first "
+                f"(known: {sorted(self._topics)})"
             )
         return info
 
@@ -347,12 +368,16 @@ class McapLogWriter:
         """
         if not isinstance(cdr_bytes, (bytes, bytearray, memoryview)) or len(cdr_bytes) < 4:
             raise LogWriteError(
-                f"message on {topic}: data must be CDR bytes (>= 4 bytes), got {type(cdr_bytes).__name__}"
+                f"message on {topic}: data must be CDR bytes (>= 4 bytes), "
+                f"got {type(cdr_bytes).__name__}"
             )
         publish_time_ns = log_time_ns if publish_time_ns is None else publish_time_ns
         for name, value in (("log_time_ns", log_time_ns), ("publish_time_ns", publish_time_ns)):
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 0 <= value < 2**64:
-                raise LogWriteError(f"{name} = {value!r} is not allowed: must be an int in [0, 2**64) ns")
+            is_int = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+            if not is_int or not 0 <= value < 2**64:
+                raise LogWriteError(
+                    f"{name} = {value!r} is not allowed: must be an int in [0, 2**64) ns"
+                )
         with self._guard():
             if not self._writable():
                 return
@@ -377,7 +402,9 @@ class McapLogWriter:
         try:
             return schema.encoder(plain)
         except Exception as err:  # the dynamic encoder's own errors (struct, ValueError, ...)
-            raise LogWriteError(f"message on {topic} cannot be encoded as {info.type_name}: {err}") from err
+            raise LogWriteError(
+                f"message on {topic} cannot be encoded as {info.type_name}: {err}"
+            ) from err
 
     def write_message(
         self, topic: str, message: Any, log_time_ns: int, publish_time_ns: int | None = None
@@ -447,7 +474,9 @@ class McapLogWriter:
         return {topic: info.type_name for topic, info in self._topics.items()}
 
 
-def _plain(message: Any, type_name: str, defs: dict[str, list[FieldSpec]], where: str) -> dict[str, Any]:
+def _plain(
+    message: Any, type_name: str, defs: dict[str, list[FieldSpec]], where: str
+) -> dict[str, Any]:
     """Convert a dict or object of ``type_name`` to plain dicts/lists of checked Python values."""
     fields = defs[type_name]
     if isinstance(message, Mapping):
@@ -481,11 +510,17 @@ def _plain(message: Any, type_name: str, defs: dict[str, list[FieldSpec]], where
         if isinstance(value, (np.ndarray, array.array)):
             value = value.tolist()
         if not isinstance(value, (list, tuple)):
-            raise LogWriteError(f"{at} must be a sequence of {field.type_name}, got {type(value).__name__}")
+            raise LogWriteError(
+                f"{at} must be a sequence of {field.type_name}, got {type(value).__name__}"
+            )
         if field.is_primitive:
-            out[field.name] = [_check_scalar(v, field.type_name, f"{at}[{i}]") for i, v in enumerate(value)]
+            out[field.name] = [
+                _check_scalar(v, field.type_name, f"{at}[{i}]") for i, v in enumerate(value)
+            ]
         else:
-            out[field.name] = [_plain(v, field.type_name, defs, f"{at}[{i}]") for i, v in enumerate(value)]
+            out[field.name] = [
+                _plain(v, field.type_name, defs, f"{at}[{i}]") for i, v in enumerate(value)
+            ]
     return out
 
 
