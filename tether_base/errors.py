@@ -6,7 +6,7 @@ without reading the code. Callers that catch generically can rely on the builtin
 
 from __future__ import annotations
 
-__all__ = ["ParameterError", "ScenarioError", "CommandError", "SimulationError"]
+__all__ = ["ParameterError", "ScenarioError", "SimulationError"]
 
 
 class ParameterError(ValueError):
@@ -21,10 +21,6 @@ class ParameterError(ValueError):
 
 class ScenarioError(ValueError):
     """A scenario file is malformed or names something that does not exist."""
-
-
-class CommandError(ValueError):
-    """An actuator command is malformed (wrong channels, non-finite values)."""
 
 
 class SimulationError(RuntimeError):

@@ -12,8 +12,7 @@ from typing import Any, Sequence
 import numpy as np
 
 __all__ = ["stamp_dict", "state_to_dict", "command_to_dict", "event_to_dict", "clock_to_dict",
-           "state_to_msg", "command_to_msg", "event_to_msg", "clock_to_msg", "dict_to_msg",
-           "time_to_ns"]
+           "state_to_msg", "command_to_msg", "dict_to_msg", "time_to_ns"]
 
 
 def time_to_ns(time_s: float) -> int:
@@ -113,14 +112,3 @@ def command_to_msg(step: int, time_s: float, controller: str, cmd):
 
     return dict_to_msg(ActuatorCommand(), command_to_dict(step, time_s, controller, cmd))
 
-
-def event_to_msg(*args, **kwargs):
-    from tether_msgs.msg import Event
-
-    return dict_to_msg(Event(), event_to_dict(*args, **kwargs))
-
-
-def clock_to_msg(time_s: float):
-    from rosgraph_msgs.msg import Clock
-
-    return dict_to_msg(Clock(), clock_to_dict(time_s))

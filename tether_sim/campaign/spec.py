@@ -45,7 +45,7 @@ from tether_base.errors import ParameterError, ScenarioError
 from tether_base.scenario_yaml import load_yaml, read_scenario_text
 
 __all__ = ["CampaignSpec", "Parameter", "ExecutorSpec", "OptimizeSpec", "CostTerm", "Variable",
-           "load_campaign", "parse_campaign", "set_path", "get_path", "DISTRIBUTIONS"]
+           "load_campaign", "parse_campaign", "set_path", "DISTRIBUTIONS"]
 
 _TOP_KEYS = {"name", "description", "kind", "base_scenario", "overrides", "parameters", "samples",
              "seed", "seed_path", "metrics", "output", "keep_logs", "loop", "executor", "analysis",
@@ -197,18 +197,6 @@ def set_path(data: dict, path: str, value: Any) -> None:
         node[last] = value
     else:
         raise ScenarioError(f"{path}: {'.'.join(keys[:-1])} is not a mapping")
-
-
-def get_path(data: dict, path: str, default: Any = None) -> Any:
-    node = data
-    for key in path.split("."):
-        if isinstance(node, list) and key.isdigit() and int(key) < len(node):
-            node = node[int(key)]
-        elif isinstance(node, dict) and key in node:
-            node = node[key]
-        else:
-            return default
-    return node
 
 
 # ---- field parsers ---------------------------------------------------------------------------
