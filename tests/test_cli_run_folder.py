@@ -76,7 +76,8 @@ def test_params_files_of_a_finished_run_name_existing_paths_and_start_the_sim(tm
 
 
 def test_relocate_rewrites_only_paths_below_the_old_folder(tmp_path):
-    from tether_sim.ros_runner import relocate_params_files, write_params_files
+    from tether_sim.ros_runner import write_params_files
+    from tether_sim.run_folders import relocate_params_files
 
     old, new = tmp_path / "x.partial", tmp_path / "x"
     write_params_files({"sim": {"scenario_file": str(old / "scenario.yaml"), "mode": "lockstep",

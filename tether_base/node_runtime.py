@@ -16,9 +16,11 @@ import os
 import contextlib
 import signal
 import sys
-from typing import Any, Callable
+from typing import Callable
 
-from tether_base.hot_loop import HotLoop
+from tether_base.hot_loop import ContextShutdown, HotLoop
+from tether_base.node_parameters import NodeParameterError, declare
+from tether_base.run_identity import RunPeer
 
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
@@ -36,60 +38,9 @@ EXIT_ERROR = 4
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 
-# bounds of the numeric parameter ranges ("no practical limit"); the scenario loader checks
-# the same ones (tether_base.validation)
-from tether_base.validation import NODE_FLOAT_MAX as _BIG, NODE_INT_MAX as _BIG_INT  # noqa: E402
-
-
-class NodeParameterError(ValueError):
-    """A node parameter is missing or outside its allowed range (names the parameter)."""
-
-    def __init__(self, node_name: str, name: str, value: object, allowed: str):
-        self.parameter = name
-        super().__init__(f"{node_name}: parameter '{name}' = {value!r} is not allowed: {allowed}")
-
 
 class StartupTimeout(RuntimeError):
     """Something a node waits for before its first step did not appear in time."""
-
-
-def declare(node, name: str, default: Any, description: str, *, low: float | int | None = None,
-            high: float | int | None = None, ptype=None) -> Any:
-    """Declare a read-only parameter with a descriptor (and a numeric range) and return its value.
-
-    `ptype` (rclpy Parameter.Type) declares a parameter without a default; its value is then
-    None when not set. rclpy's own errors (wrong type, out of range) are re-raised as
-    NodeParameterError naming the parameter and what is allowed.
-    """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                                  ParameterUninitializedException)
-
-    descriptor = ParameterDescriptor(description=description, read_only=True)
-    allowed = description
-    if low is not None or high is not None:
-        if isinstance(default, bool):
-            raise TypeError("no range for a bool parameter")
-        if isinstance(default, int):
-            lo = int(low if low is not None else -_BIG_INT)
-            hi = int(high if high is not None else _BIG_INT)
-            descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
-        else:
-            lo = float(low if low is not None else -_BIG)
-            hi = float(high if high is not None else _BIG)
-            descriptor.floating_point_range = [
-                FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
-        allowed = f"must be in [{lo}, {hi}] ({description})"
-    try:
-        param = node.declare_parameter(name, ptype if ptype is not None else default, descriptor)
-        return param.value
-    except ParameterUninitializedException:
-        return None
-    except InvalidParameterTypeException as exc:
-        raise NodeParameterError(node.get_name(), name, getattr(exc, "args", [""])[0],
-                                 f"must be of the type of {default!r} ({description})") from None
-    except InvalidParameterValueException as exc:
-        raise NodeParameterError(node.get_name(), name, str(exc), allowed) from None
 
 
 HISTORY_DEPTH_DESCRIPTION = (
@@ -190,7 +141,6 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
         if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
             signal.signal(signal.SIGINT, signal.default_int_handler)
         rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    from tether_base.hot_loop import ContextShutdown
 
     node = None
     try:
@@ -233,8 +183,6 @@ def run_controller_node(name: str, node_class) -> None:
 
     The node object gets `run` (tether_base.run_identity.RunPeer: the run it serves, which it
     checks on every message) once its subscriptions exist, before any message is taken."""
-    from tether_base.run_identity import RunPeer
-
     def body() -> int:
         with node_session(name) as (node, executor):
             ctl = node_class(node, executor)
@@ -288,7 +236,6 @@ def run_main(name: str, body: Callable[[], int], *, signal_is_normal_stop: bool 
     import faulthandler
 
     from tether_base.errors import ParameterError, ScenarioError
-    from tether_base.hot_loop import ContextShutdown
 
     try:  # what an executor raises when SIGINT shut the context down outside the hot loop
         from rclpy.executors import ExternalShutdownException

@@ -30,6 +30,7 @@ import secrets
 import time
 from typing import Callable
 
+from tether_base.node_parameters import NodeParameterError, declare
 from tether_base.publisher_names import participant_of
 
 __all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR",
@@ -119,8 +120,6 @@ class RunPeer:
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
         from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
         from tether_msgs_py.topics import EVENTS_TOPIC, STATE_TOPIC
-
-        from tether_base.node_runtime import NodeParameterError, declare
 
         self._node, self._time = node, time.monotonic
         self._Event, self._dict_to_msg, self._event_to_dict = Event, dict_to_msg, event_to_dict

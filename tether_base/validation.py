@@ -30,9 +30,9 @@ __all__ = ["number", "integer", "choice", "boolean", "finite_vector", "check_fie
            "MAX_MU_M3_S2"]
 
 # The range of every numeric ROS node parameter without a bound of its own ("no practical
-# limit"): tether_base.node_runtime.declare gives the descriptors these bounds, and the scenario
-# loader refuses a scenario whose node parameters leave them, so `tethersim check` says no
-# before a node would (one source for the bound).
+# limit"): tether_base.node_parameters.declare gives the descriptors these bounds, and the
+# scenario loader refuses a scenario whose node parameters leave them, so `tethersim check`
+# says no before a node would (one source for the bound).
 NODE_FLOAT_MAX = 1.0e12
 MAX_MU_M3_S2 = 1.0e21  # above the Sun's 1.327e20 m^3/s^2: an orbit about anything real
 NODE_INT_MAX = 2**62

@@ -23,7 +23,6 @@ import json
 import math
 import signal
 import sys
-import time
 from pathlib import Path
 
 from tether_base.threads import limit_math_threads
@@ -96,33 +95,6 @@ def _print_summary(result: dict) -> bool:
     return ok
 
 
-def _new_run_dir(out_root: Path, name: str) -> tuple[Path, Path]:
-    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
-    final = out_root / f"{name}-{stamp}"
-    i = 1
-    while final.exists() or final.with_name(final.name + ".partial").exists():
-        final = out_root / f"{name}-{stamp}-{i}"
-        i += 1
-    partial = final.with_name(final.name + ".partial")
-    partial.mkdir(parents=True)
-    return partial, final
-
-
-def _move_run_dir(src: Path, dst: Path) -> None:
-    """Rename a run folder; its params files and metrics.json then name paths in `dst`."""
-    src.rename(dst)
-    from tether_sim.ros_runner import relocate_params_files
-
-    relocate_params_files(dst, src)
-    metrics = dst / "metrics.json"
-    if metrics.exists():
-        data = json.loads(metrics.read_text())
-        log = Path(data.get("log") or "")
-        if log.parent.resolve() == src.resolve():
-            data["log"] = str(dst / log.name)
-            metrics.write_text(json.dumps(data, indent=2) + "\n")
-
-
 def _load_scenario(path: str):
     """The scenario of `path`; its errors name the file (one line, exit 2 in `main`)."""
     from tether_sim.scenario import load_scenario
@@ -162,12 +134,12 @@ def _run(args) -> int:
         from tether_sim.scenario import with_external_controller
 
         scenario = with_external_controller(scenario, args.controller_node)
-    from tether_sim.run_folders import (mark_stale_partials, release_space, reserve_space,
-                                        write_runner_file)
+    from tether_sim.run_folders import (mark_stale_partials, move_run_folder, new_run_folder,
+                                        release_space, reserve_space, write_runner_file)
 
     for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
         print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
-    partial, final = _new_run_dir(Path(args.out), scenario.name)
+    partial, final = new_run_folder(Path(args.out), scenario.name)
     reserve_space(partial)  # first: room for the failure reason should the disk fill up
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
@@ -203,10 +175,10 @@ def _run(args) -> int:
         release_space(partial)
         _write_failure(partial, mcap_path, exc)
         failed = final.with_name(final.name + ".failed")
-        _move_run_dir(partial, failed)
+        move_run_folder(partial, failed)
         print(f"run failed; what it produced is in {failed}", file=sys.stderr)
         raise
-    _move_run_dir(partial, final)
+    move_run_folder(partial, final)
     print(f"run folder: {final}")
     ok = _print_summary(result)
     return 0 if ok or not args.check else 1

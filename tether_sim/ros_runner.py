@@ -10,7 +10,8 @@ last. Layout of the run directory (everything a node needs to be started again b
     params/<node>.yaml       ROS 2 parameter files (`<node>: {ros__parameters: {...}}`) with
                              absolute paths into the run directory, e.g.
                              python -m tether_sim.nodes.sim_node --ros-args --params-file params/sim.yaml
-                             (a run directory moved afterwards: relocate_params_files)
+                             (a run directory moved afterwards:
+                             tether_sim.run_folders.relocate_params_files)
     logs/<node>.log          stdout and stderr of each node (for people; the runner reads none)
     <scenario name>.mcap     the recording
 
@@ -60,11 +61,12 @@ from tether_base.run_identity import RUN_ID_PARAMETER, new_run_id
 from tether_base.threads import limit_math_threads
 from tether_base.wiring import RECORDER_NODE, SIM_NODE, RunWiring
 from tether_sim.domains import claim_domain
+from tether_sim.run_folders import write_runner_file
 from tether_sim.scenario import Scenario, load_scenario, parse_scenario
 from tether_sim.wiring import build_wiring
 
 __all__ = ["RosRunResult", "run_ros", "node_parameters", "write_params_files", "stop_process",
-           "ros_environment", "node_command", "relocate_params_files"]
+           "ros_environment", "node_command"]
 
 
 @dataclass
@@ -146,37 +148,6 @@ def write_params_files(params: dict[str, dict], directory: Path) -> dict[str, Pa
         path.write_text(yaml.safe_dump({node: {"ros__parameters": values}}, sort_keys=False))
         paths[node] = path
     return paths
-
-
-def relocate_params_files(run_dir: str | os.PathLike, old_dir: str | os.PathLike) -> list[Path]:
-    """Rewrite the params files of a run folder that was moved from `old_dir` to `run_dir`.
-
-    The runner writes params/<node>.yaml with the absolute paths of the folder it ran in
-    (tethersim run builds runs/<name>.partial and renames it when complete, or to
-    <name>.failed); every string parameter naming `old_dir` or a path below it is made to
-    name the same path below `run_dir`, so the files work with --params-file afterwards.
-    Returns the files rewritten (none when the folder has no params/).
-    """
-    new, old = Path(run_dir).resolve(), Path(old_dir).resolve()
-    old_s = str(old)
-
-    def moved(value):
-        if isinstance(value, str) and (value == old_s or value.startswith(old_s + os.sep)):
-            return str(new) + value[len(old_s):]
-        if isinstance(value, list):
-            return [moved(v) for v in value]
-        if isinstance(value, dict):
-            return {k: moved(v) for k, v in value.items()}
-        return value
-
-    rewritten = []
-    for path in sorted((new / "params").glob("*.yaml")):
-        data = yaml.safe_load(path.read_text())
-        fixed = moved(data)
-        if fixed != data:
-            path.write_text(yaml.safe_dump(fixed, sort_keys=False))
-            rewritten.append(path)
-    return rewritten
 
 
 # ---- processes ----------------------------------------------------------------------------
@@ -367,8 +338,6 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     except ValueError:  # not the main thread: Ctrl-C and exceptions still stop them
         previous_term = None
     try:
-        from tether_sim.run_folders import write_runner_file
-
         monitor = RunMonitor(domain, run_id=run_id)
         setup = _parent_death_setup(os.getpid())
         for spec in started_here:  # wiring order: recorder, controllers, sim

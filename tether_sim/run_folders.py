@@ -1,7 +1,9 @@
-"""Run folders of `tethersim run`: who is running one, and what a dead runner left behind.
+"""Run folders of `tethersim run`, from birth to rest: made, moved, who is running one, and
+what a dead runner left behind.
 
-A run is built in `<out>/<name>-<UTC>.partial` and renamed when it ends (tether_sim.cli). The
-runner writes `runner.pid` into that folder as soon as it exists: JSON with its pid, the start
+A run is built in `<out>/<name>-<UTC>.partial` (`new_run_folder`) and renamed when it ends
+(`move_run_folder`, which also rewrites the paths its params files and metrics.json name,
+`relocate_params_files`). The runner writes `runner.pid` into that folder as soon as it exists: JSON with its pid, the start
 time of that process (field 22 of /proc/<pid>/stat, clock ticks since boot, so a pid taken by
 another process later is told apart), the host, and the pids of the node processes it started
 (`nodes`, filled in by tether_sim.ros_runner as they start).
@@ -19,14 +21,76 @@ from __future__ import annotations
 import json
 import os
 import socket
+import time
 from pathlib import Path
 
-__all__ = ["RUNNER_FILE", "FAILURE_FILE", "write_runner_file", "read_runner_file",
+import yaml
+
+__all__ = ["RUNNER_FILE", "FAILURE_FILE", "new_run_folder", "move_run_folder",
+           "relocate_params_files", "write_runner_file", "read_runner_file",
            "process_start_ticks", "stale_reason", "mark_failed", "mark_stale_partials",
            "write_failure"]
 
 RUNNER_FILE = "runner.pid"
 FAILURE_FILE = "failure.txt"
+
+
+def new_run_folder(out_root: Path, name: str) -> tuple[Path, Path]:
+    """Make `<out_root>/<name>-<UTC>.partial` (a free name); return it and its final name."""
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    final = out_root / f"{name}-{stamp}"
+    i = 1
+    while final.exists() or final.with_name(final.name + ".partial").exists():
+        final = out_root / f"{name}-{stamp}-{i}"
+        i += 1
+    partial = final.with_name(final.name + ".partial")
+    partial.mkdir(parents=True)
+    return partial, final
+
+
+def move_run_folder(src: Path, dst: Path) -> None:
+    """Rename a run folder; its params files and metrics.json then name paths in `dst`."""
+    src.rename(dst)
+    relocate_params_files(dst, src)
+    metrics = dst / "metrics.json"
+    if metrics.exists():
+        data = json.loads(metrics.read_text())
+        log = Path(data.get("log") or "")
+        if log.parent.resolve() == src.resolve():
+            data["log"] = str(dst / log.name)
+            metrics.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def relocate_params_files(run_dir: str | os.PathLike,
+                          old_dir: str | os.PathLike) -> list[Path]:
+    """Rewrite the params files of a run folder that was moved from `old_dir` to `run_dir`.
+
+    The runner writes params/<node>.yaml with the absolute paths of the folder it ran in
+    (tethersim run builds runs/<name>.partial and renames it when complete, or to
+    <name>.failed); every string parameter naming `old_dir` or a path below it is made to
+    name the same path below `run_dir`, so the files work with --params-file afterwards.
+    Returns the files rewritten (none when the folder has no params/).
+    """
+    new, old = Path(run_dir).resolve(), Path(old_dir).resolve()
+    old_s = str(old)
+
+    def moved(value):
+        if isinstance(value, str) and (value == old_s or value.startswith(old_s + os.sep)):
+            return str(new) + value[len(old_s):]
+        if isinstance(value, list):
+            return [moved(v) for v in value]
+        if isinstance(value, dict):
+            return {k: moved(v) for k, v in value.items()}
+        return value
+
+    rewritten = []
+    for path in sorted((new / "params").glob("*.yaml")):
+        data = yaml.safe_load(path.read_text())
+        fixed = moved(data)
+        if fixed != data:
+            path.write_text(yaml.safe_dump(fixed, sort_keys=False))
+            rewritten.append(path)
+    return rewritten
 
 
 def process_start_ticks(pid: int) -> int | None:
@@ -127,8 +191,6 @@ def write_failure(folder: str | os.PathLike, reason: str) -> Path:
 
 def mark_failed(folder: str | os.PathLike, reason: str) -> Path:
     """Rename `<name>.partial` to `<name>.failed` (a free name), write the reason; return it."""
-    from tether_sim.ros_runner import relocate_params_files
-
     folder = Path(folder)
     base = folder.name[:-len(".partial")] if folder.name.endswith(".partial") else folder.name
     dst = folder.with_name(base + ".failed")

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from tether_base.errors import ScenarioError
+from tether_sim.campaign import figures
 
 __all__ = ["run_analysis", "summary_table", "regular_mask", "largest_regular", "check_analysis",
            "contour_grids"]
@@ -126,8 +127,6 @@ def largest_regular(table, x: str, conditions) -> dict:
 
 def run_analysis(spec, table, output: Path) -> dict:
     """Write the analysis's files; return a short summary for the command's output."""
-    from tether_sim.campaign import figures
-
     a = spec.analysis
     kind = a["kind"]
     output = Path(output)
@@ -142,7 +141,9 @@ def run_analysis(spec, table, output: Path) -> dict:
         result = largest_regular(table, a["x"], a["regular"])
         result.update(x=a["x"], criterion=a["regular"])
         (output / "threshold.json").write_text(json.dumps(result, indent=2) + "\n")
-        fig = figures.threshold(spec, table, a["x"], a["regular"], result, output / "threshold.png")
+        fig = figures.threshold(spec, table, a["x"], a["regular"],
+                                regular_mask(table, a["regular"]), result,
+                                output / "threshold.png")
         return {"largest_regular": result["largest_regular"],
                 "first_irregular": result["first_irregular"], "figure": str(fig)}
     if kind == "curves":

@@ -57,11 +57,10 @@ def histograms(spec, table, metrics, bins: int, path: Path) -> Path:
     return _save(fig, path)
 
 
-def threshold(spec, table, x, conditions, result, path: Path) -> Path:
-    from tether_sim.campaign.analyses import regular_mask
-
+def threshold(spec, table, x, conditions, reg, result, path: Path) -> Path:
+    """Each condition's metric against x, the regular runs (`reg`, a mask of the table's rows)
+    told apart from the others, and the largest regular x."""
     plt = _plt()
-    reg = regular_mask(table, conditions)
     metrics = [c["metric"] for c in conditions]
     fig, axes = plt.subplots(len(metrics), 1, figsize=(6.5, 2.6 * len(metrics)), sharex=True,
                              squeeze=False)

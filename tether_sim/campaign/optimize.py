@@ -23,7 +23,7 @@ import numpy as np
 
 from tether_sim.campaign.cases import Case, case_id, case_seed
 from tether_sim.campaign.progress import Progress
-from tether_sim.campaign.results import ResultsStore, read_parts
+from tether_sim.campaign.results import CampaignOutcome, ResultsStore, column_order, read_parts
 from tether_sim.campaign.run_case import run_case
 
 __all__ = ["run_optimize", "case_cost"]
@@ -44,8 +44,6 @@ def case_cost(spec, row: dict) -> float:
 
 def run_optimize(spec, output: Path, *, resume=False, progress=True, stream=None, analyse=True):
     from scipy.optimize import minimize
-
-    from tether_sim.campaign.runner import CampaignOutcome, column_order
 
     opt = spec.optimize
     started = time.monotonic()

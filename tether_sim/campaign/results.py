@@ -16,12 +16,36 @@ from __future__ import annotations
 import os
 import time
 import uuid
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable
 
 from tether_base.errors import ScenarioError
+from tether_sim.campaign.spec import CampaignSpec
 
-__all__ = ["ResultsStore", "read_parts", "require_pyarrow"]
+__all__ = ["ResultsStore", "read_parts", "require_pyarrow", "CampaignOutcome", "column_order"]
+
+
+@dataclass
+class CampaignOutcome:
+    """What a campaign run gives back: its counts, its time, its table and analysis."""
+
+    output: Path
+    n_cases: int
+    n_run: int  # this session
+    n_skipped: int  # done before (resume)
+    n_failed: int
+    wall_time_s: float
+    executor: str
+    workers: int
+    table: object = None  # pandas DataFrame of every row
+    analysis: dict = field(default_factory=dict)
+
+
+def column_order(spec: CampaignSpec) -> list[str]:
+    """The results table's columns, in order: ids, inputs, metrics, then the run's status."""
+    return (["case_index", "case_id", "seed"] + list(spec.input_columns) + list(spec.metrics)
+            + ["status", "error", "loop", "wall_time_s", "cpu_time_s"])
 
 
 def require_pyarrow():

@@ -7,13 +7,13 @@ are written to part files in batches as chunks complete (tether_sim.campaign.res
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from tether_sim.campaign.cases import expand_cases
 from tether_sim.campaign.executors import WorkerLost, chunked, default_chunk_size, make_executor
+from tether_sim.campaign.optimize import run_optimize
 from tether_sim.campaign.progress import Progress
-from tether_sim.campaign.results import ResultsStore
+from tether_sim.campaign.results import CampaignOutcome, ResultsStore, column_order
 from tether_sim.campaign.spec import CampaignSpec
 
 __all__ = ["run_campaign", "CampaignOutcome", "CampaignIncomplete", "column_order"]
@@ -23,33 +23,12 @@ class CampaignIncomplete(RuntimeError):
     """Some cases did not run (a worker died): the table holds the rest; --resume finishes."""
 
 
-@dataclass
-class CampaignOutcome:
-    output: Path
-    n_cases: int
-    n_run: int  # this session
-    n_skipped: int  # done before (resume)
-    n_failed: int
-    wall_time_s: float
-    executor: str
-    workers: int
-    table: object = None  # pandas DataFrame of every row
-    analysis: dict = field(default_factory=dict)
-
-
-def column_order(spec: CampaignSpec) -> list[str]:
-    return (["case_index", "case_id", "seed"] + list(spec.input_columns) + list(spec.metrics)
-            + ["status", "error", "loop", "wall_time_s", "cpu_time_s"])
-
-
 def run_campaign(spec: CampaignSpec, *, executor: str | None = None, workers: int | None = None,
                  address: str | None = None, resume: bool = False, out: str | Path | None = None,
                  progress: bool = True, stream=None, analyse: bool = True) -> CampaignOutcome:
     """Run every case not yet in the table; raises CampaignIncomplete if a worker died."""
     output = Path(out) if out is not None else spec.output
     if spec.kind == "optimize":
-        from tether_sim.campaign.optimize import run_optimize
-
         return run_optimize(spec, output, resume=resume, progress=progress, stream=stream,
                             analyse=analyse)
     kind = executor or spec.executor.kind
