@@ -196,6 +196,31 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
     nm = {"A": "A", "B": "B", "Q": "Q", "R": "R", "degree_of_stability": "degree_of_stability"}
     nm.update(names or {})
     h = number(nm["degree_of_stability"], degree_of_stability, ge=0)
+    A, B, Q, R = _checked_weights(A, B, Q, R, nm)
+    n = A.shape[0]
+
+    A_h = A + h * np.eye(n)
+    bad = uncontrollable_modes(A_h, B)
+    if bad.size:
+        modes = ", ".join(f"{lam - h:.6g}" for lam in bad)  # report poles of A itself
+        raise ParameterError("input_set" if input_set else nm["B"], input_set or "B",
+                             f"an input set that reaches every mode of A with Re >= -h = -{h:g} "
+                             f"(PBH test, rtol {PBH_RTOL:g}); unreachable: {modes}")
+    S, K, resid, resid_rel = _riccati_gain(A_h, B, Q, R, nm)
+    poles = _sorted_poles(np.linalg.eigvals(A - B @ K))
+    if poles.real.max() >= -h:
+        raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
+                             f"stabilising (slowest pole {poles[0]:.6g})",
+                             f"weights giving every pole left of -h = -{h:g}")
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles,
+                     open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
+                     degree_of_stability=float(h), riccati_residual=resid,
+                     riccati_residual_rel=resid_rel, input_set=input_set)
+
+
+def _checked_weights(A, B, Q, R, nm: Mapping[str, str]):
+    """A, B, Q, R as float arrays of matching shapes, finite, Q symmetric positive
+    semidefinite and R symmetric positive definite (symmetrised); `nm` names them in errors."""
     A = np.asarray(A, float)
     B = np.asarray(B, float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
@@ -211,7 +236,6 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
     for key, M in (("A", A), ("B", B), ("Q", Q), ("R", R)):
         if not np.all(np.isfinite(M)):
             raise ParameterError(nm[key], "a matrix with NaN or inf entries", "finite")
-
     for key, M, strict in (("Q", Q, False), ("R", R, True)):
         asym = np.linalg.norm(M - M.T)
         if asym > SYMMETRY_RTOL * np.linalg.norm(M):
@@ -224,14 +248,11 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
             raise ParameterError(nm[key], f"a matrix with smallest eigenvalue {lam[0]:.6g}",
                                  "symmetric positive semidefinite")
     Q, R = 0.5 * (Q + Q.T), 0.5 * (R + R.T)
+    return A, B, Q, R
 
-    A_h = A + h * np.eye(n)
-    bad = uncontrollable_modes(A_h, B)
-    if bad.size:
-        modes = ", ".join(f"{lam - h:.6g}" for lam in bad)  # report poles of A itself
-        raise ParameterError("input_set" if input_set else nm["B"], input_set or "B",
-                             f"an input set that reaches every mode of A with Re >= -h = -{h:g} "
-                             f"(PBH test, rtol {PBH_RTOL:g}); unreachable: {modes}")
+
+def _riccati_gain(A_h, B, Q, R, nm: Mapping[str, str]):
+    """S, K and the Riccati residual (absolute, relative) of the design of (A_h, B, Q, R)."""
     try:
         S = sla.solve_continuous_are(A_h, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
@@ -251,15 +272,7 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
         if not r_rel_new < resid_rel:
             break
         S, K, resid, resid_rel = S_new, K_new, r_new, r_rel_new
-    poles = _sorted_poles(np.linalg.eigvals(A - B @ K))
-    if poles.real.max() >= -h:
-        raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
-                             f"stabilising (slowest pole {poles[0]:.6g})",
-                             f"weights giving every pole left of -h = -{h:g}")
-    return LqrDesign(K=K, S=S, closed_loop_poles=poles,
-                     open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
-                     degree_of_stability=float(h), riccati_residual=resid,
-                     riccati_residual_rel=resid_rel, input_set=input_set)
+    return S, K, resid, resid_rel
 
 
 def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,

@@ -176,77 +176,13 @@ class MessageCodec:
         both = set(fixed) & set(slots)
         if both:
             raise CdrError(f"{sorted(both)} are both fixed and slots")
-        fmt = ["<4s"]
-        template: list = [ENCAPSULATION_LE]
-        where: dict[str, tuple[int, int]] = {}
-        offset = 0  # relative to the end of the encapsulation header
-
-        def align(n: int) -> None:
-            nonlocal offset
-            pad = (-offset) % n
-            if pad:
-                fmt.append(f"{pad}x")
-                offset += pad
-
-        def put(code: str, size: int, values: list) -> None:
-            nonlocal offset
-            if not values:
-                return  # an empty sequence is not aligned (Fast CDR)
-            align(size)
-            fmt.append(f"{len(values)}{code}" if len(values) > 1 else code)
-            template.extend(values)
-            offset += size * len(values)
-
-        def put_string(text: str) -> None:
-            nonlocal offset
-            if not isinstance(text, str):
-                raise CdrError(f"{self.type_name}: string value expected, got {text!r}")
-            raw = text.encode("utf-8") + b"\x00"
-            put("I", 4, [len(raw)])
-            fmt.append(f"{len(raw)}s")
-            template.append(raw)
-            offset += len(raw)
-
+        builder = _LayoutBuilder(self.type_name)
         for f in self.fields:
             if f.path in slots:
-                if f.kind == "string" or f.is_string:
-                    raise CdrError(f"{f.path}: strings are constants of a layout, not slots")
-                count = int(slots[f.path])
-                if f.kind == "scalar" and count != 1:
-                    raise CdrError(f"{f.path} is a scalar: 1 slot, not {count}")
-                if f.kind == "array" and count != f.length:
-                    raise CdrError(f"{f.path} is a {f.type_name}[{f.length}]: {f.length} slots")
-                if f.kind == "sequence":
-                    put("I", 4, [count])
-                code, size = _PRIMITIVES[f.type_name]
-                if count:
-                    align(size)
-                fmt.append(f"{count}{code}" if count != 1 else code)
-                where[f.path] = (len(template), count)
-                template.extend([_default(WireField("", f.type_name, "scalar"))] * count)
-                offset += size * count
-                continue
-            value = fixed[f.path] if f.path in fixed else _default(f)
-            if f.kind == "string":
-                put_string(value)
-            elif f.is_string:  # string sequence
-                texts = list(value)
-                put("I", 4, [len(texts)])
-                for text in texts:
-                    put_string(text)
+                builder.slot(f, slots[f.path])
             else:
-                code, size = _PRIMITIVES[f.type_name]
-                if f.kind == "scalar":
-                    put(code, size, [value])
-                else:
-                    values = list(value)
-                    if f.kind == "array" and len(values) != f.length:
-                        raise CdrError(
-                            f"{f.path} is a {f.type_name}[{f.length}], got {len(values)}")
-                    if f.kind == "sequence":
-                        put("I", 4, [len(values)])
-                    put(code, size, values)
-        return Layout("".join(fmt), template, where)
+                builder.constant(f, fixed[f.path] if f.path in fixed else _default(f))
+        return Layout("".join(builder.fmt), builder.template, builder.where)
 
     # -- decoding --------------------------------------------------------------------------
 
@@ -268,6 +204,84 @@ class MessageCodec:
         return fn
 
 
+class _LayoutBuilder:
+    """The struct format and template of one layout, field by field (MessageCodec.layout).
+
+    `offset` counts from the end of the encapsulation header, where CDR alignment starts.
+    """
+
+    def __init__(self, type_name: str):
+        self.type_name = type_name
+        self.fmt = ["<4s"]
+        self.template: list = [ENCAPSULATION_LE]
+        self.where: dict[str, tuple[int, int]] = {}
+        self.offset = 0
+
+    def align(self, n: int) -> None:
+        pad = (-self.offset) % n
+        if pad:
+            self.fmt.append(f"{pad}x")
+            self.offset += pad
+
+    def put(self, code: str, size: int, values: list) -> None:
+        if not values:
+            return  # an empty sequence is not aligned (Fast CDR)
+        self.align(size)
+        self.fmt.append(f"{len(values)}{code}" if len(values) > 1 else code)
+        self.template.extend(values)
+        self.offset += size * len(values)
+
+    def put_string(self, text: str) -> None:
+        if not isinstance(text, str):
+            raise CdrError(f"{self.type_name}: string value expected, got {text!r}")
+        raw = text.encode("utf-8") + b"\x00"
+        self.put("I", 4, [len(raw)])
+        self.fmt.append(f"{len(raw)}s")
+        self.template.append(raw)
+        self.offset += len(raw)
+
+    def slot(self, f: WireField, count) -> None:
+        """`count` values the caller fills per message (placeholders in the template)."""
+        if f.kind == "string" or f.is_string:
+            raise CdrError(f"{f.path}: strings are constants of a layout, not slots")
+        count = int(count)
+        if f.kind == "scalar" and count != 1:
+            raise CdrError(f"{f.path} is a scalar: 1 slot, not {count}")
+        if f.kind == "array" and count != f.length:
+            raise CdrError(f"{f.path} is a {f.type_name}[{f.length}]: {f.length} slots")
+        if f.kind == "sequence":
+            self.put("I", 4, [count])
+        code, size = _PRIMITIVES[f.type_name]
+        if count:
+            self.align(size)
+        self.fmt.append(f"{count}{code}" if count != 1 else code)
+        self.where[f.path] = (len(self.template), count)
+        self.template.extend([_default(WireField("", f.type_name, "scalar"))] * count)
+        self.offset += size * count
+
+    def constant(self, f: WireField, value: Any) -> None:
+        """A value fixed in the layout (a string, a string sequence, numbers)."""
+        if f.kind == "string":
+            self.put_string(value)
+        elif f.is_string:  # string sequence
+            texts = list(value)
+            self.put("I", 4, [len(texts)])
+            for text in texts:
+                self.put_string(text)
+        else:
+            code, size = _PRIMITIVES[f.type_name]
+            if f.kind == "scalar":
+                self.put(code, size, [value])
+            else:
+                values = list(value)
+                if f.kind == "array" and len(values) != f.length:
+                    raise CdrError(
+                        f"{f.path} is a {f.type_name}[{f.length}], got {len(values)}")
+                if f.kind == "sequence":
+                    self.put("I", 4, [len(values)])
+                self.put(code, size, values)
+
+
 def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) -> Callable:
     """Generate straight-line Python for one message type and one set of wanted fields.
 
@@ -275,110 +289,145 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
     constant or nothing; after a string it is computed at run time.
     """
     want = {name: f"v{i}" for i, name in enumerate(names)}
-    env: dict[str, Any] = {"U32": _U32.unpack_from, "Struct": struct.Struct, "CdrError": CdrError,
-                           "struct_error": struct.error}
-    body: list[str] = []
-    g, r = 8, 0  # known alignment of (pos - 4): pos - 4 == r (mod g)
-    run_fmt: list[str] = []  # a run of fixed-size fields, unpacked together
-    run_vars: list[str] = []
-    run_size = 0
-
-    def flush() -> None:
-        nonlocal run_fmt, run_vars, run_size
-        if run_size:
-            if run_vars:
-                name = f"S{len(env)}"
-                env[name] = struct.Struct("<" + "".join(run_fmt)).unpack_from
-                targets = ", ".join(run_vars) + ("," if len(run_vars) == 1 else "")
-                body.append(f"{targets} = {name}(data, pos)")
-            body.append(f"pos += {run_size}")
-        run_fmt, run_vars, run_size = [], [], 0
-
-    def align(n: int) -> None:
-        """Align pos to n, statically inside a run when the alignment is known."""
-        nonlocal g, r, run_size
-        if n == 1:
-            return
-        if g >= n:
-            pad = (-r) % n
-            if pad:
-                run_fmt.append(f"{pad}x")
-                run_size += pad
-            r = (r + pad) % g
-        else:
-            flush()
-            body.append(f"pos += (4 - pos) & {n - 1}")
-            g, r = n, 0
-
-    def advance(size: int) -> None:
-        nonlocal r
-        r = (r + size) % g
-
+    builder = _DecoderBuilder()
     for f in fields:
         var = want.get(f.path)
         if f.kind in ("scalar", "array"):
-            code, size = _PRIMITIVES[f.type_name]
-            count = 1 if f.kind == "scalar" else f.length
-            if count == 0:
-                if var:
-                    body.append(f"{var} = ()")
-                continue
-            align(size)
-            if var and f.kind == "scalar":
-                run_fmt.append(code)
-                run_vars.append(var)
-            elif var:
-                flush()  # a tuple of its own: unpack it alone
-                name = f"S{len(env)}"
-                env[name] = struct.Struct(f"<{count}{code}").unpack_from
-                body.append(f"{var} = {name}(data, pos)")
-                body.append(f"pos += {size * count}")
-                advance(size * count)
-                continue
-            else:
-                run_fmt.append(f"{size * count}x")
-            run_size += size * count
-            advance(size * count)
+            builder.fixed_size(f, var)
             continue
         # variable-size fields: the run ends here
-        align(4)
-        flush()
+        builder.align(4)
+        builder.flush()
         if f.kind == "string":
-            if var:
-                body.append(f"n = U32(data, pos)[0]; "
-                            f"{var} = str(data[pos + 4:pos + 3 + n], 'utf-8') if n else ''; "
-                            f"pos += 4 + n")
-            else:
-                body.append("pos += 4 + U32(data, pos)[0]")
-            g, r = 1, 0
+            builder.string(var)
         elif f.is_string:
-            body.append("n = U32(data, pos)[0]; pos += 4")
-            if var:
-                body.append(f"{var} = []")
-                body.append("for _ in range(n):")
-                body.append("    pos += (4 - pos) & 3; m = U32(data, pos)[0]")
-                body.append(f"    {var}.append(str(data[pos + 4:pos + 3 + m], 'utf-8') "
-                            f"if m else ''); pos += 4 + m")
-            else:
-                body.append("for _ in range(n):")
-                body.append("    pos += ((4 - pos) & 3) + 4 + U32(data, pos + ((4 - pos) & 3))[0]")
-            g, r = 1, 0
-        else:  # numeric sequence
-            code, size = _PRIMITIVES[f.type_name]
-            body.append("n = U32(data, pos)[0]; pos += 4")
-            if size > 4:
-                body.append(f"if n: pos += (4 - pos) & {size - 1}")
-            if var:
-                cache = f"C{ord(code)}"
-                env.setdefault(cache, {})
-                env["mk"] = _sequence_struct
-                body.append(f"{var} = ({cache}.get(n) or mk({cache}, '{code}', n))"
-                            f".unpack_from(data, pos)")
-            body.append(f"pos += n * {size}" if size > 1 else "pos += n")
-            g, r = min(size, 4), 0
-    flush()
+            builder.string_sequence(var)
+        else:
+            builder.numeric_sequence(f, var)
+    builder.flush()
     result = ", ".join(want[name] for name in names) + ("," if len(names) == 1 else "")
-    name = type_name.rsplit("/", 1)[-1]
+    code = _decoder_source(type_name.rsplit("/", 1)[-1], builder.body, result)
+    env = builder.env
+    exec(compile(code, f"<cdr decoder {type_name}>", "exec"), env)
+    decode = env["decode"]
+    decode.source = code  # for reading what was generated
+    return decode
+
+
+class _DecoderBuilder:
+    """The body of a generated decoder, field by field, and the names it uses (`env`).
+
+    Fixed-size fields in a row are unpacked by one struct (a run); `g, r` is what is known of
+    the alignment: pos - 4 == r (mod g).
+    """
+
+    def __init__(self):
+        self.env: dict[str, Any] = {"U32": _U32.unpack_from, "Struct": struct.Struct,
+                                    "CdrError": CdrError, "struct_error": struct.error}
+        self.body: list[str] = []
+        self.g, self.r = 8, 0
+        self.run_fmt: list[str] = []  # a run of fixed-size fields, unpacked together
+        self.run_vars: list[str] = []
+        self.run_size = 0
+
+    def _struct(self, fmt: str) -> str:
+        """Name (in env) of the unpack_from of a new struct of `fmt`."""
+        name = f"S{len(self.env)}"
+        self.env[name] = struct.Struct(fmt).unpack_from
+        return name
+
+    def flush(self) -> None:
+        """End the current run: unpack what it wants and step over it."""
+        if self.run_size:
+            if self.run_vars:
+                name = self._struct("<" + "".join(self.run_fmt))
+                targets = ", ".join(self.run_vars) + ("," if len(self.run_vars) == 1 else "")
+                self.body.append(f"{targets} = {name}(data, pos)")
+            self.body.append(f"pos += {self.run_size}")
+        self.run_fmt, self.run_vars, self.run_size = [], [], 0
+
+    def align(self, n: int) -> None:
+        """Align pos to n, statically inside a run when the alignment is known."""
+        if n == 1:
+            return
+        if self.g >= n:
+            pad = (-self.r) % n
+            if pad:
+                self.run_fmt.append(f"{pad}x")
+                self.run_size += pad
+            self.r = (self.r + pad) % self.g
+        else:
+            self.flush()
+            self.body.append(f"pos += (4 - pos) & {n - 1}")
+            self.g, self.r = n, 0
+
+    def advance(self, size: int) -> None:
+        self.r = (self.r + size) % self.g
+
+    def fixed_size(self, f: WireField, var: str | None) -> None:
+        """A scalar or an array: part of the run, or (a wanted array) a tuple of its own."""
+        code, size = _PRIMITIVES[f.type_name]
+        count = 1 if f.kind == "scalar" else f.length
+        if count == 0:
+            if var:
+                self.body.append(f"{var} = ()")
+            return
+        self.align(size)
+        if var and f.kind == "scalar":
+            self.run_fmt.append(code)
+            self.run_vars.append(var)
+        elif var:
+            self.flush()  # a tuple of its own: unpack it alone
+            name = self._struct(f"<{count}{code}")
+            self.body.append(f"{var} = {name}(data, pos)")
+            self.body.append(f"pos += {size * count}")
+            self.advance(size * count)
+            return
+        else:
+            self.run_fmt.append(f"{size * count}x")
+        self.run_size += size * count
+        self.advance(size * count)
+
+    def string(self, var: str | None) -> None:
+        if var:
+            self.body.append(f"n = U32(data, pos)[0]; "
+                             f"{var} = str(data[pos + 4:pos + 3 + n], 'utf-8') if n else ''; "
+                             f"pos += 4 + n")
+        else:
+            self.body.append("pos += 4 + U32(data, pos)[0]")
+        self.g, self.r = 1, 0
+
+    def string_sequence(self, var: str | None) -> None:
+        self.body.append("n = U32(data, pos)[0]; pos += 4")
+        if var:
+            self.body.append(f"{var} = []")
+            self.body.append("for _ in range(n):")
+            self.body.append("    pos += (4 - pos) & 3; m = U32(data, pos)[0]")
+            self.body.append(f"    {var}.append(str(data[pos + 4:pos + 3 + m], 'utf-8') "
+                             f"if m else ''); pos += 4 + m")
+        else:
+            self.body.append("for _ in range(n):")
+            self.body.append(
+                "    pos += ((4 - pos) & 3) + 4 + U32(data, pos + ((4 - pos) & 3))[0]")
+        self.g, self.r = 1, 0
+
+    def numeric_sequence(self, f: WireField, var: str | None) -> None:
+        code, size = _PRIMITIVES[f.type_name]
+        self.body.append("n = U32(data, pos)[0]; pos += 4")
+        if size > 4:
+            self.body.append(f"if n: pos += (4 - pos) & {size - 1}")
+        if var:
+            cache = f"C{ord(code)}"
+            self.env.setdefault(cache, {})
+            self.env["mk"] = _sequence_struct
+            self.body.append(f"{var} = ({cache}.get(n) or mk({cache}, '{code}', n))"
+                             f".unpack_from(data, pos)")
+        self.body.append(f"pos += n * {size}" if size > 1 else "pos += n")
+        self.g, self.r = min(size, 4), 0
+
+
+def _decoder_source(name: str, body: list[str], result: str) -> str:
+    """The decoder function around its body: the header check, the errors, the result."""
     src = ["def decode(data):",
            "    if len(data) < 4 or data[1] != 1:",
            f"        raise CdrError('{name}: not little-endian CDR "
@@ -393,11 +442,7 @@ def _compile_decoder(type_name: str, fields: Sequence[WireField], names: tuple) 
             "    if pos > len(data):",
             f"        raise CdrError(f'truncated {name} ({{len(data)}} bytes, {{pos}} needed)')",
             f"    return ({result})"]
-    code = "\n".join(src)
-    exec(compile(code, f"<cdr decoder {type_name}>", "exec"), env)
-    decode = env["decode"]
-    decode.source = code  # for reading what was generated
-    return decode
+    return "\n".join(src)
 
 
 def _sequence_struct(cache: dict, code: str, n: int) -> struct.Struct:

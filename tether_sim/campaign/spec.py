@@ -241,16 +241,7 @@ def _parse_parameter(raw: Any, i: int) -> Parameter:
     unknown = sorted(set(raw) - _PARAM_KEYS)
     if unknown:
         raise ScenarioError(f"{where}: unknown field(s) {unknown}; known: {sorted(_PARAM_KEYS)}")
-    if ("path" in raw) == ("paths" in raw):
-        raise ScenarioError(f"{where}: give path (one input) or paths (inputs varied together)")
-    if "path" in raw:
-        paths = (_check_path(raw["path"], f"{where}.path"),)
-    else:
-        if not isinstance(raw["paths"], list) or not raw["paths"]:
-            raise ScenarioError(f"{where}.paths must be a non-empty list of dotted paths")
-        paths = tuple(_check_path(p, f"{where}.paths[{j}]") for j, p in enumerate(raw["paths"]))
-        if len(set(paths)) != len(paths):
-            raise ScenarioError(f"{where}.paths: a path is named twice")
+    paths = _parameter_paths(raw, where)
     kind = raw.get("kind")
     if kind not in ("grid", "list", "random"):
         raise ScenarioError(f"{where}.kind = {kind!r}: must be grid, list or random")
@@ -262,48 +253,77 @@ def _parse_parameter(raw: Any, i: int) -> Parameter:
     if len(paths) > 1 and kind != "list":
         raise ScenarioError(f"{where}: several paths vary together only with kind: list")
     if kind == "random":
-        dist = raw.get("distribution")
-        if dist not in DISTRIBUTIONS:
-            raise ScenarioError(f"{where}.distribution = {dist!r}: must be one of "
-                                f"{sorted(DISTRIBUTIONS)}")
-        params = _mapping(raw.get("params"), f"{where}.params")
-        need = DISTRIBUTIONS[dist]
-        if sorted(params) != sorted(need):
-            raise ScenarioError(f"{where}.params = {params!r}: distribution {dist} takes "
-                                f"exactly {list(need)}")
-        values = {k: _number(v, f"{where}.params.{k}") for k, v in params.items()}
-        spread = values.get("std", values.get("sigma"))
-        if spread is not None and spread < 0:
-            raise ScenarioError(f"{where}.params: the spread must be >= 0, got {spread}")
-        if dist == "uniform" and not values["low"] < values["high"]:
-            raise ScenarioError(f"{where}.params: low = {values['low']} must be below "
-                                f"high = {values['high']} (an empty range)")
-        seed = raw.get("seed")
-        if seed is not None:
-            seed = _integer(seed, f"{where}.seed", 0, 2**63 - 1, "the draws' seed")
-        return Parameter(paths, kind, (), dist, values, seed)
+        return _random_parameter(raw, where, paths)
     if kind == "grid" and "values" in raw and ({"start", "stop", "num"} & set(raw)):
         raise ScenarioError(f"{where}: give values or start/stop/num, not both")
     if "values" in raw:
-        values = raw["values"]
-        if not isinstance(values, list) or not values:
-            raise ScenarioError(f"{where}.values must be a non-empty list (an empty range "
-                                "runs nothing)")
-        out = []
-        for j, v in enumerate(values):
-            if kind == "grid":
-                out.append(_number(v, f"{where}.values[{j}]"))
-            elif len(paths) > 1:
-                if not isinstance(v, list) or len(v) != len(paths):
-                    raise ScenarioError(f"{where}.values[{j}] = {v!r}: must be a list of "
-                                        f"{len(paths)} values, one per path")
-                out.append(tuple(_scalar_value(x, f"{where}.values[{j}][{m}]")
-                                 for m, x in enumerate(v)))
-            else:
-                out.append(_scalar_value(v, f"{where}.values[{j}]"))
-        return Parameter(paths, kind, tuple(out))
+        return _listed_parameter(raw, where, paths, kind)
     if kind == "list":
         raise ScenarioError(f"{where}: kind list needs values")
+    return _grid_range_parameter(raw, where, paths)
+
+
+def _parameter_paths(raw: dict, where: str) -> tuple[str, ...]:
+    """The dotted path (`path`) or paths varied together (`paths`) of one parameter."""
+    if ("path" in raw) == ("paths" in raw):
+        raise ScenarioError(f"{where}: give path (one input) or paths (inputs varied together)")
+    if "path" in raw:
+        return (_check_path(raw["path"], f"{where}.path"),)
+    if not isinstance(raw["paths"], list) or not raw["paths"]:
+        raise ScenarioError(f"{where}.paths must be a non-empty list of dotted paths")
+    paths = tuple(_check_path(p, f"{where}.paths[{j}]") for j, p in enumerate(raw["paths"]))
+    if len(set(paths)) != len(paths):
+        raise ScenarioError(f"{where}.paths: a path is named twice")
+    return paths
+
+
+def _random_parameter(raw: dict, where: str, paths: tuple[str, ...]) -> Parameter:
+    """kind: random, its distribution, the distribution's parameters and its own seed."""
+    dist = raw.get("distribution")
+    if dist not in DISTRIBUTIONS:
+        raise ScenarioError(f"{where}.distribution = {dist!r}: must be one of "
+                            f"{sorted(DISTRIBUTIONS)}")
+    params = _mapping(raw.get("params"), f"{where}.params")
+    need = DISTRIBUTIONS[dist]
+    if sorted(params) != sorted(need):
+        raise ScenarioError(f"{where}.params = {params!r}: distribution {dist} takes "
+                            f"exactly {list(need)}")
+    values = {k: _number(v, f"{where}.params.{k}") for k, v in params.items()}
+    spread = values.get("std", values.get("sigma"))
+    if spread is not None and spread < 0:
+        raise ScenarioError(f"{where}.params: the spread must be >= 0, got {spread}")
+    if dist == "uniform" and not values["low"] < values["high"]:
+        raise ScenarioError(f"{where}.params: low = {values['low']} must be below "
+                            f"high = {values['high']} (an empty range)")
+    seed = raw.get("seed")
+    if seed is not None:
+        seed = _integer(seed, f"{where}.seed", 0, 2**63 - 1, "the draws' seed")
+    return Parameter(paths, "random", (), dist, values, seed)
+
+
+def _listed_parameter(raw: dict, where: str, paths: tuple[str, ...], kind: str) -> Parameter:
+    """kind: list, or kind: grid with its values listed."""
+    values = raw["values"]
+    if not isinstance(values, list) or not values:
+        raise ScenarioError(f"{where}.values must be a non-empty list (an empty range "
+                            "runs nothing)")
+    out = []
+    for j, v in enumerate(values):
+        if kind == "grid":
+            out.append(_number(v, f"{where}.values[{j}]"))
+        elif len(paths) > 1:
+            if not isinstance(v, list) or len(v) != len(paths):
+                raise ScenarioError(f"{where}.values[{j}] = {v!r}: must be a list of "
+                                    f"{len(paths)} values, one per path")
+            out.append(tuple(_scalar_value(x, f"{where}.values[{j}][{m}]")
+                             for m, x in enumerate(v)))
+        else:
+            out.append(_scalar_value(v, f"{where}.values[{j}]"))
+    return Parameter(paths, kind, tuple(out))
+
+
+def _grid_range_parameter(raw: dict, where: str, paths: tuple[str, ...]) -> Parameter:
+    """kind: grid from start, stop and num (evenly spaced, both ends included)."""
     missing = sorted({"start", "stop", "num"} - set(raw))
     if missing:
         raise ScenarioError(f"{where}: kind grid needs values or start, stop and num "
@@ -321,7 +341,7 @@ def _parse_parameter(raw: Any, i: int) -> Parameter:
                             "(give num: 1 for a single value)")
     import numpy as np
 
-    return Parameter(paths, kind, tuple(float(v) for v in np.linspace(start, stop, num)))
+    return Parameter(paths, "grid", tuple(float(v) for v in np.linspace(start, stop, num)))
 
 
 def _parse_executor(raw: Any) -> ExecutorSpec:
@@ -423,94 +443,24 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True) ->
     names, so nothing runs with a bad file (the CLI always checks)."""
     where = _where(path)
     raw = load_yaml(text, where)
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{where}: a campaign must be a YAML mapping")
-    unknown = sorted(set(raw) - _TOP_KEYS)
-    if unknown:
-        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; known: "
-                            f"{sorted(_TOP_KEYS)}")
-    name = raw.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
-        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
-    kind = raw.get("kind", "sweep")
-    if kind not in ("sweep", "optimize"):
-        raise ScenarioError(f"kind = {kind!r}: must be sweep or optimize")
+    name, kind = _parse_header(raw, where)
     here = Path(path).resolve().parent if path else None
-    if "base_scenario" not in raw:
-        raise ScenarioError("base_scenario is required (the scenario file every case starts from)")
-    base_path = _resolve(here, raw["base_scenario"], "base_scenario")
-    try:
-        base_text = read_scenario_text(base_path)
-    except (OSError, ScenarioError) as exc:
-        raise ScenarioError(f"base_scenario = {raw['base_scenario']!r}: {exc}") from None
-    base_data = load_yaml(base_text, str(base_path))
-    if not isinstance(base_data, dict):
-        raise ScenarioError(f"base_scenario {base_path}: not a scenario mapping")
+    base_path, base_text, base_data = _load_base_scenario(raw, here)
     overrides = _mapping(raw.get("overrides"), "overrides")
     for key, value in overrides.items():
         _check_path(key, f"overrides key {key!r}")
         _scalar_value(value, f"overrides.{key}")
-    params_raw = raw.get("parameters") or []
-    if not isinstance(params_raw, list):
-        raise ScenarioError("parameters must be a list")
-    parameters = tuple(_parse_parameter(p, i) for i, p in enumerate(params_raw))
-    seen: set[str] = set()
-    for p in parameters:
-        for q in p.paths:
-            if q in seen:
-                raise ScenarioError(f"parameters: {q} is varied twice")
-            if q in overrides:
-                raise ScenarioError(f"parameters: {q} is also in overrides (one or the other)")
-            seen.add(q)
-    has_random = any(p.kind == "random" for p in parameters)
-    samples = raw.get("samples")
-    if samples is not None:
-        if isinstance(samples, bool) or not isinstance(samples, int):
-            raise ScenarioError(f"samples = {samples!r}: must be an integer (Monte Carlo draws)")
-        if samples < 0:
-            raise ScenarioError(f"samples = {samples}: must be >= 1 (a negative sample count)")
-        if samples == 0:
-            raise ScenarioError("samples = 0: must be >= 1 (no draw runs nothing)")
-        if not has_random:
-            raise ScenarioError("samples is given but no parameter is kind: random")
-    elif has_random:
-        raise ScenarioError("samples is required when a parameter is kind: random")
+    parameters, varied = _parse_parameters(raw, overrides)
+    samples = _parse_samples(raw, parameters)
     seed = _integer(raw.get("seed", 0), "seed", 0, 2**63 - 1, "the campaign seed")
     seed_path = raw.get("seed_path")
     if seed_path is not None:
         seed_path = _check_path(seed_path, "seed_path")
-        if seed_path in seen or seed_path in overrides:
+        if seed_path in varied or seed_path in overrides:
             raise ScenarioError(f"seed_path = {seed_path}: is also varied or overridden")
-    metrics = raw.get("metrics")
-    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
-        raise ScenarioError("metrics must be a non-empty list of metric names "
-                            "(tether_sim/analysis/metrics.py, docs/campaigns.md)")
-    if len(set(metrics)) != len(metrics):
-        raise ScenarioError("metrics: a metric is named twice")
-    if "output" not in raw:
-        raise ScenarioError("output is required (the directory of the results table)")
-    output = _resolve(here, raw["output"], "output")
-    keep_logs = raw.get("keep_logs", False)
-    if not isinstance(keep_logs, bool):
-        raise ScenarioError(f"keep_logs = {keep_logs!r}: must be true or false")
-    loop = raw.get("loop", "auto")
-    if loop not in ("auto", "compiled", "python"):
-        raise ScenarioError(f"loop = {loop!r}: must be auto, compiled or python")
-    if keep_logs and loop == "compiled":
-        raise ScenarioError("keep_logs: true needs the Python loop (loop: auto or python): the "
-                            "compiled loop keeps no messages to log")
-    optimize = None
-    if kind == "optimize":
-        if "optimize" not in raw:
-            raise ScenarioError("kind: optimize needs an optimize section")
-        optimize = _parse_optimize(raw["optimize"])
-        if parameters:
-            raise ScenarioError("kind: optimize varies optimize.variables, not parameters")
-        for v in optimize.variables:
-            if v.path in overrides:
-                raise ScenarioError(f"optimize.variables: {v.path} is also in overrides")
-    elif "optimize" in raw:
-        raise ScenarioError("optimize is given but kind is not optimize")
+    metrics = _parse_metrics(raw)
+    output, keep_logs, loop = _parse_output(raw, here)
+    optimize = _parse_optimize_section(raw, kind, parameters, overrides)
     spec = CampaignSpec(
         name=name, description=str(raw.get("description") or ""), kind=kind, path=path,
         base_scenario_path=str(base_path), base_text=base_text, base_data=base_data,
@@ -528,6 +478,118 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True) ->
     if check:
         check_campaign(spec)
     return spec
+
+
+def _parse_header(raw: Any, where: str) -> tuple[str, str]:
+    """The top level is a mapping of known fields; the campaign's name and kind."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: a campaign must be a YAML mapping")
+    unknown = sorted(set(raw) - _TOP_KEYS)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; known: "
+                            f"{sorted(_TOP_KEYS)}")
+    name = raw.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
+    kind = raw.get("kind", "sweep")
+    if kind not in ("sweep", "optimize"):
+        raise ScenarioError(f"kind = {kind!r}: must be sweep or optimize")
+    return name, kind
+
+
+def _load_base_scenario(raw: dict, here: Path | None) -> tuple[Path, str, dict]:
+    """The base scenario's path (relative to the campaign file), text and mapping."""
+    if "base_scenario" not in raw:
+        raise ScenarioError("base_scenario is required (the scenario file every case starts from)")
+    base_path = _resolve(here, raw["base_scenario"], "base_scenario")
+    try:
+        base_text = read_scenario_text(base_path)
+    except (OSError, ScenarioError) as exc:
+        raise ScenarioError(f"base_scenario = {raw['base_scenario']!r}: {exc}") from None
+    base_data = load_yaml(base_text, str(base_path))
+    if not isinstance(base_data, dict):
+        raise ScenarioError(f"base_scenario {base_path}: not a scenario mapping")
+    return base_path, base_text, base_data
+
+
+def _parse_parameters(raw: dict, overrides: dict) -> tuple[tuple[Parameter, ...], set[str]]:
+    """The parameters and the set of paths they vary (each at most once, none overridden)."""
+    params_raw = raw.get("parameters") or []
+    if not isinstance(params_raw, list):
+        raise ScenarioError("parameters must be a list")
+    parameters = tuple(_parse_parameter(p, i) for i, p in enumerate(params_raw))
+    seen: set[str] = set()
+    for p in parameters:
+        for q in p.paths:
+            if q in seen:
+                raise ScenarioError(f"parameters: {q} is varied twice")
+            if q in overrides:
+                raise ScenarioError(f"parameters: {q} is also in overrides (one or the other)")
+            seen.add(q)
+    return parameters, seen
+
+
+def _parse_samples(raw: dict, parameters: tuple[Parameter, ...]) -> int | None:
+    """The Monte Carlo draw count: required with a random parameter, refused without one."""
+    has_random = any(p.kind == "random" for p in parameters)
+    samples = raw.get("samples")
+    if samples is not None:
+        if isinstance(samples, bool) or not isinstance(samples, int):
+            raise ScenarioError(f"samples = {samples!r}: must be an integer (Monte Carlo draws)")
+        if samples < 0:
+            raise ScenarioError(f"samples = {samples}: must be >= 1 (a negative sample count)")
+        if samples == 0:
+            raise ScenarioError("samples = 0: must be >= 1 (no draw runs nothing)")
+        if not has_random:
+            raise ScenarioError("samples is given but no parameter is kind: random")
+    elif has_random:
+        raise ScenarioError("samples is required when a parameter is kind: random")
+    return samples
+
+
+def _parse_metrics(raw: dict) -> list[str]:
+    metrics = raw.get("metrics")
+    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
+        raise ScenarioError("metrics must be a non-empty list of metric names "
+                            "(tether_sim/analysis/metrics.py, docs/campaigns.md)")
+    if len(set(metrics)) != len(metrics):
+        raise ScenarioError("metrics: a metric is named twice")
+    return metrics
+
+
+def _parse_output(raw: dict, here: Path | None) -> tuple[Path, bool, str]:
+    """Where the results go, whether each run's log is kept, and which loop runs the cases."""
+    if "output" not in raw:
+        raise ScenarioError("output is required (the directory of the results table)")
+    output = _resolve(here, raw["output"], "output")
+    keep_logs = raw.get("keep_logs", False)
+    if not isinstance(keep_logs, bool):
+        raise ScenarioError(f"keep_logs = {keep_logs!r}: must be true or false")
+    loop = raw.get("loop", "auto")
+    if loop not in ("auto", "compiled", "python"):
+        raise ScenarioError(f"loop = {loop!r}: must be auto, compiled or python")
+    if keep_logs and loop == "compiled":
+        raise ScenarioError("keep_logs: true needs the Python loop (loop: auto or python): the "
+                            "compiled loop keeps no messages to log")
+    return output, keep_logs, loop
+
+
+def _parse_optimize_section(raw: dict, kind: str, parameters: tuple[Parameter, ...],
+                            overrides: dict) -> OptimizeSpec | None:
+    """The optimize section: present exactly when kind is optimize, which varies no parameters."""
+    if kind == "optimize":
+        if "optimize" not in raw:
+            raise ScenarioError("kind: optimize needs an optimize section")
+        optimize = _parse_optimize(raw["optimize"])
+        if parameters:
+            raise ScenarioError("kind: optimize varies optimize.variables, not parameters")
+        for v in optimize.variables:
+            if v.path in overrides:
+                raise ScenarioError(f"optimize.variables: {v.path} is also in overrides")
+        return optimize
+    if "optimize" in raw:
+        raise ScenarioError("optimize is given but kind is not optimize")
+    return None
 
 
 def first_case_values(spec: CampaignSpec) -> dict[str, Any]:
