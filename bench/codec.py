@@ -4,8 +4,6 @@ Two ways to turn a TetherState / ActuatorCommand into bytes and back:
 - `rclpy`: the generated message object (tether_msgs_py.convert.*_to_msg) and rclpy's
   serialize_message / deserialize_message, then reading the fields a controller needs;
 - `generated`: tether_msgs_py/cdr.py, layouts and decoders derived from the .msg files.
-(The hand-written codec it replaced was compared here until the messages gained run_id and
-applied_inputs; its numbers are in the history of bench/results.json.)
 The state is the retrieval scenario's (dumbbell3d: 3 coordinates, 1 tether, 2 outputs) and the
 elevator's (6 coordinates, 2 segments), the command a two-channel one.
 

@@ -2,13 +2,10 @@
 
 Only where `mount -t tmpfs -o size=... tmpfs DIR` works (root on Linux); elsewhere every disk
 fault is skipped and the table says why. The run is the 2000 s retrieval over ROS 2, whose log
-(about 0.5 MB) cannot fit. Documented (issue 9, "Disk and log faults"): a non-zero exit, and
-the OS error ("No space left on device") in the terminal and in the run folder; the folder
-`.failed`; the MCAP (if any) readable or refused with a message; no process left.
-Issue 9 defect 10 (the error was shown nowhere) is fixed for 200 kB (commit 563dc18: the
-recorder's error as an Event, a 64 KiB reserve released on failure); on 16 and 64 kB file
-systems the reason is still not in the run folder (failure.txt empty, no metrics.json): the
-campaign reports those faults as defect D10b.
+(about 0.5 MB) cannot fit. Documented (docs/reliability.md): a non-zero exit, and the OS
+error ("No space left on device") in the terminal and in the run folder; the folder `.failed`;
+the MCAP (if any) readable or refused with a message; no process left. A fault whose reason
+does not reach the run folder is reported as the known defect D10b (docs/reliability.md).
 """
 
 from __future__ import annotations

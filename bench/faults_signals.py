@@ -12,8 +12,8 @@ tether_base/node_runtime.py EXIT_*):
                                      (parent-death signal); `tethersim analyze` of the folder
                                      recognises the dead runner and marks it `.failed`
     a node (sim, controller,         exit 1 ("tethersim: run failed: ..."), `.failed`, the
-    recorder), any signal            reason in metrics.json naming the node (issue 9 "Honest
-                                     outcomes": a run whose node did not finish is failed)
+    recorder), any signal            reason in metrics.json naming the node (a run whose
+                                     node did not finish is failed)
 Always: metrics.json of a failed run says why, the MCAP is readable or refused with a
 message, no traceback, and no process of the run is left.
 """

@@ -1,4 +1,4 @@
-"""Cost of one gain update (issue 3 benchmark): design_lqr on an 8-state / 4-input system.
+"""Cost of one gain update: design_lqr on an 8-state / 4-input system.
 
     .venv/bin/python -m bench.lqr_gain_update [--repeats N]
 

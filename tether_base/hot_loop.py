@@ -3,11 +3,7 @@
 Why: the per-step cost of rclpy's SingleThreadedExecutor (it rebuilds a wait set of every entity
 of the node and goes through tasks and futures on each spin_once) dominates a lock-step round
 trip; a wait set holding only the hot subscriptions, built once and re-armed each wait, answers
-in a few µs. bench/wait_set.py (two processes, ping-pong with 13 doubles; one run of
-bench/run_all.py, 2026-12-15 14:08 UTC, a loaded 2-core machine): 4,180 round trips/s waiting in
-SingleThreadedExecutor.spin_once, 4,885 in the EventsExecutor, 5,295 with this wait set, 3,988
-with this loop's executor fallback; alone on the machine a minute before: 2,061, 5,181, 5,323
-and 2,270.
+in a few µs (bench/wait_set.py; the numbers: docs/benchmarks.md).
 
 Every use of rclpy internals (rclpy.impl.implementation_singleton's WaitSet, a subscription's
 `handle.take_message`) is in `_WaitSetTaker`, used only when `internals_usable()` says so: the

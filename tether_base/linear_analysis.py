@@ -3,21 +3,10 @@
 A model that linearizes names, in its `ModelPlug.linear_analysis`, a function
     function(model, x0, at) -> [LinearSystem, ...]
 (x0: the scenario's initial state; at: "equilibrium", "initial" or None for the model's own
-choice). Each `LinearSystem` is one x' = A x + B u in well-scaled variables: the model's
-function chooses them (time in units of the orbit rate, states and inputs in characteristic
-sizes) and says how in `state_units`, `input_units` and `notes`. Everything here is plain
-numpy on those matrices, so no scaling is decided twice.
-
-How ranks are judged. The Kalman rank counts the singular values of [B, AB, ..., A^(n-1) B]
-(or of the observability matrix) above RANK_RTOL times the largest. A relative threshold means
-something only when A and B have entries of comparable size, hence the scaled variables, and
-when the powers of A do not spread the blocks over many decades: the test runs on A / rho, rho
-the spectral radius (time in units of 1/(rho omega); the rank is the same in exact arithmetic,
-each block k is only multiplied by rho^-k). Measured: the elevator at l2 = 10 m (rho = 92) has
-singular values down to 1e-12 of the largest with A, 2e-6 with A / rho. The
-rank alone hides how close a mode is to being lost, so every rank comes with its
-Popov-Belevitch-Hautus margin min over the eigenvalues s of A of sigma_min([A - s I, B]),
-in the system's own units: 0 for a mode out of reach, small for one the input barely reaches.
+choice). Each `LinearSystem` is one x' = A x + B u in well-scaled variables the model's
+function chooses and names (`state_units`, `input_units`, `notes`). Everything here is plain
+numpy on those matrices, so no scaling is decided twice: Kalman ranks (on A / rho, rho the
+spectral radius) with their PBH margins; why and how ranks are judged: docs/linearize.md.
 """
 
 from __future__ import annotations

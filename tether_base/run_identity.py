@@ -1,26 +1,11 @@
 """Run identity: which run a node serves, and the start-up handshake (docs/protocol.md).
 
-Several runs may share one DDS domain (a user's choice, or two runners forced into one); a
-run's messages must never steer another. Every run has an unguessable id (`new_run_id`, 128
-random bits). The sim stamps it on every TetherState and Event (`run_id`); a command is
-integrated only if it carries it (copied from the state it answers) and comes from the node
-the wiring names. The peers (controllers, the recorder) serve one run each:
-    - with the `run_id` parameter (the runner sets it on every node): that run only;
-    - without it (a node started by hand): the first run they hear of, from the sim's
-      `run_waiting` Event or the first state; other runs' messages are then dropped.
-Start-up handshake, on /tether/events (reliable, transient-local, so the order of starting
-does not matter):
-    sim   -> run_waiting  (source "sim", run_id)      until step 0
-    peer  -> peer_ready   (source = its node name, run_id = the run it serves)
-The sim publishes step 0 only when every node it waits for said peer_ready with its id (and is
-matched on the topics), so another run's nodes of the same names cannot start it.
-
-A peer with outputs (a controller's command publisher) says peer_ready only once each output's
-writer has matched the subscriptions the graph shows on its topic (`outputs_matched`). DDS
-matches a reader and a writer on each side on its own: a reader may already count the writer
-while the writer does not count the reader yet, and what the writer publishes then is lost to
-it. Seen in CI: the hybrid chain's lqr_offset published its step-0 command before its writer had
-matched hybrid_switch's reader, so the switch never answered step 0 and the run was lost.
+Several runs may share one DDS domain; a run's messages must never steer another. Every run
+has an unguessable id (`new_run_id`); the sim stamps it on every TetherState and Event, and a
+peer (a controller, the recorder) serves one run: the one its `run_id` parameter names, or the
+first it hears of. `RunPeer` does a peer's side of the handshake on /tether/events
+(run_waiting from the sim, peer_ready from the peer, only once its outputs' writers have
+matched their readers: `outputs_matched`) and tells states of its run's sim from others.
 """
 
 from __future__ import annotations

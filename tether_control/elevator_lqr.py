@@ -1,57 +1,10 @@
 """LQR state feedback for the tethered elevator (Modi, Bachmann & Misra 1993, secs. 3.2, 4, 5).
 
-Design model. The paper's linear model is written in true anomaly theta (App. III):
-    M q'' + C q' + K q = P + B~ u~,   ' = d/dtheta,   u~ = u / thetadot^2,
-q = (psi, alpha, gamma[, x]). With x_th = [q, q'] this is x_th' = A_th x_th + B_th u~,
-A_th = [[0, I], [-M^-1 K, -M^-1 C]], B_th = [0; M^-1 B~] (columns of the input set). Q and R
-apply to x_th and u~ (notes sec. 1.3; sec. 7.3 shows this reading reproduces Fig. 4's efforts),
-so Q is in 1/rad^2 (angles), 1/(rad/rad)^2 (rates), 1/m^2 and 1/(m/rad)^2 (offset) and R in
-1/(N s^2)^2 or 1/(N m s^2)^2; the poles and h are in units of the orbit rate n.
-
-Conversion to SI time (derived here). On the design's circular orbit thetadot = n is constant, so
-q' = q_dot / thetadot and q'' = q_ddot / thetadot^2. The design gives u~ = -K_q q - K_v q', so
-    u = thetadot^2 u~ = -(thetadot^2 K_q) q - (thetadot K_v) q_dot,
-i.e. K_SI = [thetadot^2 K_q, thetadot K_v] acting on [q, q_dot] (N or N m per rad, per rad/s,
-per m, per m/s). The current orbit rate is used (on an elliptic orbit this ignores the thetaddot
-terms of the theta form, which the model's circular-orbit theta_form does not carry either).
-The lengths enter the design as l, l' = l_dot / thetadot and l'' = l_ddot / thetadot^2; l_ddot
-comes from the model's length profile when `command` is given the time, else it is taken as 0
-(it only enters C and K through the small crawl-acceleration terms). P (the crawl's forcing) is
-not fed forward: the paper's Fig. 12 shows "a small deviation caused by P".
-
-Defaults (ours; the paper states neither the weights per figure nor h). Q: the paper's typical
-1e10 (angles), 1e5 (angle rates), 1 (offset and its rate). R and h per input set
-(DEFAULT_INPUT_WEIGHTS, DEFAULT_DEGREE_OF_STABILITY), each inside the paper's 1e-5..1e-10:
-- thruster: R = 1e-6 (thrusters, wheel), h = 3.75: the smallest h with which the paper's criterion
-  (dominant poles left of -1 and within +/-45 deg, tether_control.lqr) holds at l1 = l2 = 5 km.
-  The price is larger efforts than Fig. 4's (the notes' sec. 7.3 design with h = 0 matches Fig. 4
-  but has its dominant pair at 62 deg).
-- hybrid: R = 1e-6 (thrusters, wheel), 1e-9 (offset force), h = 2.75: meets the criterion at
-  5 km with a 35 m peak offset from the Fig. 4 disturbances.
-- offset_thruster: R = 1e-7 (thrusters), 1e-6 (wheel), 1e-8 (offset force), h = 0.5. The other
-  sets' weights are not usable here: with R = 1e-6 / 1e-9 and h = 2.75 the linear closed loop
-  itself swings the trolley 2.4 km (and the station 158 deg) from the Fig. 4 disturbances, and
-  the nonlinear run diverges. Designs that meet the criterion with the offset inside the plate
-  exist at 5 km (R = 1e-8 / 1e-10, h = 2.75: x 11 m) but need kilonewton thrusts and diverge at
-  500 m. This set's dominant poles (-1.15 +/- 5.35j at 5 km) are left of -1 but outside the
-  +/-45 deg sector; its efforts are close to the paper's Fig. 6 (docs/elevator.md).
-
-Scheduling. While the lengths do not change (stationkeeping) the last design is reused. During a
-crawl the design follows GainSchedule: every `every_n_steps` commands, and every command once the
-near segment l1 is below `fine_below_l1_m` (default: the crawl's exponential phase, a tenth of the
-tether; the paper redesigns every step from the start of the exponential deceleration).
-
-Interpolated schedule (`schedule: interpolated`, ours). On a rigid tether the lengths, their rates
-and accelerations are the profile's, so the design model is a known function of the manoeuvre
-time on each moving phase of the profile (l2 = l_t - l1 throughout; l1', l1'' jump between
-phases, so each phase is one table segment). tether_control.lqr.GainTable precomputes the
-designs there (knots at most `schedule_max_spacing_s` apart, bisected where the cubic Hermite
-prediction misses the exact design at an interval midpoint by more than `schedule_rtol`
-relative, down to `schedule_min_spacing_s`; intervals that still miss are left to the exact
-design) and the controller reads K from it on the same update cadence. The table is used only
-when the state is on the profile path (lengths within length_tolerance_m, rates within
-length_tolerance_m per second) at the orbit rate it was built for (relative 1e-9); anywhere
-else the update is the exact design. Measured errors: docs/elevator.md.
+The design model is the paper's linear model in true anomaly (App. III); the gains are
+converted to SI time for the plant, and redesigned along a crawl (every `every_n_steps`, or
+from an interpolated table of designs, `schedule: interpolated`). The design model's units, the
+SI conversion, the defaults of each input set and the schedules are in docs/elevator.md
+("The LQR controller in detail").
 """
 
 from __future__ import annotations

@@ -1,57 +1,10 @@
 """Orbit pumping by retrieval and deployment in quasi-equilibrium (Ferro Ardanuy 2017, seed 003).
 
-The law (thesis sec. 2.3, eqs. 20-39, rebuilt here because the OCR lost them). Set the libration
-acceleration and rate to zero in the libration equation of tether_sim.models.pumping and neglect
-nu_ddot (the thesis's quasi-equilibrium assumption):
-    0 = -2 l_dot nu_dot + r sin(theta) (c1 - c2),     c_i = mu/|r_i|^3.
-Expanding c1 - c2 to second order in l/r (binomial series, thesis eqs. 25-32),
-    c1 - c2 = n^2 [ -3 cos(theta) l/r + 3/2 (5 cos^2(theta) - 1) beta (l/r)^2 ],
-    beta = (l1^2 - l2^2)/l^2 = (m2 - m1)/(m1 + m2) = (k - 1)/(k + 1),
-and taking nu_dot = n = sqrt(mu/r^3) gives the length-rate law (thesis eq. 35)
-    l_dot = a l + b l^2,   a = -3/2 n sin(theta) cos(theta),
-                           b = 3/4 n sin(theta) (5 cos^2(theta) - 1) beta / r.
-Its solution from a stage's start (tau = t - t_stage, l(0) = l_s; thesis eq. 36, appendix A):
-    l(tau) = l_s e^(a tau) / (1 - b l_s (e^(a tau) - 1)/a).
-The classic law (Arnold; equal masses) is b = 0: l = l_s e^(a tau). Equal masses make beta = 0,
-so both laws agree there, as the thesis says. theta > 0 gives a < 0: retrieval; theta < 0
-deployment. n and r are taken at each stage's start (the thesis holds them constant).
-
-The reel is a rate servo, l_ddot = (u - l_dot)/tau_reel (the model's input u is the commanded
-length rate), so the controller inverts it: over each control period of length dt it holds
-    u = r(t_m) + tau_reel r_dot(t_m) + (l_law(t) - l)/t_track,   r = l_dot_law, t_m = t + dt/2,
-the law's rate, the servo's lag and a length-tracking term: the reel then follows the
-prescribed l(t) as the thesis integrates it, without drift.
-
-Libration tracking (ours; `libration_feedback_bandwidth` > 0). The law is open loop in theta,
-and retrieval anti-damps the libration (the -2 (l_dot/l) theta_dot term): a stage that starts
-off its equilibrium, or with a libration rate, drifts away, and at 45 deg the gravity gradient
-gives no stiffness (d/dtheta of sin cos is cos 2 theta = 0). The libration equation of the model,
-    theta_ddot = (-2 l_dot psi_dot + r sin(theta) (c1 - c2)) / l - nu_ddot,
-is solved for the length rate that gives a wanted theta_ddot (everything else is measured or
-computed from the measured state with exact gravity):
-    l_dot = (r sin(theta) (c1 - c2) - l (theta_ddot_cmd + nu_ddot)) / (2 psi_dot),
-    theta_ddot_cmd = theta_ddot_ref - 2 zeta w (theta_dot - theta_dot_ref)
-                     - w^2 (theta - theta_ref),
-so the libration error obeys e_ddot + 2 zeta w e_dot + w^2 e = 0 with the reel alone. At the
-stage's angle with theta_dot = 0 this is the exact quasi-equilibrium rate, which the thesis's
-second-order law approximates (to 3e-5 relative at l = 100 km, r = 8000 km). At a switch the
-reference theta_ref goes from the angle the tether has to the next stage's angle along a
-rest-to-rest quintic in `transition_time_s`: the reel turns the tether, no couple is needed.
-Braking: the tether pulls only while the reel's outward acceleration stays below about
-n^2 l (3 cos^2(theta) - 1) + l psi_dot^2 (`taut_fraction` of it is allowed), so a retrieval at
-several m/s cannot be stopped at once: with tracking on, a retrieval ends when the length,
-less the distance the reel needs to stop at that acceleration, reaches lambda l0.
-
-The cycle (thesis sec. 2.4.1): retrieve at the retrieval angle from l0 down to lambda l0 (the
-length factor), switch, deploy at the deployment angle back to l0, repeat. At a switch the
-thesis sets the libration angle to the next stage's angle ("determining the new libration angle
-as the optimal deployment one"): the state jumps, which a real tether cannot do. Here the
-libration state is never touched; `transition` says what happens instead:
-  free  the next stage's law starts at once and the tether librates from where it is;
-  slew  a couple (the model's `libration_couple_N_m`, e.g. thrusters on the end masses) first
-        turns the tether to the next stage's angle along a rest-to-rest quintic in `slew_time_s`
-        with the reel held, then the law starts. The couple is an external torque: the
-        angular impulse and the work it costs are integrated by the model and reported.
+The length-rate law of the thesis (eq. 35, rebuilt here because the OCR lost it), held by
+inverting the reel's rate servo; optional libration tracking (ours) and, at a stage switch,
+a free or slewed transition instead of the thesis's jump of the libration state. The law's
+derivation, the servo inversion, the tracking, braking and the cycle: docs/pumping.md ("The
+controller in detail").
 """
 
 from __future__ import annotations

@@ -1,10 +1,8 @@
 """A CDR codec for the hot lock-step messages, derived from their .msg definitions.
 
-Why: an rclpy message object costs far more than the bytes: per TetherState 25 us to build and
-serialize, 18 us to deserialize and read, against 1.4 us / 3.3 us here (the hand-written codec
-this replaced: 1.9 / 6.8 us); bench/codec.py, one run of bench/run_all.py, 2026-12-15 14:08 UTC,
-a loaded 2-core machine. So the nodes publish and take these messages raw (bytes). Nothing
-here is hand-written per message: the field list comes from the .msg files
+Why: an rclpy message object costs far more than the bytes (about 10 x per TetherState,
+bench/codec.py; docs/benchmarks.md), so the nodes publish and take these messages raw (bytes).
+Nothing here is hand-written per message: the field list comes from the .msg files
 (tether_msgs_py.msg_definitions, nested types such as std_msgs/Header flattened to dotted
 paths like 'header.stamp.sec'), so a field added to a .msg is on the wire without a change here.
 
@@ -14,12 +12,10 @@ paths like 'header.stamp.sec'), so a field added to a .msg is on the wire withou
 - Decoding (`MessageCodec.decoder`): a function generated from the field list that reads the
   requested fields by name and skips the rest (runs of fixed-size fields are one unpack).
 
-Format: what rmw_fastrtps puts on the wire for ROS 2 messages, plain CDR (XCDR1), little
-endian: a 4-byte encapsulation header 00 01 00 00, then the fields in .msg order, each aligned
-to its size relative to the first byte after the header; strings and sequences start with a
-uint32 count (strings count their terminating NUL); an empty sequence is not padded. Arrays of
-nested messages and wstring are not supported (no hot message has them).
-tests/test_ros_nodes.py checks both directions against rclpy's serialize/deserialize_message.
+Format: plain CDR (XCDR1) as rmw_fastrtps puts it on the wire, little endian; the layout
+rules are in docs/protocol.md ("The wire format"). Arrays of nested messages and wstring are not
+supported (no hot message has them). tests/test_ros_nodes.py checks both directions against
+rclpy's serialize/deserialize_message.
 """
 
 from __future__ import annotations

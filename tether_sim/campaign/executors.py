@@ -7,7 +7,7 @@ same seeds, same numbers.
          A worker that dies (killed, out of memory) breaks the pool: the rows completed so far
          are kept and the campaign stops, to be finished with --resume. The driver also checks
          the workers every WATCH_PERIOD_S: a worker killed while it held the pool's call queue
-         can leave the pool waiting for ever (1 of 10 runs of the kill test here, and one in CI).
+         can leave the pool waiting for ever.
   dask   distributed.Client on a LocalCluster of `workers` single-threaded worker processes,
          or on a running scheduler (`address`). A worker that dies is replaced by its nanny and
          its tasks rerun elsewhere; a chunk that kills workers repeatedly (distributed's

@@ -1,30 +1,6 @@
 """Campaign files: parse and validate everything before a single run starts.
 
-Layout (unknown keys are errors; docs/campaigns.md has the full description):
-
-    name: retrieval_montecarlo          # [A-Za-z0-9_-]
-    description: free text
-    kind: sweep                         # or optimize (scipy.optimize.minimize over a cost)
-    base_scenario: ../scenarios/retrieval.yaml   # relative to this file
-    overrides: {run.duration_orbits: 4}          # fixed changes applied to every case
-    parameters:                         # dotted paths into the scenario mapping
-      - {path: model.params.orbit.eccentricity, kind: grid, start: 0.0, stop: 0.3, num: 31}
-      - {path: controller.params.phase, kind: list, values: [retrieve, deploy]}
-      - {path: initial_state.theta_deg, kind: random, distribution: normal,
-         params: {mean: 5.0, std: 1.0}, seed: 7}
-    samples: 1000                       # Monte Carlo draws (random parameters)
-    seed: 2026                          # campaign seed: per-case seeds and default draw seeds
-    seed_path: measurement.seed         # optional: the scenario field given each case's seed
-    metrics: [max_tension_N, settling_time_orbits, events_slack]
-    output: ../../runs/campaigns/retrieval_montecarlo   # relative to this file; --out wins
-    keep_logs: false                    # true: <output>/logs/<case_id>.mcap (Python loop)
-    loop: auto                          # auto | compiled | python
-    executor: {kind: local, workers: 2} # or {kind: dask, workers: 2} / {kind: dask, address: ...}
-    analysis: {...}                     # optional: tether_sim.campaign.analyses
-    optimize: {...}                     # kind: optimize only: tether_sim.campaign.optimize
-
-Grid and list parameters combine as a Cartesian product (the first parameter varies
-slowest); random parameters are drawn `samples` times for every grid point.
+Unknown keys are errors; docs/campaigns.md ("The campaign file") describes every field.
 Parameter paths are checked against the scenario itself: the first case is built with every
 value applied (parse_scenario), so a path the scenario does not know fails here, naming it.
 """
