@@ -2,10 +2,10 @@
 
     .venv/bin/python -m bench.node_stops --stops 200        (about 2 s a stop)
 
-Each cycle starts a lyapunov_controller (config/params/lyapunov_controller.yaml), optionally
-feeds it a burst of TetherStates from this process and waits for its commands, then sends
-SIGINT to its process group and records the exit code (0 = a clean stop; -11, a segmentation
-fault, is librcl's crash when a guard condition is destroyed under rclpy's signal thread). Loopback only, a domain of
+Each cycle starts a lyapunov_controller (config/params/lyapunov_controller.yaml), optionally feeds
+it a burst of TetherStates from this process and waits for its commands, then sends SIGINT to its
+process group and records the exit code (0 = a clean stop; -11, a segmentation fault, is librcl's
+crash when a guard condition is destroyed under rclpy's signal thread). Loopback only, a domain of
 its own, every process stopped by its group, bounded waits.
 """
 

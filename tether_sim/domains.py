@@ -1,10 +1,11 @@
 """A ROS_DOMAIN_ID that no other run on this machine holds.
 
-Two runs in one DDS domain see each other's topics, and an id derived from the pid alone
-can be another runner's too. A runner that is not given a domain therefore claims one: an exclusive, non-blocking lock (flock) on `<lock dir>/domain-<id>.lock` for each
-candidate id in 1..232 (Fast DDS accepts 0-232; 0 is left to a ROS system next door), starting
-at a pid-derived offset so concurrent runners rarely try the same ids first. The lock is the
-kernel's: it goes with the process, so a killed runner never leaves a domain taken.
+Two runs in one DDS domain see each other's topics, and an id derived from the pid alone can be
+another runner's too. A runner that is not given a domain therefore claims one: an exclusive,
+non-blocking lock (flock) on `<lock dir>/domain-<id>.lock` for each candidate id in 1..232 (Fast DDS
+accepts 0-232; 0 is left to a ROS system next door), starting at a pid-derived offset so concurrent
+runners rarely try the same ids first. The lock is the kernel's: it goes with the process, so a
+killed runner never leaves a domain taken.
 """
 
 from __future__ import annotations

@@ -3,10 +3,10 @@ what a dead runner left behind.
 
 A run is built in `<out>/<name>-<UTC>.partial` (`new_run_folder`) and renamed when it ends
 (`move_run_folder`, which also rewrites the paths its params files and metrics.json name,
-`relocate_params_files`). The runner writes `runner.pid` into that folder as soon as it exists: JSON with its pid, the start
-time of that process (field 22 of /proc/<pid>/stat, clock ticks since boot, so a pid taken by
-another process later is told apart), the host, and the pids of the node processes it started
-(`nodes`, filled in by tether_sim.ros_runner as they start).
+`relocate_params_files`). The runner writes `runner.pid` into that folder as soon as it exists: JSON
+with its pid, the start time of that process (field 22 of /proc/<pid>/stat, clock ticks since boot,
+so a pid taken by another process later is told apart), the host, and the pids of the node processes
+it started (`nodes`, filled in by tether_sim.ros_runner as they start).
 
 A `.partial` folder whose runner is gone (killed with SIGKILL, the machine restarted) is never
 going to be finished: `stale_reason` says so, and `mark_stale_partials` (called by the next
