@@ -1,11 +1,10 @@
 """Fault kind `scenarios`: a valid scenario (config/scenarios/*.yaml) mutated at random.
 
-Documented (README "Bad input", docs/architecture.md "Validation", tethersim --help): bad
-input stops before anything is written, exit code 2, one line `tethersim: error: ...` naming
-the file, the field and its allowed range; never a traceback. Each fault writes one bad
-scenario (or names a path that is not a scenario file) and runs `tethersim check` and
-`tethersim run` on it (over ROS 2 or --inprocess, drawn); both must refuse it that way and
-leave --out empty.
+Documented (docs/usage.md "Check and bad input", docs/architecture.md "Validation", tethersim
+--help): bad input stops before anything is written, exit code 2, one line `tethersim: error: ...`
+naming the file, the field and its allowed range; never a traceback. Each fault writes one bad
+scenario (or names a path that is not a scenario file) and runs `tethersim check` and `tethersim
+run` on it (over ROS 2 or --inprocess, drawn); both must refuse it that way and leave --out empty.
 
 Mutations (each always invalid, so a refusal is the only right answer):
   value        a number of the scenario replaced by nan, a string, a boolean, a list, a mapping

@@ -1,45 +1,12 @@
 """Replay an MCAP run log on its ROS 2 topics.
 
     python -m tether_sim.replay runs/retrieval/retrieval.mcap --rate 100
-    python -m tether_sim.replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
-    python -m tether_sim.replay --ros-args --params-file replay.yaml
-        (replay.yaml: replay: {ros__parameters: ...})
     ros2 run tether_sim replay --ros-args -p mcap_path:=run.mcap -p rate:=100.0
 
-Every recorded message is published on its topic with its type, in the log's order, as the
-CDR bytes that were recorded (rclpy publishes `bytes` as a serialized message), so a replay
-costs no (de)serialization and republishes exactly what the recorder got.
-
-Pacing: `rate` = 0 publishes as fast as possible; rate > 0 is a real-time factor on the log's
-clock, i.e. sim time: a message stamped t is published at wall time
-start + (t - t_first) / rate. The stamp is the message's header stamp (the /clock value for
-rosgraph_msgs/Clock), which the recorder also stores as the MCAP publish_time; messages
-without a readable stamp use their log time. /clock is replayed too, so nodes with
-use_sim_time follow the replayed time.
-
-The clock at rate 0: /clock is published as fast as everything else, so the log's whole sim
-time passes in the replay's wall time (the 4-orbit log of `make demo`, 63,880 messages of
-which 21,290 on /clock, went out in 0.63 s with nobody listening). A node with use_sim_time
-sees its clock run through the log's times at whatever speed the messages go out, with no
-fixed ratio to wall time, so its sim-time timers and sleeps tell nothing about pacing. Use
-rate > 0 for nodes that follow /clock; rate 0 is for subscribers that only take the
-messages (a recorder, an analysis script). The replay itself keeps wall time.
-
-Waiting for subscribers: DDS discovery matches a new publisher with the subscribers already
-running only after a while (tens to hundreds of ms); a replay at rate 0 would be over by
-then and nobody would receive anything. So by default at rate 0 the replay waits, before the
-first message, until at least one replayed topic has a matched subscriber, and then up to
-0.5 s more for the other topics to match too (the endpoints of one subscriber process are
-discovered together); at most `wait_for_subscribers_s` (DEFAULT_WAIT_S = 10 s), after which
-it says so on stderr and publishes anyway. At rate > 0 it does not wait unless asked.
-0 turns the wait off (`--no-wait`).
-
-ROS parameters (rclpy's own argument handling: `-p`, `--params-file`, remapping; node name
-`replay`): mcap_path, rate, topics, wait_for_subscribers_s (< 0: the default for the rate);
-command-line options win.
-
-The replay runs in a private rclpy context (safe inside a process that uses rclpy itself),
-with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless the caller's environment sets it.
+Every recorded message is published on its topic, in the log's order, as the CDR bytes that
+were recorded (no (de)serialization), paced on the log's sim time by `rate` (0: as fast as
+possible, after waiting for a subscriber to match). Pacing, the clock at rate 0, the wait for
+subscribers and the ROS parameters: docs/usage.md ("Replay").
 """
 
 from __future__ import annotations
