@@ -1,25 +1,9 @@
 """LQR design for the tethered elevator (Modi, Bachmann & Misra 1993, secs. 3.2, 4, 5.3).
 
-Pure numpy/scipy: no ROS, no model import. The caller supplies the linearised (A, B).
-
-Design (paper sec. 3.2). Infinite-horizon LQR, J = integral (x^T Q x + u^T R u) dt, Q and R
-diagonal in the paper. With a prescribed degree of stability h >= 0 the Riccati equation is
-solved for A_h = A + h I:
-    A_h^T S + S A_h - S B R^-1 B^T S + Q = 0,   K = R^-1 B^T S,   u = -K x.
-A_h - B K is Hurwitz, so every pole of A - B K = (A_h - B K) - h I lies left of -h.
-
-Units. Poles and h are in the time unit of A. The paper writes the model in true anomaly
-(App. III), so there the poles are multiples of the orbit rate and the criterion "left of -1"
-means a decay of at least one radian of true anomaly per e-fold (docs/elevator_source_notes.md
-sec. 1.3-1.4).
-
-Dominant poles (paper sec. 4, Fig. 3: "dominant closed-loop poles left of -1 and approximately
-inside the +/-45 deg sector"). We read "dominant" in the classical sense: the slowest poles, which
-set the transient. Precisely: the poles whose real part is at least 1/dominance_ratio of the
-slowest pole's real part, Re(p) >= Re(p_slowest) * dominance_ratio (real parts negative), with
-dominance_ratio = 5 (the usual rule that poles five times further left are negligible). Fast
-poles far to the left (heavily weighted angles give some) may sit outside the sector without
-failing the criterion; `meets_criterion(..., dominance_ratio=inf)` checks all poles.
+Pure numpy/scipy: no ROS, no model import. The caller supplies the linearised (A, B); the design
+has a prescribed degree of stability h (every pole left of -h), and the paper's criterion on the
+dominant poles is checked here. The design, its units and the reading of "dominant":
+docs/elevator.md ("LQR design with a prescribed degree of stability").
 """
 
 from __future__ import annotations

@@ -1,36 +1,9 @@
 """Lyapunov tension and out-of-plane thrust law for the dumbbell tether (Abel 2006, eqs. 4.22-4.31).
 
-Derivation (done here because the OCR'd signs of eqs. 4.24-4.27 are not reliable).
-Nondimensional circular-orbit dynamics, tau = n t, lambda = r/L, T and F scaled by m n^2 L
-(Abel eq. 4.1). Their Jacobi integral (Abel eq. 4.16) is
-    H = 1/2 lambda'^2 + 1/2 lambda^2 (V1 - 3),
-    V1 = theta'^2 cos^2 phi + phi'^2 + 3 cos^2 phi sin^2 theta + 4 sin^2 phi  (>= 0, 0 at rest),
-and, the frame being uniformly rotating, H changes only by the power of the non-conservative
-generalized forces, Q_lambda = -T and Q_phi = F lambda:   H' = -T lambda' + F lambda phi'.
-With lambda frozen the angular motion conserves V1, so along the dynamics
-    V1' = -(4 lambda'/lambda) [theta'(1 + theta') cos^2 phi + phi'^2] + 2 F phi'/lambda
-(Abel eq. 4.21). The candidate (Abel eq. 4.23)
-    V = 1/2 [lambda'^2 + K1 (lambda - lambda_f)^2 + (K2 + lambda^2) V1]  = H + 3/2 lambda^2
-        + 1/2 K1 (lambda - lambda_f)^2 + 1/2 K2 V1
-is positive definite for K1, K2 > 0, and
-    V' = lambda' [-T + 3 lambda + K1 (lambda - lambda_f)
-                  - (2 K2/lambda)(theta'(1+theta')cos^2 phi + phi'^2)]
-         + F phi' (lambda^2 + K2)/lambda.
-Choosing
-    T = 3 lambda + K1 (lambda - lambda_f) - (2 K2/lambda) [theta'(1 + theta') cos^2 phi + phi'^2]
-        + K3 lambda'
-    F = -K4 lambda phi'
-gives V' = -K3 lambda'^2 - K4 (lambda^2 + K2) phi'^2 <= 0 (Abel eq. 4.27). Note the minus sign
-on the K2 term: the OCR of eq. (4.25) shows a plus, the dimensional eq. (4.30) a minus; the
-derivation above settles it. F = -K4 lambda phi' is the form consistent with eqs. (4.27) and
-(4.31) (F_phi = -K4 r m omega phi_dot).
-Dimensional form (Abel eq. 4.30-4.31), with the orbit rate omega (= n on a circular orbit; the
-current f_dot on an elliptic one, where the law is no longer a Lyapunov design):
-    T = m omega^2 [3 r + K1 (r - r_f)] - (2 K2 m L^2 / r)[theta_dot (omega + theta_dot) cos^2 phi
-        + phi_dot^2] + K3 m omega r_dot,
-    F_phi = -K4 m omega r phi_dot.
-The tension is clipped at >= 0 (a tether cannot push) and at the reel's maximum; the thrust at
-+/- the thruster limit. Where a clip is active V' <= 0 is no longer guaranteed.
+T and F make the Lyapunov candidate of Abel eq. 4.23 decrease along the dynamics,
+V' = -K3 lambda'^2 - K4 (lambda^2 + K2) phi'^2 <= 0, in nondimensional and dimensional forms;
+the tension is clipped at >= 0 and the thrust at its limit. The law is derived again (the OCR'd
+signs are not reliable): docs/dumbbell3d.md ("The Lyapunov law's derivation").
 """
 
 from __future__ import annotations

@@ -1,33 +1,10 @@
 """LQR and output feedback for `platform3d` (seed 002, the note "Dynamics and Control of a Space
 Platform with a Tethered Subsatellite", section "Application of the Linear Quadratic Regulator").
 
-Design model. The note designs one infinite-horizon LQR per subsystem of its linearized
-equations, in its nondimensional variables (time tau = omega t):
-    in-plane      X_in  = (eps, theta_v, alpha_v, eps', theta_v', alpha_v'), U_in  = (u_T, u_pitch)
-    out-of-plane  X_out = (phi, psi, gamma, phi', psi', gamma'),           U_out = (u_roll, u_yaw)
-J = integral (X^T Q X + U^T R U) dtau, U = -K X. The model supplies that linearization at its
-nonlinear stationkeeping equilibrium with the scalings (`model.note_linearization()`, read by
-attribute: this package never imports the simulator): x_nd = S (x - x_eq), u = U_s u_nd.
-So the gain in SI acting on the state's deviation is K_SI = U_s K_nd S, and the command is
-    u = -K_SI (x - x_eq)          (tension modulation in N, torques in N m)
-clipped to the model's input limits. Poles and the degree of stability are in units of omega.
-
-Weights (ours: the note prints neither its Q and R nor its "optimal design point", only the
-variation of the least-damped mode with them, Figs. 2-3): Q = I, R = I in the note's variables.
-With them the slowest in-plane pair is -0.387 +/- 2.320j and the slowest out-of-plane pair
--0.052 +/- 1.996j (the subsatellite's out-of-plane swing, reached only through the attachment
-offset), so the in-plane subsystem settles about 7 times faster, as the note's Fig. 4 shows.
-
-`design: subsystems` (the note's) places the two designs in one 4 x 12 gain; with h2 != 0 the
-subsystems are coupled and the block gains are checked on the coupled linear model (an
-unstable result is an error that says to use `design: coupled`, one 12-state design with the
-same weights as blocks).
-
-Output feedback (`feedback: estimate`): the note measures the tether length and rate and the
-platform angles and rates. A steady-state Kalman filter (tether_control.estimator) on the same
-nondimensional model estimates the whole state from those; the LQR acts on the estimate. The
-filter's weights are design weights in the note's variables (defaults below); the simulated
-noise is the sim's (`measurement` section of the scenario).
+One LQR per subsystem of the note's nondimensional linearization (or one coupled design),
+converted to SI gains on the state's deviation from the equilibrium; optionally on the estimate
+of a steady-state Kalman filter from the note's measurements. The design model, the weights and
+the output feedback: docs/platform3d.md ("The LQR and output-feedback controller in detail").
 """
 
 from __future__ import annotations

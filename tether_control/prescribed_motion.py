@@ -2,25 +2,10 @@
 simulated system follow a prescription (hub spin, tether lengths, collector radii as functions
 of time), in the spirit of the report's "Prescribed Motion" (seed 004, eqs. 27-31).
 
-At every control step the controller rebuilds the state from the observation
-(`model.state_from`), solves the constrained equations of motion M a = f + J^T lambda,
-J a = gamma with the model's own O(N) solver (`model.constraint_solution` on
-`model.compile_prescription(...)`), and turns the physical constraint forces
-(`model.constraint_forces`, eq. 31) into commands:
-    hub_spin_<axis>            hub_torque_<axis>_N_m     += the constraint torque
-    tether_<i>_length          tether_<i>_tension_N      = the constraint tension (the tether
-                                                           must be of law known_tension)
-    collector_<i>_radius       collector_<i>_force_*_N   += F u (u: O -> P_i), and the reaction
-                               hub_force_*_N             -= F u  (an actuator between O and P_i)
-The command is held over the control period (zero-order hold), so on top of the feedforward a
-PD term on the residual brings the system back to the prescription:
-    length, radius   m_i (w_n^2 e + 2 zeta w_n e_dot)  (pull more when too long; e = c - c(t))
-    spin             -I_kk k_spin (omega_k - w(t))
-The residual between the prescription and the simulated motion is a metric of the run
-(tether_sim.analysis.multitether_metrics: prescription_residual_max_m / _rad_s).
-
-This package does not import the simulator: the model object comes through the plug and is
-used through its declared members (tether_sim.models.multitether.MultiTether docstring).
+The constraint forces of the model's own solver as feedforward, plus a PD term on the residual
+(the command is held over the control period). Which force answers which prescription, and the
+PD terms: docs/multitether.md ("The `prescribed_motion` controller in detail"). This package
+does not import the simulator: the model comes through the plug.
 """
 
 from __future__ import annotations
