@@ -4,8 +4,6 @@ Two ways to turn a TetherState / ActuatorCommand into bytes and back:
 - `rclpy`: the generated message object (tether_msgs_py.convert.*_to_msg) and rclpy's
   serialize_message / deserialize_message, then reading the fields a controller needs;
 - `generated`: tether_msgs_py/cdr.py, layouts and decoders derived from the .msg files.
-(The hand-written codec it replaced was compared here until the messages gained run_id and
-applied_inputs; its numbers are in the history of bench/results.json.)
 The state is the retrieval scenario's (dumbbell3d: 3 coordinates, 1 tether, 2 outputs) and the
 elevator's (6 coordinates, 2 segments), the command a two-channel one.
 
@@ -62,10 +60,13 @@ def measure(loops: int = 20000) -> dict:
         enc_new = new.StateEncoder(snap)
         data = enc_new.encode(snap, sec, nsec)
         # field by field, not bytes: rclpy leaves the CDR alignment padding uninitialised
-        if serialize_message is not None and deserialize_message(data, TetherState) != state_to_msg(snap):
+        if (serialize_message is not None
+                and deserialize_message(data, TetherState) != state_to_msg(snap)):
             raise RuntimeError(f"{label}: the codec's bytes are not the state rclpy encodes")
-        out[f"codec_state_{label}_encode_us_generated"] = _best_us(lambda: enc_new.encode(snap, sec, nsec), loops)
-        out[f"codec_state_{label}_decode_us_generated"] = _best_us(lambda: new.decode_state_inputs(data), loops)
+        out[f"codec_state_{label}_encode_us_generated"] = _best_us(
+            lambda: enc_new.encode(snap, sec, nsec), loops)
+        out[f"codec_state_{label}_decode_us_generated"] = _best_us(
+            lambda: new.decode_state_inputs(data), loops)
         if serialize_message is not None:
             def rclpy_encode():
                 return serialize_message(state_to_msg(snap))

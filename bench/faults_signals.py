@@ -3,7 +3,7 @@
 A short lock-step run (`tethersim run <4000 s retrieval> --out DIR` over ROS 2) is started;
 the target's pid is read from the run folder's runner.pid (tether_sim.run_folders: the
 runner's pid, and the nodes' as they start); after a random delay the signal goes to that pid
-alone. Documented outcome (tethersim --help, README "Run folders", tether_sim/ros_runner.py,
+alone. Documented outcome (tethersim --help, docs/usage.md "Run folders", tether_sim/ros_runner.py,
 tether_base/node_runtime.py EXIT_*):
     the run had completed            exit 0, final folder, the numbers of the in-process run
     runner SIGINT                    exit 130 ("tethersim: interrupted"), `.failed`
@@ -12,8 +12,8 @@ tether_base/node_runtime.py EXIT_*):
                                      (parent-death signal); `tethersim analyze` of the folder
                                      recognises the dead runner and marks it `.failed`
     a node (sim, controller,         exit 1 ("tethersim: run failed: ..."), `.failed`, the
-    recorder), any signal            reason in metrics.json naming the node (issue 9 "Honest
-                                     outcomes": a run whose node did not finish is failed)
+    recorder), any signal            reason in metrics.json naming the node (a run whose
+                                     node did not finish is failed)
 Always: metrics.json of a failed run says why, the MCAP is readable or refused with a
 message, no traceback, and no process of the run is left.
 """

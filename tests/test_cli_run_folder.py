@@ -76,7 +76,8 @@ def test_params_files_of_a_finished_run_name_existing_paths_and_start_the_sim(tm
 
 
 def test_relocate_rewrites_only_paths_below_the_old_folder(tmp_path):
-    from tether_sim.ros_runner import relocate_params_files, write_params_files
+    from tether_sim.ros_runner import write_params_files
+    from tether_sim.run_folders import relocate_params_files
 
     old, new = tmp_path / "x.partial", tmp_path / "x"
     write_params_files({"sim": {"scenario_file": str(old / "scenario.yaml"), "mode": "lockstep",
@@ -85,4 +86,5 @@ def test_relocate_rewrites_only_paths_below_the_old_folder(tmp_path):
     assert relocate_params_files(new, old) == [new / "params" / "sim.yaml"]
     p = yaml.safe_load((new / "params" / "sim.yaml").read_text())["sim"]["ros__parameters"]
     assert p == {"scenario_file": str(new.resolve() / "scenario.yaml"), "mode": "lockstep",
-                 "other": str(tmp_path / "x.partial2" / "a.yaml"), "topics": [str(new.resolve() / "t")]}
+                 "other": str(tmp_path / "x.partial2" / "a.yaml"),
+                 "topics": [str(new.resolve() / "t")]}

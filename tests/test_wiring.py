@@ -321,7 +321,8 @@ def _commands(scenario, model) -> np.ndarray:
     loop, whose commands equal run_inprocess's (tests/test_batch.py)."""
     names = list(model.input_names)
     if scenario.name.endswith("_thesis"):
-        result = run_compiled(model, scenario.build_controller(model), build_plant(scenario, model).x,
+        result = run_compiled(model, scenario.build_controller(model),
+                              build_plant(scenario, model).x,
                               scenario.run.control_period_s, scenario.run.n_steps,
                               scenario.run.integrator)
         assert result.clipped_commands == 0

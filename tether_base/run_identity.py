@@ -1,26 +1,11 @@
 """Run identity: which run a node serves, and the start-up handshake (docs/protocol.md).
 
-Several runs may share one DDS domain (a user's choice, or two runners forced into one); a
-run's messages must never steer another. Every run has an unguessable id (`new_run_id`, 128
-random bits). The sim stamps it on every TetherState and Event (`run_id`); a command is
-integrated only if it carries it (copied from the state it answers) and comes from the node
-the wiring names. The peers (controllers, the recorder) serve one run each:
-    - with the `run_id` parameter (the runner sets it on every node): that run only;
-    - without it (a node started by hand): the first run they hear of, from the sim's
-      `run_waiting` Event or the first state; other runs' messages are then dropped.
-Start-up handshake, on /tether/events (reliable, transient-local, so the order of starting
-does not matter):
-    sim   -> run_waiting  (source "sim", run_id)      until step 0
-    peer  -> peer_ready   (source = its node name, run_id = the run it serves)
-The sim publishes step 0 only when every node it waits for said peer_ready with its id (and is
-matched on the topics), so another run's nodes of the same names cannot start it.
-
-A peer with outputs (a controller's command publisher) says peer_ready only once each output's
-writer has matched the subscriptions the graph shows on its topic (`outputs_matched`). DDS
-matches a reader and a writer on each side on its own: a reader may already count the writer
-while the writer does not count the reader yet, and what the writer publishes then is lost to
-it. Seen in CI: the hybrid chain's lqr_offset published its step-0 command before its writer had
-matched hybrid_switch's reader, so the switch never answered step 0 and the run was lost.
+Several runs may share one DDS domain; a run's messages must never steer another. Every run
+has an unguessable id (`new_run_id`); the sim stamps it on every TetherState and Event, and a
+peer (a controller, the recorder) serves one run: the one its `run_id` parameter names, or the
+first it hears of. `RunPeer` does a peer's side of the handshake on /tether/events
+(run_waiting from the sim, peer_ready from the peer, only once its outputs' writers have
+matched their readers: `outputs_matched`) and tells states of its run's sim from others.
 """
 
 from __future__ import annotations
@@ -30,10 +15,11 @@ import secrets
 import time
 from typing import Callable
 
+from tether_base.node_parameters import NodeParameterError, declare
 from tether_base.publisher_names import participant_of
 
-__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR", "new_run_id",
-           "check_run_id", "outputs_matched", "RunMembership", "RunPeer"]
+__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR",
+           "new_run_id", "check_run_id", "outputs_matched", "RunMembership", "RunPeer"]
 
 RUN_ID_PARAMETER = "run_id"
 RUN_WAITING = "run_waiting"
@@ -120,8 +106,6 @@ class RunPeer:
         from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
         from tether_msgs_py.topics import EVENTS_TOPIC, STATE_TOPIC
 
-        from tether_base.node_runtime import NodeParameterError, declare
-
         self._node, self._time = node, time.monotonic
         self._Event, self._dict_to_msg, self._event_to_dict = Event, dict_to_msg, event_to_dict
         self.grace_s, self.lost_s, self.check_period_s = grace_s, lost_s, check_period_s
@@ -144,7 +128,8 @@ class RunPeer:
             try:
                 check_run_id(run_id)
             except ValueError as exc:
-                raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id, str(exc)) from None
+                raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id,
+                                         str(exc)) from None
         self._pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
         self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
                                              to_rclpy(EVENTS_QOS))
@@ -158,12 +143,12 @@ class RunPeer:
         return self.membership.run_id
 
     def from_sim(self, info) -> bool:
-        """True if a /tether/state message (its rclpy message info) comes from the served
-        run's sim: the participant that published its run_waiting Event (or, if a state comes
-        first, the first state's); with a `state_source` other than the sim, from that node's
-        participant (of its peer_ready, or the first state's). A state from another
-        participant, even with the run's id, is refused (counted in `foreign_states`, said once on the node's log): a process that
-        copied the id cannot feed the controller states of its own."""
+        """True if a /tether/state message (its rclpy message info) comes from the served run's sim:
+        the participant that published its run_waiting Event (or, if a state comes first, the first
+        state's); with a `state_source` other than the sim, from that node's participant (of its
+        peer_ready, or the first state's). A state from another participant, even with the run's id,
+        is refused (counted in `foreign_states`, said once on the node's log): a process that copied
+        the id cannot feed the controller states of its own."""
         publisher = participant_of(info)
         if publisher is None:  # no publisher id from this middleware: cannot tell
             return True

@@ -1,25 +1,9 @@
 """LQR design for the tethered elevator (Modi, Bachmann & Misra 1993, secs. 3.2, 4, 5.3).
 
-Pure numpy/scipy: no ROS, no model import. The caller supplies the linearised (A, B).
-
-Design (paper sec. 3.2). Infinite-horizon LQR, J = integral (x^T Q x + u^T R u) dt, Q and R
-diagonal in the paper. With a prescribed degree of stability h >= 0 the Riccati equation is
-solved for A_h = A + h I:
-    A_h^T S + S A_h - S B R^-1 B^T S + Q = 0,   K = R^-1 B^T S,   u = -K x.
-A_h - B K is Hurwitz, so every pole of A - B K = (A_h - B K) - h I lies left of -h.
-
-Units. Poles and h are in the time unit of A. The paper writes the model in true anomaly
-(App. III), so there the poles are multiples of the orbit rate and the criterion "left of -1"
-means a decay of at least one radian of true anomaly per e-fold (docs/elevator_source_notes.md
-sec. 1.3-1.4).
-
-Dominant poles (paper sec. 4, Fig. 3: "dominant closed-loop poles left of -1 and approximately
-inside the +/-45 deg sector"). We read "dominant" in the classical sense: the slowest poles, which
-set the transient. Precisely: the poles whose real part is at least 1/dominance_ratio of the
-slowest pole's real part, Re(p) >= Re(p_slowest) * dominance_ratio (real parts negative), with
-dominance_ratio = 5 (the usual rule that poles five times further left are negligible). Fast
-poles far to the left (heavily weighted angles give some) may sit outside the sector without
-failing the criterion; `meets_criterion(..., dominance_ratio=inf)` checks all poles.
+Pure numpy/scipy: no ROS, no model import. The caller supplies the linearised (A, B); the design
+has a prescribed degree of stability h (every pole left of -h), and the paper's criterion on the
+dominant poles is checked here. The design, its units and the reading of "dominant":
+docs/elevator.md ("LQR design with a prescribed degree of stability").
 """
 
 from __future__ import annotations
@@ -194,6 +178,31 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
     nm = {"A": "A", "B": "B", "Q": "Q", "R": "R", "degree_of_stability": "degree_of_stability"}
     nm.update(names or {})
     h = number(nm["degree_of_stability"], degree_of_stability, ge=0)
+    A, B, Q, R = _checked_weights(A, B, Q, R, nm)
+    n = A.shape[0]
+
+    A_h = A + h * np.eye(n)
+    bad = uncontrollable_modes(A_h, B)
+    if bad.size:
+        modes = ", ".join(f"{lam - h:.6g}" for lam in bad)  # report poles of A itself
+        raise ParameterError("input_set" if input_set else nm["B"], input_set or "B",
+                             f"an input set that reaches every mode of A with Re >= -h = -{h:g} "
+                             f"(PBH test, rtol {PBH_RTOL:g}); unreachable: {modes}")
+    S, K, resid, resid_rel = _riccati_gain(A_h, B, Q, R, nm)
+    poles = _sorted_poles(np.linalg.eigvals(A - B @ K))
+    if poles.real.max() >= -h:
+        raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
+                             f"stabilising (slowest pole {poles[0]:.6g})",
+                             f"weights giving every pole left of -h = -{h:g}")
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles,
+                     open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
+                     degree_of_stability=float(h), riccati_residual=resid,
+                     riccati_residual_rel=resid_rel, input_set=input_set)
+
+
+def _checked_weights(A, B, Q, R, nm: Mapping[str, str]):
+    """A, B, Q, R as float arrays of matching shapes, finite, Q symmetric positive
+    semidefinite and R symmetric positive definite (symmetrised); `nm` names them in errors."""
     A = np.asarray(A, float)
     B = np.asarray(B, float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
@@ -209,7 +218,6 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
     for key, M in (("A", A), ("B", B), ("Q", Q), ("R", R)):
         if not np.all(np.isfinite(M)):
             raise ParameterError(nm[key], "a matrix with NaN or inf entries", "finite")
-
     for key, M, strict in (("Q", Q, False), ("R", R, True)):
         asym = np.linalg.norm(M - M.T)
         if asym > SYMMETRY_RTOL * np.linalg.norm(M):
@@ -222,14 +230,11 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
             raise ParameterError(nm[key], f"a matrix with smallest eigenvalue {lam[0]:.6g}",
                                  "symmetric positive semidefinite")
     Q, R = 0.5 * (Q + Q.T), 0.5 * (R + R.T)
+    return A, B, Q, R
 
-    A_h = A + h * np.eye(n)
-    bad = uncontrollable_modes(A_h, B)
-    if bad.size:
-        modes = ", ".join(f"{lam - h:.6g}" for lam in bad)  # report poles of A itself
-        raise ParameterError("input_set" if input_set else nm["B"], input_set or "B",
-                             f"an input set that reaches every mode of A with Re >= -h = -{h:g} "
-                             f"(PBH test, rtol {PBH_RTOL:g}); unreachable: {modes}")
+
+def _riccati_gain(A_h, B, Q, R, nm: Mapping[str, str]):
+    """S, K and the Riccati residual (absolute, relative) of the design of (A_h, B, Q, R)."""
     try:
         S = sla.solve_continuous_are(A_h, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
@@ -249,15 +254,7 @@ def design_lqr(A, B, Q, R, degree_of_stability: float = 0.0,
         if not r_rel_new < resid_rel:
             break
         S, K, resid, resid_rel = S_new, K_new, r_new, r_rel_new
-    poles = _sorted_poles(np.linalg.eigvals(A - B @ K))
-    if poles.real.max() >= -h:
-        raise ParameterError(nm["Q"], "weights for which the Riccati solution is not "
-                             f"stabilising (slowest pole {poles[0]:.6g})",
-                             f"weights giving every pole left of -h = -{h:g}")
-    return LqrDesign(K=K, S=S, closed_loop_poles=poles,
-                     open_loop_poles=_sorted_poles(np.linalg.eigvals(A)),
-                     degree_of_stability=float(h), riccati_residual=resid,
-                     riccati_residual_rel=resid_rel, input_set=input_set)
+    return S, K, resid, resid_rel
 
 
 def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
@@ -305,10 +302,12 @@ def design_dlqr(A, B, Q, R, period: float, degree_of_stability: float = 0.0,
     ol = np.linalg.eigvals(A)
     residual = (grow * ad).T @ S @ (grow * ad) - S - (grow * ad).T @ S @ (grow * bd) @ K + qd
     scale = np.linalg.norm(S) + np.linalg.norm(qd)
-    return LqrDesign(K=K, S=S, closed_loop_poles=poles[order], open_loop_poles=ol[np.argsort(-ol.real)],
+    return LqrDesign(K=K, S=S, closed_loop_poles=poles[order],
+                     open_loop_poles=ol[np.argsort(-ol.real)],
                      degree_of_stability=degree_of_stability,
                      riccati_residual=float(np.linalg.norm(residual)),
-                     riccati_residual_rel=float(np.linalg.norm(residual) / scale), input_set=input_set)
+                     riccati_residual_rel=float(np.linalg.norm(residual) / scale),
+                     input_set=input_set)
 
 
 # ---- interpolated gain schedule -------------------------------------------------------------
@@ -412,7 +411,8 @@ class GainTable:
     def __init__(self, plant_at: Callable, segments: Sequence[tuple[float, float]],
                  design: Callable, Q, R, degree_of_stability: float, rtol: float,
                  max_spacing: float, min_spacing: float):
-        for field, v in (("rtol", rtol), ("max_spacing", max_spacing), ("min_spacing", min_spacing)):
+        for field, v in (("rtol", rtol), ("max_spacing", max_spacing),
+                         ("min_spacing", min_spacing)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ParameterError(field, v, "a finite number > 0")
         if min_spacing > max_spacing:
@@ -420,7 +420,8 @@ class GainTable:
         self.plant_at, self.segments = plant_at, [tuple(map(float, s)) for s in segments]
         self.design, self.Q, self.R = design, np.asarray(Q, float), np.asarray(R, float)
         self.h = float(degree_of_stability)
-        self.rtol, self.max_spacing, self.min_spacing = float(rtol), float(max_spacing), float(min_spacing)
+        self.rtol = float(rtol)
+        self.max_spacing, self.min_spacing = float(max_spacing), float(min_spacing)
         self._built: dict[int, tuple] = {}
         self._lookup: dict[int, tuple] = {}  # per built segment, the hot path's form (gain)
         self._knot_values: dict[int, tuple] = {}
@@ -589,7 +590,8 @@ class GainSchedule:
         self.n_updates = 0          # gain updates, exact or interpolated
         nm = dict(names or {})
         if schedule not in ("exact", "interpolated"):
-            raise ParameterError(nm.get("schedule", "schedule"), schedule, "'exact' or 'interpolated'")
+            raise ParameterError(nm.get("schedule", "schedule"), schedule,
+                                 "'exact' or 'interpolated'")
         self.schedule = schedule
         self.table: GainTable | None = None
         if schedule == "interpolated":

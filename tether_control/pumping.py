@@ -1,56 +1,10 @@
 """Orbit pumping by retrieval and deployment in quasi-equilibrium (Ferro Ardanuy 2017, seed 003).
 
-The law (thesis sec. 2.3, eqs. 20-39, rebuilt here because the OCR lost them). Set the libration
-acceleration and rate to zero in the libration equation of tether_sim.models.pumping and neglect
-nu_ddot (the thesis's quasi-equilibrium assumption):
-    0 = -2 l_dot nu_dot + r sin(theta) (c1 - c2),     c_i = mu/|r_i|^3.
-Expanding c1 - c2 to second order in l/r (binomial series, thesis eqs. 25-32),
-    c1 - c2 = n^2 [ -3 cos(theta) l/r + 3/2 (5 cos^2(theta) - 1) beta (l/r)^2 ],
-    beta = (l1^2 - l2^2)/l^2 = (m2 - m1)/(m1 + m2) = (k - 1)/(k + 1),
-and taking nu_dot = n = sqrt(mu/r^3) gives the length-rate law (thesis eq. 35)
-    l_dot = a l + b l^2,   a = -3/2 n sin(theta) cos(theta),
-                           b = 3/4 n sin(theta) (5 cos^2(theta) - 1) beta / r.
-Its solution from a stage's start (tau = t - t_stage, l(0) = l_s; thesis eq. 36, appendix A):
-    l(tau) = l_s e^(a tau) / (1 - b l_s (e^(a tau) - 1)/a).
-The classic law (Arnold; equal masses) is b = 0: l = l_s e^(a tau). Equal masses make beta = 0,
-so both laws agree there, as the thesis says. theta > 0 gives a < 0: retrieval; theta < 0
-deployment. n and r are taken at each stage's start (the thesis holds them constant).
-
-The reel is a rate servo, l_ddot = (u - l_dot)/tau_reel (the model's input u is the commanded
-length rate), so the controller inverts it: over each control period of length dt it holds
-    u = r(t_m) + tau_reel r_dot(t_m) + (l_law(t) - l)/t_track,   r = l_dot_law, t_m = t + dt/2,
-the law's rate, the servo's lag and a length-tracking term: the reel then follows the
-prescribed l(t) as the thesis integrates it, without drift.
-
-Libration tracking (ours; `libration_feedback_bandwidth` > 0). The law is open loop in theta,
-and retrieval anti-damps the libration (the -2 (l_dot/l) theta_dot term): a stage that starts
-off its equilibrium, or with a libration rate, drifts away, and at 45 deg the gravity gradient
-gives no stiffness (d/dtheta of sin cos is cos 2 theta = 0). The libration equation of the model,
-    theta_ddot = (-2 l_dot psi_dot + r sin(theta) (c1 - c2)) / l - nu_ddot,
-is solved for the length rate that gives a wanted theta_ddot (everything else is measured or
-computed from the measured state with exact gravity):
-    l_dot = (r sin(theta) (c1 - c2) - l (theta_ddot_cmd + nu_ddot)) / (2 psi_dot),
-    theta_ddot_cmd = theta_ddot_ref - 2 zeta w (theta_dot - theta_dot_ref) - w^2 (theta - theta_ref),
-so the libration error obeys e_ddot + 2 zeta w e_dot + w^2 e = 0 with the reel alone. At the
-stage's angle with theta_dot = 0 this is the exact quasi-equilibrium rate, which the thesis's
-second-order law approximates (to 3e-5 relative at l = 100 km, r = 8000 km). At a switch the
-reference theta_ref goes from the angle the tether has to the next stage's angle along a
-rest-to-rest quintic in `transition_time_s`: the reel turns the tether, no couple is needed.
-Braking: the tether pulls only while the reel's outward acceleration stays below about
-n^2 l (3 cos^2(theta) - 1) + l psi_dot^2 (`taut_fraction` of it is allowed), so a retrieval at
-several m/s cannot be stopped at once: with tracking on, a retrieval ends when the length,
-less the distance the reel needs to stop at that acceleration, reaches lambda l0.
-
-The cycle (thesis sec. 2.4.1): retrieve at the retrieval angle from l0 down to lambda l0 (the
-length factor), switch, deploy at the deployment angle back to l0, repeat. At a switch the
-thesis sets the libration angle to the next stage's angle ("determining the new libration angle
-as the optimal deployment one"): the state jumps, which a real tether cannot do. Here the
-libration state is never touched; `transition` says what happens instead:
-  free  the next stage's law starts at once and the tether librates from where it is;
-  slew  a couple (the model's `libration_couple_N_m`, e.g. thrusters on the end masses) first
-        turns the tether to the next stage's angle along a rest-to-rest quintic in `slew_time_s`
-        with the reel held, then the law starts. The couple is an external torque: the
-        angular impulse and the work it costs are integrated by the model and reported.
+The length-rate law of the thesis (eq. 35, rebuilt here because the OCR lost it), held by
+inverting the reel's rate servo; optional libration tracking (ours) and, at a stage switch,
+a free or slewed transition instead of the thesis's jump of the libration state. The law's
+derivation, the servo inversion, the tracking, braking and the cycle: docs/pumping.md ("The
+controller in detail").
 """
 
 from __future__ import annotations
@@ -110,7 +64,8 @@ class PumpingParams:
         c.choice("law", options=LAWS)
         c.choice("transition", options=TRANSITIONS)
         c.number("retrieval_angle_deg", gt=0, lt=90, unit="deg", note="retrieval needs theta > 0")
-        c.number("deployment_angle_deg", gt=-90, lt=0, unit="deg", note="deployment needs theta < 0")
+        c.number("deployment_angle_deg", gt=-90, lt=0, unit="deg",
+                 note="deployment needs theta < 0")
         c.number("stage_angle_deg", gt=-90, lt=90, unit="deg")
         c.number("length_factor", gt=0, lt=1)
         c.number("rate_m_s", ge=-1e3, le=1e3, unit="m/s")
@@ -148,7 +103,8 @@ class StageLaw:
     def acceleration_m_s2(self, time_s: float) -> float:
         """d/dt of rate_m_s: (a + 2 b l) l_dot."""
         l = self.length_m(time_s)
-        return (self.a_per_s + 2.0 * self.b_per_m_s * l) * (self.a_per_s * l + self.b_per_m_s * l * l)
+        return ((self.a_per_s + 2.0 * self.b_per_m_s * l)
+                * (self.a_per_s * l + self.b_per_m_s * l * l))
 
 
 def stage_law(angle_rad: float, start_time_s: float, start_length_m: float, radius_m: float,
@@ -207,10 +163,12 @@ class PumpingController(ControllerBase):
         if p.mode == "cycle":
             events.extend(self._advance(t, q, observation))
         if self.stage == "slew":
-            return self._out(0.0, self._slew_couple(t, q, q_dot, observation), "slew", events, observation)
+            return self._out(0.0, self._slew_couple(t, q, q_dot, observation), "slew", events,
+                             observation)
         if self.stage == "hold":
             return self._out(self._track(t, q, hold=True), 0.0, "hold", events, observation)
-        return self._out(self._track(t, q, q_dot, observation), 0.0, self.stage, events, observation)
+        return self._out(self._track(t, q, q_dot, observation), 0.0, self.stage, events,
+                         observation)
 
     def _track(self, t, q, q_dot=None, observation=None, hold: bool = False) -> float:
         """Rate command: the law's rate inverted through the reel servo (r + tau_reel r_dot,
@@ -222,7 +180,8 @@ class PumpingController(ControllerBase):
         if self.params.libration_feedback_bandwidth > 0 and q_dot is not None:
             return self._with_feedback(t, q, q_dot, observation)
         t_mid = t + 0.5 * self.control_period_s
-        return (self.law.rate_m_s(t_mid) + self._reel_time_constant_s * self.law.acceleration_m_s2(t_mid)
+        return (self.law.rate_m_s(t_mid)
+                + self._reel_time_constant_s * self.law.acceleration_m_s2(t_mid)
                 + error / self.params.length_tracking_time_s)
 
     def _with_feedback(self, t, q, q_dot, observation) -> float:
@@ -338,7 +297,8 @@ class PumpingController(ControllerBase):
         psi_dot = nu_dot + thd
         c1, c2, along = self._gravity_terms(r, th, l)
         nu_ddot = (along - 2.0 * r_dot * nu_dot) / r
-        # l psi_ddot = -2 l_dot psi_dot + r sin(theta)(c1 - c2) + tau/(m_r l), psi_ddot = theta_ddot + nu_ddot
+        # l psi_ddot = -2 l_dot psi_dot + r sin(theta)(c1 - c2) + tau/(m_r l),
+        # psi_ddot = theta_ddot + nu_ddot
         free = (-2.0 * l_dot * psi_dot + r * math.sin(th) * (c1 - c2)) / l
         return self._reduced_mass_kg * l * l * (thdd_cmd + nu_ddot - free)
 
@@ -348,7 +308,8 @@ class PumpingController(ControllerBase):
         r, th, l, l_dot = float(q[I_R]), float(q[I_TH]), float(q[I_L]), float(q_dot[I_L])
         psi_dot = observation.output(ORBIT_RATE_OUTPUT) + float(q_dot[I_TH])
         pull = self._mu / r**3 * l * (3.0 * math.cos(th) ** 2 - 1.0) + l * psi_dot**2
-        return min(rate, l_dot + self._reel_time_constant_s * self.params.taut_fraction * max(pull, 0.0))
+        return min(rate, l_dot + self._reel_time_constant_s * self.params.taut_fraction
+                   * max(pull, 0.0))
 
     def _out(self, rate: float, couple: float, mode: str, events, observation) -> Command:
         rate = self._taut_limit(rate, observation.q, observation.q_dot, observation)
