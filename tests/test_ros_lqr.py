@@ -112,9 +112,9 @@ def test_lqr_node_without_scenario_file_names_the_parameter(tmp_path, request):
 
 
 @pytest.mark.parametrize("override, needle", [
-    ({"section": "bogus"}, "parameter 'section'"),
+    ({"stage": "bogus"}, "parameter 'stage'"),
     ({"scenario_file": str(REPO / "config" / "scenarios" / "retrieval.yaml")},
-     "parameter 'run_spec'"),
+     "parameter 'scenario_file'"),
 ])
 def test_lqr_node_bad_parameter_is_named(tmp_path, request, override, needle):
     params = {"scenario_file": str(ELEVATOR), **override}
@@ -172,7 +172,7 @@ def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
     """The params file the runner writes names the run spec; the node's LQR is built from
     the spec exactly as in process (no law value travels as a node parameter)."""
     from tether_base.run_spec import RunSpec
-    from tether_control.nodes.lqr_controller import lqr_of_spec
+    from tether_control.nodes.scenario_controller import load_controller
     from tether_sim.ros_runner import node_parameters
 
     data = yaml.safe_load(ELEVATOR.read_text())
@@ -186,8 +186,9 @@ def test_runner_params_for_lqr_build_the_scenario_controller(tmp_path):
     p = params["lqr_controller"]
     assert scenario.wiring.command_node == "lqr_controller"
     assert "lqr_controller" in scenario.wiring.state_subscribers
-    assert p == {"use_sim_time": True, "run_spec": str(spec_file), "run_id": scenario.run_id}
+    assert p == {"use_sim_time": True, "run_spec": str(spec_file), "run_id": scenario.run_id,
+                 "controller_name": "lqr"}
     model = scenario.build_model()
-    node_ctl = lqr_of_spec("lqr_controller", RunSpec.read(p["run_spec"]), model, "")
+    node_ctl, _, _ = load_controller("lqr_controller", RunSpec.read(p["run_spec"]))
     assert node_ctl.params == scenario.build_controller(model).params
     assert node_ctl.params.degree_of_stability == 3.0 and node_ctl.params.every_n_steps == 3

@@ -183,18 +183,28 @@ def _run_node(tmp_path, request, module: str, *ros_args: str, timeout_s: float =
         return code, procs.log("node")
 
 
-def test_sim_without_scenario_file_takes_the_installed_one_or_names_the_parameter(monkeypatch):
-    from tether_base.node_runtime import NodeParameterError
-    from tether_sim.nodes import sim_node
+def test_a_node_without_a_run_takes_the_installed_scenario_or_names_the_parameter(request):
+    import rclpy
 
-    installed = sim_node._installed_default_scenario()  # scripts/setup.sh installed the share
+    from tether_base.node_runtime import NodeParameterError
+    from tether_base.node_spec import installed_scenario, run_spec_of
+
+    installed = installed_scenario()  # scripts/setup.sh installed the share
     assert installed.endswith("share/tether_sim/config/scenarios/retrieval.yaml")
-    p = {"scenario_file": ""}
-    monkeypatch.setattr(sim_node, "_installed_default_scenario", lambda: "")
-    with pytest.raises(NodeParameterError) as err:
-        sim_node._effective_scenario("sim", p)
-    assert "parameter 'scenario_file'" in str(err.value) and "required" in str(err.value)
-    # running it with no arguments: tests/test_installed_executables.py
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_for(request.node.nodeid))
+    try:
+        node = rclpy.create_node("sim", context=context)
+        assert run_spec_of(node, default_scenario=installed_scenario).name == "retrieval"
+        node.destroy_node()
+        node = rclpy.create_node("sim", context=context)
+        with pytest.raises(NodeParameterError) as err:
+            run_spec_of(node, default_scenario=lambda: "")  # no installed share
+        assert "parameter 'scenario_file'" in str(err.value) and "required" in str(err.value)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    # running the executables with no arguments: tests/test_installed_executables.py
 
 
 @pytest.mark.parametrize("content", [None, "name: [unclosed\n", "name: x\nmodel: {name: nope}\n"],
@@ -208,16 +218,17 @@ def test_sim_with_bad_scenario_file_names_the_parameter(tmp_path, request, conte
     assert "parameter 'scenario_file'" in out and str(path) in out
 
 
-def test_sim_rejects_a_bad_mode(tmp_path, request):
-    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
-                          "-p", "mode:=fast")
-    assert code == 1 and "parameter 'mode'" in out and "lockstep" in out
-
-
 def test_sim_rejects_an_out_of_range_number(tmp_path, request):
     code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
-                          "-p", "command_timeout_s:=-3.0")
-    assert code == 1 and "parameter 'command_timeout_s'" in out
+                          "-p", "startup_settle_s:=-3.0")
+    assert code == 1 and "parameter 'startup_settle_s'" in out
+
+
+def test_sim_and_spec_from_two_sources_names_the_parameter(tmp_path, request):
+    spec = load_scenario(RETRIEVAL).write(tmp_path / "run_spec.json")
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
+                          "-p", f"run_spec:={spec}")
+    assert code == 1 and "parameter 'scenario_file'" in out and "one source" in out
 
 
 def test_startup_timeout_names_the_missing_nodes(tmp_path, request):
@@ -231,17 +242,22 @@ def test_startup_timeout_names_the_missing_nodes(tmp_path, request):
     assert time.monotonic() - t0 < 30
 
 
-def test_controller_without_mass_names_the_parameter(tmp_path, request):
-    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p", "target_length_m:=1000.0",
-                          "-p", "reference_length_m:=100000.0", "-p", "mean_motion_rad_s:=0.00118")
-    assert code == 1 and "parameter 'subsatellite_mass_kg'" in out
+def test_controller_with_a_stage_its_law_has_not_names_the_parameter(tmp_path, request):
+    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p",
+                          f"scenario_file:={RETRIEVAL}", "-p", "stage:=thruster")
+    assert code == 1 and "parameter 'stage'" in out and "'lyapunov'" in out
 
 
-def test_controller_with_some_gains_names_the_missing_one(tmp_path, request):
-    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "--params-file",
-                          str(REPO / "config" / "params" / "lyapunov_controller.yaml"),
-                          "-p", "k1:=0.5", "-p", "k2:=0.001")
-    assert code == 1 and "parameter 'k3'" in out
+def test_controller_of_an_uncontrolled_run_names_the_parameter(tmp_path, request):
+    scenario = REPO / "config" / "scenarios" / "elevator_retrieval_uncontrolled_5ms.yaml"
+    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p", f"scenario_file:={scenario}")
+    assert code == 1 and "parameter 'scenario_file'" in out and "uncontrolled" in out
+
+
+def test_lqr_node_on_a_model_it_is_not_designed_for_names_the_parameter(tmp_path, request):
+    code, out = _run_node(tmp_path, request, "tether_control.nodes.lqr_controller", "-p",
+                          f"scenario_file:={RETRIEVAL}")
+    assert code == 1 and "parameter 'scenario_file'" in out and "elevator" in out
 
 
 def test_recorder_without_output_path_names_the_parameter(tmp_path, request):
@@ -256,14 +272,14 @@ def test_shipped_params_files_load(tmp_path, request):
     code, out = _run_node(tmp_path, request, SIM_MODULE, "--params-file", str(params / "sim.yaml"),
                           "-p", f"scenario_file:={scenario}", "-p", "startup_timeout_s:=0.5")
     assert code == 2 and "start-up timeout" in out
-    controller = __import__("tether_control.nodes.lyapunov_controller", fromlist=["x"])
     import yaml
 
     flat = yaml.safe_load((params / "lyapunov_controller.yaml").read_text())
-    p = dict(flat["lyapunov_controller"]["ros__parameters"])
-    p.pop("use_sim_time")
-    ctl = controller.controller_from_parameters("lyapunov_controller", p)
-    assert ctl.params.phase == "retrieve" and ctl.params.tension_max_N == math.inf
+    p = flat["lyapunov_controller"]["ros__parameters"]
+    assert set(p) <= {"use_sim_time", "scenario_file", "controller_name", "command_topic"}
+    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "--params-file",
+                          str(params / "lyapunov_controller.yaml"), "-p", "stage:=nope")
+    assert code == 1 and "parameter 'stage'" in out  # the file loaded; the run resolved
 
 
 # ---- replay --------------------------------------------------------------------------------

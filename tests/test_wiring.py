@@ -61,7 +61,7 @@ def test_hybrid_chain_wiring_names_the_switch_everywhere():
     switch = wiring.node("hybrid_switch").parameters
     assert switch["thruster_topic"] == "/tether/command/lqr_thruster"
     assert "threshold_l1_m" not in switch  # a law value: the node reads it from the run spec
-    assert [wiring.node(n).parameters.get("section") for n in ("lqr_thruster", "lqr_offset")] \
+    assert [wiring.node(n).parameters.get("stage") for n in ("lqr_thruster", "lqr_offset")] \
         == ["thruster", "offset"]
     assert all(wiring.node(n).parameters["use_sim_time"] is True
                for n in ("lqr_thruster", "lqr_offset", "hybrid_switch"))
@@ -76,11 +76,9 @@ def test_no_node_parameter_carries_a_law_value_or_a_run_setting():
     """Node parameters are node-level (names, topics, a stage); the run is the spec's."""
     for path in sorted(SCENARIOS.glob("*.yaml")):
         scenario = load_scenario(path)
-        if scenario.controller_name == "lyapunov":
-            continue  # its node still takes the law's gains as parameters (config/params)
         for node in scenario.wiring.nodes:
             assert set(node.parameters) <= {"use_sim_time", "controller_name", "command_topic",
-                                            "state_topic", "state_source", "stage", "section",
+                                            "state_topic", "state_source", "stage",
                                             "thruster_topic", "offset_topic", "output_path",
                                             "topics", "command_node"}, (path.name, node.name)
 
@@ -94,8 +92,8 @@ def test_shipped_params_files_agree_with_the_retrieval_wiring():
         shipped = yaml.safe_load((REPO / "config" / "params" / f"{node}.yaml").read_text())
         shipped = shipped[node]["ros__parameters"]
         for key, value in wiring.node(node).parameters.items():
-            if node == "lyapunov_controller" and key == "scenario_file":
-                continue  # its node takes the law as parameters, not the run (yet)
+            if key == "scenario_file":
+                continue  # the shipped files name a scenario; a run's name its run_spec.json
             assert key in shipped, f"{node}.{key} missing from config/params/{node}.yaml"
             if isinstance(value, float):
                 assert shipped[key] == pytest.approx(value, rel=1e-12), f"{node}.{key}"
@@ -103,21 +101,23 @@ def test_shipped_params_files_agree_with_the_retrieval_wiring():
                 assert shipped[key] == value, f"{node}.{key}"
 
 
-def test_lyapunov_node_parameters_rebuild_the_in_process_controller():
-    """The plug's encoding and the node's decoding are inverses (same LyapunovParams)."""
-    from types import SimpleNamespace
+def test_every_controller_node_is_the_one_generic_node():
+    """Every law's nodes run tether_control.nodes.scenario_controller (under the executable
+    users know), except the hybrid chain's switch and the estimator, which answer no state
+    with a command of a law of their own (they join commands, and estimate)."""
+    from tether_control.nodes import scenario_controller
 
-    from tether_control.nodes import lyapunov_controller as node
-
-    scenario = load_scenario(SCENARIOS / "retrieval.yaml")
-    model = scenario.build_model()
-    encoded = node.node_parameters(scenario.controller_params, model)
-    decoded = {**{k: -1.0 for k in ("k1", "k2", "k3", "k4")}, **encoded}
-    rebuilt = node.controller_from_parameters("lyapunov_controller", decoded)
-    direct = scenario.build_controller(model)
-    assert rebuilt.params.effective_gains == direct.params.effective_gains
-    np.testing.assert_array_equal(rebuilt.packed, direct.packed)
-    assert SimpleNamespace(**encoded).tension_max_N == 0.0  # inf travels as 0 = unlimited
+    generic = {scenario_controller.__name__, "tether_control.nodes.lqr_controller",
+               "tether_control.nodes.lyapunov_controller"}
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        scenario = load_scenario(path)
+        for node in scenario.wiring.nodes:
+            if node.name in ("sim", "recorder", "hybrid_switch", "estimator"):
+                continue
+            assert node.module in generic, (path.name, node.name, node.module)
+    for module in generic - {scenario_controller.__name__}:  # entry points of the same node
+        entry = __import__(module, fromlist=["main"])
+        assert "main_as" in entry.main.__code__.co_names, module
 
 
 def test_external_controller_is_waited_for_not_started():

@@ -74,11 +74,26 @@ class ControllerPlug:
         `external`);
     nodes(params, model, context) -> [NodeSpec]: the nodes that stand for it over ROS 2,
         upstream first; the last one answers on /tether/command.
+    stages: {stage: build(params, model, context) -> controller}: the parts of the controller
+        a node of a chain runs (the generic controller node's `stage` parameter), e.g. the
+        hybrid's thruster and offset LQRs, the platform LQR's feedback behind an estimator.
     """
 
     name: str
     build: Callable[[dict, Any, WiringContext], Any] | None
     nodes: Callable[[dict, Any, WiringContext], Sequence[NodeSpec]]
+    stages: Mapping[str, Callable[[dict, Any, WiringContext], Any]] = field(default_factory=dict)
+
+    def build_stage(self, stage: str, params: dict, model, context: WiringContext):
+        """The controller a node of stage `stage` runs ('' = the whole controller)."""
+        if stage == "":
+            if self.build is None:
+                raise ValueError(f"controller {self.name!r} has no pure controller to run")
+            return self.build(params, model, context)
+        if stage not in self.stages:
+            raise ValueError(f"controller {self.name!r} has no stage {stage!r} (stages: "
+                             f"{['', *self.stages]})")
+        return self.stages[stage](params, model, context)
 
 
 @dataclass(frozen=True)

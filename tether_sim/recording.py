@@ -36,8 +36,8 @@ def write_record_log(record, scenario, path: str | Path) -> Path:
             by_step_events.setdefault(ev["step"], []).append(ev)
         commands = iter(record.commands)
         # in publication order: state k, measurement k, estimate k, command k
-        measurements = iter(getattr(record, "measurements", ()))
-        estimates = iter(getattr(record, "estimates", ()))
+        measurements = iter(record.measurements)
+        estimates = iter(record.estimates)
         for state in record.states:
             t_ns = _stamp_ns(state)
             if CLOCK_TOPIC in topics:

@@ -170,18 +170,19 @@ class HybridSwitchNode:
         for table in (self.states, *self.commands.values()):
             for k in [k for k in table if k <= step]:
                 del table[k]
-        for kind, detail, names, values in events:
-            event = dict_to_msg(self._Event(), event_to_dict(step, time_s, kind, self.name, detail,
-                                                             names, values))
+        for e in events:
+            event = dict_to_msg(self._Event(), event_to_dict(step, time_s, e.kind, self.name,
+                                                             e.detail, e.value_names, e.values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nsec
             event.run_id = self.run.run_id
             self.events_pub.publish(event)
-            self.node.get_logger().info(f"step {step}: {detail}")
+            self.node.get_logger().info(f"step {step}: {e.detail}")
 
 
 # ---- the plug: controller 'hybrid' in one process and as three nodes ------------------------
 # node name -> (section of controller.params, input set): the two LQR nodes behind the switch,
-# each the lqr_controller module started under its own name, commands on /tether/command/<name>
+# each the one controller node (lqr_controller) of stage <section> under its own name, commands
+# on /tether/command/<name>
 LQR_NODES = {"lqr_thruster": ("thruster", "thruster"), "lqr_offset": ("offset", "offset_thruster")}
 _SWITCH_KEYS = ("threshold_l1_m", "blend_time_s")
 # controller.params.nodes: 'chain' = the two LQR nodes and this switch node (the paper's
@@ -227,33 +228,41 @@ def build_hybrid(params: dict, model, context=None):
                                                   **switch), thruster, offset, model)
 
 
+def _lqr_stage(section: str):
+    """Build one of the chain's LQRs (the generic node's stage `section`)."""
+    def build(params: dict, model, context):
+        from tether_control.nodes.lqr_controller import build_lqr
+
+        return build_lqr(lqr_sections(params)[section], model)
+    return build
+
+
 def _nodes(params: dict, model, context) -> list:
     from tether_base.wiring import controller_node
-    from tether_control.nodes import lqr_controller
-
     from tether_control.hybrid_switch import HybridLqrController
+    from tether_control.nodes.lqr_controller import NODE_NAME as LQR_EXECUTABLE
     from tether_control.nodes.scenario_controller import scenario_controller_node
 
     if params.get("nodes", "one") == "one":
         return [scenario_controller_node(ONE_NODE_NAME,
                                          {"controller_name": HybridLqrController.name})]
-    nodes = []
-    for node, (section, _) in LQR_NODES.items():
-        nodes.append(controller_node(node, "tether_control", lqr_controller.NODE_NAME,
-                                     lqr_controller.__name__,
-                                     {"section": section, "controller_name": node,
-                                      "command_topic": "/tether/command/{controller_name}"},
-                                     command_topic=controller_command_topic(node)))
+    nodes = [scenario_controller_node(node, {"stage": section,
+                                             "command_topic": "/tether/command/{controller_name}"},
+                                      executable=LQR_EXECUTABLE,
+                                      command_topic=controller_command_topic(node))
+             for node, (section, _) in LQR_NODES.items()]
     thruster_node, offset_node = LQR_NODES
     values = {"thruster_topic": controller_command_topic(thruster_node),
               "offset_topic": controller_command_topic(offset_node)}
     nodes.append(controller_node(NODE_NAME, "tether_control", NODE_NAME, __name__, values,
-                                 extra_subscribes=(values["thruster_topic"], values["offset_topic"])))
+                                 extra_subscribes=(values["thruster_topic"],
+                                                   values["offset_topic"])))
     return nodes
 
 
 # the registry entry of controller 'hybrid' (tether_base.registry.CONTROLLERS)
-PLUG = ControllerPlug(name="hybrid", build=build_hybrid, nodes=_nodes)
+PLUG = ControllerPlug(name="hybrid", build=build_hybrid, nodes=_nodes,
+                      stages={section: _lqr_stage(section) for section, _ in LQR_NODES.values()})
 
 
 def main() -> None:

@@ -23,11 +23,19 @@ ESTIMATOR_NODE = "estimator"
 CONTROLLER_NODE = "platform_lqr"
 
 
-def build(params: dict, model, context=None):
+def build(params: dict, model, context):
     from tether_control.platform3d_lqr import build_platform_controller
 
-    period = context.control_period_s if context is not None else None
-    return build_platform_controller(params, model, period)
+    return build_platform_controller(params, model, context.control_period_s)
+
+
+def _feedback(params: dict, model, context):
+    """The LQR alone, for the node behind the estimator node (stage 'feedback')."""
+    controller = build(params, model, context)
+    if controller.observes != "measurement":
+        raise ValueError("stage 'feedback' is the LQR behind an estimator: the scenario's "
+                         "feedback must be 'estimate'")
+    return controller.feedback
 
 
 def _nodes(params: dict, model, context) -> list:
@@ -45,4 +53,5 @@ def _nodes(params: dict, model, context) -> list:
 
 
 # the registry entry of controller 'platform_lqr' (tether_base.registry.CONTROLLERS)
-PLUG = ControllerPlug(name="platform_lqr", build=build, nodes=_nodes)
+PLUG = ControllerPlug(name="platform_lqr", build=build, nodes=_nodes,
+                      stages={"feedback": _feedback})

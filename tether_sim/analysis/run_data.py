@@ -143,7 +143,7 @@ class RunData:
     @classmethod
     def from_record(cls, record, scenario_yaml: str | None = None) -> "RunData":
         return cls.from_messages(record.states, record.commands, record.events, scenario_yaml,
-                                 getattr(record, "estimates", ()))
+                                 record.estimates)
 
     @classmethod
     def from_log(cls, path) -> "RunData":

@@ -93,7 +93,7 @@ def choose_loop(spec: CampaignSpec, scenario, model, controller, x0) -> tuple[st
     if spec.loop == "python" or spec.keep_logs:
         return "python", "asked for" if spec.loop == "python" else "keep_logs"
     why = []
-    if controller is None or getattr(controller, "law_kernel", None) is None:
+    if controller is None or controller.law_kernel is None:
         why.append("the controller has no compiled law (law_kernel)")
     if scenario.impulses:
         why.append("the scenario has impulses")
