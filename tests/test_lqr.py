@@ -175,7 +175,8 @@ def test_criterion_all_poles_and_helpers():
 def test_select_inputs_order():
     B = np.arange(8.0).reshape(2, 4)
     names = INPUT_SETS["hybrid"]  # T_alpha, T_gamma, M_psi, F_x
-    np.testing.assert_array_equal(select_inputs(B, names, "offset_thruster", INPUT_SETS), B[:, [3, 1, 2]])
+    np.testing.assert_array_equal(select_inputs(B, names, "offset_thruster", INPUT_SETS),
+                                  B[:, [3, 1, 2]])
     np.testing.assert_array_equal(select_inputs(B, names, "thruster", INPUT_SETS), B[:, :3])
     np.testing.assert_array_equal(select_inputs(B, names, ("M_psi_Nm",)), B[:, [2]])
 

@@ -11,7 +11,8 @@
     energy_J, angular_momentum_kg_m2_s        the model's integrals
     <output>                                  the model's named outputs (names carry units)
     mode                                      mode of the command answering the step
-    cmd_<channel>                             its value per channel (names carry units, cmd_tension_N)
+    cmd_<channel>                             its value per channel (names carry units,
+                                              cmd_tension_N)
     cmd_<channel>_saturated                   whether the controller saturated that channel
 
 The unit of a coordinate comes from its name through COORDINATE_UNITS (lengths r, l1, l2, x in
@@ -90,7 +91,8 @@ def run_dataframe(data):
     for i, channel in enumerate(data.command_channels):
         cmd[f"cmd_{channel}"] = data.command_values[:n_cmd, i]
     for i, channel in enumerate(data.command_channels):
-        cmd[f"cmd_{channel}_saturated"] = pd.array(data.command_saturated[:n_cmd, i], dtype="boolean")
+        cmd[f"cmd_{channel}_saturated"] = pd.array(data.command_saturated[:n_cmd, i],
+                                                   dtype="boolean")
     commands = pd.DataFrame(cmd).drop_duplicates(subset="step", keep="last")
     frame = frame.merge(commands, on="step", how="left", validate="many_to_one", sort=False)
     frame.attrs["model"] = data.model

@@ -67,7 +67,8 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         metrics[f"events_{kind}"] = count  # flat, so an expect block can name it
     tension = data.tension_N[:, 0]
     # over every tether segment: "tension never negative" must hold for all of them
-    metrics.update(min_tension_N=float(data.tension_N.min()), max_tension_N=float(data.tension_N.max()),
+    metrics.update(min_tension_N=float(data.tension_N.min()),
+                   max_tension_N=float(data.tension_N.max()),
                    final_tension_N=float(tension[-1]))  # of the first segment
     for name in data.coordinate_names:
         if name in ANGLE_COORDINATES:
@@ -102,7 +103,8 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         period = model.orbit_period_s
         plug = find_model_plug(data.model, scenario.model_name)
         if plug is not None and plug.metrics:
-            metrics.update(load_path(plug.metrics, f"metrics of model {plug.name}")(data, scenario, model))
+            metrics.update(load_path(plug.metrics,
+                                     f"metrics of model {plug.name}")(data, scenario, model))
     if period is not None:
         # times in seconds also in orbits; not rates and momenta whose unit ends in "per s"
         for key in [k for k in metrics if k.endswith("_s") and k != "duration_s"

@@ -48,7 +48,8 @@ def write_model_figures(data: RunData, out: Path, scenario, period, title: str, 
 
 
 def write_generic_figures(data: RunData, out: Path, scenario, period, title: str) -> list[Path]:
-    """Any model: angles, tensions, lengths and commands vs orbits (Modi et al. 1993 figs. layout)."""
+    """Any model: angles, tensions, lengths and commands vs orbits
+    (Modi et al. 1993 figs. layout)."""
     from tether_sim.analysis.metrics import ANGLE_COORDINATES
 
     x = data.time_s / period if period else data.time_s

@@ -128,10 +128,12 @@ class RunData:
             command_step=np.array([_get(m, "step") for m in commands], dtype=np.int64),
             command_channels=channels,
             command_values=stack(commands, "values") if commands else np.zeros((0, 0)),
-            command_saturated=stack(commands, "saturated", bool) if commands else np.zeros((0, 0), bool),
+            command_saturated=(stack(commands, "saturated", bool) if commands
+                               else np.zeros((0, 0), bool)),
             command_modes=[_get(m, "mode") for m in commands],
-            events=[{"kind": _get(e, "kind"), "source": _get(e, "source"), "detail": _get(e, "detail"),
-                     "step": int(_get(e, "step")), "time_s": _stamp_s(e)} for e in events],
+            events=[{"kind": _get(e, "kind"), "source": _get(e, "source"),
+                     "detail": _get(e, "detail"), "step": int(_get(e, "step")),
+                     "time_s": _stamp_s(e)} for e in events],
             controllers=tuple(dict.fromkeys(str(_get(m, "controller")) for m in commands)),
             input_names=tuple(_get(first, "input_names", ())),
             unmatched_commands=unmatched,
@@ -168,7 +170,8 @@ class RunData:
         pairs = [(k, index[int(s)]) for k, s in enumerate(self.estimate_step) if int(s) in index]
         est = np.array([k for k, _ in pairs], np.int64)
         rows = np.array([i for _, i in pairs], np.int64)
-        return rows, self.estimate_q[est] - self.q[rows], self.estimate_q_dot[est] - self.q_dot[rows]
+        return (rows, self.estimate_q[est] - self.q[rows],
+                self.estimate_q_dot[est] - self.q_dot[rows])
 
     def command_state_index(self) -> np.ndarray:
         """Per command, the index of the state whose step it answers (-1: no such state)."""

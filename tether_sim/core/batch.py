@@ -99,6 +99,7 @@ def run_compiled(model, controller, x0, control_period_s: float, n_steps: int,
         s.rtol, s.atol, s.max_step_s, s.max_steps_per_period, len(model.input_names),
         len(model.coordinate_names), low, high)
     if status != 0:
-        raise SimulationError(f"compiled run stopped at step {states.shape[0] - 1}: status {status}")
+        raise SimulationError(f"compiled run stopped at step {states.shape[0] - 1}: "
+                              f"status {status}")
     time_s = t0 + control_period_s * np.arange(states.shape[0])
     return BatchResult(time_s, states, commands, saturated, applied, clipped)

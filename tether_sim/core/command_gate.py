@@ -39,7 +39,8 @@ class FallbackPolicy(str, enum.Enum):
         try:
             return cls(value)
         except ValueError:
-            raise ParameterError("run.fallback", value, f"one of {[p.value for p in cls]}") from None
+            raise ParameterError("run.fallback", value,
+                                 f"one of {[p.value for p in cls]}") from None
 
 
 class BoundsPolicy(str, enum.Enum):
@@ -96,7 +97,8 @@ class CommandGate:
         if self.policy is FallbackPolicy.ZERO:
             self.u_last = np.zeros(len(self.input_names))
         events.append(Event("fallback", f"{self.policy.value}: applying "
-                                + ", ".join(f"{n}={v:.6g}" for n, v in zip(self.input_names, self.u_last)),
+                                + ", ".join(f"{n}={v:.6g}"
+                                            for n, v in zip(self.input_names, self.u_last)),
                                 self.input_names, tuple(float(v) for v in self.u_last)))
         return GateDecision(self.u_last.copy(), False, tuple(events))
 
@@ -105,7 +107,8 @@ class CommandGate:
         channel_names = list(channel_names)
         values = list(values)
         if len(channel_names) != len(values) or sorted(channel_names) != sorted(self.input_names):
-            return self._fallback("bad_command", f"channels {channel_names} (with {len(values)} values) "
+            return self._fallback("bad_command",
+                                  f"channels {channel_names} (with {len(values)} values) "
                                   f"do not match the model inputs {list(self.input_names)}")
         u = np.array([values[channel_names.index(name)] for name in self.input_names], float)
         bad = [(n, float(v)) for n, v in zip(self.input_names, u) if not math.isfinite(v)]

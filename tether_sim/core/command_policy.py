@@ -113,7 +113,8 @@ class CommandPolicy:
                 self.fallback_steps += 1
             self._u_held, self._last_command_wall_s = decision.u, now_wall_s
             return _with_events(decision, resumed)
-        since = self._last_command_wall_s if self._last_command_wall_s is not None else started_wall_s
+        since = (self._last_command_wall_s if self._last_command_wall_s is not None
+                 else started_wall_s)
         waited = now_wall_s - since
         if waited > self.timeout_s:
             self.fallback_steps += 1

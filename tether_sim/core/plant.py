@@ -110,7 +110,8 @@ class Plant:
             frac = g_before / (g_before - g_after) if g_before != g_after else 1.0
             kind = "slack" if g_before > 0 else "taut"
             events.append(Event(kind, f"tether {kind} (event function {g_before:.4g} -> "
-                                f"{g_after:.4g})", ("event_function_before", "event_function_after"),
+                                f"{g_after:.4g})",
+                                ("event_function_before", "event_function_after"),
                                 (float(g_before), float(g_after)), time_s=t0 + frac * self.dt))
         events.extend(self.apply_due_impulses())
         return events

@@ -25,10 +25,10 @@ the 5 ms of messages).
 One run only (tether_base.run_identity): the `run_id` parameter (the runner sets it), or the
 first run heard of. States, commands and events of other runs are not written (counted, said
 once), and so are commands on /tether/command from another node than `command_node` (the
-wiring's controller; '' = any); /clock, which carries no id, is written only from the participant (process) that
-published the run's first state (the first 12 bytes of a DDS publisher id are its
-participant's), and held until that state is seen. The recorder answers the sim's start-up
-handshake with peer_ready once its subscriptions exist.
+wiring's controller; '' = any); /clock, which carries no id, is written only from the
+participant (process) that published the run's first state (the first 12 bytes of a DDS
+publisher id are its participant's), and held until that state is seen. The recorder answers
+the sim's start-up handshake with peer_ready once its subscriptions exist.
 
 Stops by itself once it has seen the sim's run_complete or run_aborted Event and no message
 arrived for `quiet_s` (at most `linger_s` after the event); on SIGINT/SIGTERM it closes the
@@ -42,8 +42,8 @@ import sys
 import time
 import warnings
 
-from tether_base.node_runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare, node_session,
-                                     message_class, run_main)
+from tether_base.node_runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare,
+                                      node_session, message_class, run_main)
 from tether_base.publisher_names import PublisherNames, participant_of
 from tether_base.run_identity import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
@@ -98,7 +98,8 @@ class RecorderNode:
                                "takes (fewer wake-ups, less CPU taken from the lock-step loop)",
                                low=0.0, high=1.0)
         if not output_path:
-            raise NodeParameterError(name, "output_path", output_path, "required: the MCAP file to write")
+            raise NodeParameterError(name, "output_path", output_path,
+                                     "required: the MCAP file to write")
         self.topics = [t for t in (topics if topics is not None else DEFAULT_TOPICS) if t]
         if not self.topics:
             raise NodeParameterError(name, "topics", topics, "at least one topic")
@@ -115,7 +116,8 @@ class RecorderNode:
             try:
                 spec = RunSpec.read(spec_file)
             except ValueError as exc:
-                raise NodeParameterError(name, "run_spec", spec_file, f"a run spec file ({exc})") from None
+                raise NodeParameterError(name, "run_spec", spec_file,
+                                         f"a run spec file ({exc})") from None
             scenario_yaml, scenario_file = spec.source_yaml, spec_file
         elif scenario_file:
             try:
@@ -135,7 +137,8 @@ class RecorderNode:
                 }})
         except LogExistsError as exc:
             raise NodeParameterError(name, "output_path", output_path,
-                                     f"a file that does not exist yet, or set overwrite ({exc})") from None
+                                     "a file that does not exist yet, or set overwrite "
+                                     f"({exc})") from None
         with warnings.catch_warnings():
             # it warns when rclpy is initialized: here rclpy installed no handlers of its own
             # (SignalHandlerOptions.NO) and the loop wakes every 50 ms, so the handler runs
@@ -163,14 +166,15 @@ class RecorderNode:
                              durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                                          else DurabilityPolicy.VOLATILE))
             handler = self._handler(topic, types[topic])
-            sub = node.create_subscription(message_class(types[topic]), topic, handler, qos, raw=True)
+            sub = node.create_subscription(message_class(types[topic]), topic, handler, qos,
+                                           raw=True)
             entries.append((sub, handler, True))
         self.loop = HotLoop(node, entries, executor)
         self.run = RunPeer(node)  # after the subscriptions: peer_ready means "recording"
 
     def _handler(self, topic: str, type_name: str):
         write = self.writer.write
-        counts, foreign = self.counts, self.foreign
+        counts = self.counts
         now_ns = time.time_ns
         # the sim's own TetherState topics: their publisher must be the run's sim
         is_events, is_state = type_name == EVENT_TYPE, topic in (STATE_TOPIC, MEASUREMENT_TOPIC)

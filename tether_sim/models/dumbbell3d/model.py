@@ -173,7 +173,8 @@ FASTMATH = {"contract", "reassoc", "arcp", "nsz", "afn"}
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def orbit_terms(f, p):
-    """(R, R_dot, f_dot, f_ddot, mu/R^3) of the base satellite's Keplerian orbit at true anomaly f."""
+    """(R, R_dot, f_dot, f_ddot, mu/R^3) of the base satellite's Keplerian orbit at true
+    anomaly f."""
     mu = p[P_MU]
     semi = p[P_SEMILATUS]
     e = p[P_ECC]
@@ -246,7 +247,8 @@ def drag_force_on_subsatellite(x, p, gl_nodes, gl_weights):
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def rhs_kernel(t, x, u, p, xdot):
-    """Write the state derivative into xdot; u = [tension_N or reel_rate_m_s, thrust_out_of_plane_N].
+    """Write the state derivative into xdot;
+    u = [tension_N or reel_rate_m_s, thrust_out_of_plane_N].
 
     In place because an allocation costs about as much as the arithmetic here (measured: 84 ns
     for a 7-vector against ~80 ns for the whole right-hand side).
@@ -282,7 +284,8 @@ def rhs_kernel(t, x, u, p, xdot):
 
 @numba.njit(cache=True)
 def observe_kernel(x, p, q, q_dot):
-    """What a controller sees: fills q = [theta, phi, r] and q_dot; returns the orbit rate (rad/s)."""
+    """What a controller sees: fills q = [theta, phi, r] and q_dot; returns the orbit rate
+    (rad/s)."""
     q[0], q[1], q[2] = x[I_TH], x[I_PH], x[I_R]
     q_dot[0], q_dot[1], q_dot[2] = x[I_THD], x[I_PHD], x[I_RD]
     _, _, f_dot, _, _ = orbit_terms(x[I_F], p)
@@ -319,8 +322,9 @@ class Dumbbell3D(ModelDefaults):
     def __init__(self, params: Dumbbell3DParams):
         self.params = params
         self.rate_mode = params.reel_mode == "rate"
-        self.state_names = ("theta", "phi", "r", "theta_dot", "phi_dot", "r_dot", "true_anomaly") + (
-            ("unstretched_length",) if self.rate_mode else ())
+        self.state_names = (
+            ("theta", "phi", "r", "theta_dot", "phi_dot", "r_dot", "true_anomaly")
+            + (("unstretched_length",) if self.rate_mode else ()))
         self.input_names = (
             ("reel_rate_m_s" if self.rate_mode else "tension_N"), "thrust_out_of_plane_N")
         self.output_names = ("orbit_rate_rad_s", "subsatellite_altitude_m")

@@ -21,7 +21,8 @@ def length_profile(cfg: Any, tether_length_m: float) -> LengthProfile | None:
         return None
     cfg = dict(cfg)
     if len(cfg) != 1 or next(iter(cfg)) not in ("constant", "crawl", "phases"):
-        raise ScenarioError("model.params.length_profile: give exactly one of constant, crawl, phases")
+        raise ScenarioError("model.params.length_profile: give exactly one of constant, crawl, "
+                            "phases")
     kind, value = next(iter(cfg.items()))
     if kind == "constant":
         l1_m, l2_m = finite_vector("model.params.length_profile.constant", value, 2, gt=0, unit="m")

@@ -46,7 +46,8 @@ class CrawlProfile:
         c.number("start_time_s", unit="s")
         if not self.stop_distance_m < self.exponential_fraction * self.tether_length_m:
             raise ParameterError("length_profile.crawl.stop_distance_m", self.stop_distance_m,
-                                 f"< the exponential-phase length {self.exponential_fraction * self.tether_length_m} m")
+                                 f"< the exponential-phase length "
+                                 f"{self.exponential_fraction * self.tether_length_m} m")
 
     @property
     def exponential_length_m(self) -> float:

@@ -53,7 +53,8 @@ def operating_point(model, x0, at: str | None = None) -> tuple[np.ndarray, str]:
     elliptic = model.params.orbit.eccentricity > 0
     what = "local vertical at rest" if not (moving or elliptic) else "local vertical"
     if moving:
-        what += f" (lengths moving at {l1d:+g}, {l2d:+g} m/s: a reference point, not an equilibrium)"
+        what += (f" (lengths moving at {l1d:+g}, {l2d:+g} m/s: a reference point, "
+                 "not an equilibrium)")
     if elliptic:
         what += " (elliptic orbit: the point of the initial true anomaly, not an equilibrium)"
     return x, f"{what}, {lengths}"
@@ -81,7 +82,8 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
     coords = model.coordinate_names[:n_att]
     names = coords + tuple(f"{c}'" for c in coords)
     state_units = tuple("rad" if c != "x" else f"x / {length:g} m" for c in coords) + tuple(
-        "rad per rad of orbit (d/dtau)" if c != "x" else f"d/dtau of x / {length:g} m" for c in coords)
+        "rad per rad of orbit (d/dtau)" if c != "x" else f"d/dtau of x / {length:g} m"
+        for c in coords)
     input_units = tuple(f"{u.rsplit('_', 1)[0]} / {k:.4g} {'N m' if u.endswith('_Nm') else 'N'}"
                         for u, k in zip(model.input_names, unit))
     # the offset sets need x free (as the controller requires)
@@ -98,7 +100,8 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
              "attitude coordinates; l1, l2 prescribed (held at the point), true anomaly and clock "
              "left out"]
     if model.elastic:
-        notes.append("elastic tether: the lengths are held at the point, their axial modes left out")
+        notes.append("elastic tether: the lengths are held at the point, their axial modes "
+                     "left out")
     if not model.offset_free:
         notes.append("offset locked: F_x acts only through its moment on psi; the offset sets "
                      "need offset: free")

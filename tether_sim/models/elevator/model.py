@@ -109,7 +109,8 @@ class LengthProfile:
             last = rec[0]
             l1, _, _, l2, _, _ = _profile_eval(self.packed, rec[0])
             if not (l1 > 0 and l2 > 0):
-                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2), "l1, l2 > 0 at the phase start")
+                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2),
+                                     "l1, l2 > 0 at the phase start")
 
     @classmethod
     def constant(cls, l1_m: float, l2_m: float) -> "LengthProfile":
@@ -127,7 +128,8 @@ class LengthProfile:
 @numba.njit(cache=True, fastmath=FASTMATH)
 def _profile_eval(prof, t, off=0, k_max=1 << 30):
     """k_max caps the phase index: integrating up to a rate jump at t_b, the stages at t_b
-    must still see the phase before it (the jump itself is applied by Elevator.cross_discontinuity)."""
+    must still see the phase before it (the jump itself is applied by
+    Elevator.cross_discontinuity)."""
     n = int(prof[off])
     k = 0
     while k + 1 < n and k < k_max and t >= prof[off + 1 + (k + 1) * PROFILE_RECORD]:
@@ -158,7 +160,8 @@ class ElevatorOrbitParams:
         c.number("eccentricity", ge=0, lt=1)
         e = self.eccentricity
         if self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
-            raise ParameterError("orbit.eccentricity", e, "in [0, 1) with the perigee above the Earth")
+            raise ParameterError("orbit.eccentricity", e,
+                                 "in [0, 1) with the perigee above the Earth")
 
     @property
     def semi_major_axis_m(self) -> float:
@@ -175,7 +178,8 @@ class ElevatorOrbitParams:
 
 @dataclass(frozen=True)
 class NutationDamperParams:
-    """Dimensionless gains of alpha'' + C alpha' + K alpha (scaling ours; Fig. 11: K = 0, C = 10)."""
+    """Dimensionless gains of alpha'' + C alpha' + K alpha (scaling ours; Fig. 11: K = 0,
+    C = 10)."""
 
     stiffness: float = 0.0
     damping: float = 10.0
@@ -626,7 +630,8 @@ class Elevator(ModelDefaults):
         self.params = params = params or ElevatorParams()
         self.offset_free = params.offset == "free"
         self.elastic = params.tether_mode == "elastic"
-        self.coordinate_names = ("psi", "alpha", "gamma") + (("x",) if self.offset_free else ()) + ("l1", "l2")
+        self.coordinate_names = (("psi", "alpha", "gamma") + (("x",) if self.offset_free else ())
+                                 + ("l1", "l2"))
         self.state_names = (self.coordinate_names + tuple(f"{c}_dot" for c in self.coordinate_names)
                             + ("true_anomaly", "time_s"))
         self.packed = self._pack(params)
@@ -647,7 +652,8 @@ class Elevator(ModelDefaults):
         prof = pr.profile.packed
         p = np.zeros(N_FIXED + prof.size + N_WORK)
         o = pr.orbit
-        p[P_IX], p[P_IY], p[P_IZ] = pr.station_inertia_x_kg_m2, pr.station_inertia_y_kg_m2, pr.station_inertia_z_kg_m2
+        p[P_IX], p[P_IY], p[P_IZ] = (pr.station_inertia_x_kg_m2, pr.station_inertia_y_kg_m2,
+                                     pr.station_inertia_z_kg_m2)
         p[P_IXY] = pr.station_inertia_xy_kg_m2
         p[P_M0], p[P_M1], p[P_M2], p[P_M3] = (pr.station_mass_kg, pr.trolley_mass_kg,
                                               pr.elevator_mass_kg, pr.platform_mass_kg)
@@ -698,9 +704,11 @@ class Elevator(ModelDefaults):
             if length_rates_m_s is not None:
                 l1d, l2d = length_rates_m_s
         elif lengths_m is not None or length_rates_m_s is not None:
-            raise ParameterError("initial_state.lengths_m", lengths_m, "None in rigid mode (the profile sets them)")
+            raise ParameterError("initial_state.lengths_m", lengths_m,
+                                 "None in rigid mode (the profile sets them)")
         qs = [psi_rad, alpha_rad, gamma_rad] + ([x_m] if self.offset_free else []) + [l1, l2]
-        ds = [psi_dot_rad_s, alpha_dot_rad_s, gamma_dot_rad_s] + ([x_dot_m_s] if self.offset_free else []) + [l1d, l2d]
+        ds = ([psi_dot_rad_s, alpha_dot_rad_s, gamma_dot_rad_s]
+              + ([x_dot_m_s] if self.offset_free else []) + [l1d, l2d])
         x = np.array(qs + ds + [true_anomaly_rad, time_s], float)
         if not np.all(np.isfinite(x)):
             raise ParameterError("initial_state", x.tolist(), "finite numbers")
@@ -794,7 +802,8 @@ class Elevator(ModelDefaults):
         x_new[nc - 2:nc] = q6[4:]  # the rigid length entries follow the profile (layout only)
         d_ang = qd_new[:3] - qd6[:3]
         note = ("length_rate_jump",
-                f"crawl speed jump at t = {t_b:.6g} s: l1_dot {before[0]:.4g} -> {after[0]:.4g} m/s; "
+                f"crawl speed jump at t = {t_b:.6g} s: "
+                f"l1_dot {before[0]:.4g} -> {after[0]:.4g} m/s; "
                 f"free rates from the continuous momenta (psi, alpha, gamma rates "
                 f"+{d_ang[0]:.3g}, +{d_ang[1]:.3g}, +{d_ang[2]:.3g} rad/s)",
                 ("l1_dot_before_m_s", "l1_dot_after_m_s", "psi_dot_jump_rad_s",
@@ -811,7 +820,8 @@ class Elevator(ModelDefaults):
         if held == 0.0:
             return self.params.offset_limit_m - abs(float(x[3]))
         # the stop pushes inward (-held direction); it cannot pull
-        return -held * end_stop_force_kernel(np.asarray(x, float), np.asarray(u, float), self.packed)
+        return -held * end_stop_force_kernel(np.asarray(x, float), np.asarray(u, float),
+                                             self.packed)
 
     def on_state_event(self, x, u):
         """(state, notes, stop_run) where state_event_margin reached 0 (x: the state there)."""
@@ -826,7 +836,8 @@ class Elevator(ModelDefaults):
         side = 1.0 if x[3] > 0 else -1.0
         x_dot = float(x[3 + len(self.coordinate_names)])
         if self.params.offset_limit_action == "abort":
-            return x, [("offset_limit", f"trolley offset x = {x[3]:+.6g} m (x_dot {x_dot:+.4g} m/s) "
+            return x, [("offset_limit",
+                        f"trolley offset x = {x[3]:+.6g} m (x_dot {x_dot:+.4g} m/s) "
                         f"reached the travel limit offset_limit_m = +/-{lim:g} m "
                         "(offset_limit_action abort): run ends", names,
                         (float(x[3]), x_dot, lim))], True
@@ -878,7 +889,8 @@ class Elevator(ModelDefaults):
         o = self.params.orbit
         # elevator position relative to the station CM (r2 of notes 2.3)
         xo = q[3] if self.offset_free else 0.0
-        r2 = math.hypot(xo + l[0] * math.sin(q[1]), self.params.attachment_distance_m + l[0] * math.cos(q[1]))
+        r2 = math.hypot(xo + l[0] * math.sin(q[1]),
+                        self.params.attachment_distance_m + l[0] * math.cos(q[1]))
         return StateSnapshot(
             step=step, time_s=t, model=self.name, coordinate_names=self.coordinate_names,
             q=q, q_dot=q_dot, tether_names=self.tether_names,

@@ -16,13 +16,18 @@ _SETS_WITH_OFFSET_LOCKED = ("thruster",)
 
 
 def add_poles_command(subparsers) -> argparse.ArgumentParser:
-    pol = subparsers.add_parser("poles", help="elevator model: linearised poles for given lengths and masses")
-    pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0], help="station-elevator segment(s), m")
-    pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0], help="elevator-platform segment(s), m")
+    pol = subparsers.add_parser("poles", help="elevator model: linearised poles for given lengths "
+                                              "and masses")
+    pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0],
+                     help="station-elevator segment(s), m")
+    pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0],
+                     help="elevator-platform segment(s), m")
     pol.add_argument("--offset", choices=("locked", "free", "both"), default="both",
                      help="trolley offset x locked, free, or both (default both)")
-    pol.add_argument("--elevator-mass-kg", type=float, default=None, help="default: the paper's 5000 kg")
-    pol.add_argument("--platform-mass-kg", type=float, default=None, help="default: the paper's 10000 kg")
+    pol.add_argument("--elevator-mass-kg", type=float, default=None,
+                     help="default: the paper's 5000 kg")
+    pol.add_argument("--platform-mass-kg", type=float, default=None,
+                     help="default: the paper's 10000 kg")
     pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,
                      help="also report the default LQR design's closed-loop poles")
     pol.set_defaults(func=run_poles)
@@ -56,7 +61,8 @@ def run_poles(args) -> int:
             model = Elevator(params)
             poles = model.open_loop_poles(l1_m, l2_m)
             unstable = poles.real.max()
-            print(f"l1 = {l1_m:g} m, l2 = {l2_m:g} m, offset {offset}: open loop {format_poles(poles)}"
+            print(f"l1 = {l1_m:g} m, l2 = {l2_m:g} m, offset {offset}: "
+                  f"open loop {format_poles(poles)}"
                   + (f"  (unstable root {unstable:.4f})" if unstable > 1e-9 else ""))
             if args.input_set and (offset == "free" or args.input_set in _SETS_WITH_OFFSET_LOCKED):
                 _print_lqr_design(controller_plug("lqr"), model, args.input_set, l1_m, l2_m)
@@ -68,9 +74,11 @@ def _print_lqr_design(lqr_plug, model, input_set: str, l1_m: float, l2_m: float)
     from tether_base.wiring import WiringContext
 
     # the LQR's design does not depend on the control period; the scenarios' 1 s is given
-    controller = lqr_plug.build({"input_set": input_set}, model, WiringContext(control_period_s=1.0))
+    controller = lqr_plug.build({"input_set": input_set}, model,
+                                WiringContext(control_period_s=1.0))
     design = controller.redesign([l1_m, l2_m, 0.0, 0.0, 0.0, 0.0])
     verdict = "met" if design.meets_criterion() else "not met"
     print(f"    {input_set} LQR (defaults, h = {controller.params.h:g}): closed loop "
           f"{format_poles(design.closed_loop_poles)}; dominant: "
-          f"{format_poles(design.dominant_poles())}; criterion (left of -1, within 45 deg) {verdict}")
+          f"{format_poles(design.dominant_poles())}; "
+          f"criterion (left of -1, within 45 deg) {verdict}")

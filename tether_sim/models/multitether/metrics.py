@@ -54,11 +54,13 @@ def multitether_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     out["linear_momentum_max_N_s"] = float(np.max(data.output("linear_momentum_N_s")))
     h0 = data.angular_momentum[0]
     if h0 > 0:
-        out["angular_momentum_relative_drift"] = float(np.max(np.abs(data.angular_momentum - h0)) / h0)
+        out["angular_momentum_relative_drift"] = float(
+            np.max(np.abs(data.angular_momentum - h0)) / h0)
     damper, actuator = data.output("damper_work_J"), data.output("actuator_work_J")
     e0 = data.energy_J[0]
     books = data.energy_J - e0 - (actuator - actuator[0]) + (damper - damper[0])
-    out["energy_balance_relative_error"] = float(np.max(np.abs(books)) / e0) if e0 > 0 else float("nan")
+    out["energy_balance_relative_error"] = (float(np.max(np.abs(books)) / e0) if e0 > 0
+                                            else float("nan"))
     out["damper_work_J"], out["actuator_work_J"] = float(damper[-1]), float(actuator[-1])
     masses = model.collector_masses_kg
     reach = np.array([np.linalg.norm(t.attachment_m) for t in model.tethers])
@@ -67,7 +69,8 @@ def multitether_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     if np.any(taut):
         out["centripetal_balance_error_max"] = float(np.max(np.abs(
             data.tension_N[taut] / centripetal[taut] - 1.0)))
-    extensible = [i for i, law in enumerate(model.tether_laws) if law in ("elastic", "viscoelastic")]
+    extensible = [i for i, law in enumerate(model.tether_laws)
+                  if law in ("elastic", "viscoelastic")]
     if extensible:
         ea = np.array([model.tethers[i].axial_stiffness_N for i in extensible])
         l0 = data.unstretched_length_m[:, extensible]
@@ -84,10 +87,12 @@ def multitether_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     prescriptions = list(model.prescriptions)
     if scenario is not None and scenario.controller_name == "prescribed_motion":
         prescriptions += list(model.parse_prescription(
-            list(scenario.controller_params.get("prescription", ())), "controller.params.prescription"))
+            list(scenario.controller_params.get("prescription", ())),
+            "controller.params.prescription"))
     residuals = prescription_residuals(data, model, prescriptions)
     for unit, kinds in (("m", ("length", "radius")), ("rad_s", ("spin",))):
-        values = [np.max(np.abs(residuals[pr.coordinate])) for pr in prescriptions if pr.kind in kinds]
+        values = [np.max(np.abs(residuals[pr.coordinate])) for pr in prescriptions
+                  if pr.kind in kinds]
         if values:
             out[f"prescription_residual_max_{unit}"] = float(max(values))
     for name in data.output_names:

@@ -385,7 +385,8 @@ class MultiTether(ModelDefaults):
             if pr.kind == "length" and self.tethers[pr.target].law != "prescribed_length":
                 raise ParameterError("prescription", pr.coordinate,
                                      f"a tether of law prescribed_length (tether {pr.target + 1} "
-                                     f"is {self.tethers[pr.target].law}; its length follows its law)")
+                                     f"is {self.tethers[pr.target].law}; "
+                                     "its length follows its law)")
         for i, t in enumerate(self.tethers):
             if t.law == "prescribed_length" and not any(
                     pr.kind == "length" and pr.target == i for pr in self.prescriptions):
@@ -557,12 +558,14 @@ class MultiTether(ModelDefaults):
                 length = t.unstretched_length_m if tether_length_m is None else tether_length_m
             pos = a + radial * length
             if i in radii and i in lengths:
-                pos = _two_circle_point(a, lengths[i][0], radii[i][0], f"initial_state (tether {i + 1})")
+                pos = _two_circle_point(a, lengths[i][0], radii[i][0],
+                                        f"initial_state (tether {i + 1})")
                 rate = 0.0
             elif i in radii:  # the collector's distance from O at t = 0, along the same line
                 r_target, rate = radii[i][0], radii[i][1]
                 pos = pos * (r_target / np.linalg.norm(pos))
-            pos = pos + radial * radial_offset_m + tangential * tangential_offset_m + normal * normal_offset_m
+            pos = (pos + radial * radial_offset_m + tangential * tangential_offset_m
+                   + normal * normal_offset_m)
             vel = np.cross(omega, pos) + radial * rate
             x[i_p + 3 * i:i_p + 3 * i + 3] = pos
             x[i_v + 3 * i:i_v + 3 * i + 3] = vel
@@ -834,13 +837,14 @@ def _two_circle_point(attachment, length, radius, where) -> np.ndarray:
     reach2 = length**2 - attachment[2] ** 2
     dist = float(np.linalg.norm(a_xy))
     if reach2 <= 0 or dist == 0:
-        raise ParameterError(where, [length, radius], "a length and radius that meet in the hub plane")
-    reach = math.sqrt(reach2)
+        raise ParameterError(where, [length, radius],
+                             "a length and radius that meet in the hub plane")
     along = (radius**2 - reach2 + dist**2) / (2 * dist)
     across2 = radius**2 - along**2
     if across2 < 0:
         raise ParameterError(where, [length, radius],
-                             f"a length and radius that meet (|r - l| <= |a| = {dist:g} m <= r + l)")
+                             f"a length and radius that meet "
+                             f"(|r - l| <= |a| = {dist:g} m <= r + l)")
     ex = a_xy / dist
     ey = np.array([-ex[1], ex[0]])
     point = along * ex - math.sqrt(across2) * ey

@@ -89,7 +89,8 @@ def histories_figure(data: RunData, period_s: float, title: str = "") -> Figure:
     return fig
 
 
-def write_multitether_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
+def write_multitether_figures(data: RunData, out: Path, scenario, period_s,
+                              title: str) -> list[Path]:
     """The generic time histories, <title>_configuration.png and <title>_histories.png."""
     from tether_sim.analysis.plots import write_model_figures
 

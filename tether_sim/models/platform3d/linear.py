@@ -24,7 +24,7 @@ import numpy as np
 
 # one implementation of the rank tests for every model (tether_base.linear_analysis); re-exported
 from tether_base.linear_analysis import (controllability_matrix, observability_matrix, pbh_margin,
-                                         rank, selection_matrix)
+                                         rank)
 
 __all__ = ["IN_PLANE_STATES", "OUT_OF_PLANE_STATES", "IN_PLANE_INPUTS", "OUT_OF_PLANE_INPUTS",
            "OUTPUT_SETS", "Subsystems", "linearize_at_equilibrium", "nondimensional",
@@ -183,5 +183,6 @@ def analysis_report(a_in, b_in, a_out, b_out) -> dict:
             input_names=inputs, a=a, b=b, time_unit="1/omega", time_unit_s=1.0,
             orbit_rate_rad_s=1.0,  # a is already in units of omega
             input_sets={k: tuple(inputs[j] for j in cols) for k, cols in INPUT_SETS[name].items()},
-            output_sets={k: tuple(states[i] for i in rows) for k, rows in OUTPUT_SETS[name].items()}))
+            output_sets={k: tuple(states[i] for i in rows)
+                         for k, rows in OUTPUT_SETS[name].items()}))
     return out

@@ -56,7 +56,8 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
     u0 = np.zeros(len(model.input_names))
     if at == "equilibrium":
         point, where = eq.state, (f"stationkeeping equilibrium (theta_eq = {eq.theta_rad:.7g} rad, "
-                                  f"alpha_eq = {eq.alpha_rad:.7g} rad, T_eq = {eq.tension_N:.6g} N)")
+                                  f"alpha_eq = {eq.alpha_rad:.7g} rad, "
+                                  f"T_eq = {eq.tension_N:.6g} N)")
     elif at == "initial":
         point, where = np.asarray(x0, float), "initial state (the scenario's; not an equilibrium)"
     else:
@@ -68,7 +69,8 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
     state_units, input_units = _units(p)
     common = dict(model=model.name, time_unit="1/orbit rate (tau = omega t)",
                   time_unit_s=1.0 / p.orbit_rate_rad_s, orbit_rate_rad_s=p.orbit_rate_rad_s)
-    extra = {"point_state_si": [float(v) for v in point], "point_state_names": list(model.state_names),
+    extra = {"point_state_si": [float(v) for v in point],
+             "point_state_names": list(model.state_names),
              "coupling_between_subsystems": sub.coupling}
     coupled = sub.coupling > COUPLING_RTOL
     split = (f"largest entry between the in-plane and out-of-plane blocks {sub.coupling:.2g}"
@@ -84,14 +86,17 @@ def linear_systems(model, x0, at: str | None = None) -> list[LinearSystem]:
                     state_units=tuple(state_units[i] for i in states),
                     input_units=tuple(input_units[i] for i in inputs))
         systems.append(LinearSystem(label=name, operating_point=where, state_names=s_names,
-                                    input_names=u_names, a=a_s, b=b_s, compared_to=f"{name} ({NOTE})",
+                                    input_names=u_names, a=a_s, b=b_s,
+                                    compared_to=f"{name} ({NOTE})",
                                     notes=("exact linearization of the model (central differences "
-                                           "of its right-hand side), in the note's variables", split),
+                                           "of its right-hand side), in the note's variables",
+                                           split),
                                     extra=extra, **sets, **common))
         short = "in" if name == "in_plane" else "out"
         notes.append(LinearSystem(
             label=f"{name} ({NOTE})", operating_point="equilibrium, first order (the note's A_"
-            f"{short}, B_{short} as read, docs/platform3d.md)", state_names=s_names, input_names=u_names,
+            f"{short}, B_{short} as read, docs/platform3d.md)", state_names=s_names,
+            input_names=u_names,
             a=printed[f"a_{short}"], b=printed[f"b_{short}"],
             notes=("the note's printed matrices at this model's parameters (note_groups)",),
             **sets, **common))

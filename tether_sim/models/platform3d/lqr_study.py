@@ -20,8 +20,9 @@ _NOT_DESIGN_PARAMS = ("feedback", "estimator", "nodes")
 
 
 def add_lqr_study_command(subparsers) -> argparse.ArgumentParser:
-    stu = subparsers.add_parser("lqr-study", help="platform3d: least-damped closed-loop mode vs the "
-                                "LQR weights Q = q I, R = r I (the note's Figs. 2-3)")
+    stu = subparsers.add_parser("lqr-study",
+                                help="platform3d: least-damped closed-loop mode vs the "
+                                     "LQR weights Q = q I, R = r I (the note's Figs. 2-3)")
     stu.add_argument("scenario", help="a platform3d scenario YAML file")
     stu.add_argument("--out", default=".", help="folder for the figure and the JSON table")
     stu.add_argument("--q-min", type=float, default=1e-2, help="smallest Q scale (default 0.01)")
@@ -44,7 +45,8 @@ def run_lqr_study(args) -> int:
         raise ScenarioError(f"lqr-study is the platform3d LQR's study (the note's Figs. 2-3); "
                             f"{args.scenario} has model {scenario.model_name!r}")
     if not (0 < args.q_min < args.q_max) or args.q_count < 2 or any(not r > 0 for r in args.r):
-        raise ParameterError("--q-min/--q-max/--q-count/--r", (args.q_min, args.q_max, args.q_count, args.r),
+        raise ParameterError("--q-min/--q-max/--q-count/--r",
+                             (args.q_min, args.q_max, args.q_count, args.r),
                              "0 < q_min < q_max, q_count >= 2 and every r > 0")
     controller = _scenario_design(scenario)
     q_scales = np.logspace(np.log10(args.q_min), np.log10(args.q_max), args.q_count)
@@ -56,7 +58,8 @@ def run_lqr_study(args) -> int:
         point = _design_point(controller, name)
         if point is not None:
             design[name] = point[0], point[1].real
-            table[f"{name}_design"] = {"q_over_r": point[0], "least_damped": [point[1].real, point[1].imag]}
+            table[f"{name}_design"] = {"q_over_r": point[0],
+                                       "least_damped": [point[1].real, point[1].imag]}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fig = weight_study_figure(q_scales, r_scales, real_parts, design, scenario.name)

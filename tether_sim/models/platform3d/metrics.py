@@ -10,8 +10,8 @@
                               the time after which the subsystem's largest variation in the
                               note's units (in-plane |eps|, |theta_v|, |alpha_v|; out-of-plane
                               |phi|, |psi|, |gamma| from their equilibrium values) stays below
-                              SETTLED_FRACTION (2 %, the usual settling band) of its initial value; nan when it has
-                              not by the end of the run
+                              SETTLED_FRACTION (2 %, the usual settling band) of its initial
+                              value; nan when it has not by the end of the run
   settling_time_ratio         out-of-plane over in-plane settling time (the note: "it takes much
                               more time for the out-of-plane subsystem to reach equilibrium")
   estimate_error_initial, estimate_error_final, estimate_error_max

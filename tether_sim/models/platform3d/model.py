@@ -242,9 +242,11 @@ class Equilibrium:
 
 def in_plane_equilibrium_closed_form(params: Platform3DParams, length_m: float | None = None):
     """(theta_eq, alpha_eq, T_eq) of this model for h2 = 0 (ours, from the effective potential
-    U = 3/2 omega^2 (I_xi - I_zeta) sin^2 theta - 3/2 m omega^2 (l cos(alpha + theta) - h1 sin theta)^2
+    U = 3/2 omega^2 (I_xi - I_zeta) sin^2 theta
+        - 3/2 m omega^2 (l cos(alpha + theta) - h1 sin theta)^2
     of the planar motion): alpha = -theta exactly (the tether along the local vertical), and
-        sin(theta_eq) = m h1 l / (I_zeta - I_xi + m h1^2),  T_eq = 3 m omega^2 (l - h1 sin theta_eq).
+        sin(theta_eq) = m h1 l / (I_zeta - I_xi + m h1^2),
+        T_eq = 3 m omega^2 (l - h1 sin theta_eq).
     """
     m, h1 = params.dynamic_mass_kg, params.attachment_offset_roll_m
     l = params.reference_length_m if length_m is None else length_m
@@ -335,7 +337,8 @@ def stationkeeping_equilibrium(params: Platform3DParams, tension_N: float | None
     q, tension = unpack(z)
     worst = float(np.max(np.abs(r)))
     if not (worst < 1e3 * _RESIDUAL_TOL and q[I_L] > 0 and tension > 0
-            and abs(q[I_PH]) < params.attitude_limit_rad and abs(q[I_GA]) < params.attitude_limit_rad):
+            and abs(q[I_PH]) < params.attitude_limit_rad
+            and abs(q[I_GA]) < params.attitude_limit_rad):
         raise ParameterError(field, "(the platform3d parameters)",
                              "parameters with a taut stationkeeping equilibrium (Newton found "
                              f"none: residual {worst:.3g} omega^2, l = {q[I_L]:.4g} m, "
@@ -361,7 +364,8 @@ class Platform3D(ModelDefaults):
         self.equilibrium = stationkeeping_equilibrium(params)
         if not self.equilibrium.tension_N < params.tension_max_N:
             raise ParameterError("tension_max_N", params.tension_max_N,
-                                 f"above the stationkeeping tension {self.equilibrium.tension_N:.4g} N")
+                                 f"above the stationkeeping tension "
+                                 f"{self.equilibrium.tension_N:.4g} N")
         self.packed = pack(params, self.equilibrium.tension_N)
         self.rhs_kernel = rhs_kernel
         self.observe_kernel = observe_kernel
@@ -417,7 +421,8 @@ class Platform3D(ModelDefaults):
         for i, n in ((I_PH, "phi"), (I_GA, "gamma")):
             if not abs(x[i]) < pr.attitude_limit_rad:
                 raise ParameterError(f"initial_state.{n}_rad", float(x[i]),
-                                     f"|{n}| < attitude_limit_rad = {pr.attitude_limit_rad:.4g} rad")
+                                     f"|{n}| < attitude_limit_rad = "
+                                     f"{pr.attitude_limit_rad:.4g} rad")
         if not np.all(np.isfinite(x)):
             raise ParameterError("initial_state", x.tolist(), "finite numbers")
         return x

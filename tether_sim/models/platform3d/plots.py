@@ -112,7 +112,8 @@ def weight_study_figure(q_scales, r_scales, real_parts: dict, design: dict | Non
     return fig
 
 
-def write_platform3d_figures(data: RunData, out: Path, scenario, period_s, title: str) -> list[Path]:
+def write_platform3d_figures(data: RunData, out: Path, scenario, period_s,
+                             title: str) -> list[Path]:
     """The generic time histories, <title>_transient.png and, with commands, <title>_control.png
     (with /tether/estimate in the log also <title>_estimate.png)."""
     from tether_sim.analysis.plots import write_model_figures

@@ -79,7 +79,8 @@ def _change(data: RunData, model, i0: int, i1: int) -> dict[str, float]:
     duration = float(data.time_s[i1] - data.time_s[i0])
     pr = model.params
     l, theta_dot = data.coordinate("l"), data.rate("theta")
-    spin = pr.reduced_mass_kg * l * l * (data.output("orbit_rate_rad_s") + theta_dot)  # the tether's
+    # the tether's
+    spin = pr.reduced_mass_kg * l * l * (data.output("orbit_rate_rad_s") + theta_dot)
     libration = pr.reduced_mass_kg * l * l * theta_dot  # its part from the libration rate
     a0, h0 = out["semi_major_axis_m"][i0], out["cm_angular_momentum_m2_s"][i0]
     couple = out["couple_impulse_N_m_s"]
@@ -97,7 +98,8 @@ def _change(data: RunData, model, i0: int, i1: int) -> dict[str, float]:
         "delta_h_cm_m2_s": float(out["cm_angular_momentum_m2_s"][i1] - h0),
         "delta_a_from_momentum_m": float(2.0 * a0 * dh_predicted / h0),
         # the part of it the couple's external impulse gave (0 without a couple)
-        "delta_a_from_couple_m": float(2.0 * a0 * (couple[i1] - couple[i0]) / pr.total_mass_kg / h0),
+        "delta_a_from_couple_m": float(2.0 * a0 * (couple[i1] - couple[i0])
+                                       / pr.total_mass_kg / h0),
         # the part the libration rate's angular momentum m_r l^2 theta_dot lends to the orbit
         "delta_a_from_libration_rate_m": float(-2.0 * a0 * (libration[i1] - libration[i0])
                                                / pr.total_mass_kg / h0),
@@ -140,7 +142,8 @@ def pumping_metrics(data: RunData, scenario, model) -> dict[str, Any]:
     work = data.output("actuator_work_J")
     out["angular_momentum_error_rel"] = float(np.max(np.abs(h_total - h_total[0] - couple))
                                               / abs(h_total[0]))
-    out["energy_balance_error_rel"] = float(np.max(np.abs(energy - energy[0] - work)) / abs(energy[0]))
+    out["energy_balance_error_rel"] = float(np.max(np.abs(energy - energy[0] - work))
+                                            / abs(energy[0]))
     tension = data.tension_N[1:, 0] if data.tension_N.shape[0] > 1 else data.tension_N[:, 0]
     out["min_tension_after_start_N"] = float(tension.min())
     out["final_eccentricity"] = float(data.output("eccentricity")[-1])

@@ -197,7 +197,7 @@ def rhs_kernel(t, x, u, p, xdot):
 @numba.njit(cache=True, fastmath=FASTMATH)
 def tension_kernel(x, u, p):
     """Tether tension (N) the reel holds at state x under input u (see module docstring)."""
-    r, th, l = x[I_R], x[I_TH], x[I_L]
+    l = x[I_L]
     m1, m2 = p[P_M1], p[P_M2]
     m_r = m1 * m2 / (m1 + m2)
     c1, c2, r1e, r2e = end_gravity(x, p)
@@ -251,7 +251,8 @@ class Pumping(ModelDefaults):
     input_names = ("tether_length_rate_m_s", "libration_couple_N_m")
     tether_names = ("tether",)
     output_names = ("orbit_rate_rad_s", "semi_major_axis_m", "eccentricity",
-                    "semi_latus_rectum_m", "cm_angular_momentum_m2_s", "total_angular_momentum_kg_m2_s",
+                    "semi_latus_rectum_m", "cm_angular_momentum_m2_s",
+                    "total_angular_momentum_kg_m2_s",
                     "total_energy_J", "actuator_work_J", "couple_impulse_N_m_s", "tension_N")
 
     def __init__(self, params: PumpingParams):
@@ -279,8 +280,8 @@ class Pumping(ModelDefaults):
         lowest = r_m - pr.upper_mass_kg / pr.total_mass_kg * l_m * math.cos(theta_rad)
         if lowest <= pr.earth_radius_m:
             raise ParameterError("initial_state.r_m", r_m,
-                                 f"a mass-centre radius that keeps the lower mass above the Earth's "
-                                 f"surface ({pr.earth_radius_m:.0f} m; it would be at "
+                                 "a mass-centre radius that keeps the lower mass above the "
+                                 f"Earth's surface ({pr.earth_radius_m:.0f} m; it would be at "
                                  f"{lowest:.0f} m)")
         if nu_dot_rad_s is None:
             nu_dot_rad_s = math.sqrt(pr.gravitational_parameter_m3_s2 / r_m**3)
@@ -295,7 +296,8 @@ class Pumping(ModelDefaults):
     def orbit_period_s(self) -> float:
         """Circular Keplerian period at `reference_orbit_radius_m` (the thesis's P)."""
         pr = self.params
-        return 2.0 * math.pi * math.sqrt(pr.reference_orbit_radius_m**3 / pr.gravitational_parameter_m3_s2)
+        return 2.0 * math.pi * math.sqrt(pr.reference_orbit_radius_m**3
+                                         / pr.gravitational_parameter_m3_s2)
 
     def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
         pr = self.params
@@ -314,12 +316,14 @@ class Pumping(ModelDefaults):
         """(total energy E J, total angular momentum H kg m^2/s about the Earth's centre)."""
         x = np.asarray(x, float)
         pr = self.params
-        m1, m2, big_m, m_r = pr.upper_mass_kg, pr.lower_mass_kg, pr.total_mass_kg, pr.reduced_mass_kg
+        m1, m2, big_m, m_r = (pr.upper_mass_kg, pr.lower_mass_kg, pr.total_mass_kg,
+                              pr.reduced_mass_kg)
         r, l, rd, nud, ld = x[I_R], x[I_L], x[I_RD], x[I_NUD], x[I_LD]
         psid = nud + x[I_THD]
         d1, d2 = end_distances(x, self.packed)
         potential = -pr.gravitational_parameter_m3_s2 * (m1 / d1 + m2 / d2)
-        kinetic = 0.5 * big_m * (rd * rd + r * r * nud * nud) + 0.5 * m_r * (ld * ld + l * l * psid * psid)
+        kinetic = (0.5 * big_m * (rd * rd + r * r * nud * nud)
+                   + 0.5 * m_r * (ld * ld + l * l * psid * psid))
         return float(kinetic + potential), float(big_m * r * r * nud + m_r * l * l * psid)
 
     def gravity_terms(self, r_m: float, theta_rad: float, l_m: float) -> tuple[float, float, float]:
@@ -365,7 +369,8 @@ class Pumping(ModelDefaults):
             detail = (f"tether length l = {x[I_L]:.6g} m reached min_length_m = "
                       f"{pr.min_length_m:g} m: run ends")
         else:
-            detail = f"a mass reached the Earth's surface (radius {pr.earth_radius_m:.0f} m): run ends"
+            detail = (f"a mass reached the Earth's surface (radius {pr.earth_radius_m:.0f} m): "
+                      "run ends")
         note = ("limit", detail, ("l_m", "r_m", "theta_rad"),
                 (float(x[I_L]), float(x[I_R]), float(x[I_TH])))
         return x.copy(), [note], True

@@ -61,7 +61,8 @@ def bookkeeping_figure(data: RunData, model, title: str = "") -> Figure:
     h = data.output("total_angular_momentum_kg_m2_s")
     e = data.output("total_energy_J")
     floor = 1e-17  # log axes: below round-off, so that exact zeros (t = 0) stay on the plot
-    axes[0].semilogy(hours, np.abs(h - h[0] - data.output("couple_impulse_N_m_s")) / abs(h[0]) + floor)
+    axes[0].semilogy(hours, np.abs(h - h[0] - data.output("couple_impulse_N_m_s")) / abs(h[0])
+                     + floor)
     axes[0].set_ylabel(r"$|H - H_0 - J|/|H_0|$")
     axes[1].semilogy(hours, np.abs(e - e[0] - data.output("actuator_work_J")) / abs(e[0]) + floor)
     axes[1].set_ylabel(r"$|E - E_0 - W|/|E_0|$")
