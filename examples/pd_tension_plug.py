@@ -10,14 +10,14 @@ pd_tension_controller.py (imported, not copied), so both paths give the same num
 import numpy as np
 
 from pd_tension_controller import pd_tension
-from tether_base.controller import ORBIT_RATE_OUTPUT, Command
+from tether_base.controller import ORBIT_RATE_OUTPUT, Command, ControllerBase
 from tether_base.wiring import ControllerPlug
 from tether_control.nodes.scenario_controller import scenario_controller_node
 
 R_INDEX = 2  # dumbbell3d coordinates: theta, phi, r
 
 
-class PdTension:
+class PdTension(ControllerBase):  # the members callers use, with their defaults
     name = "pd_tension"
     channel_names = ("tension_N", "thrust_out_of_plane_N")
 
@@ -29,5 +29,5 @@ class PdTension:
 
 
 CONTROLLER = ControllerPlug(
-    name="pd_tension", build=lambda params, model: PdTension(),
-    nodes=lambda params, model, context: [scenario_controller_node("pd_controller", context)])
+    name="pd_tension", build=lambda params, model, context: PdTension(),
+    nodes=lambda params, model, context: [scenario_controller_node("pd_controller")])

@@ -138,9 +138,9 @@ FILE_CASES = [
      r"must be a finite number in \(0, [0-9.e+]+\] orbits"),
     ("control period 1e308", lambda: _base_with(set_in(["run", "control_period_s"], 1e308)),
      r"run\.control_period_s = 1e\+308 is not allowed: must be a finite number in \(0, 1e\+12\] s"),
-    ("mass 1e308", lambda: _base_with(set_in(["model", "params", "subsatellite_mass_kg"], 1e308)),
-     r"model\.params\.subsatellite_mass_kg = 1e\+308 is not allowed: .*magnitude <= 1e\+12 "
-     r"\(parameter 'subsatellite_mass_kg' of node 'lyapunov_controller'"),
+    # (a law or model value no longer travels as a node parameter, so only its own range applies)
+    ("mass negative", lambda: _base_with(set_in(["model", "params", "subsatellite_mass_kg"], -5.0)),
+     r"model\.params\.subsatellite_mass_kg = -5\.0 is not allowed: must be a finite number > 0"),
     ("timeout 1e308", lambda: _base_with(set_in(["run", "command_timeout_s"], 1e308)),
      r"run\.command_timeout_s = 1e\+308 .*\(0, 1e\+12\] s"),
     ("topics a string", lambda: _base_with(set_in(["record"], {"topics": "/tether/state"})),
@@ -220,7 +220,8 @@ def test_check_rejects_with_file_field_and_range(tmp_path, label, content, messa
     assert re.search(message, line), line
 
 
-@pytest.mark.parametrize("label", ["mass 1e308", "period 1e-300", "duplicate key", "not utf-8"])
+@pytest.mark.parametrize("label", ["mass negative", "duration 1e308", "period 1e-300",
+                                   "duplicate key", "not utf-8"])
 def test_run_rejects_and_writes_nothing(tmp_path, label):
     content = dict((c[0], c[1]) for c in FILE_CASES)[label]
     path = _write(tmp_path, content())

@@ -21,7 +21,7 @@ def test_switches_once_with_an_event_and_blends_continuously():
     for t, length in enumerate(l1):
         cmd, ev = sw.select(float(t), float(length), THRUSTER, OFFSET)
         outputs.append(cmd.values)
-        events += [(t, e[0]) for e in ev]
+        events += [(t, e.kind) for e in ev]
     outputs = np.array(outputs)
     assert [k for _, k in events] == ["switch"]  # once, and latched when l1 grows again
     t_switch = events[0][0]
