@@ -250,14 +250,17 @@ def test_controller_with_a_stage_its_law_has_not_names_the_parameter(tmp_path, r
 
 def test_controller_of_an_uncontrolled_run_names_the_parameter(tmp_path, request):
     scenario = REPO / "config" / "scenarios" / "elevator_retrieval_uncontrolled_5ms.yaml"
-    code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p", f"scenario_file:={scenario}")
+    code, out = _run_node(tmp_path, request, "tether_control.nodes.scenario_controller", "-p",
+                          f"scenario_file:={scenario}")
     assert code == 1 and "parameter 'scenario_file'" in out and "uncontrolled" in out
 
 
-def test_lqr_node_on_a_model_it_is_not_designed_for_names_the_parameter(tmp_path, request):
+def test_lqr_node_on_another_law_names_the_parameter(tmp_path, request):
+    """An executable of one law (lqr_controller) refuses a run of another; the generic
+    scenario_controller runs any."""
     code, out = _run_node(tmp_path, request, "tether_control.nodes.lqr_controller", "-p",
                           f"scenario_file:={RETRIEVAL}")
-    assert code == 1 and "parameter 'scenario_file'" in out and "elevator" in out
+    assert code == 1 and "parameter 'scenario_file'" in out and "controller lqr" in out
 
 
 def test_recorder_without_output_path_names_the_parameter(tmp_path, request):

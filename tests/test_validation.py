@@ -162,9 +162,9 @@ def _parse(edit):
      "impulses[0].deltas.theta_dot", "a finite number"),
     (lambda d: d.update(impulses=[{"time_s": 10.0, "deltas": {"theta_dot": NAN}}]),
      "impulses[0].deltas.theta_dot", "a finite number"),
-    (lambda d: d["controller"]["params"].update(tension_max_N=1e20),
-     "controller.params.tension_max_N", "a finite number of magnitude <= 1e+12 (parameter "
-     "'tension_max_N' of node 'lyapunov_controller' takes no more)"),
+    # (a law value is the spec's, not a node parameter: only the law's own range applies)
+    (lambda d: d["controller"]["params"].update(tension_max_N=-1.0),
+     "controller.params.tension_max_N", "a number > 0 N (inf allowed)"),
     (lambda d: d["run"].update(max_steps=0), "run.max_steps",
      "an integer in [1, 4611686018427387904]: control periods per run"),
     (lambda d: d["run"].update(real_time_factor=1e-7), "run.real_time_factor",
@@ -173,8 +173,8 @@ def _parse(edit):
      "a non-empty list of topic names from ['/clock', '/tether/command', '/tether/estimate', "
      "'/tether/events', '/tether/measurement', '/tether/state'] or /tether/command/<controller>"),
 ], ids=["mass-true", "eccentricity-nan", "k3-nan", "target-inf", "period-true", "steps-float",
-        "r-string", "impulse-inf", "impulse-nan", "node-range", "max-steps-zero", "rtf-tiny",
-        "topics-string"])
+        "r-string", "impulse-inf", "impulse-nan", "tension-negative", "max-steps-zero",
+        "rtf-tiny", "topics-string"])
 def test_scenario_names_the_field(edit, field, allowed):
     with pytest.raises(ParameterError) as err:
         _parse(edit)

@@ -8,12 +8,12 @@ Layout (every key is checked; unknown keys are errors, so a typo never passes si
     name: retrieval                 # [A-Za-z0-9_-]
     description: free text
     model:
-      name: dumbbell3d
+      name: <model>                 # a registered model (tether_base.registry)
       params: {...}                 # the model's parameter dataclass fields (SI names)
     initial_state: {theta_deg: 5, phi_deg: 5, r_m: 100000, ...}   # see `initial_state_kwargs`
     impulses: [{time_s: 25000, deltas: {theta_dot: 1e-4}}]         # optional
     controller:
-      name: lyapunov
+      name: <controller>            # a registered controller
       params: {...}                 # the controller's parameters
     run:
       duration_orbits: 4            # or duration_s

@@ -1,8 +1,9 @@
 """One BLAS/OpenMP thread per node process, unless the user set otherwise.
 
 The nodes' matrices are tiny (8 x 8 Riccati designs), and several processes each running a
-spinning OpenBLAS pool on two cores starve one another (the hybrid chain's rate with and without
-it: docs/benchmarks.md). Must run before numpy is imported, so this module imports nothing heavy.
+spinning OpenBLAS pool on two cores starve one another (a chain of controller nodes' rate with
+and without it: docs/benchmarks.md). Must run before numpy is imported, so this module imports
+nothing heavy.
 """
 
 import os

@@ -76,7 +76,7 @@ class ControllerPlug:
         upstream first; the last one answers on /tether/command.
     stages: {stage: build(params, model, context) -> controller}: the parts of the controller
         a node of a chain runs (the generic controller node's `stage` parameter), e.g. the
-        hybrid's thruster and offset LQRs, the platform LQR's feedback behind an estimator.
+        two LQRs of a chain behind a switch node, a feedback law behind an estimator node.
     """
 
     name: str

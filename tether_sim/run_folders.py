@@ -26,6 +26,8 @@ from pathlib import Path
 
 import yaml
 
+from tether_base.scenario_yaml import load_yaml
+
 __all__ = ["RUNNER_FILE", "FAILURE_FILE", "new_run_folder", "move_run_folder",
            "relocate_params_files", "write_runner_file", "read_runner_file",
            "process_start_ticks", "stale_reason", "mark_failed", "mark_stale_partials",
@@ -85,7 +87,7 @@ def relocate_params_files(run_dir: str | os.PathLike,
 
     rewritten = []
     for path in sorted((new / "params").glob("*.yaml")):
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text(), str(path))  # the project's one safe loader
         fixed = moved(data)
         if fixed != data:
             path.write_text(yaml.safe_dump(fixed, sort_keys=False))

@@ -43,7 +43,7 @@ PLUG = ControllerPlug(name="lqr", build=build_lqr, nodes=_nodes)
 def main() -> None:
     from tether_control.nodes.scenario_controller import main_as
 
-    main_as(NODE_NAME)
+    main_as(NODE_NAME, ("lqr", "hybrid"))  # hybrid: the chain's LQR nodes (a stage each)
 
 
 if __name__ == "__main__":

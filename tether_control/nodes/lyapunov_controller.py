@@ -39,7 +39,7 @@ PLUG = ControllerPlug(name="lyapunov", build=_build, nodes=_nodes)
 def main() -> None:
     from tether_control.nodes.scenario_controller import main_as
 
-    main_as(NODE_NAME, default_scenario="retrieval.yaml")  # the law's own scenario
+    main_as(NODE_NAME, ("lyapunov",), default_scenario="retrieval.yaml")  # the law's scenario
 
 
 if __name__ == "__main__":

@@ -82,13 +82,19 @@ def load_controller(node_name: str, spec, stage: str = "", source: str = RUN_SPE
 
 
 class ScenarioControllerNode(StateAnswerer):
-    def __init__(self, node, executor, default_scenario: str = ""):
+    def __init__(self, node, executor, default_scenario: str = "", laws: tuple[str, ...] = ()):
         import numpy as np
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
         self.node = node
         spec = run_spec_of(node, (lambda: installed_scenario(default_scenario))
                            if default_scenario else None)
+        source = (RUN_SPEC_PARAMETER if node.get_parameter(RUN_SPEC_PARAMETER).value
+                  else SCENARIO_FILE_PARAMETER)
+        if laws and spec.controller_name not in laws:  # an entry point of one law
+            raise NodeParameterError(node.get_name(), source, spec.path or spec.name,
+                                     f"a run of controller {' or '.join(laws)} (this one's is "
+                                     f"{spec.controller_name!r}; scenario_controller runs any)")
         name = declare(node, "controller_name", "", "controller field of the commands; '' = "
                        "the controller's own name")
         topic = declare(node, "command_topic", COMMAND_TOPIC, "topic of the commands")
@@ -103,8 +109,6 @@ class ScenarioControllerNode(StateAnswerer):
                                     "'' = the sim")
         stage = declare(node, "stage", "", "'' = the whole controller; else one of its plug's "
                         "stages (a part of a chain of nodes)")
-        source = (RUN_SPEC_PARAMETER if node.get_parameter(RUN_SPEC_PARAMETER).value
-                  else SCENARIO_FILE_PARAMETER)
         self.controller, model, x0 = load_controller(node.get_name(), spec, stage, source)
         # compile / design now, on a throwaway controller, not on state 0 (the sim waits for it)
         scratch, _, _ = load_controller(node.get_name(), spec, stage, source)
@@ -136,16 +140,16 @@ class ScenarioControllerNode(StateAnswerer):
         node.get_logger().info(f"controller {self.name} on {model.name}, {state_topic} -> {topic}")
 
 
-def main_as(node_name: str, default_scenario: str = "") -> None:
-    """`main` of an entry point of this node under its own default node name;
-    `default_scenario`: the installed scenario (a file name) it runs when started with neither
-    run_spec nor scenario_file."""
+def main_as(node_name: str, laws: tuple[str, ...], default_scenario: str = "") -> None:
+    """`main` of an entry point of this node under its own default node name, for a run of
+    one of the controllers `laws`; `default_scenario`: the installed scenario (a file name) it
+    runs when started with neither run_spec nor scenario_file."""
     run_controller_node(node_name, lambda node, executor: ScenarioControllerNode(
-        node, executor, default_scenario))
+        node, executor, default_scenario, laws))
 
 
 def main() -> None:
-    main_as(NODE_NAME)
+    run_controller_node(NODE_NAME, ScenarioControllerNode)  # any controller of the run
 
 
 if __name__ == "__main__":
