@@ -145,8 +145,10 @@ TOY_FILES = {
 
         def pitch_metrics(data, scenario, model):
             """The closed-form small-libration period and the run's libration amplitude."""
-            return {"small_libration_period_s": small_libration_period_s(model.params.mean_motion_rad_s),
-                    "libration_amplitude_deg": float(np.degrees(np.abs(data.coordinate("theta")).max()))}
+            return {"small_libration_period_s":
+                        small_libration_period_s(model.params.mean_motion_rad_s),
+                    "libration_amplitude_deg":
+                        float(np.degrees(np.abs(data.coordinate("theta")).max()))}
     ''',
     "toy_pitch/study.py": '''
         def add_period_command(subparsers):
@@ -158,7 +160,8 @@ TOY_FILES = {
         def run_period(args):
             from toy_pitch.model import small_libration_period_s
 
-            print(f"small-libration period {small_libration_period_s(args.mean_motion_rad_s):.6f} s")
+            print("small-libration period "
+                  f"{small_libration_period_s(args.mean_motion_rad_s):.6f} s")
             return 0
     ''',
     # what `pip install` of the user's package leaves: its one registry entry, an entry point
@@ -270,7 +273,8 @@ def test_toy_models_metric_comes_through_its_plug(toy_module, tmp_path):
                                                                 rel=1e-12)
     # released at rest at 10 deg: the amplitude is the initial angle (energy conserved)
     assert metrics["libration_amplitude_deg"] == pytest.approx(10.0, rel=1e-9)
-    assert metrics["max_abs_theta_deg"] == metrics["libration_amplitude_deg"]  # and the generic ones
+    # and the generic ones
+    assert metrics["max_abs_theta_deg"] == metrics["libration_amplitude_deg"]
 
 
 def test_toy_model_registered_by_one_line_of_the_built_in_table(tmp_path, monkeypatch):
@@ -339,6 +343,7 @@ def test_toy_model_and_controller_over_ros_equal_in_process(toy_module, tmp_path
     # analysis of the log works for a model it has never heard of (generic figures)
     metrics = analyze_log(result.mcap_path, tmp_path / "analysis")["metrics"]
     assert metrics["n_states"] == n_steps + 1
-    assert metrics["small_libration_period_s"] == pytest.approx(2 * math.pi / (math.sqrt(3) * 0.0011),
-                                                                rel=1e-12)  # the plug's metric
+    # the plug's metric
+    assert metrics["small_libration_period_s"] == pytest.approx(
+        2 * math.pi / (math.sqrt(3) * 0.0011), rel=1e-12)
     assert (tmp_path / "analysis" / "figures" / "time_histories.png").exists()

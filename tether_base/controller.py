@@ -59,7 +59,8 @@ class Observation:
         try:
             return float(self.outputs[list(self.output_names).index(name)])
         except ValueError:
-            raise KeyError(f"the state has no output {name!r}; it has {list(self.output_names)}") from None
+            raise KeyError(f"the state has no output {name!r}; "
+                           f"it has {list(self.output_names)}") from None
 
     @classmethod
     def of(cls, snap) -> "Observation":

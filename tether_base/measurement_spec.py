@@ -61,7 +61,8 @@ def parse_measurement(raw, coordinate_names, wanted=None) -> MeasurementSpec | N
             raise ScenarioError(f"measurement.{key} must be a mapping coordinate -> std")
         extra = sorted(set(table) - set(coords))
         if extra:
-            raise ScenarioError(f"measurement.{key}: {extra} are not measured coordinates {list(coords)}")
+            raise ScenarioError(f"measurement.{key}: {extra} are not measured coordinates "
+                                f"{list(coords)}")
         return tuple(number(f"measurement.{key}.{c}", table.get(c, 0.0), ge=0, le=1e6, unit=unit)
                      for c in coords)
 

@@ -68,7 +68,8 @@ def estimate_snapshot(observation, model_name: str, input_names: Sequence[str],
         q_dot=np.asarray(observation.q_dot, float), tether_names=(), tension=empty, length=empty,
         unstretched_length=empty, length_rate=empty, orbit_radius=nan, true_anomaly=nan,
         semi_major_axis=nan, eccentricity=nan, energy=nan, angular_momentum=nan,
-        output_names=tuple(observation.output_names), outputs=np.asarray(observation.outputs, float),
+        output_names=tuple(observation.output_names),
+        outputs=np.asarray(observation.outputs, float),
         input_names=tuple(input_names), run_id=run_id,
         applied_inputs=np.asarray(observation.applied_inputs, float))
 

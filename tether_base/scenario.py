@@ -46,7 +46,7 @@ import yaml
 
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.measurement_spec import parse_measurement
-from tether_base.registry import build_model, controller_plug
+from tether_base.registry import build_model
 from tether_base.run_identity import new_run_id
 from tether_base.run_spec import (Expectation, Impulse, IntegratorSettings, RunSettings,
                                   RunSpec)
@@ -169,8 +169,8 @@ def _parse_topics(record: dict) -> tuple[str, ...]:
         raise ParameterError("record.topics", topics, allowed)
     for i, topic in enumerate(topics):
         known = isinstance(topic, str) and (
-            topic in TOPIC_TYPES or re.fullmatch(re.escape(COMMAND_TOPIC) + r"/[A-Za-z_][A-Za-z0-9_]*",
-                                                 topic))
+            topic in TOPIC_TYPES
+            or re.fullmatch(re.escape(COMMAND_TOPIC) + r"/[A-Za-z_][A-Za-z0-9_]*", topic))
         if not known:
             raise ParameterError(f"record.topics[{i}]", topic, allowed)
     return tuple(dict.fromkeys(topics))
@@ -250,7 +250,8 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
         raise ScenarioError(f"{where}: a scenario must be a YAML mapping")
     unknown = sorted(set(raw) - _TOP_KEYS)
     if unknown:
-        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; known: {sorted(_TOP_KEYS)}")
+        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; "
+                            f"known: {sorted(_TOP_KEYS)}")
     name = raw.get("name")
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
         raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
@@ -273,7 +274,8 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     controller_raw = _mapping(raw.get("controller"), "controller")
     unknown = sorted(set(controller_raw) - {"name", "params", "node"})
     if unknown:
-        raise ScenarioError(f"controller: unknown field(s) {unknown}; known: ['name', 'node', 'params']")
+        raise ScenarioError(f"controller: unknown field(s) {unknown}; "
+                            "known: ['name', 'node', 'params']")
     controller_name = controller_raw.get("name")
     controller_params = _mapping(controller_raw.get("params"), "controller.params")
     if "node" in controller_raw:  # `controller: {name: external, node: my_controller}`
@@ -314,7 +316,8 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     measurement = parse_measurement(raw.get("measurement"), model.coordinate_names, wanted)
     if measurement is not None:
         if "topics" not in record:  # the default log keeps what output feedback saw
-            topics = topics + tuple(t for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC) if t not in topics)
+            topics = topics + tuple(t for t in (MEASUREMENT_TOPIC, ESTIMATE_TOPIC)
+                                    if t not in topics)
         scenario = dataclasses.replace(scenario, measurement=measurement, record_topics=topics)
     scenario = dataclasses.replace(scenario, wiring=build_wiring(scenario, model))
     _check_node_parameters(scenario)
@@ -323,7 +326,8 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
 
 def _parse_impulses(raw, state_names) -> tuple[Impulse, ...]:
     if not isinstance(raw, list):
-        raise ScenarioError(f"impulses must be a list of {{time_s, deltas}}, got {type(raw).__name__}")
+        raise ScenarioError(f"impulses must be a list of {{time_s, deltas}}, "
+                            f"got {type(raw).__name__}")
     impulses = []
     for i, imp in enumerate(raw):
         imp = _mapping(imp, f"impulses[{i}]")

@@ -145,9 +145,11 @@ class RunWiring:
         table: dict[str, dict[str, list[str]]] = {}
         for spec in self.nodes:
             for topic in spec.publishes:
-                table.setdefault(topic, {"publishers": [], "subscribers": []})["publishers"].append(spec.name)
+                (table.setdefault(topic, {"publishers": [], "subscribers": []})
+                 ["publishers"].append(spec.name))
             for topic in spec.subscribes:
-                table.setdefault(topic, {"publishers": [], "subscribers": []})["subscribers"].append(spec.name)
+                (table.setdefault(topic, {"publishers": [], "subscribers": []})
+                 ["subscribers"].append(spec.name))
         return table
 
     def to_dict(self) -> dict[str, Any]:

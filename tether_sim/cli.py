@@ -51,7 +51,8 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
         scenario = parse_scenario(data.scenario_yaml, f"{mcap_path} (embedded scenario)")
     metrics = compute_metrics(data, scenario)
     result = {"log": str(mcap_path), "metrics": metrics,
-              "expectations": (check_expectations(metrics, scenario.expect, scenario.controller_name)
+              "expectations": (check_expectations(metrics, scenario.expect,
+                                                  scenario.controller_name)
                                if scenario else [])}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(json_safe(result), indent=2) + "\n")
@@ -62,7 +63,8 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
 
 def _print_summary(result: dict) -> bool:
     m = result["metrics"]
-    print(f"  controllers              {', '.join(m.get('controllers') or []) or '(none: uncontrolled)'}")
+    print("  controllers              "
+          f"{', '.join(m.get('controllers') or []) or '(none: uncontrolled)'}")
     keys = [k for k in ("n_states", "n_commands", "duration_orbits", "time_to_target_orbits",
                         "settling_time_orbits", "min_tension_N", "max_tension_N",
                         "max_abs_theta_deg", "max_abs_phi_deg", "final_length_m") if k in m]
@@ -70,7 +72,8 @@ def _print_summary(result: dict) -> bool:
         v = m[k]
         print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
     if m.get("events"):
-        print("  events                   " + ", ".join(f"{k}×{v}" for k, v in sorted(m["events"].items())))
+        print("  events                   "
+              + ", ".join(f"{k}×{v}" for k, v in sorted(m["events"].items())))
     ok = True
     for row in result["expectations"]:
         rel = {"abs": "±", "max": "≤ +", "min": "≥ -"}[row["comparison"]]
@@ -198,7 +201,8 @@ def cmd_analyze(args) -> int:
     if is_dir:  # a run folder: its log
         logs = sorted(path.glob("*.mcap"))
         if len(logs) != 1:
-            print(f"tethersim: error: {path} holds {len(logs)} .mcap logs; name one", file=sys.stderr)
+            print(f"tethersim: error: {path} holds {len(logs)} .mcap logs; name one",
+                  file=sys.stderr)
             return 2
         path = logs[0]
     out = Path(args.out) if args.out else path.parent / f"{path.stem}-analysis"
@@ -241,7 +245,8 @@ def cmd_replay(args) -> int:
 
 def cmd_check(args) -> int:
     s = load_scenario_naming_file(args.scenario)
-    controller = f"controller {s.controller_name}" if s.controller_name is not None else "no controller"
+    controller = (f"controller {s.controller_name}" if s.controller_name is not None
+                  else "no controller")
     print(f"{s.name}: model {s.model_name}, {controller}, "
           f"{s.run.n_steps} steps of {s.run.control_period_s} s, {len(s.expect)} expectations")
     if s.controller_name is None:
@@ -318,13 +323,15 @@ def build_parser() -> argparse.ArgumentParser:
                                 help="what to do (tethersim COMMAND -h: its options)")
     run = sub.add_parser("run", help="run a scenario (over ROS 2 unless --inprocess)")
     run.add_argument("scenario", help="scenario YAML file (e.g. config/scenarios/retrieval.yaml)")
-    run.add_argument("--out", default="runs", help="folder that receives the run folder (default runs/)")
+    run.add_argument("--out", default="runs",
+                     help="folder that receives the run folder (default runs/)")
     run.add_argument("--inprocess", action="store_true", help="one process, no ROS")
     run.add_argument("--controller-node", metavar="NAME", default=None,
                      help="close the loop on your own ROS 2 node NAME instead of the scenario's "
                           "controller (controller external; the scenario's expectations are "
                           "reported as not applicable)")
-    run.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a private one)")
+    run.add_argument("--domain-id", type=int, default=None,
+                     help="ROS_DOMAIN_ID (default: a private one)")
     run.add_argument("--timeout", type=float, default=None, help="wall-time limit of the run, s")
     run.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
     run.add_argument("--quiet", action="store_true", help="no progress line while the run steps")
@@ -332,24 +339,29 @@ def build_parser() -> argparse.ArgumentParser:
     ana = sub.add_parser("analyze", help="metrics and figures from an MCAP log")
     ana.add_argument("log", help="MCAP log of a run (runs/<run>/<scenario>.mcap)")
     ana.add_argument("--out", default=None,
-                     help="folder for metrics.json and figures/ (default: <log name>-analysis beside the log)")
+                     help="folder for metrics.json and figures/ (default: <log name>-analysis "
+                          "beside the log)")
     ana.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
     ana.set_defaults(func=cmd_analyze)
-    exp = sub.add_parser("export", help="a log as a table: one row per state step, columns with units",
+    exp = sub.add_parser("export",
+                         help="a log as a table: one row per state step, columns with units",
                          description="Write a log's states, with the command answering each step, "
                          "as one row per step (columns step, time_s, theta_rad, r_dot_m_s, "
                          "tension_<tether>_N, energy_J, outputs, mode, cmd_<channel>, ...; "
-                         "see RunData.to_dataframe). Needs pandas: pip install 'tethersim[notebook]'.")
+                         "see RunData.to_dataframe). Needs pandas: "
+                         "pip install 'tethersim[notebook]'.")
     exp.add_argument("log", help="the run's MCAP log")
     fmt = exp.add_mutually_exclusive_group(required=True)
     fmt.add_argument("--csv", metavar="OUT.csv", help="write CSV (no index column) to this file")
     fmt.add_argument("--parquet", metavar="OUT.parquet",
-                     help="write Parquet to this file (needs pyarrow: pip install 'tethersim[parquet]')")
+                     help="write Parquet to this file "
+                          "(needs pyarrow: pip install 'tethersim[parquet]')")
     exp.set_defaults(func=cmd_export)
     rep = sub.add_parser("replay", help="republish an MCAP log on its topics")
     from tether_sim.replay import add_replay_arguments
 
-    add_replay_arguments(rep)  # log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait
+    # log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait
+    add_replay_arguments(rep)
     rep.set_defaults(func=cmd_replay)
     chk = sub.add_parser("check", help="validate a scenario file")
     chk.add_argument("scenario", help="scenario YAML file to validate")
@@ -357,7 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     wir = sub.add_parser("wiring", help="print the nodes and topics of a scenario's run")
     wir.add_argument("scenario", help="scenario YAML file")
     wir.add_argument("--parameters", action="store_true", help="also every node's parameters")
-    wir.add_argument("--json", action="store_true", help="the wiring as JSON (the launch file reads it)")
+    wir.add_argument("--json", action="store_true",
+                     help="the wiring as JSON (the launch file reads it)")
     wir.add_argument("--output-path", default="", help="with --json: the recorder's MCAP file")
     wir.set_defaults(func=cmd_wiring)
     lin = sub.add_parser("linearize", help="A, B, eigenvalues (units of the orbit rate), "

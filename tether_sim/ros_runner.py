@@ -11,7 +11,7 @@ started again by hand):
     run_spec.json            the resolved run every node reads (parameter run_spec)
     params/<node>.yaml       ROS 2 parameter files (`<node>: {ros__parameters: {...}}`) with
                              absolute paths into the run directory, e.g.
-                             python -m tether_sim.nodes.sim_node --ros-args --params-file params/sim.yaml
+        python -m tether_sim.nodes.sim_node --ros-args --params-file params/sim.yaml
                              (a run directory moved afterwards:
                              tether_sim.run_folders.relocate_params_files)
     logs/<node>.log          stdout and stderr of each node (for people; the runner reads none)
@@ -106,7 +106,8 @@ class RosRunResult:
         bad = {n: c for n, c in self.exit_codes.items() if c != 0}
         if bad:
             out.append("not finished normally: " + ", ".join(
-                f"{n} {'still running' if c is None else f'killed by signal {-c}' if c < 0 else f'exit code {c}'}"
+                f"""{n} {'still running' if c is None
+                         else f'killed by signal {-c}' if c < 0 else f'exit code {c}'}"""
                 for n, c in bad.items()))
         for node, code in self.left_early.items():
             out.append(f"{node} exited (code {code}) before the sim's end: the run went on "
@@ -177,7 +178,8 @@ def ros_environment(domain_id: int | None = None, base: dict | None = None) -> t
     return env, int(env["ROS_DOMAIN_ID"])
 
 
-def stop_process(proc: subprocess.Popen, grace_s: tuple[float, float, float] = (3.0, 3.0, 5.0)) -> int | None:
+def stop_process(proc: subprocess.Popen,
+                 grace_s: tuple[float, float, float] = (3.0, 3.0, 5.0)) -> int | None:
     """Stop a child started with start_new_session: SIGINT, SIGTERM, SIGKILL to its group.
 
     Only signals while the child is not reaped (its pid, the group id, cannot be reused yet).
@@ -353,7 +355,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
             if time.monotonic() > deadline:
                 timed_out = True
                 break
-            peer_failed = [n for n, p in procs.items() if n != SIM_NODE and p.poll() not in (None, 0)]
+            peer_failed = [n for n, p in procs.items()
+                           if n != SIM_NODE and p.poll() not in (None, 0)]
             if monitor.end is None:  # a controller stopped mid-run exits 0, yet did not finish
                 for n, p in procs.items():
                     if n not in (SIM_NODE, RECORDER_NODE) and n not in left_early \
@@ -371,7 +374,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                 recorder_saw_end = (procs[RECORDER_NODE].returncode == 0
                                     and _recorded(mcap_path, run_id)[0] != "")
                 if not recorder_saw_end:  # not the end of the run
-                    stopped_early = (f"the recorder exited (code {procs[RECORDER_NODE].returncode}) "
+                    stopped_early = ("the recorder exited "
+                                     f"(code {procs[RECORDER_NODE].returncode}) "
                                      "before the sim's end: stopped the run")
                     break
             monitor.poll(0.1)
@@ -390,7 +394,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
                 pass
     finally:
         meter.done()
-        for name in reversed(list(procs)):  # sim, controllers, recorder (the recorder last: it closes)
+        # sim, controllers, recorder (the recorder last: it closes)
+        for name in reversed(list(procs)):
             if procs[name].poll() is None:
                 stop_process(procs[name])
         for name, proc in procs.items():
@@ -421,7 +426,9 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         stopped_early=stopped_early,
         # one that left just before the end event reached the runner cost no step: only a
         # departure the sim felt (fallback steps) is a controller that did not finish
-        left_early=left_early if float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete" else {},
+        left_early=(left_early
+                    if float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete"
+                    else {}),
         node_errors=list(monitor.node_errors) if monitor is not None else [])
 
 
@@ -451,8 +458,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=None, help="s wall time")
     args = parser.parse_args(argv)
     result = run_ros(args.scenario, args.run_dir, domain_id=args.domain_id, timeout_s=args.timeout)
-    print(f"{result.end_kind or 'no end event'}: {result.steps} steps in {result.wall_time_s:.3f} s "
-          f"({result.steps_per_s:.0f} steps/s), exit codes {result.exit_codes}, log {result.mcap_path}")
+    print(f"{result.end_kind or 'no end event'}: {result.steps} steps in "
+          f"{result.wall_time_s:.3f} s ({result.steps_per_s:.0f} steps/s), "
+          f"exit codes {result.exit_codes}, log {result.mcap_path}")
     return 0 if result.ok else 1
 
 

@@ -34,7 +34,8 @@ class EstimateOut:
     of the measurement it used."""
 
     def __init__(self, publisher, model_name: str, input_names):
-        self.publisher, self.model_name, self.input_names = publisher, model_name, tuple(input_names)
+        self.publisher, self.model_name, self.input_names = (publisher, model_name,
+                                                             tuple(input_names))
         self._encoder = None
 
     def publish(self, estimate: Observation, sec: int, nanosec: int, run_id: str) -> None:
@@ -68,7 +69,8 @@ class StateAnswerer:
                 (sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names, outputs,
                  applied) = decode_measurement(data)
             else:
-                sec, nanosec, step, run_id, q, q_dot, output_names, outputs = decode_state_inputs(data)
+                (sec, nanosec, step, run_id, q, q_dot, output_names,
+                 outputs) = decode_state_inputs(data)
         except CdrError as exc:
             log.error(f"state not decodable, no command: {exc}")
             return

@@ -68,8 +68,10 @@ class EstimatorNode:
         self.estimator = controller.estimator
         scratch, _, x0 = load_controller(name, spec)  # load the compiled model now
         with stop_signals_held():
-            scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0, np.zeros(len(model.input_names)))))
-        self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
+            scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0,
+                                                          np.zeros(len(model.input_names)))))
+        self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC,
+                                                  hot_qos(STATE_QOS, depth))
         self.estimate_out = EstimateOut(self.estimate_pub, model.name, model.input_names)
         deadline = time.monotonic() + startup_timeout_s
         while self.estimate_pub.get_subscription_count() < 1:

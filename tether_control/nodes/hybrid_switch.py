@@ -1,4 +1,5 @@
-"""The `hybrid_switch` node: passes the thruster or the offset controller's command to /tether/command.
+"""The `hybrid_switch` node: passes the thruster or the offset controller's command to
+/tether/command.
 
 Run:  python -m tether_control.nodes.hybrid_switch --ros-args --params-file hybrid_switch.yaml
 
@@ -61,7 +62,8 @@ class HybridSwitchNode:
                                      f"a run of controller hybrid, not {spec.controller_name!r}")
         model = spec.build_model()
         thruster_node, offset_node = LQR_NODES  # the plug's defaults (below)
-        topics = {"thruster": declare(node, "thruster_topic", controller_command_topic(thruster_node),
+        topics = {"thruster": declare(node, "thruster_topic",
+                                      controller_command_topic(thruster_node),
                                       "commands of the thruster-set controller"),
                   "offset": declare(node, "offset_topic", controller_command_topic(offset_node),
                                     "commands of the offset-set controller")}
@@ -109,7 +111,8 @@ class HybridSwitchNode:
                                                   raw=True)
         self.command_pub = node.create_publisher(ActuatorCommand, COMMAND_TOPIC,
                                                  hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
-        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+        self.events_pub = node.create_publisher(Event, EVENTS_TOPIC,
+                                                to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.encoder = CommandEncoder(self.name, self.channel_names)
         self.loop = HotLoop(node, [(subs.get(k, self.state_sub), h, True) for k, h in handlers],
                             executor)
@@ -206,8 +209,9 @@ def _split_params(params: dict) -> tuple[dict, dict[str, dict]]:
            for node, (section, input_set) in LQR_NODES.items()}
     unknown = sorted(set(params) - set(_SWITCH_KEYS))
     if unknown:
-        raise ScenarioError(f"controller.params: unknown field(s) {unknown}; known: "
-                            f"{sorted(set(_SWITCH_KEYS) | {'nodes'} | {s for s, _ in LQR_NODES.values()})}")
+        raise ScenarioError(
+            f"controller.params: unknown field(s) {unknown}; known: "
+            f"{sorted(set(_SWITCH_KEYS) | {'nodes'} | {s for s, _ in LQR_NODES.values()})}")
     return params, lqr
 
 

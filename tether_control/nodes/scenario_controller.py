@@ -55,7 +55,8 @@ def scenario_controller_node(name: str, parameters: dict | None = None,
     module = __name__ if executable == NODE_NAME else f"tether_control.nodes.{executable}"
     spec = controller_node(name, "tether_control", executable, module, values,
                            command_topic=command_topic)
-    # on measurements the node estimates itself, and publishes its estimates (ScenarioControllerNode)
+    # on measurements the node estimates itself, and publishes its estimates
+    # (ScenarioControllerNode)
     extra = (ESTIMATE_TOPIC,) if subscribes == MEASUREMENT_TOPIC else ()
     return dataclasses.replace(spec, subscribes=(subscribes,), publishes=spec.publishes + extra)
 
@@ -132,7 +133,8 @@ class ScenarioControllerNode(StateAnswerer):
         self.source_name = self.name
         if state_topic == MEASUREMENT_TOPIC:  # the whole chain here: publish its estimates too
             self.estimate_out = EstimateOut(node.create_publisher(
-                TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth)), model.name, model.input_names)
+                TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth)),
+                model.name, model.input_names)
         node.get_logger().info(f"controller {self.name} on {model.name}, {state_topic} -> {topic}")
 
 

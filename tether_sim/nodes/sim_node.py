@@ -62,7 +62,8 @@ def _declare_parameters(node, spec: RunSpec) -> dict:
                                      "s wall time to wait for the peers (default: the "
                                      "scenario's run.startup_timeout_s)", low=0.0)
     p["startup_settle_s"] = declare(node, "startup_settle_s", 0.25,
-                                    "s wall time after the peers matched, before step 0", low=0.0, high=60.0)
+                                    "s wall time after the peers matched, before step 0",
+                                    low=0.0, high=60.0)
     p["progress_period_s"] = declare(node, "progress_period_s", 1.0,
                                      "s wall time between progress lines on stderr; 0 = none",
                                      low=0.0)
@@ -115,15 +116,18 @@ class SimNode:
         self.publishers = PublisherNames(node, COMMAND_TOPIC)
         self._Event = EventMsg
         depth = p["history_depth"]
-        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC, hot_qos(qos_for_topic(STATE_TOPIC), depth))
+        self.state_pub = node.create_publisher(TetherState, STATE_TOPIC,
+                                               hot_qos(qos_for_topic(STATE_TOPIC), depth))
         # output feedback: the scenario's sensors, measurement k published just before state k
         self.sensor = (Sensor(spec.measurement, self.model.coordinate_names)
                        if spec.measurement is not None else None)
-        self.measurement_pub = (node.create_publisher(TetherState, MEASUREMENT_TOPIC,
-                                                      hot_qos(qos_for_topic(MEASUREMENT_TOPIC), depth))
-                                if self.sensor is not None else None)
+        self.measurement_pub = (
+            node.create_publisher(TetherState, MEASUREMENT_TOPIC,
+                                  hot_qos(qos_for_topic(MEASUREMENT_TOPIC), depth))
+            if self.sensor is not None else None)
         self._measurement_encoder = None
-        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
+        self.clock_pub = node.create_publisher(Clock, CLOCK_TOPIC,
+                                               hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
         self.events_pub = node.create_publisher(EventMsg, EVENTS_TOPIC,
                                                to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         # a deep reader history: commands dropped by admission still occupy it until taken, and
@@ -252,7 +256,8 @@ class SimNode:
         matched = self.state_pub.get_subscription_count()
         topics = STATE_TOPIC
         if self.measurement_pub is not None:  # an estimator takes measurements instead
-            subscribers |= {i.node_name for i in node.get_subscriptions_info_by_topic(MEASUREMENT_TOPIC)}
+            subscribers |= {i.node_name
+                            for i in node.get_subscriptions_info_by_topic(MEASUREMENT_TOPIC)}
             matched += self.measurement_pub.get_subscription_count()
             topics = f"{STATE_TOPIC} or {MEASUREMENT_TOPIC}"
         for name in self.required_subscribers:
@@ -264,7 +269,8 @@ class SimNode:
         if self.lockstep and self.controlled:
             publishers = {i.node_name for i in node.get_publishers_info_by_topic(COMMAND_TOPIC)}
             if self.controller_node and self.controller_node not in publishers:
-                missing.append(f"no publisher on {COMMAND_TOPIC} from node '{self.controller_node}'")
+                missing.append(f"no publisher on {COMMAND_TOPIC} from node "
+                               f"'{self.controller_node}'")
             elif self.cmd_sub.get_publisher_count() < 1:
                 missing.append(f"no publisher on {COMMAND_TOPIC} matched")
         return missing
@@ -338,7 +344,8 @@ class SimNode:
             if pub is None:
                 continue
             remaining = deadline - time.monotonic()
-            if remaining <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+            if remaining <= 0 or not pub.wait_for_all_acked(
+                    Duration(nanoseconds=int(remaining * 1e9))):
                 self._log(f"linger: not every subscriber of {pub.topic_name} acknowledged")
 
     def _log(self, text: str) -> None:
@@ -355,7 +362,8 @@ def _main() -> int:
         try:
             try:
                 sim.wait_for_peers()
-            except StartupTimeout as exc:  # the runner learns why from the event, people from the log
+            except StartupTimeout as exc:
+                # the runner learns why from the event, people from the log
                 sim.emit(0, sim.plant.t, Event(RUN_ABORTED, f"start-up: {exc}", ("steps",),
                                                (0.0,)))
                 sim._linger(1.0)
