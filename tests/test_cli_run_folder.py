@@ -39,7 +39,7 @@ def _strings(value, key=""):
 
 
 def _is_path(key: str, value: str) -> bool:
-    return key.endswith(("_file", "_path", "_dir")) or value.endswith((".yaml", ".mcap"))
+    return key.endswith(("_file", "_path", "_dir")) or value.endswith((".yaml", ".mcap", ".json"))
 
 
 def test_params_files_of_a_finished_run_name_existing_paths_and_start_the_sim(tmp_path, request):
@@ -57,7 +57,8 @@ def test_params_files_of_a_finished_run_name_existing_paths_and_start_the_sim(tm
         for key, s in _strings(yaml.safe_load(f.read_text())):
             if _is_path(key, s):
                 paths.append((f.name, s))
-    assert ("sim.yaml", str((run / "scenario.yaml").resolve())) in paths, paths
+    assert all((name, str((run / "run_spec.json").resolve())) in paths
+               for name in ("sim.yaml", "lyapunov_controller.yaml", "recorder.yaml")), paths
     assert ("recorder.yaml", str((run / "retrieval.mcap").resolve())) in paths, paths
     missing = [(f, s) for f, s in paths if not Path(s).exists()]
     assert not missing, missing

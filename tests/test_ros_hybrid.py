@@ -28,7 +28,7 @@ from tether_sim.analysis import RunData  # noqa: E402
 from tether_sim.inprocess import run_inprocess  # noqa: E402
 from tether_sim.logs import open_log  # noqa: E402
 from tether_sim.ros_runner import run_ros  # noqa: E402
-from tether_base.scenario import load_scenario  # noqa: E402
+from tether_base.scenario import load_scenario, parse_scenario  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
@@ -120,14 +120,26 @@ def test_hybrid_lockstep_run_equals_inprocess_run(tmp_path, request, nodes):  # 
 
 
 def test_threshold_off_the_tether_is_named(tmp_path, request):
-    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml")
-    pf = tmp_path / "hybrid_switch.yaml"
-    pf.write_text(yaml.safe_dump({"hybrid_switch": {"ros__parameters": {
-        "scenario_file": str(scenario_path), "threshold_l1_m": 2000.0}}}))
+    """The resolver refuses it; a run spec written by hand past the resolver is refused by the
+    switch node, naming the parameter that gave the spec and the field."""
+    import dataclasses
+
+    from tether_base.errors import ParameterError
+
+    scenario_path = _short_hybrid(tmp_path / "hybrid_short.yaml", nodes="chain")
+    spec = load_scenario(scenario_path)
+    data = yaml.safe_load(scenario_path.read_text())
+    data["controller"]["params"]["threshold_l1_m"] = 2000.0  # the tether is 1 km
+    with pytest.raises(ParameterError, match="threshold_l1_m"):
+        parse_scenario(yaml.safe_dump(data))
+    forged = dataclasses.replace(spec, controller_params={**spec.controller_params,
+                                                          "threshold_l1_m": 2000.0})
+    spec_file = forged.write(tmp_path / "run_spec.json")
     with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
-        procs.start("switch", SWITCH_MODULE, "--params-file", str(pf))
+        procs.start("switch", SWITCH_MODULE, "-p", f"run_spec:={spec_file}")
         assert procs.wait("switch", 60) == 1
-        assert "parameter 'threshold_l1_m'" in procs.log("switch"), procs.log("switch")
+        log = procs.log("switch")
+    assert "parameter 'run_spec'" in log and "threshold_l1_m" in log, log
 
 
 def test_launcher_and_command_decoder():

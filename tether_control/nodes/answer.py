@@ -98,9 +98,9 @@ class StateAnswerer:
         self.states_handled += 1
         if self.estimate_out is not None:  # after the command: the sim waits for that, not this
             self.estimate_out.publish(self.controller.last_estimate, sec, nanosec, run_id)
-        for kind, detail, *values in cmd.events:
-            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, kind, self.source_name,
-                                                             detail, *values))
+        for e in cmd.events:  # tether_base.events.Event
+            event = dict_to_msg(self._Event(), event_to_dict(step, 0.0, e.kind, self.source_name,
+                                                             e.detail, e.value_names, e.values))
             event.header.stamp.sec, event.header.stamp.nanosec = sec, nanosec  # the state's time
             event.run_id = run_id
             self.events_pub.publish(event)
