@@ -466,10 +466,17 @@ def test_bad_parameters_name_the_field(field, value, match):
 
 
 def test_no_equilibrium_is_a_parameter_error():
-    # an offset longer than the platform's pitch stiffness can hold: |sin theta_eq| > 1
+    # an offset the platform's pitch stiffness cannot hold: sin(theta_eq) = m h1 l /
+    # (I_zeta - I_xi + m h1^2) = 950 > 1 (in_plane_equilibrium_closed_form). The case used
+    # before (h1 = -50 km, l = 10 km) has sin(theta_eq) = -0.2, an equilibrium: whether Newton
+    # reached it from the nominal orientation changed with the last bits of the compiled
+    # right-hand side (a fresh compile and numba's cached copy differ by ~1e-11 relative).
+    params = Platform3DParams(attachment_offset_roll_m=1e3, reference_length_m=1e6,
+                              min_length_m=1.0)
+    with pytest.raises(ParameterError, match="equilibrium exists"):
+        in_plane_equilibrium_closed_form(params)
     with pytest.raises(ParameterError, match="equilibrium"):
-        Platform3D(Platform3DParams(attachment_offset_roll_m=-5e4, reference_length_m=1e4,
-                                    min_length_m=1.0))
+        Platform3D(params)
 
 
 def test_scenario_loader_names_the_field():

@@ -318,6 +318,15 @@ def run_ros(scenario: str | os.PathLike | RunSpec, run_dir: str | os.PathLike, *
                           domain_id, timeout_s, progress, recorder_wait_s, run_id)
 
 
+@dataclass
+class _Watch:
+    """What the runner learned while following a run (filled by _follow)."""
+
+    timed_out: bool = False
+    stopped_early: str = ""  # why the runner stopped the run before the sim ended
+    left_early: dict[str, int] = field(default_factory=dict)  # peers gone before the end
+
+
 def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, domain_id,
                timeout_s, progress, recorder_wait_s, run_id) -> RosRunResult:
     """Start the wiring's nodes in `domain_id`, follow the run, stop them (run_ros's body)."""
@@ -327,8 +336,7 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     procs: dict[str, subprocess.Popen] = {}
     logs = {n.name: run_dir / "logs" / f"{n.name}.log" for n in started_here}
     exit_codes: dict[str, int | None] = {}
-    timed_out = False
-    stopped_early = ""
+    watch = _Watch()
     started = time.monotonic()
     deadline = started + timeout_s if timeout_s is not None else math.inf
     meter = _ProgressLine(progress)
@@ -339,73 +347,99 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
         previous_term = None
     try:
         monitor = RunMonitor(domain, run_id=run_id)
-        setup = _parent_death_setup(os.getpid())
-        for spec in started_here:  # wiring order: recorder, controllers, sim
-            with logs[spec.name].open("wb") as log:
-                procs[spec.name] = subprocess.Popen(
-                    node_command(spec, param_files[spec.name]),
-                    stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    env=env, cwd=str(run_dir), start_new_session=True, preexec_fn=setup)
-            write_runner_file(run_dir, {n: p.pid for n, p in procs.items()})
-        sim = procs[SIM_NODE]
-        recorder_gone_at = None
-        recorder_saw_end = False  # its closed log holds the sim's end event
-        left_early: dict[str, int] = {}  # peers that exited before the sim's end: exit code
-        while sim.poll() is None:
-            if time.monotonic() > deadline:
-                timed_out = True
-                break
-            peer_failed = [n for n, p in procs.items()
-                           if n != SIM_NODE and p.poll() not in (None, 0)]
-            if monitor.end is None:  # a controller stopped mid-run exits 0, yet did not finish
-                for n, p in procs.items():
-                    if n not in (SIM_NODE, RECORDER_NODE) and n not in left_early \
-                            and p.poll() is not None:
-                        left_early[n] = p.returncode
-            if peer_failed and not monitor.started:
-                break  # a peer died during start-up: the sim would only time out
-            if recorder_gone_at is None and procs[RECORDER_NODE].poll() is not None:
-                recorder_gone_at = time.monotonic()
-            if recorder_gone_at is not None and monitor.end is None and not recorder_saw_end \
-                    and time.monotonic() - recorder_gone_at > 3.0:
-                # the end event may have reached the recorder and not (yet) this process: DDS
-                # matched the runner late, once in CI. Then the closed log holds it, and the
-                # sim, still waiting for our acknowledgement, exits within its linger_s.
-                recorder_saw_end = (procs[RECORDER_NODE].returncode == 0
-                                    and _recorded(mcap_path, run_id)[0] != "")
-                if not recorder_saw_end:  # not the end of the run
-                    stopped_early = ("the recorder exited "
-                                     f"(code {procs[RECORDER_NODE].returncode}) "
-                                     "before the sim's end: stopped the run")
-                    break
-            monitor.poll(0.1)
-            meter.update(monitor)
-        monitor.poll(0.0)  # what arrived meanwhile, e.g. a node_error that explains the stop
-        if not timed_out and not stopped_early:
-            end_by = time.monotonic() + 2.0  # the end event may trail the sim's exit
-            while monitor.end is None and time.monotonic() < min(end_by, deadline):
-                monitor.poll(0.05)
-            meter.update(monitor)
-        if sim.poll() is not None and not timed_out and not stopped_early:
-            recorder = procs[RECORDER_NODE]
-            try:
-                recorder.wait(max(0.0, min(recorder_wait_s, deadline - time.monotonic())))
-            except subprocess.TimeoutExpired:
-                pass
+        _start_nodes(started_here, param_files, logs, env, run_dir, procs)
+        _follow(procs, monitor, meter, watch, deadline, mcap_path, run_id)
+        _await_end(procs, monitor, meter, watch, deadline, recorder_wait_s)
     finally:
         meter.done()
-        # sim, controllers, recorder (the recorder last: it closes)
-        for name in reversed(list(procs)):
-            if procs[name].poll() is None:
-                stop_process(procs[name])
-        for name, proc in procs.items():
-            exit_codes[name] = proc.wait() if proc.poll() is None else proc.returncode
+        _stop_nodes(procs, exit_codes)
         _write_exit_codes(run_dir, exit_codes)
         if monitor is not None:
             monitor.close()
         if previous_term is not None:
             signal.signal(signal.SIGTERM, previous_term)
-    runner_wall = time.monotonic() - started
+    return _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor, watch,
+                   domain, time.monotonic() - started)
+
+
+def _start_nodes(started_here, param_files, logs, env, run_dir, procs) -> None:
+    """One process per node, in wiring order (recorder, controllers, sim), each in its own
+    session and stopped with the runner; the runner file lists them as they start."""
+    setup = _parent_death_setup(os.getpid())
+    for spec in started_here:
+        with logs[spec.name].open("wb") as log:
+            procs[spec.name] = subprocess.Popen(
+                node_command(spec, param_files[spec.name]),
+                stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                env=env, cwd=str(run_dir), start_new_session=True, preexec_fn=setup)
+        write_runner_file(run_dir, {n: p.pid for n, p in procs.items()})
+
+
+def _follow(procs, monitor, meter, watch: _Watch, deadline, mcap_path, run_id) -> None:
+    """Follow the run until the sim exits, the deadline passes, a peer dies during start-up or
+    the recorder leaves before the sim's end."""
+    sim, recorder = procs[SIM_NODE], procs[RECORDER_NODE]
+    recorder_gone_at = None
+    recorder_saw_end = False  # its closed log holds the sim's end event
+    while sim.poll() is None:
+        if time.monotonic() > deadline:
+            watch.timed_out = True
+            return
+        peer_failed = [n for n, p in procs.items()
+                       if n != SIM_NODE and p.poll() not in (None, 0)]
+        if monitor.end is None:  # a controller stopped mid-run exits 0, yet did not finish
+            for n, p in procs.items():
+                if n not in (SIM_NODE, RECORDER_NODE) and n not in watch.left_early \
+                        and p.poll() is not None:
+                    watch.left_early[n] = p.returncode
+        if peer_failed and not monitor.started:
+            return  # a peer died during start-up: the sim would only time out
+        if recorder_gone_at is None and recorder.poll() is not None:
+            recorder_gone_at = time.monotonic()
+        if recorder_gone_at is not None and monitor.end is None and not recorder_saw_end \
+                and time.monotonic() - recorder_gone_at > 3.0:
+            # the end event may have reached the recorder and not (yet) this process: DDS
+            # matched the runner late, once in CI. Then the closed log holds it, and the
+            # sim, still waiting for our acknowledgement, exits within its linger_s.
+            recorder_saw_end = (recorder.returncode == 0
+                                and _recorded(mcap_path, run_id)[0] != "")
+            if not recorder_saw_end:  # not the end of the run
+                watch.stopped_early = (f"the recorder exited (code {recorder.returncode}) "
+                                       "before the sim's end: stopped the run")
+                return
+        monitor.poll(0.1)
+        meter.update(monitor)
+
+
+def _await_end(procs, monitor, meter, watch: _Watch, deadline, recorder_wait_s) -> None:
+    """After the sim: what arrived meanwhile (a node_error that explains a stop), the end
+    event that may trail the sim's exit, and the recorder closing its log."""
+    monitor.poll(0.0)
+    if watch.timed_out or watch.stopped_early:
+        return
+    end_by = time.monotonic() + 2.0
+    while monitor.end is None and time.monotonic() < min(end_by, deadline):
+        monitor.poll(0.05)
+    meter.update(monitor)
+    if procs[SIM_NODE].poll() is not None:
+        try:
+            procs[RECORDER_NODE].wait(max(0.0, min(recorder_wait_s, deadline - time.monotonic())))
+        except subprocess.TimeoutExpired:
+            pass
+
+
+def _stop_nodes(procs, exit_codes) -> None:
+    """Stop what still runs: sim, controllers, recorder (the recorder last: it closes)."""
+    for name in reversed(list(procs)):
+        if procs[name].poll() is None:
+            stop_process(procs[name])
+    for name, proc in procs.items():
+        exit_codes[name] = proc.wait() if proc.poll() is None else proc.returncode
+
+
+def _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor,
+            watch: _Watch, domain, runner_wall_s) -> RosRunResult:
+    """The run's result from the sim's end event (or the log's), the log and the watch."""
     log_kind, log_values, log_states = _recorded(mcap_path, run_id)
     if monitor is not None and monitor.end is not None:
         kind, values, detail = monitor.end.kind, monitor.end.values, monitor.end.detail
@@ -414,21 +448,20 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     recorded = next((n for n in wiring.nodes if n.name == RECORDER_NODE), None)
     recorded_topics = set(recorded.parameters.get("topics") or ()) if recorded else set()
     steps = int(values.get("steps", 0))
-    wall = float(values.get("wall_time_s", runner_wall))
+    wall = float(values.get("wall_time_s", runner_wall_s))
+    # one that left just before the end event reached the runner cost no step: only a
+    # departure the sim felt (fallback steps) is a controller that did not finish
+    felt = float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete"
     return RosRunResult(
         run_dir=run_dir, mcap_path=mcap_path, exit_codes=exit_codes, wall_time_s=wall,
         steps=steps, steps_per_s=steps / wall if wall > 0 else 0.0, domain_id=domain,
-        logs=logs, pids={n: p.pid for n, p in procs.items()}, timed_out=timed_out,
+        logs=logs, pids={n: p.pid for n, p in procs.items()}, timed_out=watch.timed_out,
         end_kind=kind, end_detail=detail, wiring=wiring, run_id=run_id,
         recorded_states=(log_states if log_states == -1 or "/tether/state" in recorded_topics
                          else None),
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
-        stopped_early=stopped_early,
-        # one that left just before the end event reached the runner cost no step: only a
-        # departure the sim felt (fallback steps) is a controller that did not finish
-        left_early=(left_early
-                    if float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete"
-                    else {}),
+        stopped_early=watch.stopped_early,
+        left_early=watch.left_early if felt else {},
         node_errors=list(monitor.node_errors) if monitor is not None else [])
 
 

@@ -36,6 +36,42 @@ _E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339
 N_WORK_ROWS = 9  # xs, x_new, k1..k7
 
 
+@numba.njit(inline="always")
+def _trial_step(rhs, t, h_try, x, u, p, atol, rtol, work):
+    """One Dormand-Prince step of h_try from (t, x): the stages k2..k7 (k1 is given), the
+    5th-order solution into x_new (work[1]) and the RMS of the scaled error estimate."""
+    n = x.size
+    xs, x_new = work[0], work[1]
+    k1, k2, k3, k4, k5, k6, k7 = work[2], work[3], work[4], work[5], work[6], work[7], work[8]
+    for i in range(n):
+        xs[i] = x[i] + h_try * (_A21 * k1[i])
+    rhs(t + _C2 * h_try, xs, u, p, k2)
+    for i in range(n):
+        xs[i] = x[i] + h_try * (_A31 * k1[i] + _A32 * k2[i])
+    rhs(t + _C3 * h_try, xs, u, p, k3)
+    for i in range(n):
+        xs[i] = x[i] + h_try * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+    rhs(t + _C4 * h_try, xs, u, p, k4)
+    for i in range(n):
+        xs[i] = x[i] + h_try * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+    rhs(t + _C5 * h_try, xs, u, p, k5)
+    for i in range(n):
+        xs[i] = x[i] + h_try * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
+                                + _A65 * k5[i])
+    rhs(t + h_try, xs, u, p, k6)
+    for i in range(n):
+        x_new[i] = x[i] + h_try * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i]
+                                   + _B6 * k6[i])
+    rhs(t + h_try, x_new, u, p, k7)
+    err = 0.0
+    for i in range(n):
+        e_i = h_try * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
+                       + _E7 * k7[i])
+        scale = atol + rtol * max(abs(x[i]), abs(x_new[i]))
+        err += (e_i / scale) ** 2
+    return np.sqrt(err / n)
+
+
 # not cached on disk: numba cannot reliably cache functions that take other compiled
 # functions as arguments (the cache index fails to pickle the dispatcher type)
 @numba.njit
@@ -47,8 +83,7 @@ def dopri5_interval(rhs, t0, t1, x, u, p, rtol, atol, h_max, h_guess, max_steps,
     3 non-finite state.
     """
     n = x.size
-    xs, x_new = work[0], work[1]
-    k1, k2, k3, k4, k5, k6, k7 = work[2], work[3], work[4], work[5], work[6], work[7], work[8]
+    x_new, k1, k7 = work[1], work[2], work[8]
     t = t0
     span = t1 - t0
     h = min(h_guess, h_max, span)
@@ -68,33 +103,7 @@ def dopri5_interval(rhs, t0, t1, x, u, p, rtol, atol, h_max, h_guess, max_steps,
             last = True
         else:
             h_try = h
-        for i in range(n):
-            xs[i] = x[i] + h_try * (_A21 * k1[i])
-        rhs(t + _C2 * h_try, xs, u, p, k2)
-        for i in range(n):
-            xs[i] = x[i] + h_try * (_A31 * k1[i] + _A32 * k2[i])
-        rhs(t + _C3 * h_try, xs, u, p, k3)
-        for i in range(n):
-            xs[i] = x[i] + h_try * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-        rhs(t + _C4 * h_try, xs, u, p, k4)
-        for i in range(n):
-            xs[i] = x[i] + h_try * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-        rhs(t + _C5 * h_try, xs, u, p, k5)
-        for i in range(n):
-            xs[i] = x[i] + h_try * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i]
-                                    + _A65 * k5[i])
-        rhs(t + h_try, xs, u, p, k6)
-        for i in range(n):
-            x_new[i] = x[i] + h_try * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i]
-                                       + _B6 * k6[i])
-        rhs(t + h_try, x_new, u, p, k7)
-        err = 0.0
-        for i in range(n):
-            e_i = h_try * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i]
-                           + _E7 * k7[i])
-            scale = atol + rtol * max(abs(x[i]), abs(x_new[i]))
-            err += (e_i / scale) ** 2
-        err = np.sqrt(err / n)
+        err = _trial_step(rhs, t, h_try, x, u, p, atol, rtol, work)
         if not np.isfinite(err):
             if h_try < 1e-14 * max(1.0, abs(t)):
                 return h_next, accepted, 3

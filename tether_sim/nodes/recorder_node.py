@@ -69,11 +69,31 @@ def topic_type(topic: str) -> str:
                      f"{COMMAND_TOPIC}/<controller>")
 
 
+def _scenario_text(name: str, spec_file: str, scenario_file: str) -> tuple[str | None, str]:
+    """(the scenario YAML to embed, the file it came from) of the node's run_spec or
+    scenario_file parameter; errors name the parameter."""
+    if spec_file:
+        from tether_base.run_spec import RunSpec
+
+        try:
+            spec = RunSpec.read(spec_file)
+        except ValueError as exc:
+            raise NodeParameterError(name, "run_spec", spec_file,
+                                     f"a run spec file ({exc})") from None
+        return spec.source_yaml, spec_file
+    if scenario_file:
+        try:
+            with open(scenario_file, encoding="utf-8") as f:
+                return f.read(), scenario_file
+        except OSError as exc:
+            raise NodeParameterError(name, "scenario_file", scenario_file,
+                                     f"a readable file ({exc.strerror})") from None
+    return None, ""
+
+
 class RecorderNode:
     def __init__(self, node, executor):
         from rclpy.parameter import Parameter
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from tether_sim.logs import McapLogWriter, install_signal_close
 
         self.node = node
         name = node.get_name()
@@ -109,24 +129,25 @@ class RecorderNode:
                 types[topic] = topic_type(topic)
             except ValueError as exc:
                 raise NodeParameterError(name, "topics", topic, str(exc)) from None
-        scenario_yaml = None
-        if spec_file:
-            from tether_base.run_spec import RunSpec
+        scenario_yaml, scenario_file = _scenario_text(name, spec_file, scenario_file)
+        self._open_writer(name, output_path, overwrite, scenario_file, scenario_yaml)
+        self.counts = dict.fromkeys(self.topics, 0)
+        self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
+        self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
+        self.command_node = command_node or None
+        self.publishers = PublisherNames(node, COMMAND_TOPIC)
+        self._held_commands: list[tuple[object, bytes, int, int]] = []  # publisher not named yet
+        self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
+        self.end_seen_at = None
+        self.end_kind = None
+        self.write_error = ""  # the OS error that stopped the recording
+        self.expected: dict[str, int] = {}  # messages per topic a whole run has (from its end)
+        self.loop = HotLoop(node, self._subscribe(types, depth), executor)
+        self.run = RunPeer(node)  # after the subscriptions: peer_ready means "recording"
 
-            try:
-                spec = RunSpec.read(spec_file)
-            except ValueError as exc:
-                raise NodeParameterError(name, "run_spec", spec_file,
-                                         f"a run spec file ({exc})") from None
-            scenario_yaml, scenario_file = spec.source_yaml, spec_file
-        elif scenario_file:
-            try:
-                with open(scenario_file, encoding="utf-8") as f:
-                    scenario_yaml = f.read()
-            except OSError as exc:
-                raise NodeParameterError(name, "scenario_file", scenario_file,
-                                         f"a readable file ({exc.strerror})") from None
-        from tether_sim.logs import LogExistsError
+    def _open_writer(self, name, output_path, overwrite, scenario_file, scenario_yaml) -> None:
+        """The MCAP writer, closed by a stop signal; the scenario embedded as metadata."""
+        from tether_sim.logs import LogExistsError, McapLogWriter, install_signal_close
 
         try:
             self.writer = McapLogWriter(output_path, overwrite=overwrite, metadata={
@@ -146,31 +167,25 @@ class RecorderNode:
             self._restore_signals = install_signal_close(self.writer)
         if scenario_yaml is not None:
             self.writer.add_scenario(scenario_yaml)
-        self.counts = dict.fromkeys(self.topics, 0)
-        self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
-        self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
-        self.command_node = command_node or None
-        self.publishers = PublisherNames(node, COMMAND_TOPIC)
-        self._held_commands: list[tuple[object, bytes, int, int]] = []  # publisher not named yet
-        self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
-        self.end_seen_at = None
-        self.end_kind = None
-        self.write_error = ""  # the OS error that stopped the recording
-        self.expected: dict[str, int] = {}  # messages per topic a whole run has (from its end)
+
+    def _subscribe(self, types: dict[str, str], depth: int) -> list:
+        """A raw subscription per topic, with the QoS its publishers offer (the contract's
+        table) and a deep reader history; each topic registered in the log first."""
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
         entries = []
         for topic in self.topics:
-            spec = qos_for_topic(topic)  # what the publishers offer (the contract's table)
+            spec = qos_for_topic(topic)
             self.writer.add_topic(topic, types[topic], to_rosbag2_yaml(spec))
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=int(depth),
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=(DurabilityPolicy.TRANSIENT_LOCAL if spec.transient_local
                                          else DurabilityPolicy.VOLATILE))
             handler = self._handler(topic, types[topic])
-            sub = node.create_subscription(message_class(types[topic]), topic, handler, qos,
-                                           raw=True)
+            sub = self.node.create_subscription(message_class(types[topic]), topic, handler, qos,
+                                                raw=True)
             entries.append((sub, handler, True))
-        self.loop = HotLoop(node, entries, executor)
-        self.run = RunPeer(node)  # after the subscriptions: peer_ready means "recording"
+        return entries
 
     def _handler(self, topic: str, type_name: str):
         write = self.writer.write
