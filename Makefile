@@ -26,8 +26,13 @@ demo: setup
 # process the tests start compiles the sources it imports (measured: collection 34 s -> 17 s on
 # the loaded 2-core machine, about 0.3 s of each node start; the files go to __pycache__/,
 # which git ignores).
+# Two workers (pytest-xdist), each test file on one of them: most ROS tests wait on their
+# nodes rather than compute, so the other worker's tests fill the cores (measured: 7.1 min
+# against 13-14 min for the same suite in one process). TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 2
 test: setup
-	env -u PYTHONDONTWRITEBYTECODE ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q
+	env -u PYTHONDONTWRITEBYTECODE ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q \
+	    $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile)
 
 bench: setup
 	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m bench.run_all
