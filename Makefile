@@ -34,5 +34,8 @@ test: setup
 	env -u PYTHONDONTWRITEBYTECODE ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m pytest -q \
 	    $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile)
 
+# make bench BASELINE=../before also compares the ROS lock-step loop with that checkout's, in
+# the same run (bench/lockstep_baseline.py; git worktree add ../before <commit>)
 bench: setup
 	ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m bench.run_all
+	$(if $(BASELINE),ROS_DOMAIN_ID=$(PRIVATE_DOMAIN) $(PY) -m bench.lockstep_baseline --baseline $(BASELINE) --duration-s 10000 --rounds 6)
