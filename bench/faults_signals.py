@@ -4,7 +4,7 @@ A short lock-step run (`tethersim run <4000 s retrieval> --out DIR` over ROS 2) 
 the target's pid is read from the run folder's runner.pid (tether_sim.run_folders: the
 runner's pid, and the nodes' as they start); after a random delay the signal goes to that pid
 alone. Documented outcome (tethersim --help, docs/usage.md "Run folders", tether_sim/ros_runner.py,
-tether_base/node_runtime.py EXIT_*):
+tether_base/node/runtime.py EXIT_*):
     the run had completed            exit 0, final folder, the numbers of the in-process run
     runner SIGINT                    exit 130 ("tethersim: interrupted"), `.failed`
     runner SIGTERM                   exit 143, `.failed`

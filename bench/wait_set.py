@@ -1,6 +1,6 @@
 """How a node waits for the next hot message: round trips per second between two processes.
 
-The `pong` process echoes every message (raw CDR, through tether_base.hot_loop.HotLoop's wait
+The `pong` process echoes every message (raw CDR, through tether_base.node.hot_loop.HotLoop's wait
 set); the `ping` process publishes one, waits for the echo and repeats, waiting with
 - `executor`: rclpy's SingleThreadedExecutor.spin_once (public API),
 - `events_executor`: rclpy.experimental.EventsExecutor.spin_once,
@@ -32,7 +32,7 @@ def pong(max_wall_s: float = 300.0) -> None:
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray
 
-    from tether_base.hot_loop import HotLoop
+    from tether_base.node.hot_loop import HotLoop
 
     rclpy.init()
     node = rclpy.create_node("bench_wait_pong")
@@ -61,7 +61,7 @@ def ping(mode: str, round_trips: int, warmup: int = 300, timeout_s: float = 60.0
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Float64MultiArray
 
-    from tether_base.hot_loop import HotLoop
+    from tether_base.node.hot_loop import HotLoop
 
     rclpy.init()
     node = rclpy.create_node(f"bench_wait_ping_{mode}")

@@ -252,7 +252,8 @@ def test_path_that_is_not_a_scenario_file(tmp_path, label, target, message):
 
 def test_node_parameter_bound_is_the_loaders_bound():
     """One source for the bound: node_parameters.declare's default range is validation's."""
-    from tether_base import node_parameters, validation
+    from tether_base import validation
+    from tether_base.node import parameters as node_parameters
 
     assert node_parameters._BIG == validation.NODE_FLOAT_MAX == 1e12
     assert node_parameters._BIG_INT == validation.NODE_INT_MAX

@@ -1,4 +1,4 @@
-"""tether_base/hot_loop.py: the version check that guards rclpy's internals, and the public
+"""tether_base/node/hot_loop.py: the version check that guards rclpy's internals, and the public
 executor fallback, forced, carrying a whole lock-step run (sim, controller and recorder
 processes; private ROS_DOMAIN_ID, DDS on loopback, every process stopped by the runner)."""
 
@@ -19,7 +19,7 @@ except ImportError:
 
 from ros_helpers import domain_for, group_alive, read_log, write_scenario  # noqa: E402
 
-from tether_base import hot_loop  # noqa: E402
+from tether_base.node import hot_loop  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

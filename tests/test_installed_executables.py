@@ -130,7 +130,7 @@ def test_sim_waits_for_peers_advertising_state_and_stops_on_sigint(tmp_path, req
         code = procs.wait("sim", 20)
         out = procs.log("sim")
     assert seen == ["/tether/state@sim", "sim"], out
-    assert code == 130, out  # a sim stopped before its run completed (tether_base.node_runtime)
+    assert code == 130, out  # a sim stopped before its run completed (tether_base.node.runtime)
     assert "Traceback" not in out and "error" not in out, out
 
 

@@ -34,7 +34,7 @@ LISTENER = '''
 import json, sys, time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from tether_base.node_runtime import hot_qos, message_class
+from tether_base.node.runtime import hot_qos, message_class
 from tether_msgs_py.qos import qos_for_topic
 
 expected = json.loads(sys.argv[1])

@@ -186,8 +186,8 @@ def _run_node(tmp_path, request, module: str, *ros_args: str, timeout_s: float =
 def test_a_node_without_a_run_takes_the_installed_scenario_or_names_the_parameter(request):
     import rclpy
 
-    from tether_base.node_runtime import NodeParameterError
-    from tether_base.node_spec import installed_scenario, run_spec_of
+    from tether_base.node.runtime import NodeParameterError
+    from tether_base.node.spec import installed_scenario, run_spec_of
 
     installed = installed_scenario()  # scripts/setup.sh installed the share
     assert installed.endswith("share/tether_sim/config/scenarios/retrieval.yaml")

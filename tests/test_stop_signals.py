@@ -1,4 +1,4 @@
-"""SIGINT/SIGTERM held while numba compiles (tether_base.node_runtime.stop_signals_held).
+"""SIGINT/SIGTERM held while numba compiles (tether_base.node.runtime.stop_signals_held).
 
 A signal raised inside llvmlite's ctypes callbacks is printed as "Exception ignored" and lost:
 CI once saw that traceback from a sim stopped during its warm-up compile.
@@ -12,7 +12,7 @@ import pytest
 
 _CHILD = textwrap.dedent("""
     import os, signal, sys
-    from tether_base.node_runtime import install_sigterm_exit, stop_signals_held
+    from tether_base.node.runtime import install_sigterm_exit, stop_signals_held
     install_sigterm_exit()
     reached = []
     try:
@@ -41,7 +41,7 @@ def test_a_stop_signal_inside_the_block_is_raised_when_it_ends(name, exc, code):
 def test_without_the_block_sigint_raises_at_once():
     child = textwrap.dedent("""
         import os, signal
-        from tether_base.node_runtime import install_sigterm_exit
+        from tether_base.node.runtime import install_sigterm_exit
         install_sigterm_exit()
         try:
             os.kill(os.getpid(), signal.SIGINT)
@@ -60,7 +60,7 @@ def test_sigint_ignored_by_the_parent_still_stops_a_node():
     stop on the runner's SIGINT (issue 9, defect 5)."""
     child = textwrap.dedent("""
         import os, signal, time
-        from tether_base.node_runtime import install_sigterm_exit
+        from tether_base.node.runtime import install_sigterm_exit
         install_sigterm_exit()
         try:
             os.kill(os.getpid(), signal.SIGINT)
@@ -163,7 +163,7 @@ def test_sigterm_outside_the_ros_runner_still_fails_the_run_folder(tmp_path):
 def test_a_stop_wrapped_by_native_code_is_still_a_stop(normal_stop, expected):
     """pybind11 wraps the SystemExit a signal handler raised inside a callback from native code
     in a TypeError (seen with the recorder's SIGTERM): run_main still exits as for the signal."""
-    from tether_base.node_runtime import run_main
+    from tether_base.node.runtime import run_main
 
     def body():
         try:
@@ -177,7 +177,7 @@ def test_a_stop_wrapped_by_native_code_is_still_a_stop(normal_stop, expected):
 
 
 def test_other_errors_are_still_errors(capfd):
-    from tether_base.node_runtime import EXIT_ERROR, run_main
+    from tether_base.node.runtime import EXIT_ERROR, run_main
 
     def body():
         raise TypeError("a real bug")

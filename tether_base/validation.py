@@ -30,7 +30,7 @@ __all__ = ["number", "integer", "choice", "boolean", "finite_vector", "check_fie
            "MAX_MU_M3_S2"]
 
 # The range of every numeric ROS node parameter without a bound of its own ("no practical
-# limit"): tether_base.node_parameters.declare gives the descriptors these bounds, and the
+# limit"): tether_base.node.parameters.declare gives the descriptors these bounds, and the
 # scenario loader refuses a scenario whose node parameters leave them, so `tethersim check`
 # says no before a node would (one source for the bound).
 NODE_FLOAT_MAX = 1.0e12

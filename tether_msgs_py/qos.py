@@ -3,7 +3,7 @@
 Lock-step needs every state and command delivered: reliable, keep-last with a depth that
 covers a burst. Events are reliable and transient-local so a late recorder still gets them.
 The depths here are the subscribers'. Publishers at full lock-step speed keep a much deeper
-history (`tether_base.node_runtime.DEFAULT_HISTORY_DEPTH`, 10,000): with depth 100 the recorder
+history (`tether_base.node.runtime.DEFAULT_HISTORY_DEPTH`, 10,000): with depth 100 the recorder
 lost up to 520 states per run, because Fast DDS repairs a lost sample only while it is still in
 the writer's history. Depth is not part of QoS compatibility, so both sides still match.
 """

@@ -93,8 +93,8 @@ def _print_summary(result: dict) -> bool:
 def cmd_run(args) -> int:
     # SIGTERM at any moment of a run (folder set-up, the run, the analysis) ends it through the
     # failure path below, not by the default action that left the folder .partial; the
-    # handlers can be held while numba compiles (tether_base.node_runtime.stop_signals_held)
-    from tether_base.node_runtime import install_sigterm_exit
+    # handlers can be held while numba compiles (tether_base.node.runtime.stop_signals_held)
+    from tether_base.node.runtime import install_sigterm_exit
 
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     install_sigterm_exit()

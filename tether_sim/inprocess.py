@@ -19,7 +19,7 @@ import numpy as np
 from tether_base.controller import Observation
 from tether_base.events import Event
 from tether_base.model import estimate_snapshot
-from tether_base.node_runtime import stop_signals_held
+from tether_base.node.runtime import stop_signals_held
 from tether_base.run_spec import RunSpec
 from tether_base.wiring import SIM_NODE
 from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict

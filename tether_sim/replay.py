@@ -36,7 +36,7 @@ class ReplayStats:
 
 
 def _publisher_qos(topic: str):
-    from tether_base.node_runtime import DEFAULT_HISTORY_DEPTH, hot_qos
+    from tether_base.node.runtime import DEFAULT_HISTORY_DEPTH, hot_qos
     from tether_msgs_py.qos import COMMAND_QOS, qos_for_topic
 
     try:
@@ -94,7 +94,7 @@ def _check_rate(rate) -> None:
 
 def _open(mcap_path, topics):
     """(log, topics to replay, {topic: message class}); ValueError / LogError on bad input."""
-    from tether_base.node_runtime import message_class
+    from tether_base.node.runtime import message_class
     from tether_sim.logs import open_log
 
     log = open_log(mcap_path)
@@ -218,7 +218,7 @@ def _node_parameters(node) -> dict:
     """The replay's ROS parameters (declared on the node: -p and --params-file reach them)."""
     from rclpy.parameter import Parameter
 
-    from tether_base.node_runtime import declare
+    from tether_base.node.runtime import declare
 
     return {
         "mcap_path": declare(node, "mcap_path", "", "the MCAP log to replay"),
@@ -273,7 +273,7 @@ def replay_node(argv: list[str] | None = None) -> int:
 
     from rclpy.utilities import remove_ros_args
 
-    from tether_base.node_runtime import NodeParameterError
+    from tether_base.node.runtime import NodeParameterError
     from tether_sim.logs import LogError
 
     # SIGABRT (or a crash in native code) leaves every thread's stack on stderr

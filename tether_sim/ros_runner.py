@@ -34,7 +34,7 @@ is waited for by the sim, never started or stopped by the runner.
 A runner that dies without stopping them (SIGKILL) takes its children along: each is started
 with a parent-death signal (SIGTERM, Linux prctl PR_SET_PDEATHSIG, set before exec; a child
 whose runner died before that exits at once), and the controllers also stop by themselves
-once the sim's run is over (tether_base.run_identity.RunPeer). The runner writes its pid
+once the sim's run is over (tether_base.node.run_peer.RunPeer). The runner writes its pid
 and its children's into runner.pid of the run directory (tether_sim.run_folders).
 
 A run is `ok` only when every node finished normally, the sim sent run_complete, and the

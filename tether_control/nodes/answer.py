@@ -50,7 +50,7 @@ class EstimateOut:
 class StateAnswerer:
     """Mixin: the node sets node, controller, encoder, command_pub, events_pub, _Event and
     source_name before states arrive, then subscribes `on_state` (raw CDR bytes).
-    `run` (tether_base.run_identity.RunPeer) is set by run_controller_node: states of other
+    `run` (tether_base.node.run_peer.RunPeer) is set by run_controller_node: states of other
     runs are not answered, and the command and events carry the state's run_id.
     A node whose controller estimates from the sim's measurements sets `estimate_out` (an
     EstimateOut): it then takes measurements and publishes each estimate after the command."""

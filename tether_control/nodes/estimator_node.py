@@ -26,10 +26,10 @@ import time
 import numpy as np
 
 from tether_base.controller import Observation
-from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, StartupTimeout, declare, hot_qos,
                                       run_controller_node, stop_signals_held)
-from tether_base.node_spec import run_spec_of
+from tether_base.node.spec import run_spec_of
 from tether_base.wiring import NodeSpec
 from tether_control.nodes.answer import EstimateOut, decode_measurement_observation
 from tether_msgs_py.cdr import CdrError

@@ -31,10 +31,10 @@ import numpy as np
 
 from tether_base.controller import Command
 from tether_msgs_py.cdr import CdrError, CommandEncoder, decode_command, decode_state_inputs
-from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                      NodeParameterError, StartupTimeout, declare, hot_qos,
                                      run_controller_node)
-from tether_base.node_spec import run_spec_of
+from tether_base.node.spec import run_spec_of
 from tether_base.wiring import ControllerPlug
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rclpy

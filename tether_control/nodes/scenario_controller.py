@@ -23,10 +23,10 @@ from __future__ import annotations
 import dataclasses
 import re
 
-from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
+from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
                                       NodeParameterError, declare, hot_qos, run_controller_node,
                                       stop_signals_held)
-from tether_base.node_spec import installed_scenario, run_spec_of
+from tether_base.node.spec import installed_scenario, run_spec_of
 from tether_base.wiring import (RUN_SPEC_PARAMETER, SCENARIO_FILE_PARAMETER, NodeSpec,
                                  controller_node)
 from tether_base.controller import Observation

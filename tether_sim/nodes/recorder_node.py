@@ -3,7 +3,7 @@
 Run:  python -m tether_sim.nodes.recorder_node --ros-args --params-file recorder.yaml
 
 Subscriptions are raw (CDR bytes straight from the middleware) and taken through a private
-wait set (tether_base.node_runtime.HotLoop); each message goes to `McapLogWriter.write` as is.
+wait set (tether_base.node.runtime.HotLoop); each message goes to `McapLogWriter.write` as is.
 
 Times (rosbag2's meaning, so other tools read the log as they expect):
     log_time     = receive time, ns of the system clock (the middleware's received_timestamp;
@@ -42,10 +42,10 @@ import sys
 import time
 import warnings
 
-from tether_base.node_runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare,
+from tether_base.node.runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare,
                                       node_session, message_class, run_main)
-from tether_base.publisher_names import PublisherNames, participant_of
-from tether_base.run_identity import RunPeer
+from tether_base.node.publisher_names import PublisherNames, participant_of
+from tether_base.node.run_peer import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, CLOCK_TYPE, COMMAND_TOPIC, EVENT_TYPE,

@@ -14,7 +14,7 @@ Start-up: step 0 is published only once every peer the wiring names said peer_re
 run and is matched on the topics, then `startup_settle_s` more; otherwise after
 `startup_timeout_s` exit 2 with the missing peers named. At the end the node lingers
 (bounded, `linger_s`) until every subscriber acknowledged the last messages. Exit codes:
-tether_base.node_runtime (0 complete, 3 aborted, 4 simulation error). Protocol and
+tether_base.node.runtime (0 complete, 3 aborted, 4 simulation error). Protocol and
 recovery rules: docs/protocol.md, docs/reliability.md.
 """
 
@@ -27,12 +27,12 @@ import time
 import numpy as np
 
 from tether_base.events import Event
-from tether_base.node_runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
+from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                       HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
                                       StartupTimeout, declare, hot_qos, node_session, run_main,
                                       stop_signals_held)
-from tether_base.node_spec import installed_scenario, run_spec_of
-from tether_base.publisher_names import PublisherNames
+from tether_base.node.spec import installed_scenario, run_spec_of
+from tether_base.node.publisher_names import PublisherNames
 from tether_base.run_identity import (PEER_READY, RUN_ID_PARAMETER, RUN_WAITING, check_run_id)
 from tether_base.run_spec import RunSpec
 from tether_base.wiring import SIM_NODE

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from typing import Callable
 
-from tether_base.node_runtime import NodeParameterError, declare
+from tether_base.node.runtime import NodeParameterError, declare
 from tether_base.run_spec import RunSpec
 from tether_base.wiring import RUN_SPEC_PARAMETER, SCENARIO_FILE_PARAMETER
 

@@ -1,8 +1,8 @@
 """Declaring a node's ROS parameters: read-only, with a description and a numeric range, and
 one error type (`NodeParameterError`) that names the parameter and what is allowed.
 
-Apart from the node runtime so that tether_base.run_identity (which declares the run id) and
-tether_base.node_runtime (which runs RunPeer) can both use it without importing each other.
+Apart from the node runtime so that tether_base.node.run_peer (which declares the run id) and
+tether_base.node.runtime (which runs RunPeer) can both use it without importing each other.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ Exit codes (the runner and the tests rely on them):
     130 SIGINT, 143 SIGTERM.
 
 The fast wait loop (`HotLoop`, a private wait set of the hot subscriptions) and the one place
-where rclpy internals are used live in tether_base/hot_loop.py.
+where rclpy internals are used live in tether_base/node/hot_loop.py.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import signal
 import sys
 from typing import Callable
 
-from tether_base.hot_loop import ContextShutdown, HotLoop
-from tether_base.node_parameters import NodeParameterError, declare
-from tether_base.run_identity import RunPeer
+from tether_base.node.hot_loop import ContextShutdown, HotLoop
+from tether_base.node.parameters import NodeParameterError, declare
+from tether_base.node.run_peer import RunPeer
 
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
@@ -181,7 +181,7 @@ def run_controller_node(name: str, node_class) -> None:
     stopped (SIGINT/SIGTERM are a normal stop, exit 0) or its run is over (RunPeer: the sim's
     end event of the served run, or the sim gone from the graph; exit 0).
 
-    The node object gets `run` (tether_base.run_identity.RunPeer: the run it serves, which it
+    The node object gets `run` (tether_base.node.run_peer.RunPeer: the run it serves, which it
     checks on every message) once its subscriptions exist, before any message is taken."""
     def body() -> int:
         with node_session(name) as (node, executor):
