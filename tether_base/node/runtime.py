@@ -26,7 +26,7 @@ __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
     "EXIT_SIGINT", "EXIT_SIGTERM", "NodeParameterError", "StartupTimeout", "declare",
     "HotLoop", "node_session", "run_controller_node", "message_class", "install_sigterm_exit",
-    "stop_signals_held", "run_main", "hot_qos",
+    "stop_signals_held", "run_main", "hot_qos", "PeerNode",
     "DEFAULT_HISTORY_DEPTH", "HISTORY_DEPTH_DESCRIPTION",
 ]
 
@@ -166,14 +166,20 @@ def _linger_for_acks(ctl, limit_s: float) -> None:
     sample the transport dropped is re-sent only while its writer exists."""
     from rclpy.duration import Duration
 
-    pub = _output_of(ctl)
+    pub = ctl.output_publisher
     if pub is not None:
         pub.wait_for_all_acked(Duration(nanoseconds=int(limit_s * 1e9)))
 
 
-def _output_of(ctl):
-    """A controller node's command publisher, or an estimator's estimate publisher."""
-    return getattr(ctl, "command_pub", None) or getattr(ctl, "estimate_pub", None)
+class PeerNode:
+    """What run_controller_node reads of the object its `node_class` makes: the publisher whose
+    readers must match before peer_ready (None: none), the node whose states it takes ('' =
+    the sim), and its hot loop; `run` is set by run_controller_node."""
+
+    output_publisher = None
+    state_source: str = ""
+    loop: HotLoop
+    run: RunPeer
 
 
 def run_controller_node(name: str, node_class) -> None:
@@ -187,8 +193,9 @@ def run_controller_node(name: str, node_class) -> None:
         with node_session(name) as (node, executor):
             ctl = node_class(node, executor)
             # peer_ready once the commands (or estimates) reach their consumers' readers
-            watch = ctl.run = RunPeer(node, state_source=getattr(ctl, "state_source", ""),
-                                      outputs=[p for p in [_output_of(ctl)] if p is not None])
+            out = ctl.output_publisher
+            watch = ctl.run = RunPeer(node, state_source=ctl.state_source,
+                                      outputs=[out] if out is not None else [])
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)

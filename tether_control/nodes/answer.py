@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tether_base.controller import ORBIT_RATE_OUTPUT, Observation
+from tether_base.node.runtime import PeerNode
 from tether_msgs_py.cdr import CdrError, StateEncoder, decode_measurement, decode_state_inputs
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
 
@@ -47,7 +48,7 @@ class EstimateOut:
         self.publisher.publish(self._encoder.encode(snap, sec, nanosec))
 
 
-class StateAnswerer:
+class StateAnswerer(PeerNode):
     """Mixin: the node sets node, controller, encoder, command_pub, events_pub, _Event and
     source_name before states arrive, then subscribes `on_state` (raw CDR bytes).
     `run` (tether_base.node.run_peer.RunPeer) is set by run_controller_node: states of other
@@ -58,6 +59,10 @@ class StateAnswerer:
     _output_names = None
     states_handled = 0
     estimate_out: EstimateOut | None = None
+
+    @property
+    def output_publisher(self):
+        return self.command_pub  # peer_ready once the commands reach their readers
 
     def on_state(self, data: bytes, info) -> None:
         """A state from the hot loop or the executor (`info`: the middleware's message info,

@@ -27,8 +27,8 @@ import numpy as np
 
 from tether_base.controller import Observation
 from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
-                                      NodeParameterError, StartupTimeout, declare, hot_qos,
-                                      run_controller_node, stop_signals_held)
+                                      NodeParameterError, PeerNode, StartupTimeout, declare,
+                                      hot_qos, run_controller_node, stop_signals_held)
 from tether_base.node.spec import run_spec_of
 from tether_base.wiring import NodeSpec
 from tether_control.nodes.answer import EstimateOut, decode_measurement_observation
@@ -47,7 +47,7 @@ def estimator_node(name: str) -> NodeSpec:
                     publishes=(ESTIMATE_TOPIC, EVENTS_TOPIC), subscribes=(MEASUREMENT_TOPIC,))
 
 
-class EstimatorNode:
+class EstimatorNode(PeerNode):
     def __init__(self, node, executor):
         from tether_msgs.msg import TetherState
 
@@ -70,8 +70,8 @@ class EstimatorNode:
         with stop_signals_held():
             scratch.warm_up(Observation.of(model.snapshot(0, 0.0, x0,
                                                           np.zeros(len(model.input_names)))))
-        self.estimate_pub = node.create_publisher(TetherState, ESTIMATE_TOPIC,
-                                                  hot_qos(STATE_QOS, depth))
+        self.estimate_pub = self.output_publisher = node.create_publisher(
+            TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
         self.estimate_out = EstimateOut(self.estimate_pub, model.name, model.input_names)
         deadline = time.monotonic() + startup_timeout_s
         while self.estimate_pub.get_subscription_count() < 1:

@@ -32,8 +32,8 @@ import numpy as np
 from tether_base.controller import Command
 from tether_msgs_py.cdr import CdrError, CommandEncoder, decode_command, decode_state_inputs
 from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION, HotLoop,
-                                     NodeParameterError, StartupTimeout, declare, hot_qos,
-                                     run_controller_node)
+                                     NodeParameterError, PeerNode, StartupTimeout, declare,
+                                     hot_qos, run_controller_node)
 from tether_base.node.spec import run_spec_of
 from tether_base.wiring import ControllerPlug
 from tether_msgs_py.convert import dict_to_msg, event_to_dict
@@ -47,7 +47,7 @@ __all__ = ["HybridSwitchNode", "main", "NODE_NAME", "build_hybrid", "LQR_NODES",
 NODE_NAME = "hybrid_switch"
 
 
-class HybridSwitchNode:
+class HybridSwitchNode(PeerNode):
     def __init__(self, node, executor):
         from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
@@ -109,8 +109,8 @@ class HybridSwitchNode:
         self.state_sub = node.create_subscription(TetherState, STATE_TOPIC, self.on_state,
                                                   hot_qos(qos_for_topic(STATE_TOPIC), depth),
                                                   raw=True)
-        self.command_pub = node.create_publisher(ActuatorCommand, COMMAND_TOPIC,
-                                                 hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
+        self.command_pub = self.output_publisher = node.create_publisher(
+            ActuatorCommand, COMMAND_TOPIC, hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC,
                                                 to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.encoder = CommandEncoder(self.name, self.channel_names)
