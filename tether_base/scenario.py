@@ -50,7 +50,7 @@ from tether_base.registry import build_model
 from tether_base.run_identity import new_run_id
 from tether_base.run_spec import (Expectation, Impulse, IntegratorSettings, RunSettings,
                                   RunSpec)
-from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text
+from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text, top_level
 from tether_base.validation import NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer, number
 from tether_base.wiring import build_wiring
 from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, MEASUREMENT_TOPIC, TOPIC_TYPES
@@ -246,15 +246,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
         raise ScenarioError(f"{where}: the scenario is longer than {MAX_SCENARIO_BYTES:,} "
                             "characters")
     raw = load_yaml(text, where)  # no aliases, no duplicate keys, bounded nesting
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{where}: a scenario must be a YAML mapping")
-    unknown = sorted(set(raw) - _TOP_KEYS)
-    if unknown:
-        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; "
-                            f"known: {sorted(_TOP_KEYS)}")
-    name = raw.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
-        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
+    name = top_level(raw, where, "scenario", _TOP_KEYS)
     model_raw = _mapping(raw.get("model"), "model")
     if "name" not in model_raw:
         raise ScenarioError("model.name is required")

@@ -12,6 +12,7 @@ Every refusal is a ScenarioError naming the file (and the line for YAML errors).
 from __future__ import annotations
 
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import yaml
 
 from tether_base.errors import ScenarioError
 
-__all__ = ["MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH", "StrictLoader", "load_yaml",
+__all__ = ["MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH", "StrictLoader", "load_yaml", "top_level",
            "read_scenario_text"]
 
 MAX_SCENARIO_BYTES = 1_000_000
@@ -79,6 +80,21 @@ def load_yaml(text: str, where: str):
                             + (f" ({' '.join(context.split())})" if context else "")) from None
     except RecursionError:
         raise ScenarioError(f"{where}: malformed YAML: nested too deeply") from None
+
+
+def top_level(raw, where: str, what: str, known) -> str:
+    """Check a document's top level (a mapping of `known` fields with a `name` of
+    [A-Za-z0-9_-]) for a scenario or a campaign file; returns the name."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"{where}: a {what} must be a YAML mapping")
+    unknown = sorted(set(raw) - set(known))
+    if unknown:
+        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; "
+                            f"known: {sorted(known)}")
+    name = raw.get("name")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
+        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
+    return name
 
 
 def read_scenario_text(path: str | Path) -> str:

@@ -18,7 +18,7 @@ from typing import Any
 import yaml
 
 from tether_base.errors import ParameterError, ScenarioError
-from tether_base.scenario_yaml import load_yaml, read_scenario_text
+from tether_base.scenario_yaml import load_yaml, read_scenario_text, top_level
 
 __all__ = ["CampaignSpec", "Parameter", "ExecutorSpec", "OptimizeSpec", "CostTerm", "Variable",
            "load_campaign", "parse_campaign", "set_path", "DISTRIBUTIONS"]
@@ -458,15 +458,7 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True) ->
 
 def _parse_header(raw: Any, where: str) -> tuple[str, str]:
     """The top level is a mapping of known fields; the campaign's name and kind."""
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"{where}: a campaign must be a YAML mapping")
-    unknown = sorted(set(raw) - _TOP_KEYS)
-    if unknown:
-        raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; known: "
-                            f"{sorted(_TOP_KEYS)}")
-    name = raw.get("name")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
-        raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
+    name = top_level(raw, where, "campaign", _TOP_KEYS)
     kind = raw.get("kind", "sweep")
     if kind not in ("sweep", "optimize"):
         raise ScenarioError(f"kind = {kind!r}: must be sweep or optimize")
