@@ -40,8 +40,16 @@ def shortened_scenario(source: Path, path: Path, duration_s: float,
 
 
 def domain_in(base: int, name: str, width: int = 10) -> int:
-    """A private ROS_DOMAIN_ID in base..base+width-1 (name and pid mixed)."""
-    return base + (zlib.crc32(name.encode()) + os.getpid()) % width
+    """A private ROS_DOMAIN_ID in base..base+width-1 (name and pid mixed). Under pytest-xdist
+    worker k of n takes the ids = base + k (mod n) only; every base is even, so with two
+    workers one has the even ids and the other the odd ones, and two tests running at once on
+    different workers never share a domain, whichever ranges they draw from."""
+    mixed = zlib.crc32(name.encode()) + os.getpid()
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1") or 1)
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")  # "gw0", "gw1", ...
+    if workers > 1 and worker.startswith("gw") and width >= workers:
+        return base + workers * (mixed % (width // workers)) + int(worker[2:]) % workers
+    return base + mixed % width
 
 
 def domain_for(name: str) -> int:
