@@ -108,7 +108,9 @@ def _wait_for_step(procs: NodeProcesses, step: int, timeout_s: float = 60.0) -> 
     raise AssertionError(f"sim did not reach step {step}: {procs.log('sim')[-1000:]}")
 
 
-def test_killed_controller_triggers_fallback_and_the_run_ends(tmp_path, request):
+def test_killed_controller_ends_the_run_as_lost_once_it_leaves_the_graph(tmp_path, request):
+    """SIGKILL: the sim waits out the timeout at every step (never on held inputs without
+    waiting) until the graph shows the controller gone, then ends the run naming it."""
     scenario_path = write_scenario(tmp_path / "kill.yaml", 8000.0, command_timeout_s=0.3,
                                    fallback="hold_last")
     env = ros_env(domain_for(request.node.nodeid))
@@ -116,20 +118,22 @@ def test_killed_controller_triggers_fallback_and_the_run_ends(tmp_path, request)
         scenario, mcap = _start_run(procs, tmp_path, scenario_path)
         _wait_for_step(procs, 512)
         procs.signal("lyapunov_controller", signal.SIGKILL)
-        assert procs.wait("sim", 120) == 0, procs.log("sim")
+        assert procs.wait("sim", 120) == 3, procs.log("sim")  # EXIT_ABORTED
         assert procs.wait("recorder", 30) == 0, procs.log("recorder")
     log = read_log(mcap)
     events = log["/tether/events"]
     kinds = [e.kind for e in events]
-    assert "command_timeout" in kinds and "fallback" in kinds
-    assert kinds[-1] == "run_complete" or "run_complete" in kinds
+    assert "command_timeout" in kinds and "fallback" in kinds and "run_complete" not in kinds
     fallback = next(e for e in events if e.kind == "fallback")
     assert fallback.source == "sim" and "hold_last" in fallback.detail
-    n = scenario.run.n_steps
-    assert sorted(int(m.step) for m in log["/tether/state"]) == list(range(n + 1))
-    complete = next(e for e in events if e.kind == "run_complete")
-    values = dict(zip(complete.value_names, complete.values))
-    assert values["steps"] == n and values["fallback_steps"] > 0
+    aborted = next(e for e in events if e.kind == "run_aborted")
+    assert "controller lost" in aborted.detail and "'lyapunov_controller'" in aborted.detail
+    values = dict(zip(aborted.value_names, aborted.values))
+    # every fallback step was waited for: one timeout each
+    assert values["timeouts"] == values["fallback_steps"] >= 1
+    steps = int(values["steps"])
+    assert 512 <= steps < scenario.run.n_steps
+    assert sorted(int(m.step) for m in log["/tether/state"]) == list(range(steps + 1))
     # readable by an independent reader (rosbags), not only by ours
     from rosbags.highlevel import AnyReader
 

@@ -236,9 +236,9 @@ def test_stale_partial_folders_are_told_from_live_ones_and_analyze_marks_them(tm
 
 
 def test_a_controller_stopped_mid_run_fails_the_run(tmp_path, request):
-    """SIGTERM to the controller: it exits 0 (a normal stop for a node), the sim finishes on
-    its fallback; the run must still be a failure, never a final folder (issue 9, honest
-    outcomes; found by the fault campaign, H1)."""
+    """SIGTERM to the controller: it exits 0 (a normal stop for a node) and leaves the graph;
+    the sim ends the run at its next timeout, naming it; the run is a failure, never a final
+    folder (issue 9, honest outcomes; found by the fault campaign, H1)."""
     import json
     import os
     import signal
@@ -267,7 +267,7 @@ def test_a_controller_stopped_mid_run_fails_the_run(tmp_path, request):
     runner.join(200)
     result = box["result"]
     assert result.exit_codes["lyapunov_controller"] == 0  # a clean stop of the node itself
-    assert result.end_kind == "run_complete"  # the sim finished on its fallback
+    assert result.end_kind == "run_aborted" and "controller lost" in result.end_detail
     assert not result.ok
     assert any("lyapunov_controller exited (code 0) before the sim's end" in p
                for p in result.problems), result.problems

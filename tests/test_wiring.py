@@ -161,10 +161,10 @@ def test_lockstep_takes_the_answer_of_the_step_and_counts_the_rest():
     p.offer(None)  # undecodable bytes
     d = p.decide(3)
     assert d.from_command and list(d.u) == [1.0, 2.0]
-    assert p.stale_commands == 3 and p.fallback_steps == 0
+    assert p.stale_commands == 2 and p.undecodable_commands == 1 and p.fallback_steps == 0
 
 
-def test_a_timeout_streak_reports_once_and_stops_waiting_for_a_dead_controller():
+def test_a_timeout_streak_reports_once_and_every_step_is_waited_for_again():
     p = _policy()
     p.expect(0)
     p.offer((0, ("a_N", "b_N"), (1.0, 2.0)))
@@ -172,15 +172,14 @@ def test_a_timeout_streak_reports_once_and_stops_waiting_for_a_dead_controller()
     kinds = []
     for k in (1, 2, 3):
         p.expect(k)
-        if k == 1:
-            assert p.worth_waiting()
-            p.timed_out()  # the wait ran out
-        else:
-            assert not p.worth_waiting()  # nothing heard since the timeout: do not wait again
+        assert not p.has_command and not p.timed_out_now  # a new step: waited for afresh
+        p.timed_out()  # the wait ran out, at every step of the streak
+        assert p.timed_out_now
         d = p.decide(k)
         assert list(d.u) == [1.0, 2.0]  # hold_last
         kinds += [e.kind for e in d.events]
     assert kinds == ["command_timeout", "fallback"] and p.fallback_steps == 3
+    assert p.timeouts == 3
     p.expect(4)
     p.offer((4, ("a_N", "b_N"), (5.0, 6.0)))  # it is back
     d = p.decide(4)

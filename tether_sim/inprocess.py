@@ -97,6 +97,9 @@ class _InProcessPorts:
     def poll(self) -> None:
         pass
 
+    def controller_gone(self) -> str:
+        return ""  # the controller is an object of this process: it never leaves
+
     def emit(self, step: int, time_s: float, event: Event) -> None:
         if event.kind == RUN_PROGRESS:  # a wall-clock fact: not part of the record
             if self.progress is not None:

@@ -6,14 +6,15 @@ I/O and this policy is tested without processes. The in-process loop drives it t
 Lock-step, for each state step k:
     policy.expect(k)                 before waiting
     policy.offer(cmd) ...            every command that arrives (step, channel_names, values)
-    policy.worth_waiting()           False while a timeout streak runs and nothing at all was
-                                     heard since the last timeout: a controller that died
-                                     (SIGKILL leaves its publisher in the graph until the DDS
-                                     lease ends) would otherwise cost the timeout at every step
-    policy.timed_out()               when the wait ran out
+    policy.timed_out()               when the wait ran out (counted in `timeouts`)
     policy.decide(k) -> GateDecision the command for k through the gate, or the fallback
-Commands for other steps are stale (counted). The fallback's events are raised once at the
-start of a streak, and `command_resumed` when commands come back.
+Every step is waited for, up to the timeout, whatever happened at the step before: a controller
+that was late once is back in lock-step at the next step (a run once held one late answer's
+successor for 582 steps without waiting). Whether a silent controller is dead is the loop's
+question to the graph (tether_sim.core.lockstep), not the policy's. Commands for other steps
+are stale and bytes that are no command are undecodable (both counted, neither answers a
+step). The fallback's events are raised once at the start of a streak, and `command_resumed`
+when commands come back.
 
 Free-run: `offer` keeps the latest command, whatever step it answers; `decide_free_run(now)`
 holds it over the next period (zero-order hold, no waiting) and applies the fallback once when
@@ -40,12 +41,14 @@ class CommandPolicy:
         self.gate = gate
         self.lockstep = lockstep
         self.timeout_s = float(timeout_s)
-        self.stale_commands = 0  # commands for another step (and undecodable ones)
+        self.stale_commands = 0  # commands for another step
+        self.undecodable_commands = 0  # bytes on the command topic that are no command
+        self.timeouts = 0  # lock-step waits that ran out
         self.fallback_steps = 0  # steps integrated with the fallback instead of a command
         self._want_step = -1
+        self._timed_out_step = -1
         self._command: Offered | None = None
         self._missing_streak = 0
-        self._heard_since_timeout = True
         # free-run
         self._latest: Offered | None = None
         self._latest_new = False
@@ -55,9 +58,8 @@ class CommandPolicy:
     # ---- arrivals ------------------------------------------------------------------------
     def offer(self, cmd: Offered | None) -> None:
         """A command arrived (None: bytes that were not a decodable command)."""
-        self._heard_since_timeout = True
         if cmd is None:
-            self.stale_commands += 1  # it answers no step we can tell
+            self.undecodable_commands += 1  # it answers no step, and extends no wait
             return
         if not self.lockstep:
             self._latest, self._latest_new = cmd, True
@@ -69,7 +71,7 @@ class CommandPolicy:
     def discard_pending(self) -> None:
         """Forget what arrived before the run starts (nothing is expected yet)."""
         self._command, self._latest, self._latest_new = None, None, False
-        self.stale_commands = 0
+        self.stale_commands = self.undecodable_commands = 0
 
     # ---- lock-step -----------------------------------------------------------------------
     def expect(self, step: int) -> None:
@@ -80,11 +82,15 @@ class CommandPolicy:
     def has_command(self) -> bool:
         return self._command is not None
 
-    def worth_waiting(self) -> bool:
-        return not (self._missing_streak and not self._heard_since_timeout)
-
     def timed_out(self) -> None:
-        self._heard_since_timeout = False
+        self.timeouts += 1
+        self._timed_out_step = self._want_step
+
+    @property
+    def timed_out_now(self) -> bool:
+        """The wait for the expected step ran out (the loop then asks if the controller is
+        still there)."""
+        return self._timed_out_step == self._want_step
 
     def decide(self, step: int) -> GateDecision:
         """Lock-step: the input for the period after state `step`."""

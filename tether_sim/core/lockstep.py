@@ -10,9 +10,13 @@ loop and cannot drift apart. Per step k = 0..N:
     decision = policy.decide(k) (or the free-run hold)  the gate: command or fallback
     if k < N: plant.advance(decision.u)                 the final state's command is not integrated
 
-The run ends `run_complete`, or `run_aborted` for a fallback abort, a model's stop (the
-trolley's travel limit) or a simulation error; `end_of_run` words each reason once, and the
-counts (fallback steps, stale, clipped, rejected, dropped commands) travel in its values.
+When a lock-step wait runs out, the loop asks its ports whether the controller is still there
+(`controller_gone`: over ROS 2, the graph): a controller that left ends the run, so a dead
+controller costs the timeouts until the middleware notices, never a run on fallback inputs.
+The run ends `run_complete`, or `run_aborted` for a fallback abort, a lost controller, a
+model's stop (the trolley's travel limit) or a simulation error; `end_of_run` words each
+reason once, and the counts (fallback steps, timeouts, stale, undecodable, clipped, rejected,
+dropped commands) travel in its values.
 """
 
 from __future__ import annotations
@@ -50,6 +54,9 @@ class LoopPorts(Protocol):
 
     def emit(self, step: int, time_s: float, event: Event) -> None:
         """An event of the sim on /tether/events."""
+
+    def controller_gone(self) -> str:
+        """'' while the run's controller can still answer; else why it cannot (it left)."""
 
     def now_s(self) -> float:
         """Wall clock (monotonic, s)."""
@@ -106,7 +113,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
     started = ports.now_s()
     next_progress = (started + settings.progress_period_s if settings.progress_period_s > 0
                      else math.inf)
-    reason, error = "", None
+    reason, error, lost = "", None, ""
     for k in range(total + 1):
         snap = plant.snapshot()
         if settings.pace_s:
@@ -116,6 +123,11 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
         decision = _decide(k, gate, policy, settings, ports, started)
         for ev in decision.events:
             ports.emit(snap.step, snap.time_s, ev)
+        if policy.timed_out_now:
+            lost = ports.controller_gone()
+            if lost:
+                reason = "controller_lost"
+                break
         if k == total:
             break  # the final state's command is recorded but never integrated
         if decision.u is None:
@@ -135,7 +147,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             next_progress = ports.now_s() + settings.progress_period_s
             ports.emit(k, snap.time_s, _progress(k, total, ports.now_s() - started, policy))
     outcome = end_of_run(plant, gate, policy, reason, ports.now_s() - started, dropped or {},
-                         error)
+                         error, lost)
     ports.emit(plant.step, plant.t, outcome.event)
     return outcome
 
@@ -161,12 +173,14 @@ def _progress(k: int, total: int, elapsed_s: float, policy: CommandPolicy) -> Ev
 
 def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: str,
                wall_s: float, dropped: dict[str, int],
-               error: SimulationError | None = None) -> LoopOutcome:
+               error: SimulationError | None = None, lost: str = "") -> LoopOutcome:
     """The run's last event, worded once for every adapter."""
     steps = plant.step
     counts = {"steps": float(steps), "wall_time_s": wall_s,
               "fallback_steps": float(policy.fallback_steps),
+              "timeouts": float(policy.timeouts),
               "stale_commands": float(policy.stale_commands),
+              "undecodable_commands": float(policy.undecodable_commands),
               "clipped_commands": float(gate.clipped_commands),
               "rejected_commands": float(gate.rejected_commands),
               **{f"{kind}s": float(n) for kind, n in dropped.items()}}
@@ -174,6 +188,9 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
         kind, detail = RUN_ABORTED, f"simulation error: {error}"
     elif reason == "model_stop":
         kind, detail = RUN_ABORTED, f"{plant.stopped.kind} at step {steps}: {plant.stopped.detail}"
+    elif reason == "controller_lost":
+        kind, detail = RUN_ABORTED, (f"controller lost at step {steps}: {lost}; no command "
+                                     f"after {policy.timeouts} timeout(s)")
     elif reason == "fallback_abort":
         kind, detail = RUN_ABORTED, f"fallback policy abort at step {steps}: no usable command"
     else:

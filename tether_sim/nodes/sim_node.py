@@ -52,7 +52,7 @@ __all__ = ["SimNode", "main", "NODE_NAME"]
 
 NODE_NAME = SIM_NODE
 _EXIT_CODES = {"": EXIT_OK, "fallback_abort": EXIT_ABORTED, "model_stop": EXIT_ABORTED,
-               "simulation_error": EXIT_ERROR}
+               "controller_lost": EXIT_ABORTED, "simulation_error": EXIT_ERROR}
 
 
 def _declare_parameters(node, spec: RunSpec) -> dict:
@@ -201,7 +201,7 @@ class SimNode:
         policy, loop = self.policy, self.loop
         timeout_s = self.spec.run.command_timeout_s
         loop.take_all()
-        if policy.has_command or not policy.worth_waiting():
+        if policy.has_command:
             return
         deadline = time.monotonic() + timeout_s
         while not policy.has_command:
@@ -308,6 +308,20 @@ class SimNode:
 
     def poll(self) -> None:
         self.loop.take_all()
+
+    def controller_gone(self) -> str:
+        """A loop port: '' while the controller node still publishes commands in the graph.
+        A node that exits leaves at once; one killed leaves when the middleware's lease of its
+        participant runs out (the timeouts until then are counted)."""
+        if self.controller_node:
+            names = {i.node_name for i in self.node.get_publishers_info_by_topic(COMMAND_TOPIC)}
+            if self.controller_node in names:
+                return ""
+            return (f"node '{self.controller_node}' no longer publishes {COMMAND_TOPIC} "
+                    "(it left the graph)")
+        if self.cmd_sub.get_publisher_count() > 0:
+            return ""
+        return f"no node publishes {COMMAND_TOPIC} any more"
 
     def now_s(self) -> float:
         return time.monotonic()
