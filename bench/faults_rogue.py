@@ -285,10 +285,12 @@ class Rogue:
         if strict:
             exit_code_in(outcome, finished, {0}, "run with a rogue outside the run")
         else:
-            exit_code_in(outcome, finished, {0, 1}, "run with a rogue inside the trust boundary")
-        consistent = ((finished.returncode == 0) == (run.state == "final")
+            # 3: degraded, a rogue's accepted non-finite commands put steps on the fallback
+            exit_code_in(outcome, finished, {0, 1, 3},
+                         "run with a rogue inside the trust boundary")
+        consistent = ((finished.returncode in (0, 3)) == (run.state == "final")
                       and run.state in ("final", ".failed"))
-        outcome.check("exit 0 with a final folder, else .failed", consistent,
+        outcome.check("exit 0 (or 3, degraded) with a final folder, else .failed", consistent,
                       f"exit {finished.returncode}, {run.state}")
         if run.state == ".failed":
             outcome.check("metrics.json of a failed run says why",

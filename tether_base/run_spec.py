@@ -91,6 +91,7 @@ class RunSettings:
     startup_timeout_s: float = 30.0
     integrator: IntegratorSettings = field(default_factory=IntegratorSettings)
     max_steps: int = 10_000_000
+    max_fallback_steps: int = 0  # steps on a fallback a complete run may have (else degraded)
 
     @property
     def n_steps(self) -> int:

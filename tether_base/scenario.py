@@ -62,7 +62,7 @@ _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "contr
              "record", "expect", "measurement"}
 _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
              "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator",
-             "max_steps"}
+             "max_steps", "max_fallback_steps"}
 _DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events"]
 DEFAULT_MAX_STEPS = 10_000_000  # control periods per run unless run.max_steps says more
 MIN_REAL_TIME_FACTOR = 1e-6  # a slower free-run pace than this is a hang, not a run
@@ -155,6 +155,9 @@ def _parse_run(raw: dict, orbit_period_s: float) -> RunSettings:
                                   maximum=NODE_FLOAT_MAX),
         integrator=integrator,
         max_steps=max_steps,
+        max_fallback_steps=integer("run.max_fallback_steps", raw.get("max_fallback_steps", 0),
+                                   ge=0, le=NODE_INT_MAX,
+                                   note="steps on a fallback a complete run may have"),
     )
 
 

@@ -13,7 +13,9 @@ A run leaves a folder runs/<scenario>-<UTC time>/ with scenario.yaml, <scenario>
 figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is built as
 <name>.partial and renamed when complete; a failed run is renamed <name>.failed with whatever
 it produced, so nothing is lost and nothing half-written looks finished.
-Exit codes: 0 ok, 1 run failed or an expectation was not met (with --check), 2 bad input.
+Exit codes: 0 complete, 1 run failed or an expectation was not met (with --check), 2 bad
+input, 3 degraded (the run completed, but more steps than run.max_fallback_steps ran on the
+fallback instead of the controller's command).
 """
 
 from __future__ import annotations
@@ -34,7 +36,9 @@ limit_math_threads()
 from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
 from tether_sim.cli_support import json_safe, load_scenario_naming_file  # noqa: E402
 
-__all__ = ["main"]
+__all__ = ["main", "EXIT_DEGRADED"]
+
+EXIT_DEGRADED = 3  # complete, but steps ran without their controller's command
 
 NO_CONTROLLER_WARNING = ("no controller: the sim integrates zero commands; commands published "
                          "on /tether/command are ignored")
@@ -43,6 +47,7 @@ NO_CONTROLLER_WARNING = ("no controller: the sim integrates zero commands; comma
 def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
     """Metrics and figures from a log alone (the scenario is read from the log's metadata)."""
     from tether_sim.analysis import RunData, check_expectations, compute_metrics
+    from tether_sim.analysis.outcome import run_outcome
     from tether_sim.analysis.plots import write_figures
     from tether_base.scenario import parse_scenario
 
@@ -50,7 +55,9 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
     if scenario is None and data.scenario_yaml:
         scenario = parse_scenario(data.scenario_yaml, f"{mcap_path} (embedded scenario)")
     metrics = compute_metrics(data, scenario)
-    result = {"log": str(mcap_path), "metrics": metrics,
+    tolerated = scenario.run.max_fallback_steps if scenario is not None else 0
+    result = {"log": str(mcap_path), "outcome": run_outcome(data.events, tolerated),
+              "metrics": metrics,
               "expectations": (check_expectations(metrics, scenario.expect,
                                                   scenario.controller_name)
                                if scenario else [])}
@@ -62,7 +69,10 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
 
 
 def _print_summary(result: dict) -> bool:
+    from tether_sim.analysis.outcome import outcome_line
+
     m = result["metrics"]
+    print(f"  outcome                  {outcome_line(result['outcome'])}")
     print("  controllers              "
           f"{', '.join(m.get('controllers') or []) or '(none: uncontrolled)'}")
     keys = [k for k in ("n_states", "n_commands", "duration_orbits", "time_to_target_orbits",
@@ -154,6 +164,8 @@ def _run(args) -> int:
                   f"second (ROS_DOMAIN_ID {outcome.domain_id})")
         release_space(partial)
         result = analyze_log(mcap_path, partial, scenario)
+        if result["outcome"]["outcome"] == "failed":  # e.g. in process: a fallback abort
+            raise RuntimeError(f"the run did not complete: {result['outcome']['why']}")
     except BaseException as exc:
         release_space(partial)
         _write_failure(partial, mcap_path, exc)
@@ -164,7 +176,9 @@ def _run(args) -> int:
     move_run_folder(partial, final)
     print(f"run folder: {final}")
     ok = _print_summary(result)
-    return 0 if ok or not args.check else 1
+    if not ok and args.check:
+        return 1
+    return EXIT_DEGRADED if result["outcome"]["outcome"] == "degraded" else 0
 
 
 def _write_failure(folder: Path, mcap_path: Path, exc: BaseException) -> None:

@@ -1,0 +1,113 @@
+"""A run's outcome (tether_sim.analysis.outcome): complete, degraded or failed, from the log,
+in metrics.json, the summary and the exit code of `tethersim run`."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tether_sim.analysis.outcome import run_outcome
+from tether_sim.cli import EXIT_DEGRADED, main
+
+RETRIEVAL = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "retrieval.yaml"
+
+
+def _end(kind, **values):
+    return {"kind": kind, "detail": f"{kind} detail", "value_names": list(values),
+            "values": [float(v) for v in values.values()]}
+
+
+def test_outcome_from_the_end_events_counts():
+    complete = run_outcome([_end("run_complete", steps=10, fallback_steps=0, timeouts=0)])
+    assert complete["outcome"] == "complete" and complete["answered_steps"] == 11
+    degraded = run_outcome([_end("run_complete", steps=10, fallback_steps=2, timeouts=2,
+                                 undecodable_commands=5)])
+    assert degraded["outcome"] == "degraded" and degraded["answered_steps"] == 9
+    assert degraded["dropped_commands"] == {"undecodable_commands": 5}
+    assert "2 step(s) ran on the fallback" in degraded["why"]
+    tolerated = run_outcome([_end("run_complete", steps=10, fallback_steps=2)], 2)
+    assert tolerated["outcome"] == "complete"
+    failed = run_outcome([_end("run_aborted", steps=4, fallback_steps=1)])
+    assert failed["outcome"] == "failed" and failed["why"] == "run_aborted detail"
+    assert run_outcome([])["outcome"] == "failed"
+
+
+CONTROLLER = '''
+    """A constant tension, and NaN (never integrated: the fallback acts) at some steps."""
+    import numpy as np
+
+    from tether_base.controller import Command, ControllerBase
+    from tether_base.wiring import ControllerPlug
+    from tether_control.nodes.scenario_controller import scenario_controller_node
+
+
+    class Flaky(ControllerBase):
+        name = "flaky"
+        channel_names = ("tension_N", "thrust_out_of_plane_N")
+
+        def __init__(self, nan_steps):
+            self.nan_steps = set(nan_steps)
+
+        def command(self, observation):
+            t = float("nan") if observation.step in self.nan_steps else 50.0
+            return Command(self.channel_names, np.array([t, 0.0]), np.zeros(2, bool), "x")
+
+
+    CONTROLLER = ControllerPlug(
+        name="flaky", build=lambda params, model, context: Flaky(params["nan_steps"]),
+        nodes=lambda params, model, context: [scenario_controller_node("flaky")])
+'''
+
+
+def _run(tmp_path, monkeypatch, nan_steps, **run):
+    (tmp_path / "flaky_controller.py").write_text(textwrap.dedent(CONTROLLER))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    data = yaml.safe_load(RETRIEVAL.read_text())
+    data["controller"] = {"name": "flaky_controller:CONTROLLER",
+                          "params": {"nan_steps": list(nan_steps)}}
+    data["run"].pop("duration_orbits", None)
+    data["run"].update(duration_s=20.0, **run)
+    data.pop("expect", None)
+    path = tmp_path / "flaky.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "runs"
+    code = main(["run", str(path), "--inprocess", "--quiet", "--out", str(out)])
+    (folder,) = list(out.iterdir())
+    return code, folder, json.loads((folder / "metrics.json").read_text())
+
+
+def test_steps_on_the_fallback_make_the_run_degraded_with_exit_3(tmp_path, monkeypatch, capsys):
+    code, folder, metrics = _run(tmp_path, monkeypatch, nan_steps=[5, 6, 7])
+    assert code == EXIT_DEGRADED == 3 and not folder.name.endswith((".partial", ".failed"))
+    o = metrics["outcome"]
+    assert (o["outcome"], o["fallback_steps"], o["answered_steps"], o["steps"]) == (
+        "degraded", 3, 18, 20)
+    assert "outcome                  degraded: 3 step(s) ran on the fallback" in \
+        capsys.readouterr().out
+
+
+def test_tolerated_fallback_steps_keep_the_run_complete(tmp_path, monkeypatch):
+    code, _, metrics = _run(tmp_path, monkeypatch, nan_steps=[5, 6, 7], max_fallback_steps=3)
+    assert code == 0 and metrics["outcome"]["outcome"] == "complete"
+    assert metrics["outcome"]["tolerated_fallback_steps"] == 3
+
+
+def test_an_aborted_run_in_process_fails_with_its_reason(tmp_path, monkeypatch):
+    code, folder, metrics = _run(tmp_path, monkeypatch, nan_steps=[5], fallback="abort")
+    assert code == 1 and folder.name.endswith(".failed")
+    assert metrics["failed"] and "fallback policy abort at step 5" in metrics["reason"]
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, True])
+def test_max_fallback_steps_is_a_count(tmp_path, value):
+    from tether_base.errors import ParameterError
+    from tether_base.scenario import parse_scenario
+
+    data = yaml.safe_load(RETRIEVAL.read_text())
+    data["run"]["max_fallback_steps"] = value
+    with pytest.raises(ParameterError, match="run.max_fallback_steps"):
+        parse_scenario(yaml.safe_dump(data))

@@ -1,0 +1,62 @@
+"""A run's outcome, from its log alone: complete, degraded or failed, and the counts behind it.
+
+The sim's last event (`run_complete` or `run_aborted`, tether_sim.core.lockstep.end_of_run)
+carries the counts; this module only reads them, so `tethersim run` (either path) and
+`tethersim analyze` of the same log say the same thing:
+
+    complete   run_complete, and no step ran on a fallback beyond what the scenario tolerates
+               (`run.max_fallback_steps`, 0 by default)
+    degraded   run_complete, but more steps than that ran without their controller's command
+    failed     run_aborted (a fallback abort, a lost controller, a model's stop, a simulation
+               error), or no end event at all
+"""
+
+from __future__ import annotations
+
+COMPLETE, DEGRADED, FAILED = "complete", "degraded", "failed"
+END_KINDS = ("run_complete", "run_aborted")
+# the end event's counts of commands that answered no step, by reason
+_DROPPED = ("stale_commands", "undecodable_commands", "foreign_run_commands",
+            "unexpected_publisher_commands")
+
+__all__ = ["COMPLETE", "DEGRADED", "FAILED", "run_outcome", "outcome_line"]
+
+
+def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
+    """The outcome of a run from its events (dicts with kind, detail, value_names, values, as
+    RunData.events holds them)."""
+    end = next((e for e in reversed(list(events)) if e["kind"] in END_KINDS), None)
+    if end is None:
+        return {"outcome": FAILED, "why": "the log holds no end event of the sim"}
+    values = dict(zip(end["value_names"], end["values"]))
+    steps = int(values.get("steps", 0))
+    fallback = int(values.get("fallback_steps", 0))
+    out = {
+        "end": end["kind"], "steps": steps,
+        "fallback_steps": fallback,
+        "answered_steps": steps + 1 - fallback if end["kind"] == "run_complete" else None,
+        "timeouts": int(values.get("timeouts", 0)),
+        "clipped_commands": int(values.get("clipped_commands", 0)),
+        "rejected_commands": int(values.get("rejected_commands", 0)),
+        "dropped_commands": {k: int(values[k]) for k in _DROPPED if values.get(k)},
+        "tolerated_fallback_steps": int(tolerated_fallback_steps),
+    }
+    if end["kind"] != "run_complete":
+        return {"outcome": FAILED, "why": end["detail"], **out}
+    if fallback > tolerated_fallback_steps:
+        why = (f"{fallback} step(s) ran on the fallback, not on the controller's command "
+               f"(tolerated: {tolerated_fallback_steps}; run.max_fallback_steps)")
+        return {"outcome": DEGRADED, "why": why, **out}
+    return {"outcome": COMPLETE, "why": "", **out}
+
+
+def outcome_line(outcome: dict) -> str:
+    """One line for people: the outcome and what made it so."""
+    text = outcome["outcome"]
+    if outcome.get("why"):
+        text += f": {outcome['why']}"
+    counts = [f"{outcome[k]} {k.replace('_', ' ')}" for k in ("timeouts",)
+              if outcome.get(k)]
+    counts += [f"{n} {k.replace('_', ' ')}" for k, n in
+               (outcome.get("dropped_commands") or {}).items()]
+    return text + (f" ({', '.join(counts)})" if counts else "")
