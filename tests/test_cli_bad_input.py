@@ -257,3 +257,22 @@ def test_node_parameter_bound_is_the_loaders_bound():
 
     assert node_parameters._BIG == validation.NODE_FLOAT_MAX == 1e12
     assert node_parameters._BIG_INT == validation.NODE_INT_MAX
+
+
+@pytest.mark.parametrize("flag, env", [(["--domain-id", "300"], {}), (["--domain-id", "-1"], {}),
+                                       ([], {"ROS_DOMAIN_ID": "abc"}),
+                                       ([], {"ROS_DOMAIN_ID": "233"})],
+                         ids=["flag-300", "flag-negative", "env-text", "env-233"])
+def test_a_domain_dds_refuses_is_named_before_anything_starts(tmp_path, flag, env):
+    """DDS alone says only that it cannot create its participant (a Fast DDS line, exit 1,
+    the folder left .partial): the runner checks 0..232 first."""
+    import os
+
+    out = tmp_path / "runs"
+    proc = subprocess.run([sys.executable, "-m", "tether_sim.cli", "run", str(BASE), "--out",
+                           str(out), "--quiet", *flag],
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, **env}, cwd=Path(__file__).resolve().parents[1])
+    line = _one_line_error(proc, "is not allowed: must be an integer in [0, 232]")
+    assert ("--domain-id" if flag else "ROS_DOMAIN_ID") in line
+    assert not out.exists()

@@ -218,6 +218,19 @@ def test_sim_with_bad_scenario_file_names_the_parameter(tmp_path, request, conte
     assert "parameter 'scenario_file'" in out and str(path) in out
 
 
+@pytest.mark.parametrize("kind", ["missing", "directory", "malformed"])
+def test_a_params_file_rclpy_cannot_read_is_one_line_naming_it(tmp_path, request, kind):
+    path = {"missing": tmp_path / "nope.yaml", "directory": tmp_path,
+            "malformed": tmp_path / "bad.yaml"}[kind]
+    if kind == "malformed":
+        path.write_text("sim: [unclosed\n")
+    code, out = _run_node(tmp_path, request, SIM_MODULE, "--params-file", str(path))
+    assert code == 1 and "Traceback" not in out, out
+    said = {"missing": "this one is missing", "directory": "this one is a directory",
+            "malformed": "this one is not a ROS 2 params file"}[kind]
+    assert f"parameter '--params-file' = '{path}'" in out and said in out, out
+
+
 def test_sim_rejects_an_out_of_range_number(tmp_path, request):
     code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
                           "-p", "startup_settle_s:=-3.0")

@@ -128,6 +128,15 @@ def _run(args) -> int:
         from tether_base.scenario import with_external_controller
 
         scenario = with_external_controller(scenario, args.controller_node)
+    if not args.inprocess:  # a domain DDS refuses fails here, before any folder exists
+        import os
+
+        from tether_sim.domains import check_domain_id
+
+        if args.domain_id is not None:
+            check_domain_id(args.domain_id, "--domain-id")
+        elif os.environ.get("ROS_DOMAIN_ID"):
+            check_domain_id(os.environ["ROS_DOMAIN_ID"], "ROS_DOMAIN_ID")
     from tether_sim.run_folders import (mark_stale_partials, move_run_folder, new_run_folder,
                                         release_space, reserve_space, write_runner_file)
 

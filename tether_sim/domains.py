@@ -17,9 +17,25 @@ import tempfile
 from pathlib import Path
 from typing import Iterator, Sequence
 
-__all__ = ["claim_domain", "DOMAIN_RANGE", "DomainsExhausted", "lock_dir"]
+__all__ = ["claim_domain", "check_domain_id", "DOMAIN_RANGE", "MAX_DOMAIN_ID",
+           "DomainsExhausted", "lock_dir"]
 
-DOMAIN_RANGE = range(1, 233)
+MAX_DOMAIN_ID = 232  # the highest id Fast DDS accepts (its ports are computed from it)
+DOMAIN_RANGE = range(1, MAX_DOMAIN_ID + 1)
+
+
+def check_domain_id(value, source: str) -> int:
+    """`value` as a domain id, or a ParameterError naming `source` (--domain-id, ROS_DOMAIN_ID)
+    before anything starts: DDS itself says only that it cannot create its participant."""
+    from tether_base.errors import ParameterError
+
+    try:
+        domain = int(str(value).strip())
+    except ValueError:
+        raise ParameterError(source, value, f"an integer in [0, {MAX_DOMAIN_ID}]") from None
+    if not 0 <= domain <= MAX_DOMAIN_ID:
+        raise ParameterError(source, value, f"an integer in [0, {MAX_DOMAIN_ID}]")
+    return domain
 
 
 class DomainsExhausted(RuntimeError):

@@ -333,6 +333,8 @@ def _run_nodes(scenario, wiring, started_here, param_files, run_dir, mcap_path, 
     from tether_sim.run_monitor import RunMonitor
 
     env, domain = ros_environment(domain_id)
+    if progress:  # at the start: a user's own node must join this domain
+        sys.stderr.write(f"  ROS_DOMAIN_ID {domain} (discovery on loopback only)\n")
     procs: dict[str, subprocess.Popen] = {}
     logs = {n.name: run_dir / "logs" / f"{n.name}.log" for n in started_here}
     exit_codes: dict[str, int | None] = {}

@@ -134,13 +134,17 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
 
     if rclpy_signal_handlers:
         install_sigterm_exit()
-        rclpy.init(args=sys.argv)
+        options = {}
     else:
         # the caller's handlers chain to these; a SIGINT ignored by the parent (`cmd &` in a
         # script) must still stop a node: the runner stops its nodes with SIGINT
         if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
             signal.signal(signal.SIGINT, signal.default_int_handler)
-        rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+        options = {"signal_handler_options": SignalHandlerOptions.NO}
+    try:
+        rclpy.init(args=sys.argv, **options)
+    except RuntimeError as exc:  # rclpy's RCLError: a missing or malformed --params-file, ...
+        raise _ros_args_error(name, sys.argv, exc) from None
 
     node = None
     try:
@@ -169,6 +173,21 @@ def _linger_for_acks(ctl, limit_s: float) -> None:
     pub = ctl.output_publisher
     if pub is not None:
         pub.wait_for_all_acked(Duration(nanoseconds=int(limit_s * 1e9)))
+
+
+def _ros_args_error(name: str, argv: list[str], exc: Exception) -> NodeParameterError:
+    """One line for arguments rclpy refused, naming the params file when there is one."""
+    why = " ".join(str(exc).split()).split(", at /")[0]  # rcl's source locations left out
+    given = " ".join(argv[1:])
+    for i, arg in enumerate(argv[:-1]):
+        if arg == "--params-file":
+            path = argv[i + 1]
+            what = ("a directory" if os.path.isdir(path) else "missing" if not
+                    os.path.exists(path) else "not a ROS 2 params file")
+            return NodeParameterError(name, "--params-file", path,
+                                      f"a readable ROS 2 params file (this one is {what}: {why})")
+    return NodeParameterError(name, "--ros-args", given,
+                              f"arguments rclpy accepts ({why})")
 
 
 class PeerNode:
