@@ -96,3 +96,24 @@ def test_a_log_with_two_runs_states_is_refused_and_foreign_commands_are_left_out
                 header=NS(stamp=NS(sec=0, nanosec=0)))])
     assert data.run_id == "a" and data.foreign_messages == 2
     assert data.command_values[:, 0].tolist() == [1.0, 2.0] and data.events == []
+
+
+@pytest.mark.parametrize("damage", ["values too long", "saturated too short", "other channels"])
+def test_a_malformed_command_leaves_the_log_readable_and_is_counted(run, damage):
+    """Issue 19: commands with the wrong array length made analyze, export and
+    RunData.from_log fail ('setting an array element with a sequence')."""
+    scenario, record = run
+    bad = _command(record, 4)
+    if damage == "values too long":
+        bad["values"] = list(bad["values"]) + [1.0]
+    elif damage == "saturated too short":
+        bad["saturated"] = list(bad["saturated"])[:1]
+    else:
+        bad["channel_names"] = ["tension_N", "thrust_N"]
+    with pytest.warns(RuntimeWarning, match="1 of 12 commands do not have the run's channels"):
+        data = RunData.from_messages(record.states, list(record.commands) + [bad], record.events)
+    assert data.malformed_commands == 1
+    np.testing.assert_array_equal(data.command_step, np.arange(11))
+    assert data.command_values.shape == (11, 2)
+    metrics = compute_metrics(data, scenario)
+    assert metrics["malformed_commands"] == 1 and metrics["n_commands"] == 11

@@ -56,6 +56,7 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
         "n_commands": int(data.command_step.size),
         "controllers": list(data.controllers),  # who answered (ActuatorCommand.controller)
         "unmatched_commands": int(data.unmatched_commands),  # for no state of the log: dropped
+        "malformed_commands": int(data.malformed_commands),  # not the run's channels: dropped
         "run_id": data.run_id,  # TetherState.run_id of every state analysed
         "foreign_messages": int(data.foreign_messages),  # of another run: left out
         "duration_s": float(t[-1] - t[0]),

@@ -69,6 +69,7 @@ class RunData:
     unmatched_commands: int = 0
     run_id: str = ""  # TetherState.run_id ('' in logs older than that field)
     foreign_messages: int = 0  # commands and events of another run in the log, left out
+    malformed_commands: int = 0  # commands not of the run's channels or of ragged arrays
     # /tether/estimate of the run (output feedback): per estimate its step, q and q_dot
     estimate_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     estimate_q: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
@@ -102,7 +103,12 @@ class RunData:
             warnings.warn(f"{unmatched} of {len(commands)} commands answer a step with no "
                           "state in the log; they are left out of the analysis", RuntimeWarning,
                           stacklevel=2)
-        commands = matched
+        commands, malformed = _well_formed(matched, tuple(_get(states[0], "input_names", ())))
+        if malformed:
+            warnings.warn(f"{malformed} of {len(commands) + malformed} commands do not have the "
+                          "run's channels or their arrays differ in length (the sim integrated "
+                          "none of them); they are left out of the analysis", RuntimeWarning,
+                          stacklevel=2)
 
         def stack(msgs, name, dtype=float):
             return np.array([list(_get(m, name)) for m in msgs], dtype=dtype)
@@ -139,6 +145,7 @@ class RunData:
             controllers=tuple(dict.fromkeys(str(_get(m, "controller")) for m in commands)),
             input_names=tuple(_get(first, "input_names", ())),
             unmatched_commands=unmatched,
+            malformed_commands=malformed,
             run_id=run_id,
             foreign_messages=foreign,
             **_estimates([m for m in estimates if str(_get(m, "run_id", "")) == run_id]),
@@ -208,3 +215,20 @@ class RunData:
         from tether_sim.analysis.dataframe import events_dataframe
 
         return events_dataframe(self)
+
+
+def _well_formed(commands: list, input_names: tuple[str, ...]) -> tuple[list, int]:
+    """(the commands with the run's channels, each once, and arrays of that length, how many
+    were not): the state's input names when the log has them, else the first command's."""
+    expected = tuple(input_names)
+    if not expected and commands:
+        expected = tuple(_get(commands[0], "channel_names"))
+    names, n = set(expected), len(expected)
+
+    def ok(m) -> bool:
+        channels = tuple(_get(m, "channel_names"))
+        return (len(channels) == n and set(channels) == names and len(_get(m, "values")) == n
+                and len(_get(m, "saturated", _get(m, "values"))) == n)
+
+    good = [m for m in commands if ok(m)]
+    return good, len(commands) - len(good)
