@@ -111,3 +111,24 @@ def test_max_fallback_steps_is_a_count(tmp_path, value):
     data["run"]["max_fallback_steps"] = value
     with pytest.raises(ParameterError, match="run.max_fallback_steps"):
         parse_scenario(yaml.safe_dump(data))
+
+
+@pytest.mark.ros
+def test_a_failed_ros_run_names_its_final_folder_and_how_far_the_sim_got(tmp_path, capsys,
+                                                                         request):
+    """Issue 19: the message and failure.txt pointed to <run>.partial/logs, renamed .failed by
+    then, and said 'the run had 1 (steps 0..0)' of a sim that had stepped on."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import domain_for, write_scenario
+
+    scenario = write_scenario(tmp_path / "long.yaml", 200000.0)
+    out = tmp_path / "runs"
+    code = main(["run", str(scenario), "--out", str(out), "--quiet", "--timeout", "12",
+                 "--domain-id", str(domain_for(request.node.nodeid))])
+    assert code == 1
+    (folder,) = list(out.iterdir())
+    assert folder.name.endswith(".failed")
+    reason = (folder / "failure.txt").read_text()
+    assert f"node logs in {folder / 'logs'}" in reason and (folder / "logs").is_dir()
+    assert "the sim had reached step" in reason and "(steps 0..0)" not in reason
+    assert json.loads((folder / "metrics.json").read_text())["failed"]

@@ -217,6 +217,10 @@ def test_runner_timeout_stops_every_process_and_keeps_the_log(tmp_path, request)
     assert result.timed_out and not result.ok
     assert not [n for n, pid in result.pids.items() if group_alive(pid)]
     assert result.exit_codes["sim"] != 0  # stopped mid-run
+    # no end event: the failure says how far the sim had got, not "the run had 1 (steps 0..0)"
+    assert result.end_kind == "" and result.last_step_seen > 0
+    assert any(f"the sim had reached step {result.last_step_seen}" in p
+               for p in result.problems), result.problems
     assert result.exit_codes["recorder"] == 0  # SIGINT is its normal stop: the log is closed
     from tether_sim.logs import open_log
 

@@ -143,6 +143,7 @@ def _run(args) -> int:
     for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
         print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
     partial, final = new_run_folder(Path(args.out), scenario.name)
+    failed = final.with_name(final.name + ".failed")  # where a failed run's folder goes
     reserve_space(partial)  # first: room for the failure reason should the disk fill up
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
     try:
@@ -167,7 +168,7 @@ def _run(args) -> int:
                               timeout_s=args.timeout, progress=not args.quiet)
             if not outcome.ok:  # never metrics from part of the data
                 raise RuntimeError(f"ROS run failed: {'; '.join(outcome.problems)}; exit codes "
-                                   f"{outcome.exit_codes}; node logs in {partial / 'logs'}")
+                                   f"{outcome.exit_codes}; node logs in {failed / 'logs'}")
             mcap_path = outcome.mcap_path
             print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} lock-step steps per wall "
                   f"second (ROS_DOMAIN_ID {outcome.domain_id})")
@@ -178,7 +179,6 @@ def _run(args) -> int:
     except BaseException as exc:
         release_space(partial)
         _write_failure(partial, mcap_path, exc)
-        failed = final.with_name(final.name + ".failed")
         move_run_folder(partial, failed)
         print(f"run failed; what it produced is in {failed}", file=sys.stderr)
         raise

@@ -94,6 +94,7 @@ class RosRunResult:
     run_id: str = ""  # the run's id (TetherState.run_id), given to every node
     node_errors: list[str] = field(default_factory=list)  # "node: error" from node_error Events
     left_early: dict[str, int] = field(default_factory=dict)  # controllers gone before the end
+    last_step_seen: int = 0  # the sim's step in its last progress (or end) event
 
     @property
     def problems(self) -> list[str]:
@@ -121,7 +122,11 @@ class RosRunResult:
             if self.recorded_end is not None and self.recorded_end != "run_complete":
                 out.append("the log does not hold the sim's run_complete "
                            f"({self.recorded_end or 'no end event recorded'})")
-            if self.recorded_states is not None and self.recorded_states != self.steps + 1:
+            if self.recorded_states is not None and not self.end_kind:
+                out.append(f"the log holds {self.recorded_states} states; the sim had reached "
+                           f"step {self.last_step_seen} by its last progress event and sent "
+                           "no end")
+            elif self.recorded_states is not None and self.recorded_states != self.steps + 1:
                 out.append(f"the log holds {self.recorded_states} states, the run had "
                            f"{self.steps + 1} (steps 0..{self.steps})")
         return out
@@ -464,6 +469,7 @@ def _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
         stopped_early=watch.stopped_early,
         left_early=watch.left_early if felt else {},
+        last_step_seen=monitor.step if monitor is not None else 0,
         node_errors=list(monitor.node_errors) if monitor is not None else [])
 
 
