@@ -28,7 +28,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from tether_msgs_py.errors import MessageDefinitionError
 from tether_msgs_py.msg_definitions import load_msg_text, normalize_type_name, parse_fields
-from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, STATE_TYPE
+from tether_msgs_py.topics import CLOCK_TYPE, COMMAND_TYPE, EVENT_TYPE, STATE_TYPE
 
 __all__ = ["CdrError", "WireField", "Layout", "MessageCodec", "codec", "StateEncoder",
            "CommandEncoder", "encode_clock", "decode_state_inputs", "decode_measurement",
@@ -649,6 +649,18 @@ def decode_command(data: bytes, with_saturated: bool = False):
     """
     names = _COMMAND_SATURATED if with_saturated else _COMMAND
     return (_decoders.get(names) or _decoder(COMMAND_TYPE, names))(data)
+
+
+_EVENT_IDENTITY = ("run_id", "kind", "source")
+
+
+def decode_event_identity(data: bytes):
+    """(run_id, kind, source) of Event bytes: what the start-up handshake reads.
+
+    Raises:
+        CdrError: not little-endian CDR or too short.
+    """
+    return (_decoders.get(_EVENT_IDENTITY) or _decoder(EVENT_TYPE, _EVENT_IDENTITY))(data)
 
 
 def run_id_of(data: bytes, type_name: str) -> str | None:

@@ -20,10 +20,28 @@ import time
 from typing import Any, Callable, Sequence
 
 __all__ = ["HotLoop", "ContextShutdown", "rclpy_version", "internals_usable",
-           "CHECKED_RCLPY_MAJOR", "FORCE_ENV"]
+           "CHECKED_RCLPY_MAJOR", "FORCE_ENV", "hot_qos", "DEFAULT_HISTORY_DEPTH",
+           "HISTORY_DEPTH_DESCRIPTION"]
 
 CHECKED_RCLPY_MAJOR = 9  # ROS 2 Kilted; the internals below were read and tested against 9.1
 FORCE_ENV = "TETHERSIM_HOT_LOOP"  # "executor": the public fallback; anything else: automatic
+
+HISTORY_DEPTH_DESCRIPTION = (
+    "messages kept by the hot publishers for reliable re-sends; a sample lost on the way (a "
+    "busy subscriber's transport queue overflowing) is repaired only while it is still in "
+    "the writer's history, and Fast DDS asks again on its heartbeat (3 s by default): "
+    "10,000 covers 5 s at 2,000 steps/s")
+DEFAULT_HISTORY_DEPTH = 10000
+
+
+def hot_qos(spec, depth: int):
+    """rclpy QoS of a contract QosSpec with a deeper keep-last history (depth is not part of
+    QoS compatibility, so subscribers with the contract's depth still match)."""
+    import dataclasses
+
+    from tether_msgs_py.qos import to_rclpy
+
+    return to_rclpy(dataclasses.replace(spec, depth=max(int(depth), spec.depth)))
 
 
 def rclpy_version() -> str | None:

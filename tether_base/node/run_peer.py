@@ -6,6 +6,7 @@ import time
 
 from tether_base.node.parameters import NodeParameterError, declare
 from tether_base.node.publisher_names import participant_of
+from tether_msgs_py.cdr import CdrError, decode_event_identity
 from tether_base.run_identity import (NODE_ERROR, PEER_READY, RUN_END_KINDS, RUN_ID_PARAMETER,
                                       RUN_WAITING, RunMembership, check_run_id, outputs_matched)
 
@@ -17,9 +18,10 @@ class RunPeer:
     peer_ready answer of the handshake, and when the run is over.
 
     `done()` is true `grace_s` after the sim's run_complete or run_aborted *of the served run*,
-    or `lost_s` after the last publisher of /tether/state (seen once) left the graph (a sim
-    killed without an end event), looked at every `check_period_s`. So a node whose runner is
-    gone cannot sit in the domain and serve the next run. Create it after the node's own
+    or `lost_s` after the sim node (seen once) stopped publishing /tether/state in the graph (a
+    sim killed without an end event), looked at every `check_period_s`; the events are taken
+    on every `done()` call, so a flood on /tether/events cannot hide the end. So a node whose
+    runner is gone cannot sit in the domain and serve the next run. Create it after the node's own
     subscriptions, so that peer_ready means "I am listening"; with `outputs` (publishers) it
     also means "what I publish reaches my consumers": peer_ready waits for `outputs_matched`,
     looked at on every `done()` call (at most `output_patience_s` for the last ones).
@@ -27,7 +29,8 @@ class RunPeer:
 
     def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
                  check_period_s: float = 0.5, sim_node: str = "sim", state_source: str = "",
-                 outputs=(), output_patience_s: float = 10.0):
+                 outputs=(), output_patience_s: float = 10.0, executor=None):
+        from tether_base.node.hot_loop import DEFAULT_HISTORY_DEPTH, HotLoop, hot_qos
         from tether_msgs.msg import Event
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
         from tether_msgs_py.qos import EVENTS_QOS, to_rclpy
@@ -58,8 +61,13 @@ class RunPeer:
                 raise NodeParameterError(node.get_name(), RUN_ID_PARAMETER, run_id,
                                          str(exc)) from None
         self._pub = node.create_publisher(Event, EVENTS_TOPIC, to_rclpy(EVENTS_QOS))
+        # raw, deep and taken on every done(): a flood on /tether/events from another process
+        # outran the executor's one callback per spin and pushed the sim's end event out of a
+        # history of 100, so the node never heard that its run was over
         self._sub = node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
-                                             to_rclpy(EVENTS_QOS))
+                                             hot_qos(EVENTS_QOS, DEFAULT_HISTORY_DEPTH), raw=True)
+        self._events = HotLoop(node, [(self._sub, self._on_event, True)], executor)
+        self.undecodable_events = 0
         self.sim_participant: bytes | None = None  # GUID prefix of the served run's sim
         self.source_participant: bytes | None = None  # of state_source, when not the sim
         self.foreign_states = 0
@@ -130,23 +138,32 @@ class RunPeer:
         self._pub.publish(msg)
         self._pub.wait_for_all_acked(Duration(nanoseconds=int(linger_s * 1e9)))
 
-    def _on_event(self, msg, info) -> None:
-        if (msg.kind == PEER_READY and msg.source == self.state_source != self.sim_node
-                and msg.run_id and msg.run_id == self.membership.run_id
+    def _on_event(self, data: bytes, info) -> None:
+        try:
+            run_id, kind, source = decode_event_identity(data)
+        except CdrError:  # from anyone: dropped, counted, said once
+            self.undecodable_events += 1
+            if self.undecodable_events == 1:
+                self._node.get_logger().warning(
+                    "bytes on /tether/events that are no Event dropped (said once)")
+            return
+        if (kind == PEER_READY and source == self.state_source != self.sim_node
+                and run_id and run_id == self.membership.run_id
                 and self.source_participant is None):
             self.source_participant = participant_of(info)
-        if msg.source != self.sim_node:
+        if source != self.sim_node:
             return
-        if msg.kind == RUN_WAITING:
-            if self.membership.adopt(msg.run_id) and self.sim_participant is None:
+        if kind == RUN_WAITING:
+            if self.membership.adopt(run_id) and self.sim_participant is None:
                 self.sim_participant = participant_of(info)
-        elif (msg.kind in RUN_END_KINDS and self.end_at is None
-              and msg.run_id and msg.run_id == self.membership.run_id):
+        elif (kind in RUN_END_KINDS and self.end_at is None
+              and run_id and run_id == self.membership.run_id):
             self.end_at = self._time()
-            self.end_kind = msg.kind
-            self.reason = f"the sim's {msg.kind}"
+            self.end_kind = kind
+            self.reason = f"the sim's {kind}"
 
     def done(self) -> bool:
+        self._events.take_all()
         self._say_ready_when_matched()
         now = self._time()
         if self.end_at is not None and now - self.end_at >= self.grace_s:
@@ -154,9 +171,16 @@ class RunPeer:
         if now < self._next_check:
             return False
         self._next_check = now + self.check_period_s
-        if self._node.count_publishers(self.state_topic) > 0:
+        # the sim by name: another process publishing on the topic (garbage, another run)
+        # must not keep this node alive once the sim has left
+        if self.sim_node in {i.node_name for i in
+                                 self._node.get_publishers_info_by_topic(self.state_topic)}:
             self._seen_at = now
         elif self._seen_at is not None and now - self._seen_at >= self.lost_s:
-            self.reason = f"no publisher of {self.state_topic} for {self.lost_s:g} s"
+            self.reason = (f"node '{self.sim_node}' has not published {self.state_topic} "
+                           f"for {self.lost_s:g} s")
             return True
         return False
+
+    def destroy(self) -> None:
+        self._events.destroy()

@@ -18,7 +18,9 @@ import signal
 import sys
 from typing import Callable
 
-from tether_base.node.hot_loop import ContextShutdown, HotLoop
+from tether_base.node.clock_guard import guard_clock
+from tether_base.node.hot_loop import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESCRIPTION,
+                                       ContextShutdown, HotLoop, hot_qos)
 from tether_base.node.parameters import NodeParameterError, declare
 from tether_base.node.run_peer import RunPeer
 
@@ -41,24 +43,6 @@ EXIT_SIGTERM = 143
 
 class StartupTimeout(RuntimeError):
     """Something a node waits for before its first step did not appear in time."""
-
-
-HISTORY_DEPTH_DESCRIPTION = (
-    "messages kept by the hot publishers for reliable re-sends; a sample lost on the way (a "
-    "busy subscriber's transport queue overflowing) is repaired only while it is still in "
-    "the writer's history, and Fast DDS asks again on its heartbeat (3 s by default): "
-    "10,000 covers 5 s at 2,000 steps/s")
-DEFAULT_HISTORY_DEPTH = 10000
-
-
-def hot_qos(spec, depth: int):
-    """rclpy QoS of a contract QosSpec with a deeper keep-last history (depth is not part of
-    QoS compatibility, so subscribers with the contract's depth still match)."""
-    import dataclasses
-
-    from tether_msgs_py.qos import to_rclpy
-
-    return to_rclpy(dataclasses.replace(spec, depth=max(int(depth), spec.depth)))
 
 
 def message_class(type_name: str):
@@ -149,6 +133,7 @@ def node_session(name: str, *, rclpy_signal_handlers: bool = True):
     node = None
     try:
         node = rclpy.create_node(name)
+        guard_clock(node)  # use_sim_time's /clock: a negative time from anyone is dropped
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         yield node, executor
@@ -214,7 +199,8 @@ def run_controller_node(name: str, node_class) -> None:
             # peer_ready once the commands (or estimates) reach their consumers' readers
             out = ctl.output_publisher
             watch = ctl.run = RunPeer(node, state_source=ctl.state_source,
-                                      outputs=[out] if out is not None else [])
+                                      outputs=[out] if out is not None else [],
+                                      executor=executor)
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)
@@ -230,6 +216,7 @@ def run_controller_node(name: str, node_class) -> None:
                 return EXIT_OK
             finally:
                 ctl.loop.destroy()
+                watch.destroy()
 
     run_main(name, body, signal_is_normal_stop=True, hard_exit=True)
 

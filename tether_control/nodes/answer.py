@@ -58,6 +58,7 @@ class StateAnswerer(PeerNode):
 
     _output_names = None
     states_handled = 0
+    undecodable_states = 0  # bytes on the state topic that are no TetherState, dropped
     estimate_out: EstimateOut | None = None
 
     @property
@@ -76,8 +77,11 @@ class StateAnswerer(PeerNode):
             else:
                 (sec, nanosec, step, run_id, q, q_dot, output_names,
                  outputs) = decode_state_inputs(data)
-        except CdrError as exc:
-            log.error(f"state not decodable, no command: {exc}")
+        except CdrError as exc:  # from anyone: dropped, said once (a flood must not flood the log)
+            self.undecodable_states += 1
+            if self.undecodable_states == 1:
+                log.warning(f"bytes on the state topic that are no state dropped: {exc} "
+                            "(said once)")
             return
         if not self.run.accepts(run_id):
             if self.run.membership.dropped == 1:

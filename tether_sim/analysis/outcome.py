@@ -18,6 +18,8 @@ END_KINDS = ("run_complete", "run_aborted")
 # the end event's counts of commands that answered no step, by reason
 _DROPPED = ("stale_commands", "undecodable_commands", "foreign_run_commands",
             "unexpected_publisher_commands")
+# messages of other topics a node dropped (bytes that are no message of the topic's type)
+_DROPPED_MESSAGES = ("undecodable_events",)
 
 __all__ = ["COMPLETE", "DEGRADED", "FAILED", "run_outcome", "outcome_line"]
 
@@ -39,6 +41,7 @@ def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
         "clipped_commands": int(values.get("clipped_commands", 0)),
         "rejected_commands": int(values.get("rejected_commands", 0)),
         "dropped_commands": {k: int(values[k]) for k in _DROPPED if values.get(k)},
+        "dropped_messages": {k: int(values[k]) for k in _DROPPED_MESSAGES if values.get(k)},
         "tolerated_fallback_steps": int(tolerated_fallback_steps),
     }
     if end["kind"] != "run_complete":
@@ -57,6 +60,6 @@ def outcome_line(outcome: dict) -> str:
         text += f": {outcome['why']}"
     counts = [f"{outcome[k]} {k.replace('_', ' ')}" for k in ("timeouts",)
               if outcome.get(k)]
-    counts += [f"{n} {k.replace('_', ' ')}" for k, n in
-               (outcome.get("dropped_commands") or {}).items()]
+    for group in ("dropped_commands", "dropped_messages"):
+        counts += [f"{n} {k.replace('_', ' ')}" for k, n in (outcome.get(group) or {}).items()]
     return text + (f" ({', '.join(counts)})" if counts else "")

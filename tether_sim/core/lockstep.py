@@ -100,9 +100,11 @@ class LoopOutcome:
 
 
 def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, settings: LoopSettings,
-                 ports: LoopPorts, dropped: dict[str, int] | None = None) -> LoopOutcome:
+                 ports: LoopPorts, dropped: dict[str, int] | None = None,
+                 dropped_messages: dict[str, int] | None = None) -> LoopOutcome:
     """Run the loop of the module docstring; `dropped`: the admission's counts by kind
-    (commands of other runs or publishers), read at the end."""
+    (commands of other runs or publishers), `dropped_messages`: counts of other topics' messages
+    the adapter dropped, by name (e.g. undecodable_events); both read at the end."""
     total = settings.n_steps
     for ev in plant.initial_events:
         ports.emit(0, plant.t, ev)
@@ -147,7 +149,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             next_progress = ports.now_s() + settings.progress_period_s
             ports.emit(k, snap.time_s, _progress(k, total, ports.now_s() - started, policy))
     outcome = end_of_run(plant, gate, policy, reason, ports.now_s() - started, dropped or {},
-                         error, lost)
+                         error, lost, dropped_messages or {})
     ports.emit(plant.step, plant.t, outcome.event)
     return outcome
 
@@ -173,7 +175,8 @@ def _progress(k: int, total: int, elapsed_s: float, policy: CommandPolicy) -> Ev
 
 def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: str,
                wall_s: float, dropped: dict[str, int],
-               error: SimulationError | None = None, lost: str = "") -> LoopOutcome:
+               error: SimulationError | None = None, lost: str = "",
+               dropped_messages: dict[str, int] | None = None) -> LoopOutcome:
     """The run's last event, worded once for every adapter."""
     steps = plant.step
     counts = {"steps": float(steps), "wall_time_s": wall_s,
@@ -183,7 +186,8 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
               "undecodable_commands": float(policy.undecodable_commands),
               "clipped_commands": float(gate.clipped_commands),
               "rejected_commands": float(gate.rejected_commands),
-              **{f"{kind}s": float(n) for kind, n in dropped.items()}}
+              **{f"{kind}s": float(n) for kind, n in dropped.items()},
+              **{name: float(n) for name, n in (dropped_messages or {}).items()}}
     if reason == "simulation_error":
         kind, detail = RUN_ABORTED, f"simulation error: {error}"
     elif reason == "model_stop":

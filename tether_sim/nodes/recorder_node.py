@@ -143,7 +143,8 @@ class RecorderNode:
         self.write_error = ""  # the OS error that stopped the recording
         self.expected: dict[str, int] = {}  # messages per topic a whole run has (from its end)
         self.loop = HotLoop(node, self._subscribe(types, depth), executor)
-        self.run = RunPeer(node)  # after the subscriptions: peer_ready means "recording"
+        # after the subscriptions: peer_ready means "recording"
+        self.run = RunPeer(node, executor=executor)
 
     def _open_writer(self, name, output_path, overwrite, scenario_file, scenario_yaml) -> None:
         """The MCAP writer, closed by a stop signal; the scenario embedded as metadata."""
@@ -384,6 +385,7 @@ def _main() -> int:
         finally:
             rec.close()
             rec.loop.destroy()
+            rec.run.destroy()
 
 
 def main() -> None:

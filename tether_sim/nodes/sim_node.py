@@ -36,7 +36,8 @@ from tether_base.node.publisher_names import PublisherNames
 from tether_base.run_identity import (PEER_READY, RUN_ID_PARAMETER, RUN_WAITING, check_run_id)
 from tether_base.run_spec import RunSpec
 from tether_base.wiring import SIM_NODE
-from tether_msgs_py.cdr import CdrError, StateEncoder, decode_command, encode_clock
+from tether_msgs_py.cdr import (CdrError, StateEncoder, decode_command, decode_event_identity,
+                                encode_clock)
 from tether_msgs_py.convert import time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
@@ -136,9 +137,17 @@ class SimNode:
         self.cmd_sub = node.create_subscription(ActuatorCommand, COMMAND_TOPIC, self._on_command,
                                                 hot_qos(qos_for_topic(COMMAND_TOPIC), depth),
                                                 raw=True)
+        # raw and deep, taken by a loop of their own while the sim waits for its peers: a flood
+        # on /tether/events from another process (6,000 a second, measured) outran the
+        # executor's one callback per spin and pushed the peers' peer_ready out of a history
+        # of 100, so the run never started
         self.events_sub = node.create_subscription(EventMsg, EVENTS_TOPIC, self._on_event,
-                                                   to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+                                                   hot_qos(qos_for_topic(EVENTS_TOPIC), depth),
+                                                   raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, True)], executor)
+        self.startup_loop = HotLoop(node, [(self.events_sub, self._on_event, False)], executor)
+        # messages of other topics dropped (bytes on /tether/events that are no Event)
+        self.dropped_messages = {"undecodable_events": 0}
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
@@ -180,10 +189,19 @@ class SimNode:
             return
         self.policy.offer((step, names, values))
 
-    def _on_event(self, msg) -> None:
-        """The start-up handshake: a peer says which run it serves (tether_base.run_identity)."""
-        if msg.kind == PEER_READY and msg.run_id == self.run_id:
-            self.ready_peers.add(msg.source)
+    def _on_event(self, data: bytes) -> None:
+        """The start-up handshake: a peer says which run it serves (tether_base.run_identity).
+        Bytes that are no Event are dropped and counted (said once)."""
+        try:
+            run_id, kind, source = decode_event_identity(data)
+        except CdrError:
+            self.dropped_messages["undecodable_events"] += 1
+            if self.dropped_messages["undecodable_events"] == 1:
+                self._log(f"warning: bytes on {EVENTS_TOPIC} that are no Event dropped "
+                          "(said once; counted at the end)")
+            return
+        if kind == PEER_READY and run_id == self.run_id:
+            self.ready_peers.add(source)
 
     def _ignore_command(self) -> None:
         """A command while the scenario names no controller: say so once (it is not integrated)."""
@@ -290,10 +308,10 @@ class SimNode:
                 raise StartupTimeout(
                     f"start-up timeout after {timeout_s:g} s (startup_timeout_s): "
                     + "; ".join(missing) + f". Nodes seen: {seen}")
-            self.executor.spin_once(timeout_sec=0.05)
+            self.startup_loop.wait(0.05)
         settle_end = time.monotonic() + self.params["startup_settle_s"]
         while time.monotonic() < settle_end:
-            self.executor.spin_once(timeout_sec=max(0.0, min(0.05, settle_end - time.monotonic())))
+            self.startup_loop.wait(max(0.0, min(0.05, settle_end - time.monotonic())))
         self.publishers.refresh()  # the controller's publisher is in the graph by now
         self.loop.take_all()  # nothing is expected yet; anything here is stale
         self.policy.discard_pending()
@@ -342,7 +360,7 @@ class SimNode:
                                 controlled=self.controlled,
                                 progress_period_s=self.params["progress_period_s"])
         outcome = run_lockstep(self.plant, self.gate, self.policy, settings, self,
-                               self.admission.dropped)
+                               self.admission.dropped, self.dropped_messages)
         self._log(f"{outcome.kind}: {outcome.detail}")
         self._linger()
         if outcome.error is not None:
@@ -368,6 +386,7 @@ class SimNode:
 
     def destroy(self) -> None:
         self.loop.destroy()
+        self.startup_loop.destroy()
 
 
 def _main() -> int:
