@@ -142,6 +142,43 @@ def test_killed_controller_ends_the_run_as_lost_once_it_leaves_the_graph(tmp_pat
         assert count == sum(len(v) for v in log.values())
 
 
+def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_sigcont(
+        tmp_path, request):
+    """Issue 19: a SIGSTOP of the controller for 10 s let 3,457 steps run on hold_last without
+    waiting (exit 0). Now every step waits out the timeout while the controller is stopped (one
+    fallback step each), and the first step after SIGCONT is answered again; the run completes
+    degraded (its end event counts the fallback steps)."""
+    timeout_s, paused_s = 0.5, 5.0
+    scenario_path = write_scenario(tmp_path / "pause.yaml", 6000.0, command_timeout_s=timeout_s,
+                                   fallback="hold_last")
+    env = ros_env(domain_for(request.node.nodeid))
+    with NodeProcesses(env, tmp_path / "logs") as procs:
+        scenario, mcap = _start_run(procs, tmp_path, scenario_path)
+        _wait_for_step(procs, 512)
+        procs.signal("lyapunov_controller", signal.SIGSTOP)
+        time.sleep(paused_s)
+        procs.signal("lyapunov_controller", signal.SIGCONT)
+        assert procs.wait("sim", 120) == 0, procs.log("sim")
+        assert procs.wait("recorder", 30) == 0, procs.log("recorder")
+        assert procs.wait("lyapunov_controller", 30) == 0, procs.log("lyapunov_controller")
+    events = read_log(mcap)["/tether/events"]
+    kinds = [e.kind for e in events]
+    # one streak: timed out, held, resumed; never a second one
+    assert (kinds.count("command_timeout"), kinds.count("command_resumed")) == (1, 1), kinds
+    end = next(e for e in events if e.kind == "run_complete")
+    counts = dict(zip(end.value_names, end.values))
+    assert counts["steps"] == scenario.run.n_steps
+    # every step of the pause was waited for (0.5 s each): about paused_s / timeout_s of them
+    expected = paused_s / timeout_s
+    assert counts["timeouts"] == counts["fallback_steps"]
+    assert expected - 2 <= counts["fallback_steps"] <= expected + 2, counts
+    # the stopped controller answered the states queued meanwhile on SIGCONT: stale, not used
+    assert counts["stale_commands"] <= counts["fallback_steps"]
+    resumed = next(e for e in events if e.kind == "command_resumed")
+    timed_out = next(e for e in events if e.kind == "command_timeout")
+    assert resumed.step - timed_out.step == counts["fallback_steps"]
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_recorder_stopped_mid_run_leaves_a_valid_log(tmp_path, request, sig):
     scenario_path = write_scenario(tmp_path / "stop.yaml", 8000.0)

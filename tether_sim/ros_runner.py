@@ -234,16 +234,16 @@ class _ProgressLine:
             sys.stderr.flush()
 
 
-def _recorded(mcap_path: Path, run_id: str = "") -> tuple[str, dict, int]:
-    """(end kind, its values, number of /tether/state messages) of a closed log; ("", {}, -1)
-    when there is no readable log."""
+def _recorded(mcap_path: Path, run_id: str = "") -> tuple[str, dict, int, str]:
+    """(end kind, its values, number of /tether/state messages, its detail) of a closed log;
+    ("", {}, -1, "") when there is no readable log."""
     import warnings
 
     from tether_sim.logs import open_log
     from tether_sim.run_monitor import END_KINDS
 
     if not mcap_path.exists():
-        return "", {}, -1
+        return "", {}, -1, ""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -255,10 +255,11 @@ def _recorded(mcap_path: Path, run_id: str = "") -> tuple[str, dict, int]:
                     msg = m.message
                     if msg.kind in END_KINDS and msg.source == SIM_NODE and \
                             (not run_id or msg.run_id == run_id):
-                        return msg.kind, dict(zip(msg.value_names, msg.values)), states
+                        return (msg.kind, dict(zip(msg.value_names, msg.values)), states,
+                                msg.detail)
     except Exception:  # a log the recorder could not close
-        return "", {}, -1
-    return "", {}, states
+        return "", {}, -1, ""
+    return "", {}, states, ""
 
 
 def _parent_death_setup(parent_pid: int):
@@ -447,11 +448,11 @@ def _stop_nodes(procs, exit_codes) -> None:
 def _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor,
             watch: _Watch, domain, runner_wall_s) -> RosRunResult:
     """The run's result from the sim's end event (or the log's), the log and the watch."""
-    log_kind, log_values, log_states = _recorded(mcap_path, run_id)
+    log_kind, log_values, log_states, log_detail = _recorded(mcap_path, run_id)
     if monitor is not None and monitor.end is not None:
         kind, values, detail = monitor.end.kind, monitor.end.values, monitor.end.detail
-    else:
-        kind, values, detail = log_kind, log_values, ""
+    else:  # the runner missed the event (it left first, or a flood): the log's is the same
+        kind, values, detail = log_kind, log_values, log_detail
     recorded = next((n for n in wiring.nodes if n.name == RECORDER_NODE), None)
     recorded_topics = set(recorded.parameters.get("topics") or ()) if recorded else set()
     steps = int(values.get("steps", 0))

@@ -11,6 +11,7 @@ progress and outcome from the contract, not from the text of a node's log.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from tether_base.dds import apply_dds_defaults
@@ -25,6 +26,7 @@ from tether_base.run_identity import NODE_ERROR  # noqa: E402
 STARTED = "run_started"
 PROGRESS = "run_progress"
 END_KINDS = ("run_complete", "run_aborted")
+EVENTS_HISTORY_DEPTH = 10000  # the reader's; a sim publishes a few events a second
 
 
 @dataclass
@@ -62,12 +64,17 @@ class RunMonitor:
                    signal_handler_options=SignalHandlerOptions.NO)
         self._node = rclpy.create_node("tethersim_runner", context=self._context,
                                        start_parameter_services=False)
-        self._sub = self._node.create_subscription(Event, EVENTS_TOPIC, self._on_event,
-                                                   to_rclpy(EVENTS_QOS))
+        # deep, and drained on every poll: a flood on /tether/events from another process
+        # must not push the sim's end event out of the history before the runner took it
+        self._sub = self._node.create_subscription(
+            Event, EVENTS_TOPIC, self._on_event,
+            to_rclpy(dataclasses.replace(EVENTS_QOS, depth=EVENTS_HISTORY_DEPTH)))
+        self._handled = 0
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
 
     def _on_event(self, msg) -> None:
+        self._handled += 1
         if self.run_id and msg.run_id != self.run_id:
             return
         if msg.kind == NODE_ERROR:  # a peer's own failure (e.g. the recorder's disk full)
@@ -89,11 +96,14 @@ class RunMonitor:
             self.step = int(values.get("steps", self.step))
 
     def poll(self, timeout_s: float = 0.0) -> None:
-        """Handle the events that arrived, waiting up to timeout_s for the first (events come
-        at most a few per second, so a few non-blocking turns take the rest)."""
+        """Handle the events that arrived, waiting up to timeout_s for the first; then every
+        one queued (spin_once runs one callback), at most a history's worth per poll."""
         self._executor.spin_once(timeout_sec=timeout_s)
-        for _ in range(8):
+        for _ in range(EVENTS_HISTORY_DEPTH):
+            before = self._handled
             self._executor.spin_once(timeout_sec=0.0)
+            if self._handled == before:
+                break
 
     def close(self) -> None:
         import rclpy
