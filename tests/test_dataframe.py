@@ -54,8 +54,9 @@ def test_one_row_per_step_with_the_documented_columns(retrieval):
         "step", "time_s", "theta_rad", "phi_rad", "r_m", "theta_dot_rad_s", "phi_dot_rad_s",
         "r_dot_m_s", "tension_tether_N", "length_tether_m", "unstretched_length_tether_m",
         "energy_J", "angular_momentum_kg_m2_s", "orbit_rate_rad_s", "subsatellite_altitude_m",
-        "mode", "cmd_tension_N", "cmd_thrust_out_of_plane_N", "cmd_tension_N_saturated",
-        "cmd_thrust_out_of_plane_N_saturated"]
+        "mode", "answers", "cmd_tension_N", "cmd_thrust_out_of_plane_N",
+        "cmd_tension_N_saturated", "cmd_thrust_out_of_plane_N_saturated",
+        "applied_tension_N", "applied_thrust_out_of_plane_N"]
     np.testing.assert_array_equal(df["step"], data.step)
     np.testing.assert_array_equal(df["time_s"], data.time_s)
     for name in data.coordinate_names:
@@ -88,12 +89,15 @@ def test_command_k_is_on_row_k(retrieval):
 
 
 def test_commands_are_joined_on_step_not_by_position(retrieval):
-    """Commands out of order, one missing (step 3), two for step 5 (the later counts)."""
+    """Commands out of order, one missing (step 3), two for step 5: the first in the log is
+    shown (a lock-step sim integrates the first answer of a step, the later one is stale;
+    issue 19: a controller answering twice had every row paired with its second answer)."""
     data = retrieval
     k = np.array([7, 6, 5, 4, 2, 1, 0, 5])
     values = data.command_values[k].copy()
-    values[-1] = [-1.0, -2.0]
+    values[2] = [-1.0, -2.0]  # step 5's first answer; its second (last in k) is stale
     modes = [data.command_modes[i] for i in k[:-1]] + ["late"]
+    modes[2] = "first"
     shuffled = dataclasses.replace(
         data, command_step=data.command_step[k], command_values=values,
         command_saturated=data.command_saturated[k], command_modes=modes)
@@ -104,7 +108,8 @@ def test_commands_are_joined_on_step_not_by_position(retrieval):
         assert df.loc[row, "cmd_tension_N"] == data.command_values[row, 0]
         assert df.loc[row, "mode"] == "retrieve"
     assert df.loc[5, "cmd_tension_N"] == -1.0 and df.loc[5, "cmd_thrust_out_of_plane_N"] == -2.0
-    assert df.loc[5, "mode"] == "late"
+    assert df.loc[5, "mode"] == "first" and df.loc[5, "answers"] == 2
+    assert list(df.loc[[0, 1, 2, 3, 4], "answers"]) == [1, 1, 1, 0, 1]
     for row in [3] + list(range(8, data.step.size)):  # no command for these steps
         assert np.isnan(df.loc[row, "cmd_tension_N"]) and pd.isna(df.loc[row, "mode"])
         assert pd.isna(df.loc[row, "cmd_tension_N_saturated"])
@@ -130,6 +135,32 @@ def test_elevator_lengths_in_m_angles_in_rad(elevator):
     np.testing.assert_array_equal(df["T1_N"], data.output("T1_N"))
     assert df["x_m"].abs().max() > 0  # the offset moves in this run
     np.testing.assert_array_equal(df["cmd_F_x_N"], data.channel("F_x_N"))
+
+
+def test_applied_inputs_are_what_the_sim_integrated_over_each_period(retrieval):
+    """applied_<input> on row k is state k+1's applied_inputs (the sim's gate output over
+    period k): here nothing was clipped, so it equals the command of row k; NaN on the last
+    row, whose command is never integrated."""
+    data = retrieval
+    df = data.to_dataframe()
+    for i, name in enumerate(data.input_names):
+        np.testing.assert_array_equal(df[f"applied_{name}"][:-1], data.applied_inputs[1:, i])
+        np.testing.assert_array_equal(df[f"applied_{name}"][:-1], df[f"cmd_{name}"][:-1])
+        assert np.isnan(df[f"applied_{name}"].iloc[-1])
+    assert df["applied_tension_N"].abs().max() > 0
+
+
+def test_a_clipped_command_shows_what_was_sent_and_what_was_applied(retrieval):
+    """A command of 1e12 N (clipped to the 1,000 N limit by the gate): cmd_ says what the
+    controller sent, applied_ what the sim integrated (docs/protocol.md, "Commands outside the
+    actuators' limits")."""
+    applied = retrieval.applied_inputs.copy()
+    applied[4, 0] = 1000.0  # what a sim that clipped step 3's command reports in state 4
+    values = retrieval.command_values.copy()
+    values[3, 0] = 1e12
+    df = dataclasses.replace(retrieval, applied_inputs=applied,
+                             command_values=values).to_dataframe()
+    assert df.loc[3, "cmd_tension_N"] == 1e12 and df.loc[3, "applied_tension_N"] == 1000.0
 
 
 def test_uncontrolled_run_has_no_command_columns():

@@ -124,6 +124,43 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
 
 
 @pytest.mark.ros
+def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrated(
+        examples_on_path, tmp_path, request):
+    """Issue 19: with two answers per step (the second with half the tension) the sim
+    integrated the first, but the DataFrame and `export` paired every row with the second
+    (cmd_tension_N 139 N where 278 N was applied)."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import NodeProcesses, domain_for, ros_env
+
+    from tether_sim.analysis import RunData
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    scenario = with_external_controller(
+        parse_scenario(_short_retrieval(base_controller(load_scenario(RETRIEVAL)))),
+        "pd_controller")
+    path = tmp_path / "pd.yaml"
+    path.write_text(scenario.source_yaml)
+    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
+        peer = REPO / "tests" / "peers" / "double_answer_controller.py"
+        procs.start_command("double", [sys.executable, str(peer)])
+        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
+    assert result.ok, (result.exit_codes, result.end_detail, procs.log("double")[-1500:])
+    n_steps = int(DURATION_S / scenario.run.control_period_s)
+    data = RunData.from_log(result.mcap_path)
+    frame = data.to_dataframe()
+    assert len(frame) == n_steps + 1 and (frame["answers"] == 2).all()
+    assert (frame["mode"] == "retrieve").all()  # the first answer, never "second_answer"
+    integrated = frame.iloc[:-1]
+    np.testing.assert_array_equal(integrated["cmd_tension_N"], integrated["applied_tension_N"])
+    assert integrated["applied_tension_N"].abs().max() > 0
+    # and the sim counted every second answer as stale (the last one may come after its end)
+    end = next(e for e in data.events if e["kind"] == "run_complete")
+    stale = dict(zip(end["value_names"], end["values"]))["stale_commands"]
+    assert n_steps <= stale <= n_steps + 1
+
+
+@pytest.mark.ros
 def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path, tmp_path,
                                                                 request):
     pytest.importorskip("rclpy")

@@ -11,18 +11,25 @@
     energy_J, angular_momentum_kg_m2_s        the model's integrals
     <output>                                  the model's named outputs (names carry units)
     mode                                      mode of the command answering the step
+    answers                                   how many commands the log holds for the step
     cmd_<channel>                             its value per channel (names carry units,
                                               cmd_tension_N)
     cmd_<channel>_saturated                   whether the controller saturated that channel
+    applied_<input>                           what the sim integrated over period k, after its
+                                              gate (state k+1's applied_inputs; NaN on the
+                                              last row): the truth when a command was
+                                              clipped, replaced by a fallback or, in free run,
+                                              an older step's
 
 The unit of a coordinate comes from its name through COORDINATE_UNITS (lengths r, l1, l2, x in
 m; angles theta, phi, psi, alpha, gamma in rad); a coordinate it does not know keeps its bare
 name (`eta`, `eta_dot`), so a plugin model's table still loads (add its names to the table to
 get units). Commands are joined on step: row k holds the command whose step is the state's
-step (the one that answered state k and was integrated over period k); a step without a
-command (an uncontrolled run, a lost command) has NaN values and a missing mode; of two
-commands for one step the later one counts. `events_dataframe(data)`: one row per event,
-columns step, time_s, kind, source, detail.
+step (the one that answered state k and, in lock-step, was integrated over period k); a step
+without a command (an uncontrolled run, a lost command) has NaN values and a missing mode; of
+two commands for one step the first in the log is shown (the one a lock-step sim integrated:
+it takes the first answer of a step and counts later ones stale), and `answers` says 2.
+`events_dataframe(data)`: one row per event, columns step, time_s, kind, source, detail.
 """
 
 from __future__ import annotations
@@ -78,8 +85,10 @@ def run_dataframe(data):
     columns += [("energy_J", data.energy_J), ("angular_momentum_kg_m2_s", data.angular_momentum)]
     for i, name in enumerate(data.output_names):
         columns.append((name, data.outputs[:, i]))
-    names = [n for n, _ in columns] + ["mode"] + [f"cmd_{c}" for c in data.command_channels]
-    names += [f"cmd_{c}_saturated" for c in data.command_channels]
+    applied = _applied_columns(data)
+    names = [n for n, _ in columns] + ["mode", "answers"]
+    names += [f"cmd_{c}" for c in data.command_channels]
+    names += [f"cmd_{c}_saturated" for c in data.command_channels] + list(applied)
     clashes = sorted({n for n in names if names.count(n) > 1})
     if clashes:  # one column would silently replace the other
         raise ValueError(f"column names clash in the {data.model} run: {', '.join(clashes)}")
@@ -93,10 +102,26 @@ def run_dataframe(data):
     for i, channel in enumerate(data.command_channels):
         cmd[f"cmd_{channel}_saturated"] = pd.array(data.command_saturated[:n_cmd, i],
                                                    dtype="boolean")
-    commands = pd.DataFrame(cmd).drop_duplicates(subset="step", keep="last")
+    commands = pd.DataFrame(cmd)
+    answers = commands.groupby("step").size().rename("answers")
+    commands = commands.drop_duplicates(subset="step", keep="first")
+    commands.insert(2, "answers", commands["step"].map(answers).astype("Int64"))
     frame = frame.merge(commands, on="step", how="left", validate="many_to_one", sort=False)
+    frame["answers"] = frame["answers"].fillna(0).astype("Int64")
+    if applied:
+        applied["step"] = data.step - 1  # state k+1's inputs were integrated over period k
+        frame = frame.merge(pd.DataFrame(applied), on="step", how="left",
+                            validate="many_to_one", sort=False)
     frame.attrs["model"] = data.model
     return frame
+
+
+def _applied_columns(data) -> dict:
+    """applied_<input> -> per state, its applied_inputs (empty for a log without them)."""
+    if not data.applied_inputs.size:
+        return {}
+    return {f"applied_{name}": data.applied_inputs[:, i]
+            for i, name in enumerate(data.input_names)}
 
 
 def events_dataframe(data):

@@ -74,6 +74,9 @@ class RunData:
     estimate_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     estimate_q: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     estimate_q_dot: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    # per state, TetherState.applied_inputs in input_names order: what the sim integrated over
+    # the period that ended at that state (zeros at step 0); (0, 0) in logs without the field
+    applied_inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
@@ -148,6 +151,7 @@ class RunData:
             malformed_commands=malformed,
             run_id=run_id,
             foreign_messages=foreign,
+            applied_inputs=_applied_inputs(states, tuple(_get(first, "input_names", ()))),
             **_estimates([m for m in estimates if str(_get(m, "run_id", "")) == run_id]),
         )
 
@@ -215,6 +219,14 @@ class RunData:
         from tether_sim.analysis.dataframe import events_dataframe
 
         return events_dataframe(self)
+
+
+def _applied_inputs(states: list, input_names: tuple[str, ...]) -> np.ndarray:
+    """(n_states, n_inputs) of the states' applied_inputs; (0, 0) when a state lacks them."""
+    rows = [list(_get(m, "applied_inputs", ())) for m in states]
+    if not input_names or any(len(r) != len(input_names) for r in rows):
+        return np.zeros((0, 0))
+    return np.array(rows, dtype=float)
 
 
 def _well_formed(commands: list, input_names: tuple[str, ...]) -> tuple[list, int]:
