@@ -132,3 +132,30 @@ def test_a_failed_ros_run_names_its_final_folder_and_how_far_the_sim_got(tmp_pat
     assert f"node logs in {folder / 'logs'}" in reason and (folder / "logs").is_dir()
     assert "the sim had reached step" in reason and "(steps 0..0)" not in reason
     assert json.loads((folder / "metrics.json").read_text())["failed"]
+
+
+@pytest.mark.ros
+def test_a_free_run_whose_commands_lag_is_degraded_with_their_ages(tmp_path, capsys, request):
+    """Issue 19: at real_time_factor 0 the sim finished in 0.094 s while the commands lagged up
+    to 97 steps (an open loop in effect) and the run said "0 fallback step(s)", exit 0."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import domain_for, write_scenario
+
+    scenario = write_scenario(tmp_path / "free.yaml", 2000.0, mode="free_run",
+                              real_time_factor=0.0)
+    out = tmp_path / "runs"
+    code = main(["run", str(scenario), "--out", str(out), "--quiet", "--timeout", "60",
+                 "--domain-id", str(domain_for(request.node.nodeid))])
+    printed = capsys.readouterr().out
+    assert code == 3, printed
+    (folder,) = list(out.iterdir())
+    outcome = json.loads((folder / "metrics.json").read_text())["outcome"]
+    assert outcome["outcome"] == "degraded" and "open in effect" in outcome["why"]
+    free = outcome["free_run"]
+    steps = outcome["steps"]
+    # states 1..steps each counted once (state 0 goes out before any answer can arrive)
+    assert (free["command_age_0_steps"] + free["command_age_1_steps"] + free["old_command_steps"]
+            + free["uncommanded_steps"] + outcome["fallback_steps"]) == steps
+    assert free["old_command_steps"] > steps / 10 and free["command_age_max_steps"] > 1
+    assert "free-run steps per wall second" in printed and "lock-step" not in printed
+    assert "free run, command age in steps" in printed

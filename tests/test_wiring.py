@@ -198,14 +198,34 @@ def test_nonfinite_command_is_never_integrated_and_abort_ends():
 def test_free_run_holds_the_latest_and_falls_back_after_the_timeout():
     p = _policy(fallback="zero", lockstep=False)
     start = 100.0
-    assert list(p.decide_free_run(start + 0.1, start).u) == [0.0, 0.0]  # nothing yet: zero
-    p.offer((7, ("a_N", "b_N"), (1.0, 2.0)))  # whatever step it answers
-    assert list(p.decide_free_run(start + 0.2, start).u) == [1.0, 2.0]
-    assert list(p.decide_free_run(start + 0.6, start).u) == [1.0, 2.0]  # held, 0.4 s < timeout
-    d = p.decide_free_run(start + 0.8, start)  # 0.6 s since the command
+    assert list(p.decide_free_run(0, start + 0.1, start).u) == [0.0, 0.0]  # nothing yet: zero
+    p.offer((0, ("a_N", "b_N"), (1.0, 2.0)))  # whatever step it answers
+    assert list(p.decide_free_run(1, start + 0.2, start).u) == [1.0, 2.0]
+    assert list(p.decide_free_run(2, start + 0.6, start).u) == [1.0, 2.0]  # held, 0.4 s < 0.5
+    d = p.decide_free_run(3, start + 0.8, start)  # 0.6 s since the command
     assert list(d.u) == [0.0, 0.0] and [e.kind for e in d.events] == ["command_timeout", "fallback"]
-    d = p.decide_free_run(start + 0.9, start)
+    d = p.decide_free_run(4, start + 0.9, start)
     assert list(d.u) == [0.0, 0.0] and d.events == ()  # once per streak
+    # step 0 before any answer is no fault; ages 1 and 2 (held), then two fallback steps
+    assert (p.uncommanded_steps, p.fallback_steps) == (0, 2)
+    assert dict(p.command_ages) == {1: 1, 2: 1} and p.old_command_steps == 1
+
+
+def test_free_run_counts_how_old_each_integrated_command_is():
+    """Issue 19: at real_time_factor 0 the commands lagged up to 97 steps and the run said
+    "0 fallback step(s)". Each step's age is the step integrated minus the step its command
+    answers; older than one step is an open loop in effect."""
+    p = _policy(fallback="hold_last", lockstep=False)
+    for k in range(1, 4):  # no answer yet after step 0: uncommanded
+        p.decide_free_run(k, 0.0, 0.0)
+    # the answers to states 3, 5, 1 arrive before steps 4, 5, 6; step 7 holds step 1's
+    for k, answered in ((4, 3), (5, 5), (6, 1), (7, None)):  # ages 1, 0, 5, 6
+        if answered is not None:
+            p.offer((answered, ("a_N", "b_N"), (1.0, 2.0)))
+        p.decide_free_run(k, 0.0, 0.0)
+    assert p.uncommanded_steps == 3
+    assert dict(p.command_ages) == {1: 1, 0: 1, 5: 1, 6: 1}
+    assert p.old_command_steps == 2 and p.fallback_steps == 0
 
 
 # ---- command bounds (issue 9, defect 3: a rogue 1e12 N tension was integrated) --------------

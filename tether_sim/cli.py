@@ -170,8 +170,11 @@ def _run(args) -> int:
                 raise RuntimeError(f"ROS run failed: {'; '.join(outcome.problems)}; exit codes "
                                    f"{outcome.exit_codes}; node logs in {failed / 'logs'}")
             mcap_path = outcome.mcap_path
-            print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} lock-step steps per wall "
-                  f"second (ROS_DOMAIN_ID {outcome.domain_id})")
+            pace = ("lock-step steps per wall second" if scenario.run.mode == "lockstep" else
+                    f"free-run steps per wall second (real_time_factor "
+                    f"{scenario.run.real_time_factor:g}: the sim did not wait for commands)")
+            print(f"  {outcome.steps} steps, {outcome.steps_per_s:,.0f} {pace} "
+                  f"(ROS_DOMAIN_ID {outcome.domain_id})")
         release_space(partial)
         result = analyze_log(mcap_path, partial, scenario)
         if result["outcome"]["outcome"] == "failed":  # e.g. in process: a fallback abort

@@ -6,7 +6,9 @@ carries the counts; this module only reads them, so `tethersim run` (either path
 
     complete   run_complete, and no step ran on a fallback beyond what the scenario tolerates
                (`run.max_fallback_steps`, 0 by default)
-    degraded   run_complete, but more steps than that ran without their controller's command
+    degraded   run_complete, but more steps than that ran without their controller's command;
+               in free run also a step that integrated a command answering a state more than
+               one step back, or none after step 0 (the loop was open in effect)
     failed     run_aborted (a fallback abort, a lost controller, a model's stop, a simulation
                error), or no end event at all
 """
@@ -20,6 +22,9 @@ _DROPPED = ("stale_commands", "undecodable_commands", "foreign_run_commands",
             "unexpected_publisher_commands")
 # messages of other topics a node dropped (bytes that are no message of the topic's type)
 _DROPPED_MESSAGES = ("undecodable_events",)
+# a free run's end event: the ages of the commands it integrated (tether_sim.core.lockstep)
+_FREE_RUN = ("uncommanded_steps", "old_command_steps", "command_age_0_steps",
+             "command_age_1_steps", "command_age_max_steps", "command_age_mean_steps")
 
 __all__ = ["COMPLETE", "DEGRADED", "FAILED", "run_outcome", "outcome_line"]
 
@@ -46,9 +51,17 @@ def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
     }
     if end["kind"] != "run_complete":
         return {"outcome": FAILED, "why": end["detail"], **out}
-    if fallback > tolerated_fallback_steps:
-        why = (f"{fallback} step(s) ran on the fallback, not on the controller's command "
-               f"(tolerated: {tolerated_fallback_steps}; run.max_fallback_steps)")
+    if "old_command_steps" in values:  # a free run: how old the integrated commands were
+        out["free_run"] = {k: values[k] for k in _FREE_RUN if k in values}
+    open_loop = int(values.get("old_command_steps", 0) + values.get("uncommanded_steps", 0))
+    if fallback + open_loop > tolerated_fallback_steps:
+        parts = [f"{fallback} step(s) ran on the fallback, not on the controller's command"
+                 ] if fallback else []
+        if open_loop:
+            parts.append(f"{open_loop} free-run step(s) integrated a command more than one step "
+                         "old or none (the loop was open in effect)")
+        why = "; ".join(parts) + (f" (tolerated: {tolerated_fallback_steps}; "
+                                  "run.max_fallback_steps)")
         return {"outcome": DEGRADED, "why": why, **out}
     return {"outcome": COMPLETE, "why": "", **out}
 
@@ -62,4 +75,13 @@ def outcome_line(outcome: dict) -> str:
               if outcome.get(k)]
     for group in ("dropped_commands", "dropped_messages"):
         counts += [f"{n} {k.replace('_', ' ')}" for k, n in (outcome.get(group) or {}).items()]
-    return text + (f" ({', '.join(counts)})" if counts else "")
+    text += f" ({', '.join(counts)})" if counts else ""
+    free = outcome.get("free_run")
+    if free:  # the age distribution of the commands a free run integrated
+        f = {k: float(v) for k, v in free.items()}
+        text += (f"; free run, command age in steps: 0 on {f['command_age_0_steps']:.0f}, "
+                 f"1 on {f['command_age_1_steps']:.0f}, older on "
+                 f"{f['old_command_steps']:.0f} step(s) (max {f['command_age_max_steps']:.0f}, "
+                 f"mean {f['command_age_mean_steps']:.2f}), none on "
+                 f"{f['uncommanded_steps']:.0f}")
+    return text

@@ -16,13 +16,19 @@ are stale and bytes that are no command are undecodable (both counted, neither a
 step). The fallback's events are raised once at the start of a streak, and `command_resumed`
 when commands come back.
 
-Free-run: `offer` keeps the latest command, whatever step it answers; `decide_free_run(now)`
+Free-run: `offer` keeps the latest command, whatever step it answers; `decide_free_run(k, now)`
 holds it over the next period (zero-order hold, no waiting) and applies the fallback once when
-no command arrived for `timeout_s` of wall time.
+no command arrived for `timeout_s` of wall time. Each step's command age (k minus the step the
+held command answers) is counted in `command_ages`; a step with no command held yet (the zero
+input before the first) in `uncommanded_steps`. Age 0 or 1 is a closed loop (the answer to this
+state or to the one before, as the sim does not wait); older answers mean the controller lags
+and the loop is open in effect (`old_command_steps`). Step 0 is integrated before any answer
+can arrive, so it is not counted as uncommanded.
 """
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 from typing import Sequence
 
@@ -54,6 +60,9 @@ class CommandPolicy:
         self._latest_new = False
         self._last_command_wall_s: float | None = None
         self._u_held: np.ndarray | None = None
+        self._held_step: int | None = None  # the step the held command answers
+        self.command_ages: collections.Counter[int] = collections.Counter()
+        self.uncommanded_steps = 0
 
     # ---- arrivals ------------------------------------------------------------------------
     def offer(self, cmd: Offered | None) -> None:
@@ -109,14 +118,36 @@ class CommandPolicy:
         return _with_events(decision, resumed)
 
     # ---- free-run ------------------------------------------------------------------------
-    def decide_free_run(self, now_wall_s: float, started_wall_s: float) -> GateDecision:
-        """Free-run: the input held over the next period (see the module docstring)."""
+    #: a free-run step whose command answers a state more than this many steps back is stale
+    MAX_FRESH_AGE_STEPS = 1
+
+    @property
+    def old_command_steps(self) -> int:
+        """Free-run steps that integrated a command older than MAX_FRESH_AGE_STEPS."""
+        return sum(n for age, n in self.command_ages.items() if age > self.MAX_FRESH_AGE_STEPS)
+
+    def decide_free_run(self, step: int, now_wall_s: float,
+                        started_wall_s: float) -> GateDecision:
+        """Free-run: the input held over the period after state `step` (module docstring)."""
+        fallback_before = self.fallback_steps
+        decision = self._free_run_input(now_wall_s, started_wall_s)
+        if self.fallback_steps > fallback_before:
+            pass  # counted as a fallback step
+        elif self._held_step is not None:  # a command's input, new or held
+            self.command_ages[max(int(step) - self._held_step, 0)] += 1
+        elif step > 0:  # no command's input; step 0 goes before any answer can arrive
+            self.uncommanded_steps += 1
+        return decision
+
+    def _free_run_input(self, now_wall_s: float, started_wall_s: float) -> GateDecision:
         if self._latest_new:
             self._latest_new = False
             resumed = self._resumed_event()
             decision = self.gate.accept(self._latest[1], self._latest[2])
             if not decision.from_command:
                 self.fallback_steps += 1
+            # a refused command's fallback input is held without an age
+            self._held_step = int(self._latest[0]) if decision.from_command else None
             self._u_held, self._last_command_wall_s = decision.u, now_wall_s
             return _with_events(decision, resumed)
         since = (self._last_command_wall_s if self._last_command_wall_s is not None
@@ -127,7 +158,7 @@ class CommandPolicy:
             self._missing_streak += 1
             if self._missing_streak == 1 or self._u_held is None:
                 decision = self.gate.missing(waited)
-                self._u_held = decision.u
+                self._u_held, self._held_step = decision.u, None
                 return decision
             return GateDecision(self._u_held, False)
         if self._u_held is None:  # before the first command: the gate's initial input (zero)

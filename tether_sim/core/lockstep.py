@@ -163,7 +163,7 @@ def _decide(k: int, gate: CommandGate, policy: CommandPolicy, settings: LoopSett
         ports.await_command(k)
         return policy.decide(k)
     ports.poll()
-    return policy.decide_free_run(ports.now_s(), started_s)
+    return policy.decide_free_run(k, ports.now_s(), started_s)
 
 
 def _progress(k: int, total: int, elapsed_s: float, policy: CommandPolicy) -> Event:
@@ -187,7 +187,8 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
               "clipped_commands": float(gate.clipped_commands),
               "rejected_commands": float(gate.rejected_commands),
               **{f"{kind}s": float(n) for kind, n in dropped.items()},
-              **{name: float(n) for name, n in (dropped_messages or {}).items()}}
+              **{name: float(n) for name, n in (dropped_messages or {}).items()},
+              **({} if policy.lockstep else _free_run_counts(policy))}
     if reason == "simulation_error":
         kind, detail = RUN_ABORTED, f"simulation error: {error}"
     elif reason == "model_stop":
@@ -207,3 +208,15 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
                   "command(s) (other runs or publishers)")
     event = Event(kind, detail, tuple(counts), tuple(counts.values()))
     return LoopOutcome(kind, reason, detail, steps, wall_s, event, error, counts)
+
+
+def _free_run_counts(policy: CommandPolicy) -> dict[str, float]:
+    """How old the commands a free run integrated were (tether_sim.core.command_policy)."""
+    ages = policy.command_ages
+    n = sum(ages.values())
+    return {"uncommanded_steps": float(policy.uncommanded_steps),
+            "old_command_steps": float(policy.old_command_steps),
+            "command_age_0_steps": float(ages.get(0, 0)),
+            "command_age_1_steps": float(ages.get(1, 0)),
+            "command_age_max_steps": float(max(ages, default=0)),
+            "command_age_mean_steps": (sum(a * c for a, c in ages.items()) / n if n else 0.0)}
