@@ -10,7 +10,8 @@ import numpy as np
 from tether_base.scenario import load_scenario
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
-from tether_sim.core.lockstep import RUN_ABORTED, RUN_COMPLETE, LoopSettings, run_lockstep
+from tether_sim.core.lockstep import (RUN_ABORTED, RUN_COMPLETE, SILENT_START_TIMEOUTS,
+                                      LoopSettings, run_lockstep)
 from tether_sim.core.plant import build_plant
 
 SCENARIO = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "retrieval.yaml"
@@ -96,3 +97,18 @@ def test_undecodable_bytes_answer_no_step_and_are_counted_apart():
     assert (policy.undecodable_commands, policy.stale_commands) == (3, 0)
     policy.offer((0, tuple(model.input_names), (1.0, 0.0)))
     assert policy.has_command and np.allclose(policy.decide(0).u, [1.0, 0.0])
+
+
+def test_a_controller_there_but_silent_from_the_start_ends_the_run_named():
+    """Issue 19: a node of the controller's name serving another run answers none of this
+    run's states; the graph shows it, so it is not lost, and every step would wait out the
+    timeout to the end. After SILENT_START_TIMEOUTS timeouts with no answer the run ends."""
+    outcome, ports, plant = _loop(50, silent=set(range(51)))
+    assert outcome.kind == RUN_ABORTED and outcome.reason == "controller_silent"
+    assert plant.step == SILENT_START_TIMEOUTS - 1 and ports.waits == [0, 1, 2]
+    assert "answered none of the first 3 states" in outcome.detail
+
+
+def test_a_controller_that_answered_once_is_waited_for_however_long_it_is_silent():
+    outcome, ports, _ = _loop(30, silent=set(range(1, 20)))
+    assert outcome.kind == RUN_COMPLETE and outcome.counts["timeouts"] == 19.0

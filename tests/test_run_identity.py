@@ -277,3 +277,34 @@ def test_states_from_another_process_with_the_runs_id_are_not_answered(tmp_path,
     _assert_as_in_process(result, scenario)  # also: the log holds the sim's states only
     assert "not from node 'sim' ignored" in result.log_text("lyapunov_controller"), \
         result.log_text("lyapunov_controller")[-2000:]
+
+
+@ros
+def test_a_leftover_node_serving_another_run_fails_the_run_by_name(tmp_path, request):
+    """Issue 19: a node of the controller's name left over from another run (here started by
+    hand with that run's id) is in the graph but answers none of this run's states. Before,
+    every step waited out the timeout to the end on fallback inputs; now the run fails after
+    three timeouts, naming the node."""
+    import json
+
+    from ros_helpers import CONTROLLER_MODULE, NodeProcesses, domain_for, ros_env, write_scenario
+
+    from tether_sim.cli import main
+
+    domain = domain_for(request.node.nodeid)
+    scenario = write_scenario(tmp_path / "s.yaml", 400.0, command_timeout_s=0.5)
+    out = tmp_path / "runs"
+    with NodeProcesses(ros_env(domain), tmp_path / "leftover") as procs:
+        procs.start("leftover", CONTROLLER_MODULE, "-p", f"scenario_file:={scenario}",
+                    "-p", "run_id:=0123456789abcdef0123456789abcdef", "-p", "use_sim_time:=true")
+        assert procs.wait_for_log("leftover", "controller lyapunov on dumbbell3d", 60.0), \
+            procs.log("leftover")
+        code = main(["run", str(scenario), "--out", str(out), "--quiet", "--timeout", "60",
+                     "--controller-node", "lyapunov_controller", "--domain-id", str(domain)])
+    assert code == 1
+    (folder,) = list(out.iterdir())
+    assert folder.name.endswith(".failed")
+    reason = (folder / "failure.txt").read_text()
+    assert "controller silent at step 2" in reason, reason
+    assert "node 'lyapunov_controller' is there but answered none of the first 3" in reason
+    assert json.loads((folder / "metrics.json").read_text())["failed"]

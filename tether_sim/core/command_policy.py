@@ -51,6 +51,7 @@ class CommandPolicy:
         self.undecodable_commands = 0  # bytes on the command topic that are no command
         self.timeouts = 0  # lock-step waits that ran out
         self.fallback_steps = 0  # steps integrated with the fallback instead of a command
+        self.answered_steps = 0  # lock-step: steps whose own command arrived (gated or not)
         self._want_step = -1
         self._timed_out_step = -1
         self._command: Offered | None = None
@@ -111,6 +112,7 @@ class CommandPolicy:
             if self._missing_streak > 1 and decision.u is not None:
                 decision = dataclasses.replace(decision, events=())  # reported at the start
             return decision
+        self.answered_steps += 1
         resumed = self._resumed_event()
         decision = self.gate.accept(cmd[1], cmd[2])
         if not decision.from_command:

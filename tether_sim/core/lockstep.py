@@ -12,7 +12,10 @@ loop and cannot drift apart. Per step k = 0..N:
 
 When a lock-step wait runs out, the loop asks its ports whether the controller is still there
 (`controller_gone`: over ROS 2, the graph): a controller that left ends the run, so a dead
-controller costs the timeouts until the middleware notices, never a run on fallback inputs.
+controller costs the timeouts until the middleware notices, never a run on fallback inputs. A
+controller that is there but has answered none of the run's states after SILENT_START_TIMEOUTS
+timeouts (a node left over from another run, serving it; a node that takes the wrong topic)
+ends the run too, named: a paused or late controller that answered before is waited for.
 The run ends `run_complete`, or `run_aborted` for a fallback abort, a lost controller, a
 model's stop (the trolley's travel limit) or a simulation error; `end_of_run` words each
 reason once, and the counts (fallback steps, timeouts, stale, undecodable, clipped, rejected,
@@ -38,6 +41,7 @@ RUN_STARTED = "run_started"
 RUN_PROGRESS = "run_progress"
 RUN_COMPLETE = "run_complete"
 RUN_ABORTED = "run_aborted"
+SILENT_START_TIMEOUTS = 3  # timeouts with no answer yet that make a present controller silent
 
 
 class LoopPorts(Protocol):
@@ -74,6 +78,7 @@ class LoopSettings:
     controlled: bool = True  # False: zero inputs, commands are not asked for
     progress_period_s: float = 0.0  # wall s between run_progress events; 0 = none
     where: str = ""  # said in run_started, e.g. "in process"
+    controller: str = ""  # who answers, for the reasons: "node 'lyapunov_controller'"
 
     @property
     def pace_s(self) -> float:
@@ -86,7 +91,8 @@ class LoopSettings:
 @dataclass
 class LoopOutcome:
     kind: str  # RUN_COMPLETE or RUN_ABORTED
-    reason: str  # "", "fallback_abort", "model_stop" or "simulation_error"
+    reason: str  # "", fallback_abort, controller_lost, controller_silent, model_stop,
+    # simulation_error
     detail: str
     steps: int
     wall_time_s: float
@@ -129,6 +135,9 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             lost = ports.controller_gone()
             if lost:
                 reason = "controller_lost"
+                break
+            if policy.answered_steps == 0 and policy.timeouts >= SILENT_START_TIMEOUTS:
+                reason, lost = "controller_silent", _silent(k, settings, policy, dropped or {})
                 break
         if k == total:
             break  # the final state's command is recorded but never integrated
@@ -196,6 +205,8 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
     elif reason == "controller_lost":
         kind, detail = RUN_ABORTED, (f"controller lost at step {steps}: {lost}; no command "
                                      f"after {policy.timeouts} timeout(s)")
+    elif reason == "controller_silent":
+        kind, detail = RUN_ABORTED, f"controller silent at step {steps}: {lost}"
     elif reason == "fallback_abort":
         kind, detail = RUN_ABORTED, f"fallback policy abort at step {steps}: no usable command"
     else:
@@ -208,6 +219,16 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
                   "command(s) (other runs or publishers)")
     event = Event(kind, detail, tuple(counts), tuple(counts.values()))
     return LoopOutcome(kind, reason, detail, steps, wall_s, event, error, counts)
+
+
+def _silent(k: int, settings: LoopSettings, policy: CommandPolicy,
+            dropped: dict[str, int]) -> str:
+    who = settings.controller or "the controller"
+    others = [f"{n} {kind.replace('_', ' ')}(s) dropped" for kind, n in dropped.items() if n]
+    return (f"{who} is there but answered none of the first {k + 1} states of this run "
+            f"({policy.timeouts} timeouts{'; ' + ', '.join(others) if others else ''}): a node "
+            "left over from another run, serving it, or one that does not take this run's "
+            "states?")
 
 
 def _free_run_counts(policy: CommandPolicy) -> dict[str, float]:

@@ -53,7 +53,8 @@ __all__ = ["SimNode", "main", "NODE_NAME"]
 
 NODE_NAME = SIM_NODE
 _EXIT_CODES = {"": EXIT_OK, "fallback_abort": EXIT_ABORTED, "model_stop": EXIT_ABORTED,
-               "controller_lost": EXIT_ABORTED, "simulation_error": EXIT_ERROR}
+               "controller_lost": EXIT_ABORTED, "controller_silent": EXIT_ABORTED,
+               "simulation_error": EXIT_ERROR}
 
 
 def _declare_parameters(node, spec: RunSpec) -> dict:
@@ -297,8 +298,10 @@ class SimNode:
         """Block until the peers are matched; StartupTimeout names what did not appear."""
         timeout_s = self.params["startup_timeout_s"]
         deadline = time.monotonic() + timeout_s
-        self.emit(0, self.plant.t, Event(RUN_WAITING, f"run {self.run_id} waits for "
-                  f"{sorted(set(self.required_ready) | set(self.required_subscribers))}"))
+        peers = sorted(set(self.required_ready) | set(self.required_subscribers))
+        self._log(f"waiting up to {timeout_s:g} s (parameter startup_timeout_s) for {peers} "
+                  f"to serve run {self.run_id}")
+        self.emit(0, self.plant.t, Event(RUN_WAITING, f"run {self.run_id} waits for {peers}"))
         while True:
             missing = self._startup_missing()
             if not missing:
@@ -358,7 +361,10 @@ class SimNode:
         settings = LoopSettings(n_steps=run.n_steps, control_period_s=run.control_period_s,
                                 mode=run.mode, real_time_factor=run.real_time_factor,
                                 controlled=self.controlled,
-                                progress_period_s=self.params["progress_period_s"])
+                                progress_period_s=self.params["progress_period_s"],
+                                controller=(f"node '{self.controller_node}'"
+                                            if self.controller_node else
+                                            f"the publishers of {COMMAND_TOPIC}"))
         outcome = run_lockstep(self.plant, self.gate, self.policy, settings, self,
                                self.admission.dropped, self.dropped_messages)
         self._log(f"{outcome.kind}: {outcome.detail}")
