@@ -25,6 +25,7 @@ class _Ports:
         self.policy, self.names = policy, names
         self.silent, self.gone_after = set(silent), gone_after
         self.waits, self.events, self.step = [], [], -1
+        self.clock_s = 0.0
 
     def publish_state(self, snap):
         self.step = snap.step
@@ -32,6 +33,7 @@ class _Ports:
     def await_command(self, step):
         self.waits.append(step)  # every step is waited for, whatever the one before did
         if step in self.silent:
+            self.clock_s += self.policy.timeout_s  # the wait ran out
             self.policy.timed_out()
         else:
             self.policy.offer((step, self.names, (1000.0, 0.0)))
@@ -48,7 +50,7 @@ class _Ports:
         return ""
 
     def now_s(self):
-        return 0.0
+        return self.clock_s
 
     def sleep_until(self, wall_s):
         pass

@@ -284,7 +284,7 @@ def test_a_leftover_node_serving_another_run_fails_the_run_by_name(tmp_path, req
     """Issue 19: a node of the controller's name left over from another run (here started by
     hand with that run's id) is in the graph but answers none of this run's states. Before,
     every step waited out the timeout to the end on fallback inputs; now the run fails after
-    three timeouts, naming the node."""
+    three timeouts and 3 s, naming the node."""
     import json
 
     from ros_helpers import CONTROLLER_MODULE, NodeProcesses, domain_for, ros_env, write_scenario
@@ -305,6 +305,7 @@ def test_a_leftover_node_serving_another_run_fails_the_run_by_name(tmp_path, req
     (folder,) = list(out.iterdir())
     assert folder.name.endswith(".failed")
     reason = (folder / "failure.txt").read_text()
-    assert "controller silent at step 2" in reason, reason
-    assert "node 'lyapunov_controller' is there but answered none of the first 3" in reason
+    # 3 timeouts and 3 s at least (SILENT_START_*): six 0.5 s timeouts, states 0..5
+    assert "controller silent at step 5" in reason, reason
+    assert "node 'lyapunov_controller' is there but answered none of the first 6" in reason
     assert json.loads((folder / "metrics.json").read_text())["failed"]

@@ -14,7 +14,7 @@ When a lock-step wait runs out, the loop asks its ports whether the controller i
 (`controller_gone`: over ROS 2, the graph): a controller that left ends the run, so a dead
 controller costs the timeouts until the middleware notices, never a run on fallback inputs. A
 controller that is there but has answered none of the run's states after SILENT_START_TIMEOUTS
-timeouts (a node left over from another run, serving it; a node that takes the wrong topic)
+timeouts and SILENT_START_S of wall time (a node left over from another run, serving it; a node that takes the wrong topic)
 ends the run too, named: a paused or late controller that answered before is waited for.
 The run ends `run_complete`, or `run_aborted` for a fallback abort, a lost controller, a
 model's stop (the trolley's travel limit) or a simulation error; `end_of_run` words each
@@ -41,7 +41,10 @@ RUN_STARTED = "run_started"
 RUN_PROGRESS = "run_progress"
 RUN_COMPLETE = "run_complete"
 RUN_ABORTED = "run_aborted"
-SILENT_START_TIMEOUTS = 3  # timeouts with no answer yet that make a present controller silent
+# a controller in the graph is silent after this many timeouts with no answer yet, and at least
+# this long (short timeouts on a loaded machine must not fail a controller that is only slow)
+SILENT_START_TIMEOUTS = 3
+SILENT_START_S = 3.0
 
 
 class LoopPorts(Protocol):
@@ -136,7 +139,8 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             if lost:
                 reason = "controller_lost"
                 break
-            if policy.answered_steps == 0 and policy.timeouts >= SILENT_START_TIMEOUTS:
+            if (policy.answered_steps == 0 and policy.timeouts >= SILENT_START_TIMEOUTS
+                    and ports.now_s() - started >= SILENT_START_S):
                 reason, lost = "controller_silent", _silent(k, settings, policy, dropped or {})
                 break
         if k == total:
