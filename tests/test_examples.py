@@ -158,6 +158,11 @@ def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrat
     end = next(e for e in data.events if e["kind"] == "run_complete")
     stale = dict(zip(end["value_names"], end["values"]))["stale_commands"]
     assert n_steps <= stale <= n_steps + 1
+    # the answering node, named from the graph: both answers of every state came from it
+    from tether_sim.analysis.outcome import run_outcome
+
+    answered = run_outcome(data.events)["answered_by"]
+    assert list(answered) == ["pd_controller"] and 2 * n_steps <= answered["pd_controller"]
 
 
 @pytest.mark.ros

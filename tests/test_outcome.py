@@ -151,6 +151,9 @@ def test_a_free_run_whose_commands_lag_is_degraded_with_their_ages(tmp_path, cap
     (folder,) = list(out.iterdir())
     outcome = json.loads((folder / "metrics.json").read_text())["outcome"]
     assert outcome["outcome"] == "degraded" and "open in effect" in outcome["why"]
+    # who answered, from the graph (the sim's admission), not from the commands' own field
+    assert list(outcome["answered_by"]) == ["lyapunov_controller"]
+    assert 0 < outcome["answered_by"]["lyapunov_controller"] <= outcome["steps"] + 1
     free = outcome["free_run"]
     steps = outcome["steps"]
     # states 1..steps each counted once (state 0 goes out before any answer can arrive)

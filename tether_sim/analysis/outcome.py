@@ -22,6 +22,7 @@ _DROPPED = ("stale_commands", "undecodable_commands", "foreign_run_commands",
             "unexpected_publisher_commands")
 # messages of other topics a node dropped (bytes that are no message of the topic's type)
 _DROPPED_MESSAGES = ("undecodable_events",)
+_FROM_NODE = "commands_from_node:"  # tether_sim.nodes.sim_node.COMMANDS_FROM_NODE
 # a free run's end event: the ages of the commands it integrated (tether_sim.core.lockstep)
 _FREE_RUN = ("uncommanded_steps", "old_command_steps", "command_age_0_steps",
              "command_age_1_steps", "command_age_max_steps", "command_age_mean_steps")
@@ -47,6 +48,9 @@ def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
         "rejected_commands": int(values.get("rejected_commands", 0)),
         "dropped_commands": {k: int(values[k]) for k in _DROPPED if values.get(k)},
         "dropped_messages": {k: int(values[k]) for k in _DROPPED_MESSAGES if values.get(k)},
+        # the nodes whose commands the sim admitted, named from the graph (over ROS 2 only)
+        "answered_by": {k[len(_FROM_NODE):]: int(v) for k, v in values.items()
+                        if k.startswith(_FROM_NODE)},
         "tolerated_fallback_steps": int(tolerated_fallback_steps),
     }
     if end["kind"] != "run_complete":
@@ -76,6 +80,9 @@ def outcome_line(outcome: dict) -> str:
     for group in ("dropped_commands", "dropped_messages"):
         counts += [f"{n} {k.replace('_', ' ')}" for k, n in (outcome.get(group) or {}).items()]
     text += f" ({', '.join(counts)})" if counts else ""
+    if outcome.get("answered_by"):
+        text += "; commands from " + ", ".join(
+            f"node '{name}' ({n})" for name, n in outcome["answered_by"].items())
     free = outcome.get("free_run")
     if free:  # the age distribution of the commands a free run integrated
         f = {k: float(v) for k, v in free.items()}

@@ -110,10 +110,10 @@ class LoopOutcome:
 
 def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, settings: LoopSettings,
                  ports: LoopPorts, dropped: dict[str, int] | None = None,
-                 dropped_messages: dict[str, int] | None = None) -> LoopOutcome:
+                 adapter_counts: dict[str, int] | None = None) -> LoopOutcome:
     """Run the loop of the module docstring; `dropped`: the admission's counts by kind
-    (commands of other runs or publishers), `dropped_messages`: counts of other topics' messages
-    the adapter dropped, by name (e.g. undecodable_events); both read at the end."""
+    (commands of other runs or publishers), `adapter_counts`: the adapter's own counts by
+    name (undecodable_events, commands_from_node:<node>); both read at the end."""
     total = settings.n_steps
     for ev in plant.initial_events:
         ports.emit(0, plant.t, ev)
@@ -162,7 +162,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             next_progress = ports.now_s() + settings.progress_period_s
             ports.emit(k, snap.time_s, _progress(k, total, ports.now_s() - started, policy))
     outcome = end_of_run(plant, gate, policy, reason, ports.now_s() - started, dropped or {},
-                         error, lost, dropped_messages or {})
+                         error, lost, adapter_counts or {})
     ports.emit(plant.step, plant.t, outcome.event)
     return outcome
 
@@ -189,7 +189,7 @@ def _progress(k: int, total: int, elapsed_s: float, policy: CommandPolicy) -> Ev
 def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: str,
                wall_s: float, dropped: dict[str, int],
                error: SimulationError | None = None, lost: str = "",
-               dropped_messages: dict[str, int] | None = None) -> LoopOutcome:
+               adapter_counts: dict[str, int] | None = None) -> LoopOutcome:
     """The run's last event, worded once for every adapter."""
     steps = plant.step
     counts = {"steps": float(steps), "wall_time_s": wall_s,
@@ -200,7 +200,7 @@ def end_of_run(plant: Plant, gate: CommandGate, policy: CommandPolicy, reason: s
               "clipped_commands": float(gate.clipped_commands),
               "rejected_commands": float(gate.rejected_commands),
               **{f"{kind}s": float(n) for kind, n in dropped.items()},
-              **{name: float(n) for name, n in (dropped_messages or {}).items()},
+              **{name: float(n) for name, n in (adapter_counts or {}).items()},
               **({} if policy.lockstep else _free_run_counts(policy))}
     if reason == "simulation_error":
         kind, detail = RUN_ABORTED, f"simulation error: {error}"

@@ -52,6 +52,7 @@ from tether_sim.core.plant import build_plant
 __all__ = ["SimNode", "main", "NODE_NAME"]
 
 NODE_NAME = SIM_NODE
+COMMANDS_FROM_NODE = "commands_from_node:"  # + node name: an end-event count (outcome.py)
 _EXIT_CODES = {"": EXIT_OK, "fallback_abort": EXIT_ABORTED, "model_stop": EXIT_ABORTED,
                "controller_lost": EXIT_ABORTED, "controller_silent": EXIT_ABORTED,
                "simulation_error": EXIT_ERROR}
@@ -147,8 +148,10 @@ class SimNode:
                                                    raw=True)
         self.loop = HotLoop(node, [(self.cmd_sub, self._on_command, True)], executor)
         self.startup_loop = HotLoop(node, [(self.events_sub, self._on_event, False)], executor)
-        # messages of other topics dropped (bytes on /tether/events that are no Event)
-        self.dropped_messages = {"undecodable_events": 0}
+        # this node's counts for the end event: messages of other topics dropped (bytes on
+        # /tether/events that are no Event) and, per node name from the graph, the commands
+        # admitted (commands_from_node:<name>): who answered, not what a command says it is
+        self.end_counts = {"undecodable_events": 0}
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
@@ -183,11 +186,14 @@ class SimNode:
             self.policy.offer(None)
             return
         admission = self.admission
-        if not admission.admit(run_id, self.publishers.node_of(info)):
+        publisher = self.publishers.node_of(info)
+        if not admission.admit(run_id, publisher):
             for ev in admission.pending_events:
                 self.emit(self.plant.step, self.plant.t, ev)
             admission.pending_events.clear()
             return
+        key = f"{COMMANDS_FROM_NODE}{publisher or '(unknown)'}"
+        self.end_counts[key] = self.end_counts.get(key, 0) + 1
         self.policy.offer((step, names, values))
 
     def _on_event(self, data: bytes) -> None:
@@ -196,8 +202,8 @@ class SimNode:
         try:
             run_id, kind, source = decode_event_identity(data)
         except CdrError:
-            self.dropped_messages["undecodable_events"] += 1
-            if self.dropped_messages["undecodable_events"] == 1:
+            self.end_counts["undecodable_events"] += 1
+            if self.end_counts["undecodable_events"] == 1:
                 self._log(f"warning: bytes on {EVENTS_TOPIC} that are no Event dropped "
                           "(said once; counted at the end)")
             return
@@ -318,6 +324,8 @@ class SimNode:
         self.publishers.refresh()  # the controller's publisher is in the graph by now
         self.loop.take_all()  # nothing is expected yet; anything here is stale
         self.policy.discard_pending()
+        for key in [k for k in self.end_counts if k.startswith(COMMANDS_FROM_NODE)]:
+            del self.end_counts[key]  # answers to no state of this run
 
     # ---- the run: the core loop through this node's ports ------------------------------
     def publish_state(self, snap) -> None:
@@ -366,7 +374,7 @@ class SimNode:
                                             if self.controller_node else
                                             f"the publishers of {COMMAND_TOPIC}"))
         outcome = run_lockstep(self.plant, self.gate, self.policy, settings, self,
-                               self.admission.dropped, self.dropped_messages)
+                               self.admission.dropped, self.end_counts)
         self._log(f"{outcome.kind}: {outcome.detail}")
         self._linger()
         if outcome.error is not None:
