@@ -14,8 +14,9 @@ When a lock-step wait runs out, the loop asks its ports whether the controller i
 (`controller_gone`: over ROS 2, the graph): a controller that left ends the run, so a dead
 controller costs the timeouts until the middleware notices, never a run on fallback inputs. A
 controller that is there but has answered none of the run's states after SILENT_START_TIMEOUTS
-timeouts and SILENT_START_S of wall time (a node left over from another run, serving it; a node that takes the wrong topic)
-ends the run too, named: a paused or late controller that answered before is waited for.
+timeouts and SILENT_START_S of wall time (a node left over from another run, serving it; a node
+that takes the wrong topic) ends the run too, named: a paused or late controller that answered
+before is waited for.
 The run ends `run_complete`, or `run_aborted` for a fallback abort, a lost controller, a
 model's stop (the trolley's travel limit) or a simulation error; `end_of_run` words each
 reason once, and the counts (fallback steps, timeouts, stale, undecodable, clipped, rejected,
