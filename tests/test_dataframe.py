@@ -171,6 +171,47 @@ def test_uncontrolled_run_has_no_command_columns():
     assert df["mode"].isna().all()
 
 
+@pytest.mark.parametrize("scenario, columns", [
+    # issue 19: platform3d's were l, l_dot (the README promised l_m), multitether's had no
+    # units and hub_rotvec_z_dot held the hub's body rate
+    ("platform_transient_lqr.yaml", ["l_m", "theta_rad", "gamma_rad", "l_dot_m_s",
+                                     "theta_dot_rad_s", "gamma_dot_rad_s"]),
+    ("multitether_steady_spin.yaml", ["hub_x_m", "hub_rotvec_z_rad", "collector_1_x_m",
+                                      "hub_x_dot_m_s", "hub_omega_z_rad_s",
+                                      "collector_1_x_dot_m_s"]),
+    ("pumping_mission.yaml", ["r_m", "nu_rad", "theta_rad", "l_m", "nu_dot_rad_s", "l_dot_m_s"]),
+])
+def test_every_model_s_columns_carry_the_units_of_its_own_table(scenario, columns, tmp_path):
+    """The units come from the model (its description on /tether/model, in the log), for
+    every shipped model, through a written log as a user reads it."""
+    spec, record = _run(scenario, 3)
+    data = RunData.from_log(write_record_log(record, spec, tmp_path / "run.mcap"))
+    model = spec.build_model()
+    assert data.model_description["coordinate_units"] == list(model.coordinate_units)
+    df = data.to_dataframe()
+    for column in columns:
+        assert column in df.columns, sorted(df.columns)
+    assert not [c for c in df.columns[:2 + 2 * len(data.coordinate_names)]
+                if c.endswith("_dot") or c in data.coordinate_names], "a column without unit"
+
+
+def test_the_model_description_says_the_operating_point_and_the_limits(tmp_path):
+    """platform3d: the stationkeeping equilibrium (tether_sim.models.platform3d.model
+    stationkeeping_equilibrium) and the input limits, as Model.input_limits() gives them."""
+    spec, record = _run("platform_transient_lqr.yaml", 2)
+    d = RunData.from_log(write_record_log(record, spec, tmp_path / "run.mcap")).model_description
+    model = spec.build_model()
+    e = model.equilibrium
+    np.testing.assert_array_equal(d["operating_point_q"], [e.length_m, e.theta_rad, e.alpha_rad,
+                                                           e.phi_rad, e.psi_rad, e.gamma_rad])
+    assert d["operating_point_q_dot"] == [0.0] * 6 and d["operating_point_u"] == [0.0] * 4
+    values = dict(zip(d["operating_point_value_names"], d["operating_point_values"]))
+    assert values["tension_eq_N"] == e.tension_N > 0
+    low, high = model.input_limits()
+    assert d["input_min"] == list(low) and d["input_max"] == list(high)
+    assert d["input_min"][0] == -e.tension_N  # the tension stays >= 0 (docs/protocol.md)
+
+
 def test_unknown_coordinate_keeps_its_bare_name_and_clashes_are_refused(retrieval):
     assert coordinate_columns("eta") == ("eta", "eta_dot")
     assert coordinate_columns("l1") == ("l1_m", "l1_dot_m_s")

@@ -16,6 +16,8 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
+from tether_base.model_description import KNOWN_COORDINATE_UNITS, OperatingPoint, rate_unit
+
 __all__ = ["Model", "ModelDefaults", "ModelPlug", "StateSnapshot", "linearize", "estimate_snapshot"]
 
 
@@ -85,6 +87,9 @@ class Model(Protocol):
     packed: np.ndarray  # float64 parameter vector handed to the kernels
     rhs_kernel: Callable  # numba njit: (t, x, u, p, xdot) -> None
     observe_kernel: Callable  # numba njit: (x, p, q, q_dot) -> orbit rate (rad/s)
+    coordinate_units: tuple[str, ...]  # of q: "m", "rad" (ModelDefaults: by name)
+    rate_names: tuple[str, ...]  # what q_dot holds: "<coordinate>_dot", or a body rate
+    rate_units: tuple[str, ...]  # of q_dot: "m/s", "rad/s"
 
     @property
     def orbit_period_s(self) -> float:
@@ -115,7 +120,11 @@ class Model(Protocol):
         range of the actuators (model parameters). The command gate clips or rejects commands
         outside it (`run.command_bounds`); ModelDefaults: (-inf, +inf), no limits."""
 
+    def operating_point(self) -> OperatingPoint | None:
+        """The equilibrium its controllers are designed about, or None (ModelDefaults)."""
+
     # impulsive events the plant integrates through (ModelDefaults: none)
+
     def next_discontinuity(self, x: np.ndarray, span_s: float):
         """(time to it s, packed vector to integrate up to it, token) of the next jump of the
         model's prescribed motion within span_s, or None."""
@@ -147,6 +156,24 @@ class ModelDefaults:
     def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.input_names)
         return np.full(n, -math.inf), np.full(n, math.inf)
+
+    # what the wire's model description says (tether_base.model_description); a model whose
+    # coordinates are not all in KNOWN_COORDINATE_UNITS, or whose q_dot is not dq/dt (a body
+    # rate), says its own
+    @property
+    def coordinate_units(self) -> tuple[str, ...]:
+        return tuple(KNOWN_COORDINATE_UNITS.get(c, "") for c in self.coordinate_names)
+
+    @property
+    def rate_names(self) -> tuple[str, ...]:
+        return tuple(f"{c}_dot" for c in self.coordinate_names)
+
+    @property
+    def rate_units(self) -> tuple[str, ...]:
+        return tuple(rate_unit(u) for u in self.coordinate_units)
+
+    def operating_point(self) -> OperatingPoint | None:
+        return None  # the model has no single equilibrium its controllers are designed about
 
     def next_discontinuity(self, x, span_s: float):
         return None

@@ -63,7 +63,7 @@ _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "contr
 _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_time_factor",
              "command_timeout_s", "fallback", "command_bounds", "startup_timeout_s", "integrator",
              "max_steps", "max_fallback_steps"}
-_DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events"]
+_DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events", "/tether/model"]
 DEFAULT_MAX_STEPS = 10_000_000  # control periods per run unless run.max_steps says more
 MIN_REAL_TIME_FACTOR = 1e-6  # a slower free-run pace than this is a hang, not a run
 

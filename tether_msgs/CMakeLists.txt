@@ -74,6 +74,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TetherState.msg"
   "msg/ActuatorCommand.msg"
   "msg/Event.msg"
+  "msg/ModelDescription.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

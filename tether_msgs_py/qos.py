@@ -13,9 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC,
+                                   MODEL_TOPIC,
                                    MEASUREMENT_TOPIC, STATE_TOPIC)
 
-__all__ = ["QosSpec", "STATE_QOS", "COMMAND_QOS", "EVENTS_QOS", "CLOCK_QOS", "TOPIC_QOS",
+__all__ = ["QosSpec", "STATE_QOS", "COMMAND_QOS", "EVENTS_QOS", "CLOCK_QOS", "MODEL_QOS",
+           "TOPIC_QOS",
            "qos_for_topic", "to_rclpy", "to_rosbag2_yaml"]
 
 
@@ -30,11 +32,13 @@ STATE_QOS = QosSpec(depth=100)
 COMMAND_QOS = QosSpec(depth=100)
 EVENTS_QOS = QosSpec(depth=100, transient_local=True)
 CLOCK_QOS = QosSpec(depth=100)
+MODEL_QOS = QosSpec(depth=1, transient_local=True)  # latched: one per run, for late joiners
 
 # The one topic -> QoS table: publishers and subscribers of the nodes, the recorder's offered
 # QoS metadata and the in-process log all look topics up here.
 TOPIC_QOS = {CLOCK_TOPIC: CLOCK_QOS, STATE_TOPIC: STATE_QOS, COMMAND_TOPIC: COMMAND_QOS,
-             EVENTS_TOPIC: EVENTS_QOS, MEASUREMENT_TOPIC: STATE_QOS, ESTIMATE_TOPIC: STATE_QOS}
+             EVENTS_TOPIC: EVENTS_QOS, MEASUREMENT_TOPIC: STATE_QOS, ESTIMATE_TOPIC: STATE_QOS,
+             MODEL_TOPIC: MODEL_QOS}
 
 
 def qos_for_topic(topic: str) -> QosSpec:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 __all__ = ["CLOCK_TOPIC", "STATE_TOPIC", "COMMAND_TOPIC", "EVENTS_TOPIC", "MEASUREMENT_TOPIC",
            "ESTIMATE_TOPIC", "TOPIC_TYPES",
-           "controller_command_topic", "STATE_TYPE", "COMMAND_TYPE", "EVENT_TYPE", "CLOCK_TYPE"]
+           "controller_command_topic", "STATE_TYPE", "COMMAND_TYPE", "EVENT_TYPE", "CLOCK_TYPE",
+           "MODEL_TOPIC", "MODEL_TYPE"]
 
 CLOCK_TOPIC = "/clock"
 STATE_TOPIC = "/tether/state"
@@ -14,11 +15,15 @@ EVENTS_TOPIC = "/tether/events"
 # ones, noise included) and an estimator's estimate of the whole state (a TetherState)
 MEASUREMENT_TOPIC = "/tether/measurement"
 ESTIMATE_TOPIC = "/tether/estimate"
+# what the run integrates: coordinates and their units, input limits, the operating point;
+# once per run, transient-local (tether_msgs/msg/ModelDescription.msg)
+MODEL_TOPIC = "/tether/model"
 
 STATE_TYPE = "tether_msgs/msg/TetherState"
 COMMAND_TYPE = "tether_msgs/msg/ActuatorCommand"
 EVENT_TYPE = "tether_msgs/msg/Event"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+MODEL_TYPE = "tether_msgs/msg/ModelDescription"
 
 
 def controller_command_topic(controller: str) -> str:
@@ -35,4 +40,5 @@ TOPIC_TYPES = {
     EVENTS_TOPIC: EVENT_TYPE,
     MEASUREMENT_TOPIC: STATE_TYPE,
     ESTIMATE_TOPIC: STATE_TYPE,
+    MODEL_TOPIC: MODEL_TYPE,
 }

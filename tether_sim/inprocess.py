@@ -19,10 +19,11 @@ import numpy as np
 from tether_base.controller import Observation
 from tether_base.events import Event
 from tether_base.model import estimate_snapshot
+from tether_base.model_description import model_description
 from tether_base.node.runtime import stop_signals_held
 from tether_base.run_spec import RunSpec
 from tether_base.wiring import SIM_NODE
-from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict
+from tether_msgs_py.convert import command_to_dict, event_to_dict, state_to_dict, time_to_ns
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
 from tether_sim.core.lockstep import RUN_PROGRESS, LoopSettings, run_lockstep
@@ -49,6 +50,7 @@ class RunRecord:
     wall_time_s: float = 0.0
     integrator_steps: int = 0
     run_id: str = ""
+    model_description: dict = field(default_factory=dict)  # /tether/model (ModelDescription)
 
 
 class _InProcessPorts:
@@ -133,7 +135,8 @@ def run_inprocess(spec: RunSpec, progress: Callable[[int, int], None] | None = N
                        bounds=spec.run.command_bounds)
     # lock-step semantics: the command answering state k is the one integrated over period k
     policy = CommandPolicy(gate, lockstep=True, timeout_s=spec.run.command_timeout_s)
-    record = RunRecord(run_id=run_id)
+    record = RunRecord(run_id=run_id, model_description=model_description(
+        model, run_id, *divmod(time_to_ns(plant.t), 1_000_000_000)))
     ports = _InProcessPorts(spec, model, controller, policy, record, progress)
     settings = LoopSettings(
         n_steps=spec.run.n_steps if n_steps is None else n_steps,

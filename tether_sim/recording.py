@@ -11,7 +11,7 @@ from pathlib import Path
 from tether_msgs_py.convert import clock_to_dict
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC,
-                                   MEASUREMENT_TOPIC, STATE_TOPIC, TOPIC_TYPES)
+                                   MEASUREMENT_TOPIC, MODEL_TOPIC, STATE_TOPIC, TOPIC_TYPES)
 
 __all__ = ["write_record_log"]
 
@@ -38,6 +38,9 @@ def write_record_log(record, scenario, path: str | Path) -> Path:
         # in publication order: state k, measurement k, estimate k, command k
         measurements = iter(record.measurements)
         estimates = iter(record.estimates)
+        if MODEL_TOPIC in topics and record.model_description:  # first, as the sim does
+            writer.write_message(MODEL_TOPIC, record.model_description,
+                                 _stamp_ns(record.model_description))
         for state in record.states:
             t_ns = _stamp_ns(state)
             if CLOCK_TOPIC in topics:

@@ -4,7 +4,9 @@
 
     step, time_s                              lock-step counter; simulation time, s
     <coord>_<unit>                            each generalized coordinate, e.g. theta_rad, r_m
-    <coord>_dot_<unit>_s                      its rate, e.g. theta_dot_rad_s, r_dot_m_s
+    <rate>_<unit>                             its rate, e.g. theta_dot_rad_s, r_dot_m_s; a
+                                              body rate where q is a rotation vector
+                                              (multitether: hub_omega_z_rad_s)
     tension_<tether>_N                        per tether (TetherState.tether_names)
     length_<tether>_m                         stretched length, per tether
     unstretched_length_<tether>_m             reeled-out natural length, per tether
@@ -21,10 +23,10 @@
                                               clipped, replaced by a fallback or, in free run,
                                               an older step's
 
-The unit of a coordinate comes from its name through COORDINATE_UNITS (lengths r, l1, l2, x in
-m; angles theta, phi, psi, alpha, gamma in rad); a coordinate it does not know keeps its bare
-name (`eta`, `eta_dot`), so a plugin model's table still loads (add its names to the table to
-get units). Commands are joined on step: row k holds the command whose step is the state's
+The units of the coordinates and rates, and the names of the rates, come from the run's model
+description (/tether/model in the log: the model's own `coordinate_units` and `rate_names`);
+a log without one (older than that topic) falls back to COORDINATE_UNITS by name, and a
+coordinate in neither keeps its bare name (`eta`, `eta_dot`). Commands are joined on step: row k holds the command whose step is the state's
 step (the one that answered state k and, in lock-step, was integrated over period k); a step
 without a command (an uncontrolled run, a lost command) has NaN values and a missing mode; of
 two commands for one step the first in the log is shown (the one a lock-step sim integrated:
@@ -37,14 +39,13 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
+from tether_base.model_description import KNOWN_COORDINATE_UNITS
+
 __all__ = ["COORDINATE_UNITS", "MissingExtraError", "coordinate_columns", "events_dataframe",
            "require_table_format", "run_dataframe", "write_table"]
 
 #: unit of each known generalized coordinate (its rate's unit is this per second)
-COORDINATE_UNITS: dict[str, str] = {
-    "theta": "rad", "phi": "rad", "psi": "rad", "alpha": "rad", "gamma": "rad",
-    "r": "m", "l1": "m", "l2": "m", "x": "m",
-}
+COORDINATE_UNITS: dict[str, str] = KNOWN_COORDINATE_UNITS
 
 EVENT_COLUMNS = ("step", "time_s", "kind", "source", "detail")
 
@@ -63,21 +64,40 @@ def _require(module: str, what: str, extra: str):
 
 
 def coordinate_columns(name: str) -> tuple[str, str]:
-    """The column names of a coordinate and of its rate: ("theta_rad", "theta_dot_rad_s")."""
+    """The column names of a coordinate and of its rate by the shared table, for logs without a
+    model description: ("theta_rad", "theta_dot_rad_s")."""
     unit = COORDINATE_UNITS.get(name)
     if unit is None:
         return name, f"{name}_dot"
     return f"{name}_{unit}", f"{name}_dot_{unit}_s"
 
 
+def _with_unit(name: str, unit: str) -> str:
+    """A column name with its unit as a suffix: ("l", "m") -> "l_m", ("l_dot", "m/s") ->
+    "l_dot_m_s"; "" (unknown) leaves the bare name."""
+    return f"{name}_{unit.replace('/', '_')}" if unit else name
+
+
+def _coordinate_columns(data) -> list[tuple[str, str]]:
+    """(q column, q_dot column) per coordinate: from the run's model description (the model's
+    own units, and what its q_dot holds: a body rate where q is a rotation vector), else by
+    the shared table."""
+    d = data.model_description
+    if d and tuple(d.get("coordinate_names", ())) == tuple(data.coordinate_names):
+        return [(_with_unit(c, u), _with_unit(r, ru)) for c, u, r, ru in zip(
+            d["coordinate_names"], d["coordinate_units"], d["rate_names"], d["rate_units"])]
+    return [coordinate_columns(name) for name in data.coordinate_names]
+
+
 def run_dataframe(data):
     """One row per state step of a RunData, columns as in the module docstring."""
     pd = _require("pandas", "RunData.to_dataframe", "notebook")
     columns: list[tuple[str, object]] = [("step", data.step), ("time_s", data.time_s)]
-    for i, name in enumerate(data.coordinate_names):
-        columns.append((coordinate_columns(name)[0], data.q[:, i]))
-    for i, name in enumerate(data.coordinate_names):
-        columns.append((coordinate_columns(name)[1], data.q_dot[:, i]))
+    names = _coordinate_columns(data)
+    for i, (q_name, _) in enumerate(names):
+        columns.append((q_name, data.q[:, i]))
+    for i, (_, rate_name) in enumerate(names):
+        columns.append((rate_name, data.q_dot[:, i]))
     for prefix, values, unit in (("tension", data.tension_N, "N"), ("length", data.length_m, "m"),
                                  ("unstretched_length", data.unstretched_length_m, "m")):
         for i, tether in enumerate(data.tether_names):

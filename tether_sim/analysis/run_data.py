@@ -8,7 +8,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC, STATE_TOPIC
+from tether_msgs_py.topics import (COMMAND_TOPIC, ESTIMATE_TOPIC, EVENTS_TOPIC, MODEL_TOPIC,
+                                   STATE_TOPIC)
 
 __all__ = ["RunData"]
 
@@ -77,10 +78,14 @@ class RunData:
     # per state, TetherState.applied_inputs in input_names order: what the sim integrated over
     # the period that ended at that state (zeros at step 0); (0, 0) in logs without the field
     applied_inputs: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    # the run's /tether/model (ModelDescription fields as a dict; {} in logs without it): the
+    # coordinates' units, what q_dot holds, input limits, the operating point
+    model_description: dict = field(default_factory=dict)
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
-                      scenario_yaml: str | None = None, estimates: Iterable[Any] = ()) -> "RunData":
+                      scenario_yaml: str | None = None, estimates: Iterable[Any] = (),
+                      model_descriptions: Iterable[Any] = ()) -> "RunData":
         states, commands = list(states), list(commands)
         if not states:
             raise ValueError("the run holds no /tether/state message")
@@ -152,13 +157,16 @@ class RunData:
             run_id=run_id,
             foreign_messages=foreign,
             applied_inputs=_applied_inputs(states, tuple(_get(first, "input_names", ()))),
+            model_description=_description(model_descriptions, run_id,
+                                           tuple(_get(first, "coordinate_names"))),
             **_estimates([m for m in estimates if str(_get(m, "run_id", "")) == run_id]),
         )
 
     @classmethod
     def from_record(cls, record, scenario_yaml: str | None = None) -> "RunData":
         return cls.from_messages(record.states, record.commands, record.events, scenario_yaml,
-                                 record.estimates)
+                                 record.estimates, [record.model_description]
+                                 if record.model_description else [])
 
     @classmethod
     def from_log(cls, path) -> "RunData":
@@ -167,11 +175,14 @@ class RunData:
         log = open_log(path)
         states, commands, events, estimates = [], [], [], []
         sink = {STATE_TOPIC: states, COMMAND_TOPIC: commands, EVENTS_TOPIC: events}
-        if ESTIMATE_TOPIC in log.topics():  # output feedback only
-            sink[ESTIMATE_TOPIC] = estimates
+        descriptions: list = []
+        for topic, extra in ((ESTIMATE_TOPIC, estimates), (MODEL_TOPIC, descriptions)):
+            if topic in log.topics():  # output feedback only; logs since /tether/model
+                sink[topic] = extra
         for topic, _, msg in log.messages(topics=list(sink)):
             sink[topic].append(msg)
-        return cls.from_messages(states, commands, events, log.scenario_yaml(), estimates)
+        return cls.from_messages(states, commands, events, log.scenario_yaml(), estimates,
+                                 descriptions)
 
     def estimate_error(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(state index, q_hat - q, q_dot_hat - q_dot) for every estimate whose step the log
@@ -219,6 +230,22 @@ class RunData:
         from tether_sim.analysis.dataframe import events_dataframe
 
         return events_dataframe(self)
+
+
+_DESCRIPTION_FIELDS = ("model", "coordinate_names", "coordinate_units", "rate_names",
+                       "rate_units", "input_names", "input_min", "input_max", "operating_point",
+                       "operating_point_q", "operating_point_q_dot", "operating_point_u",
+                       "operating_point_value_names", "operating_point_values")
+
+
+def _description(messages: Iterable[Any], run_id: str, coordinates: tuple[str, ...]) -> dict:
+    """The run's model description as a dict ({} when the log has none for these states)."""
+    for m in messages:
+        if (str(_get(m, "run_id", "")) == run_id
+                and tuple(_get(m, "coordinate_names", ())) == coordinates):
+            return {k: (_get(m, k) if isinstance(_get(m, k), str) else list(_get(m, k)))
+                    for k in _DESCRIPTION_FIELDS}
+    return {}
 
 
 def _applied_inputs(states: list, input_names: tuple[str, ...]) -> np.ndarray:

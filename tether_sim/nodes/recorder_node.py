@@ -49,8 +49,8 @@ from tether_base.node.run_peer import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, CLOCK_TYPE, COMMAND_TOPIC, EVENT_TYPE,
-                                   COMMAND_TYPE, EVENTS_TOPIC, MEASUREMENT_TOPIC, STATE_TOPIC,
-                                   TOPIC_TYPES)
+                                   COMMAND_TYPE, EVENTS_TOPIC, MEASUREMENT_TOPIC, MODEL_TOPIC,
+                                   STATE_TOPIC, TOPIC_TYPES)
 
 __all__ = ["RecorderNode", "main", "NODE_NAME", "topic_type", "END_EVENT_KINDS"]
 
@@ -192,8 +192,10 @@ class RecorderNode:
         write = self.writer.write
         counts = self.counts
         now_ns = time.time_ns
-        # the sim's own TetherState topics: their publisher must be the run's sim
-        is_events, is_state = type_name == EVENT_TYPE, topic in (STATE_TOPIC, MEASUREMENT_TOPIC)
+        # the sim's own topics (its states, its model description): their publisher must be
+        # the run's sim
+        is_events = type_name == EVENT_TYPE
+        is_state = topic in (STATE_TOPIC, MEASUREMENT_TOPIC, MODEL_TOPIC)
         check_publisher = topic == COMMAND_TOPIC and self.command_node is not None
         has_run_id = type_name != CLOCK_TYPE
 

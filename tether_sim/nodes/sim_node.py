@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 from tether_base.events import Event
+from tether_base.model_description import model_description
 from tether_base.node.runtime import (DEFAULT_HISTORY_DEPTH, EXIT_ABORTED, EXIT_ERROR, EXIT_OK,
                                       HISTORY_DEPTH_DESCRIPTION, HotLoop, NodeParameterError,
                                       StartupTimeout, declare, hot_qos, node_session, run_main,
@@ -38,10 +39,10 @@ from tether_base.run_spec import RunSpec
 from tether_base.wiring import SIM_NODE
 from tether_msgs_py.cdr import (CdrError, StateEncoder, decode_command, decode_event_identity,
                                 encode_clock)
-from tether_msgs_py.convert import time_to_ns
+from tether_msgs_py.convert import dict_to_msg, time_to_ns
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEASUREMENT_TOPIC,
-                                   STATE_TOPIC)
+                                   MODEL_TOPIC, STATE_TOPIC)
 from tether_sim.core.command_admission import CommandAdmission
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
@@ -93,7 +94,8 @@ class SimNode:
 
     def __init__(self, node, executor):
         from rosgraph_msgs.msg import Clock
-        from tether_msgs.msg import ActuatorCommand, Event as EventMsg, TetherState
+        from tether_msgs.msg import (ActuatorCommand, Event as EventMsg, ModelDescription,
+                                     TetherState)
 
         self.node = node
         self.executor = executor
@@ -133,6 +135,10 @@ class SimNode:
                                                hot_qos(qos_for_topic(CLOCK_TOPIC), depth))
         self.events_pub = node.create_publisher(EventMsg, EVENTS_TOPIC,
                                                to_rclpy(qos_for_topic(EVENTS_TOPIC)))
+        # latched: a controller that starts late, and the recorder, still get it
+        self.model_pub = node.create_publisher(ModelDescription, MODEL_TOPIC,
+                                               to_rclpy(qos_for_topic(MODEL_TOPIC)))
+        self._ModelDescription = ModelDescription
         # a deep reader history: commands dropped by admission still occupy it until taken, and
         # a flood from another publisher overflowed the contract's 100 and pushed out the
         # controller's command (a fallback step, measured with a rogue answering every state)
@@ -260,7 +266,7 @@ class SimNode:
 
     def emit(self, step: int, time_s: float, event: Event) -> None:
         """An Event of the sim on /tether/events (a loop port)."""
-        from tether_msgs_py.convert import dict_to_msg, event_to_dict
+        from tether_msgs_py.convert import event_to_dict
 
         msg = dict_to_msg(self._Event(), event_to_dict(step, time_s, event.kind, SIM_NODE,
                                                        event.detail, event.value_names,
@@ -307,6 +313,7 @@ class SimNode:
         peers = sorted(set(self.required_ready) | set(self.required_subscribers))
         self._log(f"waiting up to {timeout_s:g} s (parameter startup_timeout_s) for {peers} "
                   f"to serve run {self.run_id}")
+        self.publish_model_description()
         self.emit(0, self.plant.t, Event(RUN_WAITING, f"run {self.run_id} waits for {peers}"))
         while True:
             missing = self._startup_missing()
@@ -326,6 +333,12 @@ class SimNode:
         self.policy.discard_pending()
         for key in [k for k in self.end_counts if k.startswith(COMMANDS_FROM_NODE)]:
             del self.end_counts[key]  # answers to no state of this run
+
+    def publish_model_description(self) -> None:
+        """/tether/model, once: coordinates and units, input limits, the operating point."""
+        sec, nanosec = divmod(time_to_ns(self.plant.t), 1_000_000_000)
+        self.model_pub.publish(dict_to_msg(self._ModelDescription(), model_description(
+            self.model, self.run_id, sec, nanosec)))
 
     # ---- the run: the core loop through this node's ports ------------------------------
     def publish_state(self, snap) -> None:
@@ -386,7 +399,8 @@ class SimNode:
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + (self.params["linger_s"] if limit_s is None else limit_s)
-        for pub in (self.events_pub, self.state_pub, self.clock_pub, self.measurement_pub):
+        for pub in (self.events_pub, self.model_pub, self.state_pub, self.clock_pub,
+                    self.measurement_pub):
             if pub is None:
                 continue
             remaining = deadline - time.monotonic()

@@ -613,6 +613,17 @@ class MultiTether(ModelDefaults):
                              f"{list(self.input_names)}") from None
 
     # ---- evaluation ----------------------------------------------------------------------
+    @property
+    def coordinate_units(self) -> tuple[str, ...]:
+        # positions in m; the hub's attitude as a rotation vector in rad
+        return tuple("rad" if c.startswith("hub_rotvec") else "m" for c in self.coordinate_names)
+
+    @property
+    def rate_names(self) -> tuple[str, ...]:
+        # q_dot holds the hub's body rate where q holds its rotation vector (not d/dt of it)
+        return tuple(c.replace("hub_rotvec", "hub_omega") if c.startswith("hub_rotvec")
+                     else f"{c}_dot" for c in self.coordinate_names)
+
     def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high): forces within +/- their maxima, reel rates within +/- reel_rate_max_m_s,
         known tensions within [0, tension_max_N] (a tether does not push)."""

@@ -57,6 +57,7 @@ import numpy as np
 
 from tether_base.errors import ParameterError
 from tether_base.model import ModelDefaults, StateSnapshot
+from tether_base.model_description import OperatingPoint
 from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, number
 from tether_sim.models.platform3d.generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, mass_matrix, solve_spd6)
@@ -358,6 +359,7 @@ class Platform3D(ModelDefaults):
     tether_names = ("tether",)
     input_names = ("tension_modulation_N", "torque_pitch_Nm", "torque_roll_Nm", "torque_yaw_Nm")
     output_names = ("orbit_rate_rad_s", "tension_N")
+    coordinate_units = ("m", "rad", "rad", "rad", "rad", "rad")
 
     def __init__(self, params: Platform3DParams | None = None):
         self.params = params = params or Platform3DParams()
@@ -428,6 +430,18 @@ class Platform3D(ModelDefaults):
         return x
 
     # ---- evaluation --------------------------------------------------------------------------
+    def operating_point(self) -> OperatingPoint:
+        """The stationkeeping equilibrium the tension modulation is about: every rate zero,
+        u = 0 (the tension is then T_eq; the torques are zero)."""
+        e = self.equilibrium
+        return OperatingPoint(
+            f"stationkeeping equilibrium at l_c: tension T_eq = {e.tension_N:.6g} N, "
+            f"theta_eq = {e.theta_rad:.6g} rad (tension_modulation_N is about T_eq)",
+            np.array([e.length_m, e.theta_rad, e.alpha_rad, e.phi_rad, e.psi_rad, e.gamma_rad]),
+            np.zeros(len(COORDINATES)), np.zeros(len(self.input_names)),
+            {"tension_eq_N": e.tension_N, "theta_eq_rad": e.theta_rad,
+             "alpha_eq_rad": e.alpha_rad})
+
     def input_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high): the tension T_eq + Delta T within [0, tension_max_N], each torque within
         +/- torque_max_Nm (Platform3DParams)."""
