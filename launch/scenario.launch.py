@@ -48,7 +48,10 @@ def _wiring(scenario_file: str, output_path: str) -> dict:
                else [shutil.which("tethersim") or "tethersim"])
     out = subprocess.run(command + ["wiring", scenario_file, "--json",
                                     "--output-path", output_path],
-                         check=True, capture_output=True, text=True)
+                         capture_output=True, text=True)
+    if out.returncode != 0:  # the wiring's own words (a missing file, a bad field), not a code
+        why = out.stderr.strip() or out.stdout.strip() or f"exit status {out.returncode}"
+        raise RuntimeError(f"scenario_file:={scenario_file}: {why}")
     return json.loads(out.stdout)
 
 

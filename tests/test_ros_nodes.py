@@ -196,6 +196,8 @@ def test_a_node_without_a_run_takes_the_installed_scenario_or_names_the_paramete
     try:
         node = rclpy.create_node("sim", context=context)
         assert run_spec_of(node, default_scenario=installed_scenario).name == "retrieval"
+        # issue 19: `ros2 param get /sim scenario_file` was '' while it ran the default
+        assert node.get_parameter("scenario_file").value == installed
         node.destroy_node()
         node = rclpy.create_node("sim", context=context)
         with pytest.raises(NodeParameterError) as err:

@@ -171,7 +171,8 @@ def _parse(edit):
      "a finite number in [1e-06, 1e+12]: sim s per wall s; or 0 = as fast as possible"),
     (lambda d: d.update(record={"topics": "/clock"}), "record.topics",
      "a non-empty list of topic names from ['/clock', '/tether/command', '/tether/estimate', "
-     "'/tether/events', '/tether/measurement', '/tether/state'] or /tether/command/<controller>"),
+     "'/tether/events', '/tether/measurement', '/tether/model', '/tether/state'] or "
+     "/tether/command/<controller>"),
 ], ids=["mass-true", "eccentricity-nan", "k3-nan", "target-inf", "period-true", "steps-float",
         "r-string", "impulse-inf", "impulse-nan", "tension-negative", "max-steps-zero",
         "rtf-tiny", "topics-string"])

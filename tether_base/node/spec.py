@@ -53,6 +53,10 @@ def run_spec_of(node, default_scenario: Callable[[], str] | None = None) -> RunS
                                      f"a run spec file written by the runner ({exc})") from None
     if not scenario_file and default_scenario is not None:
         scenario_file = default_scenario()
+        if scenario_file:  # `ros2 param get /sim scenario_file` shows what runs, not ''
+            from rclpy.parameter import Parameter
+
+            node.set_parameters([Parameter(SCENARIO_FILE_PARAMETER, value=scenario_file)])
     if not scenario_file:
         raise NodeParameterError(name, SCENARIO_FILE_PARAMETER, "",
                                  f"required: give {RUN_SPEC_PARAMETER} (a run folder's "

@@ -24,13 +24,14 @@
                                               an older step's
 
 The units of the coordinates and rates, and the names of the rates, come from the run's model
-description (/tether/model in the log: the model's own `coordinate_units` and `rate_names`);
-a log without one (older than that topic) falls back to COORDINATE_UNITS by name, and a
-coordinate in neither keeps its bare name (`eta`, `eta_dot`). Commands are joined on step: row k holds the command whose step is the state's
-step (the one that answered state k and, in lock-step, was integrated over period k); a step
-without a command (an uncontrolled run, a lost command) has NaN values and a missing mode; of
-two commands for one step the first in the log is shown (the one a lock-step sim integrated:
-it takes the first answer of a step and counts later ones stale), and `answers` says 2.
+description (/tether/model in the log: the model's own `coordinate_units` and `rate_names`); a
+log without one (older than that topic) falls back to COORDINATE_UNITS by name, and a
+coordinate in neither keeps its bare name (`eta`, `eta_dot`). Commands are joined on step: row
+k holds the command whose step is the state's step (the one that answered state k and, in
+lock-step, was integrated over period k); a step without a command (an uncontrolled run, a lost
+command) has NaN values and a missing mode; of two commands for one step the first in the log
+is shown (the one a lock-step sim integrated: it takes the first answer of a step and counts
+later ones stale), and `answers` says 2.
 `events_dataframe(data)`: one row per event, columns step, time_s, kind, source, detail.
 """
 
