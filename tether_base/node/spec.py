@@ -40,8 +40,12 @@ def run_spec_of(node, default_scenario: Callable[[], str] | None = None) -> RunS
     name = node.get_name()
     spec_path = declare(node, RUN_SPEC_PARAMETER, "", "the run's run_spec.json (the runner "
                         "sets it); '' = resolve scenario_file")
-    scenario_file = declare(node, SCENARIO_FILE_PARAMETER, "", "scenario YAML, resolved "
-                            "here when run_spec is not given")
+    # the installed default as the parameter's own default, so `ros2 param get /sim
+    # scenario_file` shows what runs (the parameters are read-only once declared)
+    default = default_scenario() if default_scenario is not None and not spec_path else ""
+    scenario_file = declare(node, SCENARIO_FILE_PARAMETER, default, "scenario YAML, resolved "
+                            "here when run_spec is not given (default: the installed "
+                            "retrieval scenario, for the sim)")
     if spec_path:
         if scenario_file:
             raise NodeParameterError(name, SCENARIO_FILE_PARAMETER, scenario_file,
@@ -51,12 +55,8 @@ def run_spec_of(node, default_scenario: Callable[[], str] | None = None) -> RunS
         except ValueError as exc:
             raise NodeParameterError(name, RUN_SPEC_PARAMETER, spec_path,
                                      f"a run spec file written by the runner ({exc})") from None
-    if not scenario_file and default_scenario is not None:
-        scenario_file = default_scenario()
-        if scenario_file:  # `ros2 param get /sim scenario_file` shows what runs, not ''
-            from rclpy.parameter import Parameter
-
-            node.set_parameters([Parameter(SCENARIO_FILE_PARAMETER, value=scenario_file)])
+    if not scenario_file:  # '' given outright (a params file): the default still holds
+        scenario_file = default
     if not scenario_file:
         raise NodeParameterError(name, SCENARIO_FILE_PARAMETER, "",
                                  f"required: give {RUN_SPEC_PARAMETER} (a run folder's "
