@@ -36,6 +36,24 @@ def test_outcome_from_the_end_events_counts():
     assert run_outcome([])["outcome"] == "failed"
 
 
+def test_a_log_that_does_not_hold_what_the_sim_counted_fails_with_both_numbers():
+    """Issue 19: in 1 of 17 healthy runs the sim integrated all 143 commands and the recorder
+    logged 0 of them; the run read as uncontrolled, exit 0."""
+    end = _end("run_complete", steps=142, fallback_steps=0, **{
+        "commands_from_node:lyapunov_controller": 143})
+    ok = run_outcome([end], logged={"states": 143, "commands": 143})
+    assert ok["outcome"] == "complete"
+    assert ok["answered_by"] == {"lyapunov_controller": 143}
+    lost = run_outcome([end], logged={"states": 143, "commands": 0})
+    assert lost["outcome"] == "failed"
+    assert "the log holds 0 commands, the sim admitted 143" in lost["why"]
+    short = run_outcome([end], logged={"states": 100, "commands": 150})  # later answers: more
+    assert short["why"].startswith("the log holds 100 states, the sim published 143")
+    # in process there is no admission count: only the states are reconciled
+    inproc = run_outcome([_end("run_complete", steps=5)], logged={"states": 6, "commands": 0})
+    assert inproc["outcome"] == "complete"
+
+
 CONTROLLER = '''
     """A constant tension, and NaN (never integrated: the fallback acts) at some steps."""
     import numpy as np

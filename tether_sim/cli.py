@@ -56,7 +56,11 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
         scenario = parse_scenario(data.scenario_yaml, f"{mcap_path} (embedded scenario)")
     metrics = compute_metrics(data, scenario)
     tolerated = scenario.run.max_fallback_steps if scenario is not None else 0
-    result = {"log": str(mcap_path), "outcome": run_outcome(data.events, tolerated),
+    recorded = scenario.record_topics if scenario is not None else ("/tether/command",)
+    logged = {"states": int(data.step.size), "commands": int(
+        data.command_step.size + data.unmatched_commands + data.malformed_commands)
+        if "/tether/command" in recorded else None}  # a log without commands: not reconciled
+    result = {"log": str(mcap_path), "outcome": run_outcome(data.events, tolerated, logged),
               "metrics": metrics,
               "expectations": (check_expectations(metrics, scenario.expect,
                                                   scenario.controller_name)

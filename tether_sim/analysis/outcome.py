@@ -30,9 +30,12 @@ _FREE_RUN = ("uncommanded_steps", "old_command_steps", "command_age_0_steps",
 __all__ = ["COMPLETE", "DEGRADED", "FAILED", "run_outcome", "outcome_line"]
 
 
-def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
+def run_outcome(events, tolerated_fallback_steps: int = 0,
+                logged: dict[str, int] | None = None) -> dict:
     """The outcome of a run from its events (dicts with kind, detail, value_names, values, as
-    RunData.events holds them)."""
+    RunData.events holds them). `logged`: what the log holds of the run ("states",
+    "commands"), reconciled with the sim's counts: a log with fewer states than the sim
+    published, or fewer commands than it admitted, fails the run with both numbers."""
     end = next((e for e in reversed(list(events)) if e["kind"] in END_KINDS), None)
     if end is None:
         return {"outcome": FAILED, "why": "the log holds no end event of the sim"}
@@ -55,6 +58,9 @@ def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
     }
     if end["kind"] != "run_complete":
         return {"outcome": FAILED, "why": end["detail"], **out}
+    missing = _unreconciled(steps, out["answered_by"], logged)
+    if missing:
+        return {"outcome": FAILED, "why": missing, **out}
     if "old_command_steps" in values:  # a free run: how old the integrated commands were
         out["free_run"] = {k: values[k] for k in _FREE_RUN if k in values}
     open_loop = int(values.get("old_command_steps", 0) + values.get("uncommanded_steps", 0))
@@ -68,6 +74,19 @@ def run_outcome(events, tolerated_fallback_steps: int = 0) -> dict:
                                   "run.max_fallback_steps)")
         return {"outcome": DEGRADED, "why": why, **out}
     return {"outcome": COMPLETE, "why": "", **out}
+
+
+def _unreconciled(steps: int, answered_by: dict[str, int], logged: dict | None) -> str:
+    """Why the log's counts do not agree with the sim's end event ('' when they do)."""
+    if logged is None:
+        return ""
+    why = []
+    if logged["states"] != steps + 1:
+        why.append(f"the log holds {logged['states']} states, the sim published {steps + 1}")
+    admitted = sum(answered_by.values())  # over ROS 2 only; commands after the end add
+    if answered_by and logged.get("commands") is not None and logged["commands"] < admitted:
+        why.append(f"the log holds {logged['commands']} commands, the sim admitted {admitted}")
+    return "; ".join(why) + (" (the recorder lost messages)" if why else "")
 
 
 def outcome_line(outcome: dict) -> str:
