@@ -161,6 +161,7 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
         assert procs.wait("sim", 120) == 0, procs.log("sim")
         assert procs.wait("recorder", 30) == 0, procs.log("recorder")
         assert procs.wait("lyapunov_controller", 30) == 0, procs.log("lyapunov_controller")
+        procs_logs = {"lyapunov_controller": procs.log("lyapunov_controller")}
     events = read_log(mcap)["/tether/events"]
     kinds = [e.kind for e in events]
     # one streak: timed out, held, resumed; never a second one
@@ -172,8 +173,11 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
     expected = paused_s / timeout_s
     assert counts["timeouts"] == counts["fallback_steps"]
     assert expected - 2 <= counts["fallback_steps"] <= expected + 2, counts
-    # the stopped controller answered the states queued meanwhile on SIGCONT: stale, not used
-    assert counts["stale_commands"] <= counts["fallback_steps"]
+    # on SIGCONT the controller took the states queued meanwhile at once and answered only the
+    # newest (the one the sim waits for), so no stale answers (one if the sim moved on just
+    # then); before, it answered every queued state in order
+    assert counts["stale_commands"] <= 1, counts
+    assert "fell behind: state" in procs_logs["lyapunov_controller"]
     resumed = next(e for e in events if e.kind == "command_resumed")
     timed_out = next(e for e in events if e.kind == "command_timeout")
     assert resumed.step - timed_out.step == counts["fallback_steps"]

@@ -185,6 +185,10 @@ class PeerNode:
     loop: HotLoop
     run: RunPeer
 
+    def after_messages(self) -> None:
+        """Called after each wait of the loop, once the messages it took are handled (a node
+        that answers only the newest of several queued states answers here)."""
+
 
 def run_controller_node(name: str, node_class) -> None:
     """`main` of a controller node: it only reacts to states, so it waits on its wait set until
@@ -204,6 +208,7 @@ def run_controller_node(name: str, node_class) -> None:
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)
+                    ctl.after_messages()
                 _linger_for_acks(ctl, 5.0)
                 sys.stderr.write(f"{name}: run over ({watch.reason}), stopping\n")
                 # once in a fresh-clone test run a controller hung after this line (in the

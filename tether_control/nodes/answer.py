@@ -65,9 +65,37 @@ class StateAnswerer(PeerNode):
     def output_publisher(self):
         return self.command_pub  # peer_ready once the commands reach their readers
 
+    _queued = None  # the newest accepted state not answered yet (a decoded tuple)
+    skipped_states = 0  # older states of the run left unanswered: the controller fell behind
+
     def on_state(self, data: bytes, info) -> None:
         """A state from the hot loop or the executor (`info`: the middleware's message info,
-        whose publisher id must be the sim's: a state from anyone else is not answered)."""
+        whose publisher id must be the sim's: a state from anyone else is not answered).
+        Accepted states wait in a queue of one, answered by `after_messages`: a controller that
+        fell behind (paused, slow) answers the newest state the loop took and skips the older
+        ones, whose steps the lock-step sim has given up on. A node that estimates answers
+        every measurement in order (its filter needs each)."""
+        decoded = self._accepted(data, info)
+        if decoded is None:
+            return
+        if self.estimate_out is not None:
+            self._answer(*decoded)
+            return
+        if self._queued is not None:
+            self.skipped_states += 1
+            if self.skipped_states == 1:
+                self.node.get_logger().warning(
+                    f"fell behind: state {self._queued[2]} skipped for a newer one (said once; "
+                    "only the newest queued state is answered)")
+        self._queued = decoded
+
+    def after_messages(self) -> None:
+        if self._queued is not None:
+            decoded, self._queued = self._queued, None
+            self._answer(*decoded)
+
+    def _accepted(self, data: bytes, info):
+        """The state's decoded fields if it is the served run's, from its sim; else None."""
         log = self.node.get_logger()
         coordinate_names, applied = (), ()
         try:
@@ -82,14 +110,20 @@ class StateAnswerer(PeerNode):
             if self.undecodable_states == 1:
                 log.warning(f"bytes on the state topic that are no state dropped: {exc} "
                             "(said once)")
-            return
+            return None
         if not self.run.accepts(run_id):
             if self.run.membership.dropped == 1:
                 log.warning(f"a state of run {run_id!r} ignored: this node serves run "
                             f"{self.run.run_id!r} (said once)")
-            return
+            return None
         if not self.run.from_sim(info):
-            return
+            return None
+        return (sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names, outputs,
+                applied)
+
+    def _answer(self, sec, nanosec, step, run_id, coordinate_names, q, q_dot, output_names,
+                outputs, applied) -> None:
+        log = self.node.get_logger()
         if output_names != self._output_names:  # the names of a run's states do not change
             self._output_names = tuple(output_names)
         time_s = (sec * 1_000_000_000 + nanosec) / 1e9
