@@ -28,6 +28,8 @@ def test_outcome_from_the_end_events_counts():
                                  undecodable_commands=5)])
     assert degraded["outcome"] == "degraded" and degraded["answered_steps"] == 9
     assert degraded["dropped_commands"] == {"undecodable_commands": 5}
+    late = run_outcome([_end("run_complete", steps=3, stale_commands=2)])
+    assert late["late_commands"] == 2
     assert "2 step(s) ran on the fallback" in degraded["why"]
     tolerated = run_outcome([_end("run_complete", steps=10, fallback_steps=2)], 2)
     assert tolerated["outcome"] == "complete"

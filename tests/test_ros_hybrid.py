@@ -137,7 +137,7 @@ def test_threshold_off_the_tether_is_named(tmp_path, request):
     spec_file = forged.write(tmp_path / "run_spec.json")
     with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
         procs.start("switch", SWITCH_MODULE, "-p", f"run_spec:={spec_file}")
-        assert procs.wait("switch", 60) == 1
+        assert procs.wait("switch", 60) == 2  # a bad parameter: the node could not start
         log = procs.log("switch")
     assert "parameter 'run_spec'" in log and "threshold_l1_m" in log, log
 

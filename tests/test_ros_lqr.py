@@ -107,7 +107,7 @@ def test_lqr_node_without_scenario_file_names_the_parameter(tmp_path, request):
         if proc.poll() is None:
             os.killpg(proc.pid, 9)
             proc.wait()
-    assert proc.returncode == 1 and "parameter 'scenario_file'" in stderr, stderr
+    assert proc.returncode == 2 and "parameter 'scenario_file'" in stderr, stderr
     assert not group_alive(proc.pid)
 
 
@@ -122,7 +122,7 @@ def test_lqr_node_bad_parameter_is_named(tmp_path, request, override, needle):
     pf.write_text(yaml.safe_dump({"lqr_controller": {"ros__parameters": params}}))
     with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
         procs.start("lqr", LQR_MODULE, "--params-file", str(pf))
-        assert procs.wait("lqr", 60) == 1
+        assert procs.wait("lqr", 60) == 2  # a bad parameter: the node could not start
         assert needle in procs.log("lqr"), procs.log("lqr")
 
 

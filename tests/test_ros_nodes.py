@@ -216,7 +216,7 @@ def test_sim_with_bad_scenario_file_names_the_parameter(tmp_path, request, conte
     if content is not None:
         path.write_text(content)
     code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={path}")
-    assert code == 1
+    assert code == 2
     assert "parameter 'scenario_file'" in out and str(path) in out
 
 
@@ -227,7 +227,7 @@ def test_a_params_file_rclpy_cannot_read_is_one_line_naming_it(tmp_path, request
     if kind == "malformed":
         path.write_text("sim: [unclosed\n")
     code, out = _run_node(tmp_path, request, SIM_MODULE, "--params-file", str(path))
-    assert code == 1 and "Traceback" not in out, out
+    assert code == 2 and "Traceback" not in out, out
     said = {"missing": "this one is missing", "directory": "this one is a directory",
             "malformed": "this one is not a ROS 2 params file"}[kind]
     assert f"parameter '--params-file' = '{path}'" in out and said in out, out
@@ -236,14 +236,14 @@ def test_a_params_file_rclpy_cannot_read_is_one_line_naming_it(tmp_path, request
 def test_sim_rejects_an_out_of_range_number(tmp_path, request):
     code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
                           "-p", "startup_settle_s:=-3.0")
-    assert code == 1 and "parameter 'startup_settle_s'" in out
+    assert code == 2 and "parameter 'startup_settle_s'" in out
 
 
 def test_sim_and_spec_from_two_sources_names_the_parameter(tmp_path, request):
     spec = load_scenario(RETRIEVAL).write(tmp_path / "run_spec.json")
     code, out = _run_node(tmp_path, request, SIM_MODULE, "-p", f"scenario_file:={RETRIEVAL}",
                           "-p", f"run_spec:={spec}")
-    assert code == 1 and "parameter 'scenario_file'" in out and "one source" in out
+    assert code == 2 and "parameter 'scenario_file'" in out and "one source" in out
 
 
 def test_startup_timeout_names_the_missing_nodes(tmp_path, request):
@@ -260,14 +260,14 @@ def test_startup_timeout_names_the_missing_nodes(tmp_path, request):
 def test_controller_with_a_stage_its_law_has_not_names_the_parameter(tmp_path, request):
     code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "-p",
                           f"scenario_file:={RETRIEVAL}", "-p", "stage:=thruster")
-    assert code == 1 and "parameter 'stage'" in out and "'lyapunov'" in out
+    assert code == 2 and "parameter 'stage'" in out and "'lyapunov'" in out
 
 
 def test_controller_of_an_uncontrolled_run_names_the_parameter(tmp_path, request):
     scenario = REPO / "config" / "scenarios" / "elevator_retrieval_uncontrolled_5ms.yaml"
     code, out = _run_node(tmp_path, request, "tether_control.nodes.scenario_controller", "-p",
                           f"scenario_file:={scenario}")
-    assert code == 1 and "parameter 'scenario_file'" in out and "uncontrolled" in out
+    assert code == 2 and "parameter 'scenario_file'" in out and "uncontrolled" in out
 
 
 def test_lqr_node_on_another_law_names_the_parameter(tmp_path, request):
@@ -275,12 +275,12 @@ def test_lqr_node_on_another_law_names_the_parameter(tmp_path, request):
     scenario_controller runs any."""
     code, out = _run_node(tmp_path, request, "tether_control.nodes.lqr_controller", "-p",
                           f"scenario_file:={RETRIEVAL}")
-    assert code == 1 and "parameter 'scenario_file'" in out and "controller lqr" in out
+    assert code == 2 and "parameter 'scenario_file'" in out and "controller lqr" in out
 
 
 def test_recorder_without_output_path_names_the_parameter(tmp_path, request):
     code, out = _run_node(tmp_path, request, RECORDER_MODULE)
-    assert code == 1 and "parameter 'output_path'" in out
+    assert code == 2 and "parameter 'output_path'" in out
 
 
 def test_shipped_params_files_load(tmp_path, request):
@@ -297,7 +297,7 @@ def test_shipped_params_files_load(tmp_path, request):
     assert set(p) <= {"use_sim_time", "scenario_file", "controller_name", "command_topic"}
     code, out = _run_node(tmp_path, request, CONTROLLER_MODULE, "--params-file",
                           str(params / "lyapunov_controller.yaml"), "-p", "stage:=nope")
-    assert code == 1 and "parameter 'stage'" in out  # the file loaded; the run resolved
+    assert code == 2 and "parameter 'stage'" in out  # the file loaded; the run resolved
 
 
 # ---- replay --------------------------------------------------------------------------------

@@ -1,9 +1,10 @@
 """What the TetherSim nodes share: exit codes, parameter declaration, signals, a fast wait loop.
 
 Exit codes (the runner and the tests rely on them):
-    0 run complete / clean stop, 1 bad parameter or scenario, 2 start-up timeout,
-    3 run aborted by the fallback policy, 4 simulation or internal error,
-    130 SIGINT, 143 SIGTERM.
+    0 run complete / clean stop, 2 the node could not start (a bad parameter or scenario,
+    said in one line naming the parameter, as `tethersim` says bad input; or its peers did not
+    appear: start-up timeout), 3 run aborted (fallback policy, lost or silent controller),
+    4 simulation or internal error, 130 SIGINT, 143 SIGTERM.
 
 The fast wait loop (`HotLoop`, a private wait set of the hot subscriptions) and the one place
 where rclpy internals are used live in tether_base/node/hot_loop.py.
@@ -33,7 +34,7 @@ __all__ = [
 ]
 
 EXIT_OK = 0
-EXIT_BAD_PARAMETER = 1
+EXIT_BAD_PARAMETER = 2  # like `tethersim`'s bad input (it was 1 before issue 19)
 EXIT_STARTUP_TIMEOUT = 2
 EXIT_ABORTED = 3
 EXIT_ERROR = 4

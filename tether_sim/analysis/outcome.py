@@ -47,6 +47,8 @@ def run_outcome(events, tolerated_fallback_steps: int = 0,
         "fallback_steps": fallback,
         "answered_steps": steps + 1 - fallback if end["kind"] == "run_complete" else None,
         "timeouts": int(values.get("timeouts", 0)),
+        # answers that came after their step was given up on, or for no step asked (stale)
+        "late_commands": int(values.get("stale_commands", 0)),
         "clipped_commands": int(values.get("clipped_commands", 0)),
         "rejected_commands": int(values.get("rejected_commands", 0)),
         "dropped_commands": {k: int(values[k]) for k in _DROPPED if values.get(k)},

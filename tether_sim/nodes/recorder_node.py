@@ -159,8 +159,8 @@ class RecorderNode:
                 }})
         except LogExistsError as exc:
             raise NodeParameterError(name, "output_path", output_path,
-                                     "a file that does not exist yet, or set overwrite "
-                                     f"({exc})") from None
+                                     "a file that does not exist yet, or -p overwrite:=true "
+                                     f"({str(exc).split(': pass overwrite')[0]})") from None
         with warnings.catch_warnings():
             # it warns when rclpy is initialized: here rclpy installed no handlers of its own
             # (SignalHandlerOptions.NO) and the loop wakes every 50 ms, so the handler runs
