@@ -69,16 +69,21 @@ CONTROLLER = '''
         name = "flaky"
         channel_names = ("tension_N", "thrust_out_of_plane_N")
 
-        def __init__(self, nan_steps):
-            self.nan_steps = set(nan_steps)
+        def __init__(self, nan_steps, late_steps=(), late_s=0.0):
+            self.nan_steps, self.late_steps, self.late_s = set(nan_steps), set(late_steps), late_s
 
         def command(self, observation):
+            if observation.step in self.late_steps:
+                import time
+
+                time.sleep(self.late_s)  # answers, but after the sim's timeout
             t = float("nan") if observation.step in self.nan_steps else 50.0
             return Command(self.channel_names, np.array([t, 0.0]), np.zeros(2, bool), "x")
 
 
     CONTROLLER = ControllerPlug(
-        name="flaky", build=lambda params, model, context: Flaky(params["nan_steps"]),
+        name="flaky", build=lambda params, model, context: Flaky(
+            params["nan_steps"], params.get("late_steps", ()), params.get("late_s", 0.0)),
         nodes=lambda params, model, context: [scenario_controller_node("flaky")])
 '''
 
@@ -182,3 +187,38 @@ def test_a_free_run_whose_commands_lag_is_degraded_with_their_ages(tmp_path, cap
     assert free["old_command_steps"] > steps / 10 and free["command_age_max_steps"] > 1
     assert "free-run steps per wall second" in printed and "lock-step" not in printed
     assert "free run, command age in steps" in printed
+
+
+@pytest.mark.ros
+def test_a_late_answer_and_nan_commands_over_ros_degrade_the_run_counted(tmp_path, monkeypatch,
+                                                                         request):
+    """Issue 19: one answer 2.5 s late against a 2 s timeout made the sim stop waiting (582
+    steps on the held command in 0.4 s); NaN commands were a fallback on every step with exit
+    0 and no count. Here (timeout 0.4 s, the answer to state 5 after 0.6 s, NaN at 9 and 10)
+    the run is lock-step again at step 6, degraded, every fallback step counted."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import domain_for
+
+    (tmp_path / "flaky_controller.py").write_text(textwrap.dedent(CONTROLLER))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # for the nodes the runner starts
+    data = yaml.safe_load(RETRIEVAL.read_text())
+    data["controller"] = {"name": "flaky_controller:CONTROLLER",
+                          "params": {"nan_steps": [9, 10], "late_steps": [5], "late_s": 0.6}}
+    data["run"].pop("duration_orbits", None)
+    data["run"].update(duration_s=60.0, command_timeout_s=0.4, fallback="hold_last")
+    data.pop("expect", None)
+    path = tmp_path / "flaky.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "runs"
+    code = main(["run", str(path), "--quiet", "--out", str(out), "--timeout", "90",
+                 "--domain-id", str(domain_for(request.node.nodeid))])
+    (folder,) = list(out.iterdir())
+    o = json.loads((folder / "metrics.json").read_text())["outcome"]
+    assert code == EXIT_DEGRADED, o
+    # step 5 timed out (its late answer is counted late), 9 and 10 were NaN: 3 fallback steps,
+    # the other 58 of 61 states answered in lock-step
+    assert (o["outcome"], o["steps"], o["fallback_steps"], o["timeouts"]) == (
+        "degraded", 60, 3, 1), o
+    assert o["answered_steps"] == 58 and o["late_commands"] == 1
+    assert list(o["answered_by"]) == ["flaky"]
