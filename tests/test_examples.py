@@ -166,6 +166,49 @@ def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrat
 
 
 @pytest.mark.ros
+def test_a_platform3d_controller_from_the_docs_takes_its_operating_point_from_the_wire(
+        examples_on_path, tmp_path, request):
+    """Issue 19: a user's node had to hard-code theta_eq and T_eq of platform3d. The example
+    (docs/protocol.md, "ModelDescription") reads them from /tether/model and closes the loop:
+    every state answered, and the first command is the PD law about the stationkeeping
+    equilibrium the model computes (tether_sim.models.platform3d.model)."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import NodeProcesses, domain_for, ros_env
+
+    import platform3d_pd_controller as pd
+    from tether_sim.analysis import RunData
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    data = yaml.safe_load((REPO / "config" / "scenarios" / "platform_transient_lqr.yaml")
+                          .read_text())
+    data["run"]["duration_s"] = 2000.0
+    data.pop("expect", None)
+    scenario = with_external_controller(parse_scenario(yaml.safe_dump(data)), "platform_pd")
+    path = tmp_path / "platform_pd.yaml"
+    path.write_text(scenario.source_yaml)
+    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
+        procs.start_command("platform_pd",
+                            [sys.executable, str(EXAMPLES / "platform3d_pd_controller.py")])
+        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
+        user_log = procs.log("platform_pd")
+    assert result.ok, (result.exit_codes, result.end_detail, user_log[-1500:])
+    run = RunData.from_log(result.mcap_path)
+    n_states = int(2000.0 / scenario.run.control_period_s) + 1
+    assert list(run.command_step) == list(range(n_states)), user_log[-1500:]
+    assert "holding stationkeeping equilibrium" in user_log
+    # every pitch command is the law about theta_eq (-0.037 rad): had the node held theta = 0
+    # the unclipped ones would be off by KP * 0.037 = 22 N m
+    e = scenario.build_model().equilibrium
+    raw = (-pd.KP_N_M_PER_RAD * (run.coordinate("theta") - e.theta_rad)
+           - pd.KD_N_M_S_PER_RAD * run.rate("theta"))
+    expected = np.clip(raw, -20.0, 20.0)  # torque_max_Nm (docs/protocol.md)
+    np.testing.assert_allclose(run.channel("torque_pitch_Nm"), expected, rtol=1e-12, atol=1e-12)
+    assert (np.abs(raw) < 20.0).sum() > n_states / 2  # most of them unclipped: the test bites
+    assert (run.channel("tension_modulation_N") == 0.0).all()
+
+
+@pytest.mark.ros
 def test_commands_to_a_scenario_without_controller_are_reported(examples_on_path, tmp_path,
                                                                 request):
     pytest.importorskip("rclpy")
