@@ -119,7 +119,11 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
                                rtol=0, atol=1e-9)
     # the retrieval scenario's numbers belong to its Lyapunov controller: not graded here
     rows = analyze_log(result.mcap_path, tmp_path / "analysis")["expectations"]
-    assert rows and all(row["ok"] is None and "lyapunov" in row["not_applicable"] for row in rows)
+    own = [r for r in rows if r["metric"] != "min_tension_N"]
+    assert own and all(r["ok"] is None and "lyapunov" in r["not_applicable"] for r in own)
+    # but a requirement on any controller (`controller: any`: a tether cannot push) is graded
+    (tension,) = [r for r in rows if r["metric"] == "min_tension_N"]
+    assert tension["ok"] is True and "not_applicable" not in tension
     assert not [n for n, pid in result.pids.items() if group_alive(pid)]
 
 

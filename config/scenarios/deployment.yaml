@@ -39,6 +39,7 @@ expect:
     tolerance: 0.01
     source: "closed form: at rest at the target T = 3 lambda_f = 3 (Abel: 'final requirement of 3 (216N)')"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -38,6 +38,7 @@ expect:
     tolerance: 0.01
     source: "Abel 2006, sec. 4.1.2: 'final requirement of 3 (216N)' (fig. 4.2); closed form T = 3 lambda_f at rest at the target (eq. 4.25)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -37,6 +37,7 @@ expect:
     tolerance: 1.5
     source: "Modi et al. 1993, sec. 5.2.2 / Fig. 11: station pitch libration reduced to about 10 deg (Fig. 10a: 18 deg)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -27,6 +27,7 @@ run:
   integrator: {rtol: 1.0e-9, atol: 1.0e-9, max_step_s: 1.0}
 expect:
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

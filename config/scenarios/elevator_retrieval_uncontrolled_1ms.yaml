@@ -22,6 +22,7 @@ expect:
     tolerance: 0.01
     source: "Modi et al. 1993, sec. 5.2.1: retrieval at 1 m/s 'requires 3.1 orbits'"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -37,6 +37,7 @@ expect:
     tolerance: 150.0
     source: "Modi et al. 1993, sec. 5.2.1: tensions 'with peaks reaching 2.8 kN' after the manoeuvre (Fig. 10a, 0-2 orbits); measured 2.89 kN (docs/elevator.md)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: max

@@ -32,6 +32,7 @@ expect:
     comparison: max
     source: "Modi et al. 1993, sec. 5.1.2 / Fig. 7: response as in Fig. 6 (equilibrium within about one orbit)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

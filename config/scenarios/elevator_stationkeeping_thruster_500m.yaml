@@ -31,6 +31,7 @@ expect:
     comparison: max
     source: "Modi et al. 1993, sec. 5.1 / Fig. 5: response essentially unchanged from Fig. 4 (damped within about one orbit)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

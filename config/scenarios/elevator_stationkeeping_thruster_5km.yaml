@@ -31,6 +31,7 @@ expect:
     comparison: max
     source: "Modi et al. 1993, sec. 5.1 / Fig. 4: the 5 deg disturbances are damped within about one orbit (angles below 10 % of the initial 10 deg)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

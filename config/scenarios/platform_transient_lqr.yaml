@@ -38,6 +38,7 @@ expect:
     comparison: min
     source: "note, Figs. 4-5: it takes much more time for the out-of-plane subsystem to reach equilibrium than for the in-plane subsystem (2 % settling band)"
   - metric: min_attitude_margin
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -36,10 +36,12 @@ expect:
     comparison: max
     source: "unforced (held tension, no torque): the Jacobi integral H + T l is conserved (docs/platform3d.md, Integrals)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0364764
     tolerance: 1.0e-6
     source: "zero modulation holds the stationkeeping tension of the nonlinear equilibrium, 3 m omega^2 (l_c - h1 sin theta_eq) = 0.036476 N (docs/platform3d.md)"
   - metric: min_attitude_margin
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -44,6 +44,7 @@ expect:
     tolerance: 0.01
     source: "closed form T = 3 lambda + K1 (lambda - lambda_f) at rest (Abel eq. 4.25); thesis reads 'about 4'; the first command, from the initial state: the same for every control period"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

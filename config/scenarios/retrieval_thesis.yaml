@@ -44,6 +44,7 @@ expect:
     tolerance: 0.01
     source: "Abel 2006, eq. 4.25 at rest: closed form T = 3 lambda + K1 (lambda - lambda_f) = 3.9207 (Table 1 gains); the thesis reads 'about 4' (fig. 4.1)"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

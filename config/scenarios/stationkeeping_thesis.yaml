@@ -35,6 +35,7 @@ expect:
     comparison: max
     source: "Abel 2006, sec. 4.1.2: 'converges back towards the stability point within 1.5 orbits' (fig. 4.3); settled = |theta|, |phi| below 1.5 deg (10 % of the perturbation) for good; continuous law"
   - metric: min_tension_N
+    controller: any  # a requirement on whatever controls the run
     value: 0.0
     tolerance: 0.0
     comparison: min

@@ -116,17 +116,22 @@ def compute_metrics(data: RunData, scenario=None) -> dict[str, Any]:
     return metrics
 
 
+ANY_CONTROLLER = "any"  # an expectation's `controller: any`
+
+
 def check_expectations(metrics: dict[str, Any], expectations,
                        controller: str | None = None) -> list[dict[str, Any]]:
     """One row per expectation: metric, measured, expected, tolerance, ok, source.
 
     An expectation that names another controller than the run's (`controller`, the scenario's
-    controller.name) is not graded: ok is None and `not_applicable` says why.
+    controller.name) is not graded: ok is None and `not_applicable` says why. `controller:
+    any` marks a requirement on whatever controls the run (a tether cannot push; the attitude
+    stays inside its limits): graded for every controller, an external node's too.
     """
     rows = []
     for e in expectations:
         measured = metrics.get(e.metric)
-        if e.controller is not None and e.controller != controller:
+        if e.controller not in (None, ANY_CONTROLLER) and e.controller != controller:
             rows.append({"metric": e.metric, "measured": measured, "expected": e.value,
                          "tolerance": e.tolerance, "comparison": e.comparison, "ok": None,
                          "source": e.source, "not_applicable":
