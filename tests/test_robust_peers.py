@@ -1,5 +1,5 @@
 """Robust peers (issue 19, item 4): garbage from a process that is no peer of the run, on /clock,
-/tether/events and /tether/state, is dropped and counted; it never crashes a node or stalls the
+/tether/events, /tether/state and /tether/command, is dropped and counted; it never crashes a node or stalls the
 start. Over ROS 2, real processes."""
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ def test_garbage_on_clock_events_and_state_is_dropped_and_the_run_completes(tmp_
     params = node_parameters(spec, str(spec.write(tmp_path / "run_spec.json")), str(mcap))
     files = write_params_files(params, tmp_path / "params")
     with NodeProcesses(ros_env(domain_for(request.node.nodeid)), tmp_path / "logs") as procs:
-        procs.start_command("rogue", [sys.executable, str(ROGUE), "clock,events,state", "90"])
+        procs.start_command("rogue", [sys.executable, str(ROGUE), "clock,events,state,command",
+                                      "90"])
         assert procs.wait_for_log("rogue", "rogue: publishing", 30.0), procs.log("rogue")
         procs.start("sim", SIM_MODULE, "--params-file", str(files["sim"]))
         assert procs.wait_for_log("rogue", "rogue: matched events", 30.0), procs.log("rogue")
@@ -53,4 +54,8 @@ def test_garbage_on_clock_events_and_state_is_dropped_and_the_run_completes(tmp_
     end = next(e for e in read_log(mcap)["/tether/events"] if e.kind == "run_complete")
     counts = dict(zip(end.value_names, end.values))
     assert counts["undecodable_events"] > 0 and counts["fallback_steps"] == 0
+    # bytes on /tether/command that are no command: counted, never an answer, no wait longer
+    # (issue 19: they counted as stale and kept the sim waiting 2 s a step once the
+    # controller was gone)
+    assert counts["undecodable_commands"] > 0 and counts["timeouts"] == 0
     assert counts["steps"] == spec.run.n_steps

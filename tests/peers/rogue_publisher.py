@@ -2,8 +2,8 @@
 
     python rogue_publisher.py TOPIC[,TOPIC...] DURATION_S
 
-Topics: `clock` (a rosgraph_msgs/Clock of -1 s, which rclpy's Time refuses), `events` and
-`state` (bytes of the topic's type that do not decode: a CDR header and noise). It publishes
+Topics: `clock` (a rosgraph_msgs/Clock of -1 s, which rclpy's Time refuses), `events`,
+`state` and `command` (bytes of the topic's type that do not decode: a CDR header and noise). It publishes
 bursts of 150 every 50 ms (3,000 a second at most), deeper than the contract's history of 100,
 says "rogue: publishing" when it starts and "rogue: matched <kind>" when that publisher first
 matched a subscriber.
@@ -15,7 +15,7 @@ import time
 
 import rclpy
 from rosgraph_msgs.msg import Clock
-from tether_msgs.msg import Event, TetherState
+from tether_msgs.msg import ActuatorCommand, Event, TetherState
 
 from tether_msgs_py.qos import qos_for_topic, to_rclpy
 
@@ -33,7 +33,8 @@ def main() -> None:
     rclpy.init()
     node = rclpy.create_node("rogue")
     types = {"clock": (Clock, "/clock"), "events": (Event, "/tether/events"),
-             "state": (TetherState, "/tether/state")}
+             "state": (TetherState, "/tether/state"),
+             "command": (ActuatorCommand, "/tether/command")}
     pubs = {k: node.create_publisher(types[k][0], types[k][1], to_rclpy(qos_for_topic(types[k][1])))
             for k in kinds}
     bad_clock = Clock()
