@@ -1,6 +1,6 @@
 """Robust peers (issue 19, item 4): garbage from a process that is no peer of the run, on /clock,
-/tether/events, /tether/state and /tether/command, is dropped and counted; it never crashes a node or stalls the
-start. Over ROS 2, real processes."""
+/tether/events, /tether/state and /tether/command, is dropped and counted; it never crashes a
+node or stalls the start. Over ROS 2, real processes."""
 
 from __future__ import annotations
 

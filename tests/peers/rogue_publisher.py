@@ -3,9 +3,9 @@
     python rogue_publisher.py TOPIC[,TOPIC...] DURATION_S
 
 Topics: `clock` (a rosgraph_msgs/Clock of -1 s, which rclpy's Time refuses), `events`,
-`state` and `command` (bytes of the topic's type that do not decode: a CDR header and noise). It publishes
-bursts of 150 every 50 ms (3,000 a second at most), deeper than the contract's history of 100,
-says "rogue: publishing" when it starts and "rogue: matched <kind>" when that publisher first
+`state` and `command` (bytes of the topic's type that do not decode: a CDR header and noise).
+It publishes bursts of 150 every 50 ms (3,000 a second at most), deeper than the contract's
+history of 100 (a burst stops early when a reliable writer's history is full), says "rogue: publishing" when it starts and "rogue: matched <kind>" when that publisher first
 matched a subscriber.
 """
 
@@ -48,7 +48,10 @@ def main() -> None:
             unmatched.discard(kind)
         for _ in range(BURST):
             for kind, pub in pubs.items():
-                pub.publish(bad_clock if kind == "clock" else _garbage())
+                try:
+                    pub.publish(bad_clock if kind == "clock" else _garbage())
+                except Exception:  # the writer's history is full (reliable): try next burst
+                    break
         time.sleep(PERIOD_S)
     node.destroy_node()
     rclpy.shutdown()
