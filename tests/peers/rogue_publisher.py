@@ -5,8 +5,9 @@
 Topics: `clock` (a rosgraph_msgs/Clock of -1 s, which rclpy's Time refuses), `events`,
 `state` and `command` (bytes of the topic's type that do not decode: a CDR header and noise).
 It publishes bursts of 150 every 50 ms (3,000 a second at most), deeper than the contract's
-history of 100 (a burst stops early when a reliable writer's history is full), says "rogue: publishing" when it starts and "rogue: matched <kind>" when that publisher first
-matched a subscriber.
+history of 100 (a burst stops early when a reliable writer's history is full), says "rogue:
+publishing" when it starts and "rogue: matched <kind>" when that publisher first matched a
+subscriber.
 """
 
 import os
