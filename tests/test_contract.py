@@ -39,7 +39,7 @@ def _snapshot(**extra):
         semi_major_axis=6.878e6, eccentricity=0.0, energy=-1.0, angular_momentum=2.0,
         output_names=("orbit_rate_rad_s",), outputs=np.array([0.00113]),
         input_names=("tension_N", "thrust_out_of_plane_N"), run_id="0123abcd",
-        applied_inputs=np.array([340.0, 0.0]), **extra)
+        applied_inputs=np.array([340.0, 0.0]), applied_command_step=11, **extra)
 
 
 def _rosbags_decode(data: bytes, msg_dir: Path | None):
@@ -89,6 +89,7 @@ def test_the_shipped_definition_matches_an_independent_decoder():
     assert (header.stamp.sec, header.stamp.nanosec, header.frame_id) == (3, 500, "lvlh")
     assert decoded.tension.tolist() == [350.0] and decoded.true_anomaly == 0.25
     assert decoded.run_id == "0123abcd" and decoded.applied_inputs.tolist() == [340.0, 0.0]
+    assert decoded.applied_command_step == 11
     assert cdr.decode_state_inputs(data) == (3, 500, 12, "0123abcd", tuple(snap.q.tolist()),
                                              tuple(snap.q_dot.tolist()), ["orbit_rate_rad_s"],
                                              (0.00113,))

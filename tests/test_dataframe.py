@@ -56,7 +56,8 @@ def test_one_row_per_step_with_the_documented_columns(retrieval):
         "energy_J", "angular_momentum_kg_m2_s", "orbit_rate_rad_s", "subsatellite_altitude_m",
         "mode", "answers", "cmd_tension_N", "cmd_thrust_out_of_plane_N",
         "cmd_tension_N_saturated", "cmd_thrust_out_of_plane_N_saturated",
-        "applied_tension_N", "applied_thrust_out_of_plane_N"]
+        "applied_tension_N", "applied_thrust_out_of_plane_N", "applied_command_step",
+        "command_age_steps"]
     np.testing.assert_array_equal(df["step"], data.step)
     np.testing.assert_array_equal(df["time_s"], data.time_s)
     for name in data.coordinate_names:
@@ -148,6 +149,9 @@ def test_applied_inputs_are_what_the_sim_integrated_over_each_period(retrieval):
         np.testing.assert_array_equal(df[f"applied_{name}"][:-1], df[f"cmd_{name}"][:-1])
         assert np.isnan(df[f"applied_{name}"].iloc[-1])
     assert df["applied_tension_N"].abs().max() > 0
+    # lock-step: period k integrated command k, age 0 (TetherState.applied_command_step)
+    assert list(df["applied_command_step"][:-1]) == list(data.step[:-1])
+    assert (df["command_age_steps"][:-1] == 0).all() and pd.isna(df["command_age_steps"].iloc[-1])
 
 
 def test_a_clipped_command_shows_what_was_sent_and_what_was_applied(retrieval):

@@ -56,6 +56,7 @@ TETHER_STATE_FIELDS = {
     "outputs": "sequence<double>",
     "input_names": "sequence<string>",
     "applied_inputs": "sequence<double>",
+    "applied_command_step": "int64",
 }
 ACTUATOR_COMMAND_FIELDS = {
     "header": "std_msgs/Header",

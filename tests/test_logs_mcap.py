@@ -87,6 +87,7 @@ def state_msg(step: int) -> dict:
         "outputs": [0.0011313, -0.0],
         "input_names": ["tension_N", "thrust_out_of_plane_N"],
         "applied_inputs": [1.5e3 * max(step - 1, 0), -0.0],
+        "applied_command_step": step - 1,
     }
 
 

@@ -181,12 +181,20 @@ def test_a_free_run_whose_commands_lag_is_degraded_with_their_ages(tmp_path, cap
     assert 0 < outcome["answered_by"]["lyapunov_controller"] <= outcome["steps"] + 1
     free = outcome["free_run"]
     steps = outcome["steps"]
-    # states 1..steps each counted once (state 0 goes out before any answer can arrive)
+    # the periods after states 1..steps-1 each counted once (state 0 goes out before any
+    # answer can arrive; the last state is never integrated)
     assert (free["command_age_0_steps"] + free["command_age_1_steps"] + free["old_command_steps"]
-            + free["uncommanded_steps"] + outcome["fallback_steps"]) == steps
+            + free["uncommanded_steps"] + outcome["fallback_steps"]) == steps - 1
     assert free["old_command_steps"] > steps / 10 and free["command_age_max_steps"] > 1
     assert "free-run steps per wall second" in printed and "lock-step" not in printed
     assert "free run, command age in steps" in printed
+    # and per step, in the log: which step's command each period integrated, and its age
+    from tether_sim.analysis import RunData
+
+    (log,) = folder.glob("*.mcap")
+    ages = RunData.from_log(log).to_dataframe()["command_age_steps"].dropna()
+    assert int((ages > 1).sum()) == free["old_command_steps"]
+    assert int(ages.max()) == free["command_age_max_steps"]
 
 
 @pytest.mark.ros

@@ -48,6 +48,7 @@ class StateSnapshot:
     # set by the Plant, not the model: the run's id and the input integrated up to this state
     run_id: str = ""
     applied_inputs: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    applied_command_step: int = -1  # the step whose command gave applied_inputs (-1: none)
 
     def output(self, name: str) -> float:
         """Value of one named extra output (KeyError naming the known names if absent)."""

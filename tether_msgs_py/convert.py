@@ -54,6 +54,7 @@ def state_to_dict(s) -> dict[str, Any]:
         "outputs": _floats(s.outputs),
         "input_names": list(s.input_names),
         "applied_inputs": _floats(s.applied_inputs),
+        "applied_command_step": int(s.applied_command_step),
     }
 
 

@@ -39,3 +39,8 @@ string[] input_names
 # The input integrated over the control period that ended at this state, in input_names order
 # (zeros at step 0): what the sim took, after its gate, so a log can be re-integrated.
 float64[] applied_inputs
+
+# The step whose command was integrated over that period (its input is applied_inputs): k-1 in
+# lock-step; in free run the latest answer's step, which may be older. -1 at step 0 and where no
+# command's input was (a fallback, the zero input before the first command).
+int64 applied_command_step

@@ -22,6 +22,10 @@
                                               last row): the truth when a command was
                                               clipped, replaced by a fallback or, in free run,
                                               an older step's
+    applied_command_step, command_age_steps   the step whose command gave applied_<input>
+                                              over period k, and k minus it (0 in lock-step;
+                                              older in a free run whose controller lags);
+                                              <NA> where no command's input was (fallback)
 
 The units of the coordinates and rates, and the names of the rates, come from the run's model
 description (/tether/model in the log: the model's own `coordinate_units` and `rate_names`); a
@@ -39,6 +43,8 @@ from __future__ import annotations
 
 import importlib
 from pathlib import Path
+
+import numpy as np
 
 from tether_base.model_description import KNOWN_COORDINATE_UNITS
 
@@ -110,6 +116,7 @@ def run_dataframe(data):
     names = [n for n, _ in columns] + ["mode", "answers"]
     names += [f"cmd_{c}" for c in data.command_channels]
     names += [f"cmd_{c}_saturated" for c in data.command_channels] + list(applied)
+    names += ["applied_command_step", "command_age_steps"] if applied else []
     clashes = sorted({n for n in names if names.count(n) > 1})
     if clashes:  # one column would silently replace the other
         raise ValueError(f"column names clash in the {data.model} run: {', '.join(clashes)}")
@@ -131,6 +138,12 @@ def run_dataframe(data):
     frame["answers"] = frame["answers"].fillna(0).astype("Int64")
     if applied:
         applied["step"] = data.step - 1  # state k+1's inputs were integrated over period k
+        source = data.applied_command_step
+        missing = source < 0  # no command's input: <NA>
+        applied["applied_command_step"] = pd.arrays.IntegerArray(source.astype(np.int64),
+                                                                 missing)
+        applied["command_age_steps"] = pd.arrays.IntegerArray(
+            (data.step - 1 - source).astype(np.int64), missing)
         frame = frame.merge(pd.DataFrame(applied), on="step", how="left",
                             validate="many_to_one", sort=False)
     frame.attrs["model"] = data.model

@@ -81,6 +81,9 @@ class RunData:
     # the run's /tether/model (ModelDescription fields as a dict; {} in logs without it): the
     # coordinates' units, what q_dot holds, input limits, the operating point
     model_description: dict = field(default_factory=dict)
+    # per state, TetherState.applied_command_step: the step whose command gave applied_inputs
+    # (-1: none, or a log older than the field)
+    applied_command_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
@@ -157,6 +160,8 @@ class RunData:
             run_id=run_id,
             foreign_messages=foreign,
             applied_inputs=_applied_inputs(states, tuple(_get(first, "input_names", ()))),
+            applied_command_step=np.array([int(_get(m, "applied_command_step", -1))
+                                           for m in states], dtype=np.int64),
             model_description=_description(model_descriptions, run_id,
                                            tuple(_get(first, "coordinate_names"))),
             **_estimates([m for m in estimates if str(_get(m, "run_id", "")) == run_id]),

@@ -52,6 +52,9 @@ class CommandPolicy:
         self.timeouts = 0  # lock-step waits that ran out
         self.fallback_steps = 0  # steps integrated with the fallback instead of a command
         self.answered_steps = 0  # lock-step: steps whose own command arrived (gated or not)
+        # the step of the command whose input the last decision integrates (-1: none, e.g. a
+        # fallback); TetherState.applied_command_step of the next state
+        self.integrated_step = -1
         self._want_step = -1
         self._timed_out_step = -1
         self._command: Offered | None = None
@@ -105,6 +108,7 @@ class CommandPolicy:
     def decide(self, step: int) -> GateDecision:
         """Lock-step: the input for the period after state `step`."""
         cmd = self._command
+        self.integrated_step = -1
         if cmd is None:
             self.fallback_steps += 1
             decision = self.gate.missing(self.timeout_s)
@@ -117,6 +121,8 @@ class CommandPolicy:
         decision = self.gate.accept(cmd[1], cmd[2])
         if not decision.from_command:
             self.fallback_steps += 1
+        else:
+            self.integrated_step = int(cmd[0])
         return _with_events(decision, resumed)
 
     # ---- free-run ------------------------------------------------------------------------
@@ -133,10 +139,12 @@ class CommandPolicy:
         """Free-run: the input held over the period after state `step` (module docstring)."""
         fallback_before = self.fallback_steps
         decision = self._free_run_input(now_wall_s, started_wall_s)
+        self.integrated_step = -1
         if self.fallback_steps > fallback_before:
             pass  # counted as a fallback step
         elif self._held_step is not None:  # a command's input, new or held
             self.command_ages[max(int(step) - self._held_step, 0)] += 1
+            self.integrated_step = self._held_step
         elif step > 0:  # no command's input; step 0 goes before any answer can arrive
             self.uncommanded_steps += 1
         return decision

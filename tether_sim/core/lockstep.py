@@ -132,6 +132,9 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
             ports.sleep_until(started + k * settings.pace_s)
         policy.expect(k)
         ports.publish_state(snap)
+        if k == total and settings.mode != "lockstep":
+            ports.poll()  # free run: the final state is never integrated, nothing to decide
+            break
         decision = _decide(k, gate, policy, settings, ports, started)
         for ev in decision.events:
             ports.emit(snap.step, snap.time_s, ev)
@@ -149,6 +152,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
         if decision.u is None:
             reason = "fallback_abort"
             break
+        plant.applied_command_step = policy.integrated_step if settings.controlled else -1
         try:
             events = plant.advance(decision.u)
         except SimulationError as exc:

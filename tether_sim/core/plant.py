@@ -55,6 +55,8 @@ class Plant:
                                      f"names of states {list(model.state_names)}")
         self._impulses = sorted(impulses, key=lambda i: i.time_s)
         self.total_steps = 0  # accepted integrator steps, for diagnostics
+        # the step whose command the held input came from (-1: none); the loop sets it
+        self.applied_command_step = -1
         self.stopped: Event | None = None  # the event that ended the run (model hook)
         self.initial_events = self.apply_due_impulses()
 
@@ -71,6 +73,7 @@ class Plant:
         snap = self.model.snapshot(self.step, self.t, self.x, self.u)
         snap.run_id = self.run_id
         snap.applied_inputs = self.u.copy()
+        snap.applied_command_step = self.applied_command_step
         return snap
 
     def apply_due_impulses(self) -> list[Event]:
