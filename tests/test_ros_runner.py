@@ -169,10 +169,13 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
     end = next(e for e in events if e.kind == "run_complete")
     counts = dict(zip(end.value_names, end.values))
     assert counts["steps"] == scenario.run.n_steps
-    # every step of the pause was waited for (0.5 s each): about paused_s / timeout_s of them
+    # every step of the pause was waited for (0.5 s each): about paused_s / timeout_s of them,
+    # and a few more on a loaded machine: a state the stopped reader missed is re-sent on the
+    # writer's next heartbeat (Fast DDS: 3 s), measured once 15 where 10 were expected
     expected = paused_s / timeout_s
+    heartbeat_steps = 3.0 / timeout_s
     assert counts["timeouts"] == counts["fallback_steps"]
-    assert expected - 2 <= counts["fallback_steps"] <= expected + 2, counts
+    assert expected - 2 <= counts["fallback_steps"] <= expected + heartbeat_steps + 2, counts
     # on SIGCONT the controller took the states queued meanwhile at once and answered only the
     # newest (the one the sim waits for), so no stale answers (one if the sim moved on just
     # then); before, it answered every queued state in order
