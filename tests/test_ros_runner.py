@@ -170,8 +170,8 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
     counts = dict(zip(end.value_names, end.values))
     assert counts["steps"] == scenario.run.n_steps
     # every step of the pause was waited for (0.5 s each): about paused_s / timeout_s of them,
-    # and a few more on a loaded machine: a state the stopped reader missed is re-sent on the
-    # writer's next heartbeat (Fast DDS: 3 s), measured once 15 where 10 were expected
+    # and a few more on a loaded machine (probably a state the stopped reader missed, re-sent on the
+    # writer's next heartbeat, 3 s in Fast DDS): measured once 15 where 10 were expected
     expected = paused_s / timeout_s
     heartbeat_steps = 3.0 / timeout_s
     assert counts["timeouts"] == counts["fallback_steps"]
