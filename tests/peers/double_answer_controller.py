@@ -8,9 +8,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "examples"))
 
-import rclpy  # noqa: E402
-from rclpy.executors import ExternalShutdownException  # noqa: E402
-
+import pd_tension_controller  # noqa: E402
 from pd_tension_controller import PdTensionNode  # noqa: E402
 
 
@@ -29,17 +27,7 @@ class DoubleAnswerNode(PdTensionNode):
         self.pub.publish = twice
 
 
-def main() -> None:
-    rclpy.init()
-    node = DoubleAnswerNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-
-
 if __name__ == "__main__":
-    main()
+    # the example's own main, spinning this node instead of its PdTensionNode
+    pd_tension_controller.PdTensionNode = DoubleAnswerNode
+    pd_tension_controller.main()
