@@ -170,12 +170,12 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
     counts = dict(zip(end.value_names, end.values))
     assert counts["steps"] == scenario.run.n_steps
     # every step of the pause was waited for (0.5 s each): about paused_s / timeout_s of them,
-    # and a few more on a loaded machine (probably a state the stopped reader missed, re-sent on the
-    # writer's next heartbeat, 3 s in Fast DDS): measured once 15 where 10 were expected
+    # plus the steps a loaded machine takes to schedule the woken controller: measured 10 when
+    # idle, 13 beside two CPU hogs, 15 once in a full-suite run; the bound allows 3 s of it
     expected = paused_s / timeout_s
-    heartbeat_steps = 3.0 / timeout_s
+    wake_up_steps = 3.0 / timeout_s
     assert counts["timeouts"] == counts["fallback_steps"]
-    assert expected - 2 <= counts["fallback_steps"] <= expected + heartbeat_steps + 2, counts
+    assert expected - 2 <= counts["fallback_steps"] <= expected + wake_up_steps + 2, counts
     # on SIGCONT the controller took the states queued meanwhile at once and answered only the
     # newest (the one the sim waits for), so no stale answers (one if the sim moved on just
     # then); before, it answered every queued state in order

@@ -6,9 +6,9 @@ import time
 
 from tether_base.node.parameters import NodeParameterError, declare
 from tether_base.node.publisher_names import participant_of
-from tether_msgs_py.cdr import CdrError, decode_event_identity
 from tether_base.run_identity import (NODE_ERROR, PEER_READY, RUN_END_KINDS, RUN_ID_PARAMETER,
                                       RUN_WAITING, RunMembership, check_run_id, outputs_matched)
+from tether_msgs_py.cdr import CdrError, decode_event_identity
 
 __all__ = ["RunPeer"]
 
@@ -46,7 +46,7 @@ class RunPeer:
         self.end_at = None
         self.end_kind = ""
         self.reason = ""
-        self._seen_at = None  # when a state publisher was last in the graph
+        self._seen_at = None  # when the sim was last in the graph as a state publisher
         self._next_check = 0.0
         self._outputs = tuple(outputs)
         self.output_patience_s = output_patience_s

@@ -15,18 +15,11 @@ carries the counts; this module only reads them, so `tethersim run` (either path
 
 from __future__ import annotations
 
+from tether_sim.core.end_counts import (COMMANDS_FROM_NODE, DROPPED_COMMANDS, DROPPED_MESSAGES,
+                                        FREE_RUN_COUNTS)
+
 COMPLETE, DEGRADED, FAILED = "complete", "degraded", "failed"
 END_KINDS = ("run_complete", "run_aborted")
-# the end event's counts of commands that answered no step, by reason
-_DROPPED = ("stale_commands", "undecodable_commands", "foreign_run_commands",
-            "unexpected_publisher_commands")
-# messages of other topics a node dropped (bytes that are no message of the topic's type)
-_DROPPED_MESSAGES = ("undecodable_events",)
-_FROM_NODE = "commands_from_node:"  # tether_sim.nodes.sim_node.COMMANDS_FROM_NODE
-# a free run's end event: the ages of the commands it integrated (tether_sim.core.lockstep)
-_FREE_RUN = ("uncommanded_steps", "old_command_steps", "command_age_0_steps",
-             "command_age_1_steps", "command_age_max_steps", "command_age_mean_steps")
-
 __all__ = ["COMPLETE", "DEGRADED", "FAILED", "run_outcome", "outcome_line"]
 
 
@@ -51,11 +44,11 @@ def run_outcome(events, tolerated_fallback_steps: int = 0,
         "late_commands": int(values.get("stale_commands", 0)),
         "clipped_commands": int(values.get("clipped_commands", 0)),
         "rejected_commands": int(values.get("rejected_commands", 0)),
-        "dropped_commands": {k: int(values[k]) for k in _DROPPED if values.get(k)},
-        "dropped_messages": {k: int(values[k]) for k in _DROPPED_MESSAGES if values.get(k)},
+        "dropped_commands": {k: int(values[k]) for k in DROPPED_COMMANDS if values.get(k)},
+        "dropped_messages": {k: int(values[k]) for k in DROPPED_MESSAGES if values.get(k)},
         # the nodes whose commands the sim admitted, named from the graph (over ROS 2 only)
-        "answered_by": {k[len(_FROM_NODE):]: int(v) for k, v in values.items()
-                        if k.startswith(_FROM_NODE)},
+        "answered_by": {k[len(COMMANDS_FROM_NODE):]: int(v) for k, v in values.items()
+                        if k.startswith(COMMANDS_FROM_NODE)},
         "tolerated_fallback_steps": int(tolerated_fallback_steps),
     }
     if end["kind"] != "run_complete":
@@ -64,7 +57,7 @@ def run_outcome(events, tolerated_fallback_steps: int = 0,
     if missing:
         return {"outcome": FAILED, "why": missing, **out}
     if "old_command_steps" in values:  # a free run: how old the integrated commands were
-        out["free_run"] = {k: values[k] for k in _FREE_RUN if k in values}
+        out["free_run"] = {k: values[k] for k in FREE_RUN_COUNTS if k in values}
     open_loop = int(values.get("old_command_steps", 0) + values.get("uncommanded_steps", 0))
     if fallback + open_loop > tolerated_fallback_steps:
         parts = [f"{fallback} step(s) ran on the fallback, not on the controller's command"

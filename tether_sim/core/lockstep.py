@@ -33,6 +33,7 @@ from tether_base.errors import SimulationError
 from tether_base.events import Event
 from tether_sim.core.command_gate import CommandGate, GateDecision
 from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.core.end_counts import FREE_RUN_COUNTS
 from tether_sim.core.plant import Plant
 
 __all__ = ["LoopPorts", "LoopSettings", "LoopOutcome", "run_lockstep", "RUN_STARTED",
@@ -152,7 +153,7 @@ def run_lockstep(plant: Plant, gate: CommandGate, policy: CommandPolicy, setting
         if decision.u is None:
             reason = "fallback_abort"
             break
-        plant.applied_command_step = policy.integrated_step if settings.controlled else -1
+        plant.applied_command_step = policy.integrated_step  # -1 when uncontrolled
         try:
             events = plant.advance(decision.u)
         except SimulationError as exc:
@@ -244,9 +245,7 @@ def _free_run_counts(policy: CommandPolicy) -> dict[str, float]:
     """How old the commands a free run integrated were (tether_sim.core.command_policy)."""
     ages = policy.command_ages
     n = sum(ages.values())
-    return {"uncommanded_steps": float(policy.uncommanded_steps),
-            "old_command_steps": float(policy.old_command_steps),
-            "command_age_0_steps": float(ages.get(0, 0)),
-            "command_age_1_steps": float(ages.get(1, 0)),
-            "command_age_max_steps": float(max(ages, default=0)),
-            "command_age_mean_steps": (sum(a * c for a, c in ages.items()) / n if n else 0.0)}
+    values = (policy.uncommanded_steps, policy.old_command_steps, ages.get(0, 0),
+              ages.get(1, 0), max(ages, default=0),
+              sum(a * c for a, c in ages.items()) / n if n else 0.0)
+    return {name: float(v) for name, v in zip(FREE_RUN_COUNTS, values, strict=True)}

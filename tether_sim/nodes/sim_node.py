@@ -46,6 +46,7 @@ from tether_msgs_py.topics import (CLOCK_TOPIC, COMMAND_TOPIC, EVENTS_TOPIC, MEA
 from tether_sim.core.command_admission import CommandAdmission
 from tether_sim.core.command_gate import CommandGate
 from tether_sim.core.command_policy import CommandPolicy
+from tether_sim.core.end_counts import COMMANDS_FROM_NODE, UNDECODABLE_EVENTS
 from tether_sim.core.lockstep import RUN_ABORTED, LoopSettings, run_lockstep
 from tether_sim.core.measurement import Sensor
 from tether_sim.core.plant import build_plant
@@ -53,7 +54,6 @@ from tether_sim.core.plant import build_plant
 __all__ = ["SimNode", "main", "NODE_NAME"]
 
 NODE_NAME = SIM_NODE
-COMMANDS_FROM_NODE = "commands_from_node:"  # + node name: an end-event count (outcome.py)
 _EXIT_CODES = {"": EXIT_OK, "fallback_abort": EXIT_ABORTED, "model_stop": EXIT_ABORTED,
                "controller_lost": EXIT_ABORTED, "controller_silent": EXIT_ABORTED,
                "simulation_error": EXIT_ERROR}
@@ -157,7 +157,7 @@ class SimNode:
         # this node's counts for the end event: messages of other topics dropped (bytes on
         # /tether/events that are no Event) and, per node name from the graph, the commands
         # admitted (commands_from_node:<name>): who answered, not what a command says it is
-        self.end_counts = {"undecodable_events": 0}
+        self.end_counts = {UNDECODABLE_EVENTS: 0}
         # states and clock go out as CDR bytes (see tether_msgs_py.cdr: no message objects)
         self._state_encoder = None
         self.clock_bytes = b""
@@ -208,8 +208,8 @@ class SimNode:
         try:
             run_id, kind, source = decode_event_identity(data)
         except CdrError:
-            self.end_counts["undecodable_events"] += 1
-            if self.end_counts["undecodable_events"] == 1:
+            self.end_counts[UNDECODABLE_EVENTS] += 1
+            if self.end_counts[UNDECODABLE_EVENTS] == 1:
                 self._log(f"warning: bytes on {EVENTS_TOPIC} that are no Event dropped "
                           "(said once; counted at the end)")
             return
