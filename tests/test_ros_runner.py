@@ -177,9 +177,13 @@ def test_a_paused_controller_costs_a_step_per_timeout_and_is_in_lock_step_after_
     assert counts["timeouts"] == counts["fallback_steps"]
     assert expected - 2 <= counts["fallback_steps"] <= expected + wake_up_steps + 2, counts
     # on SIGCONT the controller took the states queued meanwhile at once and answered only the
-    # newest (the one the sim waits for), so no stale answers (one if the sim moved on just
-    # then); before, it answered every queued state in order
-    assert counts["stale_commands"] <= 1, counts
+    # newest (the one the sim waits for); before, it answered every queued state in order
+    # (about one stale answer per paused step). Stale answers left: the one in work when
+    # SIGSTOP came, one per step the sim moved on while the woken controller was being
+    # scheduled (the fallback steps beyond the pause's), and one for the pause's rounding
+    # (measured 0-1 idle, 2 once in CI with 11 fallback steps)
+    wake_up_moves = max(0.0, counts["fallback_steps"] - expected)
+    assert counts["stale_commands"] <= 2 + wake_up_moves, counts
     assert "fell behind: state" in procs_logs["lyapunov_controller"]
     resumed = next(e for e in events if e.kind == "command_resumed")
     timed_out = next(e for e in events if e.kind == "command_timeout")

@@ -457,9 +457,11 @@ def _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor
     recorded_topics = set(recorded.parameters.get("topics") or ()) if recorded else set()
     steps = int(values.get("steps", 0))
     wall = float(values.get("wall_time_s", runner_wall_s))
-    # one that left just before the end event reached the runner cost no step: only a
-    # departure the sim felt (fallback steps) is a controller that did not finish
-    felt = float(values.get("fallback_steps", 0.0)) > 0 or kind != "run_complete"
+    # a controller that leaves mid-run ends it (the sim's graph check: "controller lost"), so
+    # with run_complete every exit the runner saw before the end event came after the last
+    # answer (the controller saw the end first); fallback steps are no sign of it (a late
+    # answer has them too)
+    felt = kind != "run_complete"
     return RosRunResult(
         run_dir=run_dir, mcap_path=mcap_path, exit_codes=exit_codes, wall_time_s=wall,
         steps=steps, steps_per_s=steps / wall if wall > 0 else 0.0, domain_id=domain,
