@@ -54,7 +54,7 @@ def test_one_row_per_step_with_the_documented_columns(retrieval):
         "step", "time_s", "theta_rad", "phi_rad", "r_m", "theta_dot_rad_s", "phi_dot_rad_s",
         "r_dot_m_s", "tension_tether_N", "length_tether_m", "unstretched_length_tether_m",
         "energy_J", "angular_momentum_kg_m2_s", "orbit_rate_rad_s", "subsatellite_altitude_m",
-        "mode", "answers", "cmd_tension_N", "cmd_thrust_out_of_plane_N",
+        "mode", "command_node", "answers", "cmd_tension_N", "cmd_thrust_out_of_plane_N",
         "cmd_tension_N_saturated", "cmd_thrust_out_of_plane_N_saturated",
         "applied_tension_N", "applied_thrust_out_of_plane_N", "applied_command_step",
         "command_age_steps"]
@@ -114,6 +114,35 @@ def test_commands_are_joined_on_step_not_by_position(retrieval):
     for row in [3] + list(range(8, data.step.size)):  # no command for these steps
         assert np.isnan(df.loc[row, "cmd_tension_N"]) and pd.isna(df.loc[row, "mode"])
         assert pd.isna(df.loc[row, "cmd_tension_N_saturated"])
+
+
+def test_the_integrated_node_s_answer_is_shown_when_another_node_answered_first(retrieval):
+    """Issue 19: the recorder keeps every command of the run with its publisher. A node the
+    sim does not take commands from ('rogue') answers step 2 before the controller: the row
+    shows the controller's answer (the one integrated), names its node, and counts both."""
+    data = retrieval
+    k = np.array([0, 1, 2, 2, 3])
+    values = data.command_values[k].copy()
+    values[2] = [-9.0, -9.0]  # the rogue's, first in the log
+    publishers = ("lyapunov_controller", "lyapunov_controller", "rogue", "lyapunov_controller",
+                  "lyapunov_controller")
+    both = dataclasses.replace(
+        data, command_step=data.command_step[k], command_values=values,
+        command_saturated=data.command_saturated[k],
+        command_modes=[data.command_modes[i] for i in k], command_publisher=publishers,
+        integrated_node="lyapunov_controller")
+    df = both.to_dataframe()
+    assert df.loc[2, "cmd_tension_N"] == data.command_values[2, 0]
+    assert df.loc[2, "command_node"] == "lyapunov_controller" and df.loc[2, "answers"] == 2
+    # a step only another node answered shows no command: the sim integrated none of it
+    only_rogue = dataclasses.replace(both, command_publisher=publishers[:3] + (
+        "rogue", "lyapunov_controller")).to_dataframe()
+    assert np.isnan(only_rogue.loc[2, "cmd_tension_N"]) and only_rogue.loc[2, "answers"] == 2
+    assert pd.isna(only_rogue.loc[2, "command_node"])
+    assert only_rogue.loc[3, "command_node"] == "lyapunov_controller"
+    # without the record (an in-process log) the first in the log is shown, its node unknown
+    unknown = dataclasses.replace(both, command_publisher=(), integrated_node="").to_dataframe()
+    assert unknown.loc[2, "cmd_tension_N"] == -9.0 and pd.isna(unknown.loc[2, "command_node"])
 
 
 def test_elevator_lengths_in_m_angles_in_rad(elevator):
@@ -240,8 +269,10 @@ def _assert_round_trip(df: pd.DataFrame, back: pd.DataFrame):
     assert list(back.columns) == list(df.columns)
     assert len(back) == len(df)
     for col in df.columns:
-        if col == "mode" or col.endswith("_saturated"):
-            assert list(back[col].astype(object)) == list(df[col].astype(object)), col
+        if col in ("mode", "command_node") or col.endswith("_saturated"):
+            def cells(series):  # a missing cell is NA in the frame, NaN read back
+                return [None if pd.isna(v) else v for v in series.astype(object)]
+            assert cells(back[col]) == cells(df[col]), col
         else:
             np.testing.assert_array_equal(back[col].to_numpy(), df[col].to_numpy(), err_msg=col)
 

@@ -170,6 +170,61 @@ def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrat
 
 
 @pytest.mark.ros
+def test_wrong_channels_a_short_array_and_another_node_s_commands_are_counted_and_recorded(
+        examples_on_path, tmp_path, request):
+    """Issue 19: commands with wrong channel names ran the run on fallbacks with exit 0 and no
+    count; one with the wrong array length made the log unreadable (`ValueError: setting an
+    array element with a sequence`); the recorder kept only the controller's commands and no
+    publisher. Here the controller sends wrong channels at step 5 and one value too few at
+    step 8, and a second node (rogue_commander) sends every step a command with the run's id
+    first: the run is degraded with exactly those 2 fallback steps, the log reads, every
+    command is in it with its publisher, and each row shows the controller's command."""
+    pytest.importorskip("rclpy")
+    from ros_helpers import NodeProcesses, domain_for, ros_env
+
+    from tether_sim.analysis import RunData
+    from tether_sim.cli import analyze_log
+    from tether_sim.core.command_admission import UNEXPECTED_PUBLISHER
+    from tether_sim.ros_runner import run_ros
+
+    domain = domain_for(request.node.nodeid)
+    scenario = with_external_controller(
+        parse_scenario(_short_retrieval(base_controller(load_scenario(RETRIEVAL)))),
+        "pd_controller")
+    path = tmp_path / "pd.yaml"
+    path.write_text(scenario.source_yaml)
+    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
+        peer = REPO / "tests" / "peers" / "bad_command_controller.py"
+        procs.start_command("bad", [sys.executable, str(peer)])
+        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
+    assert result.ok, (result.problems, procs.log("bad")[-1500:])
+    n_steps = int(DURATION_S / scenario.run.control_period_s)
+    outcome = analyze_log(result.mcap_path, tmp_path / "analysis")["outcome"]
+    assert outcome["outcome"] == "degraded" and outcome["fallback_steps"] == 2, outcome
+    assert outcome["answered_by"] == {"pd_controller": n_steps + 1}
+    rogue_dropped = outcome["dropped_commands"][f"{UNEXPECTED_PUBLISHER}s"]
+    assert n_steps <= rogue_dropped <= n_steps + 1  # the last may come after the sim's end
+
+    data = RunData.from_log(result.mcap_path)  # readable, the two malformed ones counted
+    assert data.malformed_commands == 2 and data.integrated_node == "pd_controller"
+    assert data.logged_commands_by_node["pd_controller"] == n_steps + 1
+    assert data.logged_commands_by_node["rogue_commander"] == rogue_dropped
+    frame = data.to_dataframe().set_index("step")
+    answers = frame["answers"].iloc[:-1]
+    assert answers.drop([5, 8]).eq(2).all()  # the rogue's and the controller's
+    assert answers[[5, 8]].eq(1).all()  # the malformed one is counted apart, not shown
+    shown = frame.drop([5, 8])
+    assert (shown["command_node"] == "pd_controller").all() and (shown["mode"] == "retrieve").all()
+    # the malformed steps show no command (the rogue's is not the step's) and their fallback
+    assert frame.loc[[5, 8], "cmd_tension_N"].isna().all()
+    assert frame.loc[5, "applied_tension_N"] == frame.loc[4, "applied_tension_N"]  # hold_last
+    integrated = shown.iloc[:-1]
+    np.testing.assert_array_equal(integrated["cmd_tension_N"], integrated["applied_tension_N"])
+    kinds = [e["kind"] for e in data.events]
+    assert kinds.count("bad_command") == 2 and UNEXPECTED_PUBLISHER in kinds
+
+
+@pytest.mark.ros
 def test_a_platform3d_controller_from_the_docs_takes_its_operating_point_from_the_wire(
         examples_on_path, tmp_path, request):
     """Issue 19: a user's node had to hard-code theta_eq and T_eq of platform3d. The example

@@ -51,6 +51,16 @@ def test_a_log_that_does_not_hold_what_the_sim_counted_fails_with_both_numbers()
     assert "the log holds 0 commands, the sim admitted 143" in lost["why"]
     short = run_outcome([end], logged={"states": 100, "commands": 150})  # later answers: more
     assert short["why"].startswith("the log holds 100 states, the sim published 143")
+    # the recorder names each command's publisher: another node's commands do not make up for
+    # the controller's lost ones (150 in the log, 143 admitted from the controller, 7 logged)
+    mixed = run_outcome([end], logged={"states": 143, "commands": 150, "commands_by_node": {
+        "lyapunov_controller": 7, "rogue": 143}})
+    assert mixed["outcome"] == "failed"
+    assert "the log holds 7 commands from lyapunov_controller, the sim admitted 143" \
+        in mixed["why"]
+    named = run_outcome([end], logged={"states": 143, "commands": 150, "commands_by_node": {
+        "lyapunov_controller": 143, "rogue": 7}})
+    assert named["outcome"] == "complete"
     # in process there is no admission count: only the states are reconciled
     inproc = run_outcome([_end("run_complete", steps=5)], logged={"states": 6, "commands": 0})
     assert inproc["outcome"] == "complete"

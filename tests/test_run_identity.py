@@ -109,13 +109,28 @@ def _assert_as_in_process(result, scenario_path) -> None:
     got = _final_state(log)
     np.testing.assert_allclose(got["q"], ref.states[-1]["q"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(got["q_dot"], ref.states[-1]["q_dot"], rtol=0, atol=1e-12)
-    commands = sorted(log["/tether/command"], key=lambda m: m.step)  # the controller's only
+    # the log keeps every command of the run with its publisher: the controller's are these
+    commands = sorted(_commands_by_node(result.mcap_path).get("lyapunov_controller", []),
+                      key=lambda m: m.step)
     assert [int(c.step) for c in commands] == [c["step"] for c in ref.commands]
     np.testing.assert_allclose([c.values for c in commands], [c["values"] for c in ref.commands],
                                rtol=0, atol=1e-9)
     applied = np.array([m.applied_inputs for m in sorted(states, key=lambda m: m.step)][1:])
     sent = np.array([c["values"] for c in ref.commands][:-1])
     np.testing.assert_allclose(applied, sent, rtol=0, atol=1e-9)  # what was integrated
+
+
+def _commands_by_node(mcap_path) -> dict[str, list]:
+    """The log's commands per publishing node (the recorder's publisher record)."""
+    from tether_sim.logs import open_log
+
+    log = open_log(mcap_path)
+    publishers = log.command_publishers()
+    assert publishers is not None and publishers.integrated_node == "lyapunov_controller"
+    out: dict[str, list] = {}
+    for m in log.sequenced_messages("/tether/command"):
+        out.setdefault(publishers.of(m.sequence), []).append(m.message)
+    return out
 
 
 @ros
@@ -236,6 +251,13 @@ def test_a_rogue_publisher_changes_nothing_and_is_reported_once_per_kind(tmp_pat
     assert 0 < counts[f"{FOREIGN_RUN}s"] <= n_states
     assert 0 < counts[f"{UNEXPECTED_PUBLISHER}s"] <= n_states
     assert counts["clipped_commands"] == 0 and counts["rejected_commands"] == 0
+    # issue 19: the recorder keeps the rogue's commands of the run too, named as its (one per
+    # state at most; the recorder and the sim each match the rogue by discovery at their own
+    # time, so their counts of it need not agree)
+    by_node = _commands_by_node(result.mcap_path)
+    assert set(by_node) == {"lyapunov_controller", "rogue_node"}, set(by_node)
+    rogue = by_node["rogue_node"]
+    assert 0 < len(rogue) <= n_states and {c.values[0] for c in rogue} == {1e12}
 
 
 _ROGUE_STATES = textwrap.dedent("""

@@ -57,9 +57,11 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
     metrics = compute_metrics(data, scenario)
     tolerated = scenario.run.max_fallback_steps if scenario is not None else 0
     recorded = scenario.record_topics if scenario is not None else ("/tether/command",)
+    with_commands = "/tether/command" in recorded  # a log without commands: not reconciled
     logged = {"states": int(data.step.size), "commands": int(
         data.command_step.size + data.unmatched_commands + data.malformed_commands)
-        if "/tether/command" in recorded else None}  # a log without commands: not reconciled
+        if with_commands else None,
+        "commands_by_node": data.logged_commands_by_node if with_commands else {}}
     result = {"log": str(mcap_path), "outcome": run_outcome(data.events, tolerated, logged),
               "metrics": metrics,
               "expectations": (check_expectations(metrics, scenario.expect,

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["PublisherNames", "participant_of"]
+__all__ = ["PublisherNames", "gid_of", "participant_of"]
 
 
 def participant_of(info) -> bytes | None:
     """The publishing participant of a message, from its rclpy message info: the first 12
     bytes of the DDS publisher id (the GUID prefix, shared by every endpoint of one process's
     context). None when the middleware gave no publisher id."""
-    gid = info.get("publisher_gid") if isinstance(info, dict) else None
-    data = gid.get("data") if isinstance(gid, dict) else None
-    return bytes(data)[:12] if data is not None else None
+    gid = gid_of(info)
+    return gid[:12] if gid is not None else None
 
 
 class PublisherNames:
@@ -39,13 +38,21 @@ class PublisherNames:
         self._next_refresh = time.monotonic() + self._period
 
     def node_of(self, info) -> str | None:
-        gid = info.get("publisher_gid") if isinstance(info, dict) else None
-        data = gid.get("data") if isinstance(gid, dict) else None
-        if data is None:
-            return None
-        data = bytes(data)
-        name = self._names.get(data)
+        gid = gid_of(info)
+        return None if gid is None else self.name_of(gid)
+
+    def name_of(self, gid: bytes) -> str | None:
+        """The node name of the publisher `gid` (None: not in the graph yet, or gone unseen)."""
+        name = self._names.get(gid)
         if name is None and time.monotonic() >= self._next_refresh:
             self.refresh()
-            name = self._names.get(data)
+            name = self._names.get(gid)
         return name
+
+
+def gid_of(info) -> bytes | None:
+    """The publisher gid of a message, from its rclpy message info (None: the middleware gave
+    none)."""
+    gid = info.get("publisher_gid") if isinstance(info, dict) else None
+    data = gid.get("data") if isinstance(gid, dict) else None
+    return bytes(data) if data is not None else None

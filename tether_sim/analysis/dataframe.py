@@ -13,7 +13,10 @@
     energy_J, angular_momentum_kg_m2_s        the model's integrals
     <output>                                  the model's named outputs (names carry units)
     mode                                      mode of the command answering the step
-    answers                                   how many commands the log holds for the step
+    command_node                              the node that published it (<NA> where the
+                                              log does not say: in-process runs)
+    answers                                   how many well-formed commands the log holds for
+                                              the step, from any node
     cmd_<channel>                             its value per channel (names carry units,
                                               cmd_tension_N)
     cmd_<channel>_saturated                   whether the controller saturated that channel
@@ -33,9 +36,13 @@ log without one (older than that topic) falls back to COORDINATE_UNITS by name, 
 coordinate in neither keeps its bare name (`eta`, `eta_dot`). Commands are joined on step: row
 k holds the command whose step is the state's step (the one that answered state k and, in
 lock-step, was integrated over period k); a step without a command (an uncontrolled run, a lost
-command) has NaN values and a missing mode; of two commands for one step the first in the log
-is shown (the one a lock-step sim integrated: it takes the first answer of a step and counts
-later ones stale), and `answers` says 2.
+command) has NaN values and a missing mode. Of several commands for one step the row shows
+the one a lock-step sim integrated: the first in the log from the node the sim took commands
+from (the log's command-publisher record, over ROS 2; without it, the first in the log), as the
+sim takes the first admitted answer of a step and counts later ones stale. Other nodes'
+commands are never shown as the step's (the sim dropped them), only counted: `answers` is the
+number of commands the log holds for the step from any node, and `command_node` names the
+publisher of the one shown.
 `events_dataframe(data)`: one row per event, columns step, time_s, kind, source, detail.
 """
 
@@ -113,7 +120,7 @@ def run_dataframe(data):
     for i, name in enumerate(data.output_names):
         columns.append((name, data.outputs[:, i]))
     applied = _applied_columns(data)
-    names = [n for n, _ in columns] + ["mode", "answers"]
+    names = [n for n, _ in columns] + ["mode", "command_node", "answers"]
     names += [f"cmd_{c}" for c in data.command_channels]
     names += [f"cmd_{c}_saturated" for c in data.command_channels] + list(applied)
     names += ["applied_command_step", "command_age_steps"] if applied else []
@@ -123,8 +130,10 @@ def run_dataframe(data):
     frame = pd.DataFrame(dict(columns))
 
     n_cmd = data.command_step.size
+    publishers = list(data.command_publisher) or [None] * n_cmd
     cmd = {"step": data.command_step,
-           "mode": pd.array(list(data.command_modes), dtype="string")}
+           "mode": pd.array(list(data.command_modes), dtype="string"),
+           "command_node": pd.array(publishers, dtype="string")}
     for i, channel in enumerate(data.command_channels):
         cmd[f"cmd_{channel}"] = data.command_values[:n_cmd, i]
     for i, channel in enumerate(data.command_channels):
@@ -132,10 +141,12 @@ def run_dataframe(data):
                                                    dtype="boolean")
     commands = pd.DataFrame(cmd)
     answers = commands.groupby("step").size().rename("answers")
+    if data.integrated_node:  # the sim took only this node's: the others are extra answers
+        commands = commands[(commands["command_node"] == data.integrated_node).fillna(False)]
     commands = commands.drop_duplicates(subset="step", keep="first")
-    commands.insert(2, "answers", commands["step"].map(answers).astype("Int64"))
+    commands.insert(3, "answers", 0)  # its place; counted over every node's below
     frame = frame.merge(commands, on="step", how="left", validate="many_to_one", sort=False)
-    frame["answers"] = frame["answers"].fillna(0).astype("Int64")
+    frame["answers"] = frame["step"].map(answers).fillna(0).astype("Int64")
     if applied:
         applied["step"] = data.step - 1  # state k+1's inputs were integrated over period k
         source = data.applied_command_step

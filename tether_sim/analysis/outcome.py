@@ -15,6 +15,7 @@ carries the counts; this module only reads them, so `tethersim run` (either path
 
 from __future__ import annotations
 
+from tether_sim.logs.command_publishers import UNKNOWN_PUBLISHER
 from tether_sim.core.end_counts import (COMMANDS_FROM_NODE, DROPPED_COMMANDS, DROPPED_MESSAGES,
                                         FREE_RUN_COUNTS)
 
@@ -27,8 +28,10 @@ def run_outcome(events, tolerated_fallback_steps: int = 0,
                 logged: dict[str, int] | None = None) -> dict:
     """The outcome of a run from its events (dicts with kind, detail, value_names, values, as
     RunData.events holds them). `logged`: what the log holds of the run ("states",
-    "commands"), reconciled with the sim's counts: a log with fewer states than the sim
-    published, or fewer commands than it admitted, fails the run with both numbers."""
+    "commands", and "commands_by_node" where the log names each command's publisher),
+    reconciled with the sim's counts: a log with fewer states than the sim published, or
+    fewer commands (of a node) than it admitted (from that node), fails the run with both
+    numbers."""
     end = next((e for e in reversed(list(events)) if e["kind"] in END_KINDS), None)
     if end is None:
         return {"outcome": FAILED, "why": "the log holds no end event of the sim"}
@@ -79,7 +82,14 @@ def _unreconciled(steps: int, answered_by: dict[str, int], logged: dict | None) 
     if logged["states"] != steps + 1:
         why.append(f"the log holds {logged['states']} states, the sim published {steps + 1}")
     admitted = sum(answered_by.values())  # over ROS 2 only; commands after the end add
-    if answered_by and logged.get("commands") is not None and logged["commands"] < admitted:
+    by_node = logged.get("commands_by_node")
+    if answered_by and by_node:  # the recorder named each command's publisher: per node
+        unnamed = by_node.get(UNKNOWN_PUBLISHER, 0)  # the recorder's graph never named these
+        for node, n in answered_by.items():
+            if by_node.get(node, 0) + unnamed < n:
+                why.append(f"the log holds {by_node.get(node, 0)} commands from {node}, the "
+                           f"sim admitted {n}")
+    elif answered_by and logged.get("commands") is not None and logged["commands"] < admitted:
         why.append(f"the log holds {logged['commands']} commands, the sim admitted {admitted}")
     return "; ".join(why) + (" (the recorder lost messages)" if why else "")
 

@@ -84,12 +84,24 @@ class RunData:
     # per state, TetherState.applied_command_step: the step whose command gave applied_inputs
     # (-1: none, or a log older than the field)
     applied_command_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    # per command, the node that published it (the recorder's record, over ROS 2); () where the
+    # log does not say (in-process runs, older logs). integrated_node: the one the sim took
+    command_publisher: tuple[str, ...] = ()
+    integrated_node: str = ""
+    # the run's commands in the log per publishing node, also those left out above (unmatched,
+    # malformed): what the outcome reconciles with the sim's admissions; {} where not known
+    logged_commands_by_node: dict[str, int] = field(default_factory=dict)
 
     @classmethod
     def from_messages(cls, states: Iterable[Any], commands: Iterable[Any], events: Iterable[Any],
                       scenario_yaml: str | None = None, estimates: Iterable[Any] = (),
-                      model_descriptions: Iterable[Any] = ()) -> "RunData":
+                      model_descriptions: Iterable[Any] = (),
+                      command_publishers: Iterable[str] | None = None,
+                      integrated_node: str = "") -> "RunData":
+        """`command_publishers`: the publishing node of each of `commands` (same order)."""
         states, commands = list(states), list(commands)
+        publisher_of = ({id(m): str(p) for m, p in zip(commands, command_publishers)}
+                        if command_publishers is not None else None)
         if not states:
             raise ValueError("the run holds no /tether/state message")
         run_ids = list(dict.fromkeys(str(_get(m, "run_id", "")) for m in states))
@@ -103,6 +115,9 @@ class RunData:
         commands = [m for m in commands if str(_get(m, "run_id", "")) == run_id]
         events = [e for e in events if str(_get(e, "run_id", "")) == run_id]
         foreign = n_before - len(commands) - len(events)
+        by_node: dict[str, int] = {}
+        for m in commands if publisher_of is not None else ():
+            by_node[publisher_of[id(m)]] = by_node.get(publisher_of[id(m)], 0) + 1
         if foreign:
             warnings.warn(f"{foreign} commands or events of another run than the states' "
                           f"({run_id!r}) are left out of the analysis", RuntimeWarning,
@@ -159,6 +174,10 @@ class RunData:
             malformed_commands=malformed,
             run_id=run_id,
             foreign_messages=foreign,
+            command_publisher=(tuple(publisher_of[id(m)] for m in commands)
+                               if publisher_of is not None else ()),
+            integrated_node=integrated_node if publisher_of is not None else "",
+            logged_commands_by_node=by_node,
             applied_inputs=_applied_inputs(states, tuple(_get(first, "input_names", ()))),
             applied_command_step=np.array([int(_get(m, "applied_command_step", -1))
                                            for m in states], dtype=np.int64),
@@ -184,10 +203,16 @@ class RunData:
         for topic, extra in ((ESTIMATE_TOPIC, estimates), (MODEL_TOPIC, descriptions)):
             if topic in log.topics():  # output feedback only; logs since /tether/model
                 sink[topic] = extra
-        for topic, _, msg in log.messages(topics=list(sink)):
+        sequences = []  # of the commands, for their publishers
+        for topic, _, sequence, msg in log.sequenced_messages(topics=list(sink)):
             sink[topic].append(msg)
-        return cls.from_messages(states, commands, events, log.scenario_yaml(), estimates,
-                                 descriptions)
+            if topic == COMMAND_TOPIC:
+                sequences.append(sequence)
+        publishers = log.command_publishers() if COMMAND_TOPIC in sink else None
+        return cls.from_messages(
+            states, commands, events, log.scenario_yaml(), estimates, descriptions,
+            command_publishers=([publishers.of(q) for q in sequences] if publishers else None),
+            integrated_node=publishers.integrated_node if publishers else "")
 
     def estimate_error(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(state index, q_hat - q, q_dot_hat - q_dot) for every estimate whose step the log

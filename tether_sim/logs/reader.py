@@ -24,9 +24,11 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
 from .errors import LogError, LogFormatError, LogNotFoundError, TruncatedLogWarning
+from .command_publishers import COMMAND_PUBLISHERS_METADATA, CommandPublishers
 from .writer import SCENARIO_METADATA_KEY, SCENARIO_METADATA_NAME
 
-__all__ = ["open_log", "McapLog", "TopicInfo", "LogMessage", "RawLogMessage", "message_to_dict"]
+__all__ = ["open_log", "McapLog", "TopicInfo", "LogMessage", "RawLogMessage", "SequencedLogMessage",
+           "message_to_dict"]
 
 _MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_AND_MAGIC = 1 + 8 + 20 + 8
@@ -43,6 +45,13 @@ class TopicInfo(NamedTuple):
 class LogMessage(NamedTuple):
     topic: str
     log_time_ns: int
+    message: Any
+
+
+class SequencedLogMessage(NamedTuple):
+    topic: str
+    log_time_ns: int
+    sequence: int
     message: Any
 
 
@@ -249,6 +258,31 @@ class McapLog:
             LogError: a requested topic is not in the log.
             LogFormatError: a message cannot be decoded with its schema, or damaged data.
         """
+        for topic, log_time_ns, _, decoded in self._decoded(topics):
+            yield LogMessage(topic, log_time_ns, decoded)
+
+    def sequenced_messages(
+        self, topics: Iterable[str] | str | None = None
+    ) -> Iterator[SequencedLogMessage]:
+        """As messages(), with each message's MCAP sequence number (per topic from 0, as the
+        recorder writes them): what command_publishers() is keyed on."""
+        for item in self._decoded(topics):
+            yield SequencedLogMessage(*item)
+
+    def command_publishers(self) -> CommandPublishers | None:
+        """Who published each /tether/command (by sequence) and the node the sim integrated,
+        from the recorder's metadata record; None for a log without it (in-process runs, a
+        recorder stopped by SIGKILL, older logs)."""
+        record = self.metadata().get(COMMAND_PUBLISHERS_METADATA)
+        if record is None:
+            return None
+        try:
+            return CommandPublishers.from_record(record)
+        except ValueError as err:
+            raise LogFormatError(f"{self.path}: {err}") from None
+
+    def _decoded(self, topics) -> Iterator[tuple[str, int, int, Any]]:
+        """(topic, log_time_ns, sequence, decoded message) in log-time order."""
         factory = DecoderFactory()
         decoders: dict[int, Callable[[bytes], Any]] = {}
         for schema, channel, message in self._iter_records(self._check_topics(topics)):
@@ -274,7 +308,7 @@ class McapLog:
                     f"{self.path}: message on {channel.topic} at log time {message.log_time} ns "
                     f"does not decode as {schema.name if schema else '?'}: {err}"
                 ) from None
-            yield LogMessage(channel.topic, message.log_time, decoded)
+            yield channel.topic, message.log_time, message.sequence, decoded
 
     def metadata(self) -> dict[str, dict[str, str]]:
         """Return {record name: {key: value}}; a repeated name keeps the last record."""

@@ -213,6 +213,7 @@ class McapLogWriter:
         self.closed_by_signal: int | None = None
         self.dropped_after_close = 0
         self.message_count = 0
+        self._closing_metadata: dict[str, Callable[[], Mapping[str, str]]] = {}
         for name, data in initial:
             self._mcap.add_metadata(name, data)
 
@@ -331,6 +332,12 @@ class McapLogWriter:
             if self._writable():
                 self._mcap.add_metadata(name, data)
 
+    def add_closing_metadata(self, name: str, provider: Callable[[], Mapping[str, str]]) -> None:
+        """Write the metadata record ``provider()`` returns when the log is closed (also by a
+        signal): for what is known only at the end. A provider that fails loses its record,
+        never the log."""
+        self._closing_metadata[name] = provider
+
     def add_scenario(self, scenario_yaml: str) -> None:
         """Embed the scenario YAML text as metadata record 'scenario', key 'yaml' (verbatim)."""
         if not isinstance(scenario_yaml, str):
@@ -445,12 +452,21 @@ class McapLogWriter:
                 return
             self.closed = True
             try:
+                self._write_closing_metadata()
                 self._mcap.finish()
                 self._stream.flush()
                 os.fsync(self._stream.fileno())
             finally:
                 self._stream.close()
             os.replace(self.part_path, self.path)
+
+    def _write_closing_metadata(self) -> None:
+        for name, provider in self._closing_metadata.items():
+            try:
+                data = self._check_metadata(name, provider())
+            except Exception:  # e.g. the ROS context already gone in a signal stop
+                continue
+            self._mcap.add_metadata(name, data)
 
     def abort(self) -> None:
         """Stop without finishing: close and delete the ``.part`` file (nothing is left)."""

@@ -24,8 +24,11 @@ the 5 ms of messages).
 
 One run only (tether_base.run_identity): the `run_id` parameter (the runner sets it), or the
 first run heard of. States, commands and events of other runs are not written (counted, said
-once), and so are commands on /tether/command from another node than `command_node` (the
-wiring's controller; '' = any); /clock, which carries no id, is written only from the
+once). Every command of the run is written, whichever node sent it, and its publisher is kept
+(the middleware's publisher id, named by the graph): on closing, the metadata record
+`tethersim_command_publishers` (tether_sim.logs.command_publishers) names the node of each
+command and `command_node`, the one the sim integrates; /clock, which carries no id, is
+written only from the
 participant (process) that published the run's first state (the first 12 bytes of a DDS
 publisher id are its participant's), and held until that state is seen. The recorder answers
 the sim's start-up handshake with peer_ready once its subscriptions exist.
@@ -44,9 +47,11 @@ import warnings
 
 from tether_base.node.runtime import (EXIT_ERROR, EXIT_OK, HotLoop, NodeParameterError, declare,
                                       node_session, message_class, run_main)
-from tether_base.node.publisher_names import PublisherNames, participant_of
+from tether_base.node.publisher_names import PublisherNames, gid_of, participant_of
 from tether_base.node.run_peer import RunPeer
 from tether_msgs_py.cdr import header_stamp_ns, run_id_of
+from tether_sim.logs.command_publishers import (COMMAND_PUBLISHERS_METADATA, CommandPublishers,
+                                                PublisherRuns)
 from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
 from tether_msgs_py.topics import (CLOCK_TOPIC, CLOCK_TYPE, COMMAND_TOPIC, EVENT_TYPE,
                                    COMMAND_TYPE, EVENTS_TOPIC, MEASUREMENT_TOPIC, MODEL_TOPIC,
@@ -105,8 +110,9 @@ class RecorderNode:
         scenario_file = declare(node, "scenario_file", "", "or a scenario YAML embedded as "
                                 "metadata (as it is: the recorder does not resolve it)")
         overwrite = declare(node, "overwrite", False, "replace an existing output file")
-        command_node = declare(node, "command_node", "", "the only node whose /tether/command "
-                               "messages are recorded (the sim's controller); '' = any node")
+        command_node = declare(node, "command_node", "", "the node whose /tether/command "
+                               "messages the sim integrates (the wiring's controller), named "
+                               "in the log beside every command's publisher; '' = any node")
         depth = declare(node, "queue_depth", 10000, "reader history per topic (messages)",
                         low=1, high=10_000_000)
         self.quiet_s = declare(node, "quiet_s", 0.3, "s without messages after the run's end "
@@ -134,9 +140,13 @@ class RecorderNode:
         self.counts = dict.fromkeys(self.topics, 0)
         self.foreign = dict.fromkeys(self.topics, 0)  # other runs' messages, not written
         self._clock_unfiltered = STATE_TOPIC not in self.topics  # no state tells the sim apart
-        self.command_node = command_node or None
+        self.command_node = command_node
         self.publishers = PublisherNames(node, COMMAND_TOPIC)
-        self._held_commands: list[tuple[object, bytes, int, int]] = []  # publisher not named yet
+        self.command_publishers = PublisherRuns()  # publisher gid of each written command
+        self._unnamed: set = set()  # gids the graph has not named yet (asked again each wake)
+        self.publisher_record: dict[str, str] = {}  # as written when the log closed
+        if COMMAND_TOPIC in self.topics:
+            self.writer.add_closing_metadata(COMMAND_PUBLISHERS_METADATA, self._publisher_record)
         self._held_clock: list[tuple[bytes, bytes, int, int]] = []  # before the first state
         self.end_seen_at = None
         self.end_kind = None
@@ -196,7 +206,7 @@ class RecorderNode:
         # the run's sim
         is_events = type_name == EVENT_TYPE
         is_state = topic in (STATE_TOPIC, MEASUREMENT_TOPIC, MODEL_TOPIC)
-        check_publisher = topic == COMMAND_TOPIC and self.command_node is not None
+        is_command = topic == COMMAND_TOPIC
         has_run_id = type_name != CLOCK_TYPE
 
         def on_message(data: bytes, info) -> None:
@@ -209,8 +219,8 @@ class RecorderNode:
                 if not self.run.accepts(run_id_of(data, type_name) or ""):
                     self._foreign(topic)
                     return
-                if check_publisher and not self._from_command_node(data, info, log_ns, stamp):
-                    return
+                if is_command:
+                    self._note_publisher(info)
                 if is_state and not self.run.from_sim(info):
                     self._foreign(topic)  # the run's id from another process
                     return
@@ -225,34 +235,29 @@ class RecorderNode:
 
         return on_message
 
-    def _from_command_node(self, data: bytes, info, log_ns: int, stamp: int) -> bool:
-        """True for a command of `command_node`. One from a publisher the graph does not
-        name yet is held (written or dropped once it is named, see _resolve_held_commands);
-        one from another node is dropped like another run's (the sim does not integrate it)."""
-        name = self.publishers.node_of(info)
-        if name == self.command_node:
-            return True
-        if name is None and len(self._held_commands) < 100_000:
-            self._held_commands.append((info, data, log_ns, stamp))
-        else:
-            self._foreign(COMMAND_TOPIC)
-        return False
+    def _note_publisher(self, info) -> None:
+        gid = gid_of(info)
+        if gid not in self.command_publishers.keys and self.publishers.name_of(gid) is None:
+            self._unnamed.add(gid)
+        self.command_publishers.add(gid)
 
-    def _resolve_held_commands(self, final: bool = False) -> None:
-        if not self._held_commands:
-            return
-        if final:
-            self.publishers.refresh()
-        held, self._held_commands = self._held_commands, []
-        for info, data, log_ns, stamp in held:
-            name = self.publishers.node_of(info)
-            if name == self.command_node:
-                self.writer.write(COMMAND_TOPIC, data, log_ns, stamp)
-                self.counts[COMMAND_TOPIC] += 1
-            elif name is None and not final:
-                self._held_commands.append((info, data, log_ns, stamp))
-            else:
-                self._foreign(COMMAND_TOPIC)
+    def _name_new_publishers(self) -> None:
+        """Ask the graph for the publishers not named yet, while they are still in it."""
+        for gid in list(self._unnamed):
+            if gid is None or self.publishers.name_of(gid) is not None:
+                self._unnamed.discard(gid)
+
+    def _publisher_record(self) -> dict[str, str]:
+        """The log's command-publisher record (written when the log closes)."""
+        if self._unnamed:
+            try:
+                self.publishers.refresh()
+            except Exception:  # a signal stop: the context may be gone; unnamed stays unknown
+                pass
+        self.publisher_record = self.command_publishers.record(
+            lambda gid: None if gid is None else self.publishers.name_of(gid),
+            self.command_node)
+        return self.publisher_record
 
     def _foreign(self, topic: str) -> None:
         self.foreign[topic] += 1
@@ -328,7 +333,8 @@ class RecorderNode:
         while True:
             n = loop.wait(0.05)
             now = time.monotonic()
-            self._resolve_held_commands()
+            if self._unnamed:
+                self._name_new_publishers()
             if n:
                 last_message = now
                 if batch_s:
@@ -346,10 +352,6 @@ class RecorderNode:
 
     def close(self) -> None:
         try:
-            self._resolve_held_commands(final=True)
-        except Exception:  # the context is gone (a signal): what is held is not written
-            pass
-        try:
             self.writer.close()
         except OSError as exc:  # the footer did not fit either: the .part stays, readable
             # up to its last complete record (tethersim analyze / replay say so)
@@ -365,7 +367,22 @@ class RecorderNode:
                          f"{', run ended: ' + self.end_kind if self.end_kind else ''}"
                          + (f"; {foreign} message(s) of other runs or publishers not recorded "
                             f"({', '.join(f'{t}: {n}' for t, n in self.foreign.items() if n)})"
-                            if foreign else ""))
+                            if foreign else "")
+             + self._other_publishers_said())
+
+    def _other_publishers_said(self) -> str:
+        """'; N commands from other nodes than <command_node> (...)' or ''."""
+        if not self.publisher_record or not self.command_node:
+            return ""
+        per_node: dict[str, int] = {}
+        for node in CommandPublishers.from_record(self.publisher_record).by_sequence.values():
+            if node != self.command_node:
+                per_node[node] = per_node.get(node, 0) + 1
+        if not per_node:
+            return ""
+        return (f"; {sum(per_node.values())} command(s) from other nodes than "
+                f"{self.command_node}, recorded, not integrated by the sim ("
+                + ", ".join(f"{n}: {c}" for n, c in per_node.items()) + ")")
 
 
 def _say(line: str) -> None:
