@@ -38,3 +38,40 @@ def test_the_protocol_table_lists_every_name_of_the_model(row, scenario):
         assert f"`{name}`" in inputs, f"{row}: input {name} not in the docs"
     for name in model.output_names:
         assert f"`{name}`" in outputs, f"{row}: output {name} not in the docs"
+
+
+def test_the_scenario_keys_page_is_what_the_models_tables_say():
+    """Issue 19, item 6: the docs' key lists (initial_state keys, impulse state names) are
+    generated from the models' own tables; regenerate with the command the page names."""
+    from tether_sim.scenario_keys import keys_markdown
+
+    page = (REPO / "docs" / "scenario_keys.md").read_text()
+    assert page == keys_markdown(), ("docs/scenario_keys.md is out of date: "
+                                     "python -m tether_sim.scenario_keys > docs/scenario_keys.md")
+
+
+def test_every_listed_initial_state_key_is_taken_by_its_model():
+    """A key the page lists is one the model accepts (with the scenario's own values for the
+    rest), and one it does not list is refused."""
+    from tether_base.errors import ParameterError
+    from tether_base.scenario import initial_state_kwargs
+    from tether_sim.scenario_keys import representative_scenarios
+
+    for name, path in representative_scenarios().items():
+        spec = load_scenario(path)
+        model = spec.build_model()
+        given = initial_state_kwargs(yaml_initial_state(path))
+        for key in model.initial_state_keys():
+            if key in given or key.startswith("delta_"):  # one of two forms (platform3d)
+                continue
+            value = 0.0 if "rate" in key or "_dot" in key or "offset" in key else None
+            if value is not None:
+                model.initial_state(**given, **{key: value})
+        with pytest.raises((ParameterError, TypeError)):
+            model.initial_state(**given, not_a_key_m=1.0)
+
+
+def yaml_initial_state(path) -> dict:
+    import yaml
+
+    return (yaml.safe_load(path.read_text()) or {}).get("initial_state") or {}

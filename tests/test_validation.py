@@ -183,6 +183,19 @@ def test_scenario_names_the_field(edit, field, allowed):
     assert err.value.allowed == allowed
 
 
+def test_an_unknown_initial_state_key_is_named_as_written_with_the_model_s_keys():
+    """The keys come from the model's own table (initial_state_keys, docs/scenario_keys.md);
+    before, a typo gave Python's 'unexpected keyword argument' for the converted name."""
+    from tether_base.errors import ScenarioError
+
+    with pytest.raises(ParameterError) as err:
+        _parse(lambda d: d["initial_state"].update(thetta_deg=3.0))
+    assert err.value.field == "initial_state.thetta_deg"
+    assert "'theta_rad'" in err.value.allowed and "'r_m'" in err.value.allowed
+    with pytest.raises(ScenarioError, match="initial_state.r_m is required for dumbbell3d"):
+        _parse(lambda d: d["initial_state"].pop("r_m"))
+
+
 def test_scenario_unlimited_thrust_stays_allowed():
     s = _parse(lambda d: d["controller"]["params"].update(thrust_max_N=INF, tension_max_N=INF))
     params = s.build_controller().params

@@ -10,6 +10,7 @@ them with these signatures, so no caller needs to probe a model with hasattr.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol, Sequence
@@ -175,6 +176,17 @@ class ModelDefaults:
 
     def operating_point(self) -> OperatingPoint | None:
         return None  # the model has no single equilibrium its controllers are designed about
+
+    def initial_state_keys(self) -> dict[str, str]:
+        """The scenario's `initial_state` keys: {key: its default, 'required' if none}, read
+        from the keyword-only arguments of initial_state (the names carry the units); a model
+        whose initial_state takes **kwargs says its own."""
+        keys = {}
+        for p in inspect.signature(self.initial_state).parameters.values():
+            if p.kind is inspect.Parameter.KEYWORD_ONLY:
+                keys[p.name] = ("required" if p.default is inspect.Parameter.empty
+                                else "the model's own" if p.default is None else repr(p.default))
+        return keys
 
     def next_discontinuity(self, x, span_s: float):
         return None

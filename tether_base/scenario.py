@@ -261,6 +261,17 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
         model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
     initial_si = initial_state_kwargs(initial)
+    known = model.initial_state_keys()  # the list docs/scenario_keys.md shows
+    unknown = sorted(set(initial_si) - set(known))
+    if unknown:  # named as the file has it (theta_deg, not the theta_rad it became)
+        given = next(k for k in initial if k in (unknown[0], unknown[0][:-4] + "_deg",
+                                                 unknown[0][:-6] + "_deg_s"))
+        raise ParameterError(f"initial_state.{given}", initial[given],
+                             f"a key of {model_raw['name']}'s initial state: {sorted(known)} "
+                             "(_deg for _rad; docs/scenario_keys.md)")
+    missing = [k for k, default in known.items() if default == "required" and k not in initial_si]
+    if missing:
+        raise ScenarioError(f"initial_state.{missing[0]} is required for {model_raw['name']}")
     try:
         model.initial_state(**initial_si)
     except TypeError as exc:

@@ -682,6 +682,12 @@ class Elevator(ModelDefaults):
         return tuple(float(v) for v in self.packed[:10])
 
     # ---- state construction ----------------------------------------------------------------
+    def initial_state_keys(self) -> dict[str, str]:
+        keys = super().initial_state_keys()
+        for key in ("lengths_m", "length_rates_m_s"):  # lists: from Python only, a scenario's
+            keys.pop(key)  # initial_state values are numbers (the profile gives the lengths)
+        return keys
+
     def initial_state(self, *, psi_rad=0.0, alpha_rad=0.0, gamma_rad=0.0, x_m=0.0,
                       psi_dot_rad_s=0.0, alpha_dot_rad_s=0.0, gamma_dot_rad_s=0.0, x_dot_m_s=0.0,
                       true_anomaly_rad=0.0, time_s=0.0, lengths_m=None, length_rates_m_s=None):

@@ -70,6 +70,11 @@ EARTH_MU = 3.986e14  # m^3/s^2: with R_E = 6378 km it gives the note's omega at 
 COORDINATES = ("l", "theta", "alpha", "phi", "psi", "gamma")
 I_L, I_TH, I_AL, I_PH, I_PS, I_GA = range(6)
 N_Q = 6
+# the scenario's initial_state keys: per coordinate its absolute value or its variation from
+# the equilibrium (delta_...), and its rate
+_INITIAL_NAMES = ("length",) + COORDINATES[1:]
+_INITIAL_UNITS = ("m",) + ("rad",) * 5
+_INITIAL_RATE_KEYS = ("length_rate_m_s",) + tuple(f"{c}_dot_rad_s" for c in COORDINATES[1:])
 
 
 @dataclass(frozen=True)
@@ -382,6 +387,12 @@ class Platform3D(ModelDefaults):
         return tuple(float(v) for v in self.packed[:7])
 
     # ---- state construction ----------------------------------------------------------------
+    def initial_state_keys(self) -> dict[str, str]:
+        """{key: default} of initial_state (it takes **kwargs: the signature cannot say)."""
+        keys = {f"{n}_{u}": "the equilibrium's" for n, u in zip(_INITIAL_NAMES, _INITIAL_UNITS)}
+        keys |= {f"delta_{n}_{u}": "0.0" for n, u in zip(_INITIAL_NAMES, _INITIAL_UNITS)}
+        return keys | dict.fromkeys(_INITIAL_RATE_KEYS, "0.0")
+
     def initial_state(self, **kwargs: float) -> np.ndarray:
         """State vector: the stationkeeping equilibrium, moved by what is given.
 
@@ -394,11 +405,8 @@ class Platform3D(ModelDefaults):
             ParameterError: an unknown keyword, both forms of one coordinate, |phi| or |gamma|
                 beyond attitude_limit_rad, a length below min_length_m, a non-finite value.
         """
-        names = ("length",) + COORDINATES[1:]
-        units = ("m",) + ("rad",) * 5
-        rate_keys = ("length_rate_m_s",) + tuple(f"{c}_dot_rad_s" for c in COORDINATES[1:])
-        known = ({f"{n}_{u}" for n, u in zip(names, units)}
-                 | {f"delta_{n}_{u}" for n, u in zip(names, units)} | set(rate_keys))
+        names, units, rate_keys = _INITIAL_NAMES, _INITIAL_UNITS, _INITIAL_RATE_KEYS
+        known = set(self.initial_state_keys())
         unknown = sorted(set(kwargs) - known)
         if unknown:
             raise ParameterError(f"initial_state.{unknown[0]}", kwargs[unknown[0]],
