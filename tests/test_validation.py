@@ -281,3 +281,19 @@ def test_a_file_that_is_no_run_spec_is_refused_by_name(tmp_path):
         RunSpec.read(path)
     with pytest.raises(ScenarioError, match="cannot read run spec"):
         RunSpec.read(tmp_path / "missing.json")
+
+
+def test_a_run_by_a_node_of_your_own_is_named_for_it():
+    """Issue 19: folders and figures kept the scenario's name (platform_transient_lqr) when a
+    user's node controlled the run; now they name the node (the figures: those that answered)."""
+    from tether_base.scenario import load_scenario, parse_scenario, with_external_controller
+    from tether_sim.cli import _figure_title
+
+    own = load_scenario(RETRIEVAL.parent / "platform_transient_lqr.yaml")
+    assert own.run_label == "platform_transient_lqr" and own.external_node is None
+    assert _figure_title(own, {"answered_by": {"lqr_controller": 5}}) == own.name
+    external = parse_scenario(with_external_controller(own, "my_pd").source_yaml)  # as logged
+    assert external.run_label == "platform_transient_lqr-by-my_pd"
+    assert _figure_title(external, {"answered_by": {"my_pd": 5}}) == \
+        "platform_transient_lqr controlled by my_pd"
+    assert _figure_title(external, {"answered_by": {}}).endswith("by my_pd (no answer)")

@@ -121,6 +121,21 @@ class RunSpec:
     wiring: RunWiring | None = None  # the nodes of a run over ROS 2
     run_id: str = ""  # stamped on every message of the run
 
+    @property
+    def external_node(self) -> str | None:
+        """The node of your own that controls the run (`controller: external`), else None."""
+        if self.controller_name != "external" or self.wiring is None:
+            return None
+        return self.wiring.command_node or None
+
+    @property
+    def run_label(self) -> str:
+        """What names the run's folder and figures: the scenario's name, and the node that
+        controlled it when that is not the scenario's own controller (a scenario named for
+        its LQR run by your node must not read as the LQR's run)."""
+        node = self.external_node
+        return f"{self.name}-by-{node}" if node else self.name
+
     # ---- what builders read ------------------------------------------------------------
     def build_model(self):
         from tether_base.registry import build_model

@@ -69,9 +69,18 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
                                if scenario else [])}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(json_safe(result), indent=2) + "\n")
-    title = f"{scenario.name}: {scenario.description[:90]}" if scenario else str(mcap_path)
-    write_figures(data, out_dir / "figures", scenario, title=scenario.name if scenario else title)
+    write_figures(data, out_dir / "figures", scenario,
+                  title=_figure_title(scenario, result["outcome"]) if scenario else str(mcap_path))
     return result
+
+
+def _figure_title(scenario, outcome: dict) -> str:
+    """The scenario's name; with the nodes that answered (from the sim's count, not the
+    scenario) when the run's controller was a node of the user's own."""
+    if scenario.external_node is None:
+        return scenario.name
+    nodes = ", ".join(outcome.get("answered_by") or ()) or f"{scenario.external_node} (no answer)"
+    return f"{scenario.name} controlled by {nodes}"
 
 
 def _print_summary(result: dict) -> bool:
@@ -148,7 +157,7 @@ def _run(args) -> int:
 
     for old, new, why in mark_stale_partials(Path(args.out)):  # left by a runner that died
         print(f"tethersim: marked {old.name} failed ({why}): {new}", file=sys.stderr)
-    partial, final = new_run_folder(Path(args.out), scenario.name)
+    partial, final = new_run_folder(Path(args.out), scenario.run_label)
     failed = final.with_name(final.name + ".failed")  # where a failed run's folder goes
     reserve_space(partial)  # first: room for the failure reason should the disk fill up
     mcap_path = partial / f"{scenario.name}.mcap"  # the ROS runner names it the same way
