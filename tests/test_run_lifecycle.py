@@ -271,3 +271,29 @@ def test_a_controller_stopped_mid_run_fails_the_run(tmp_path, request):
     assert not result.ok
     assert any("lyapunov_controller exited (code 0) before the sim's end" in p
                for p in result.problems), result.problems
+
+
+def test_a_peer_killed_in_its_teardown_after_its_run_was_over_is_a_warning(tmp_path):
+    """Twice in full-suite runs a controller hung in rclpy's destroy_node after its log said
+    "run over (...), stopping" (its commands acknowledged) until the runner's SIGKILL: the run
+    had completed and its log reconciled, yet it was reported failed. Now that is a warning
+    naming the node; a peer killed without having said so, or in a run that did not complete,
+    stays a problem."""
+    from tether_sim.ros_runner import RosRunResult, _hung_after_run
+
+    logs = {}
+    for name, text in (("lyapunov_controller", "lyapunov_controller: run over (the sim's "
+                        "run_complete), stopping\nTimeout (0:00:03)!\n"),
+                       ("estimator", "estimator on platform3d\n")):
+        logs[name] = tmp_path / f"{name}.log"
+        logs[name].write_text(text)
+    codes = {"recorder": 0, "lyapunov_controller": -9, "estimator": -9, "sim": 0}
+    assert _hung_after_run(codes, logs, "run_complete") == {"lyapunov_controller": -9}
+    assert _hung_after_run(codes, logs, "run_aborted") == {}
+    result = RosRunResult(run_dir=tmp_path, mcap_path=tmp_path / "x.mcap", exit_codes=codes,
+                          wall_time_s=1.0, steps=10, steps_per_s=10.0, domain_id=1,
+                          end_kind="run_complete", recorded_states=None, recorded_end=None,
+                          hung_after_run={"lyapunov_controller": -9})
+    assert result.problems == ["not finished normally: estimator killed by signal 9"]
+    assert result.warnings == ["lyapunov_controller hung in its teardown after saying its run "
+                               "was over and was killed (exit -9); its log has the stack"]

@@ -15,10 +15,14 @@ import re
 import secrets
 from typing import Callable
 
-__all__ = ["RUN_ID_PARAMETER", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS", "NODE_ERROR",
-           "new_run_id", "check_run_id", "outputs_matched", "RunMembership"]
+__all__ = ["RUN_ID_PARAMETER", "RUN_OVER_SAID", "RUN_WAITING", "PEER_READY", "RUN_END_KINDS",
+           "NODE_ERROR", "new_run_id", "check_run_id", "outputs_matched", "RunMembership"]
 
 RUN_ID_PARAMETER = "run_id"
+# what a peer node's log says once its run is over and its work done (its last commands
+# acknowledged): "<node>: run over (<why>), stopping". The runner reads it in the log of a
+# node it had to kill: a hang in the node's rclpy teardown after this line cost the run nothing
+RUN_OVER_SAID = "run over ("
 RUN_WAITING = "run_waiting"
 PEER_READY = "peer_ready"
 RUN_END_KINDS = ("run_complete", "run_aborted")

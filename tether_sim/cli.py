@@ -185,6 +185,8 @@ def _run(args) -> int:
                 raise RuntimeError(f"ROS run failed: {'; '.join(outcome.problems)}; exit codes "
                                    f"{outcome.exit_codes}; node logs in {failed / 'logs'}")
             mcap_path = outcome.mcap_path
+            for warning in outcome.warnings:
+                print(f"tethersim: warning: {warning}", file=sys.stderr)
             pace = ("lock-step steps per wall second" if scenario.run.mode == "lockstep" else
                     f"free-run steps per wall second (real_time_factor "
                     f"{scenario.run.real_time_factor:g}: the sim did not wait for commands)")

@@ -59,7 +59,7 @@ from pathlib import Path
 import yaml
 
 from tether_base.dds import apply_dds_defaults
-from tether_base.run_identity import RUN_ID_PARAMETER
+from tether_base.run_identity import RUN_ID_PARAMETER, RUN_OVER_SAID
 from tether_base.run_spec import RUN_SPEC_FILE, RunSpec
 from tether_base.scenario import load_scenario
 from tether_base.threads import limit_math_threads
@@ -95,6 +95,10 @@ class RosRunResult:
     node_errors: list[str] = field(default_factory=list)  # "node: error" from node_error Events
     left_early: dict[str, int] = field(default_factory=dict)  # controllers gone before the end
     last_step_seen: int = 0  # the sim's step in its last progress (or end) event
+    # nodes the runner had to kill after they had said their run was over (RUN_OVER_SAID, their
+    # last commands acknowledged) in a run that completed: a hang in their rclpy teardown,
+    # after the run; a warning, not a problem of the run (their exit codes say it)
+    hung_after_run: dict[str, int] = field(default_factory=dict)
 
     @property
     def problems(self) -> list[str]:
@@ -104,7 +108,7 @@ class RosRunResult:
             out.append("timed out")
         if self.stopped_early:
             out.append(self.stopped_early)
-        bad = {n: c for n, c in self.exit_codes.items() if c != 0}
+        bad = {n: c for n, c in self.exit_codes.items() if c != 0 and n not in self.hung_after_run}
         if bad:
             out.append("not finished normally: " + ", ".join(
                 f"""{n} {'still running' if c is None
@@ -134,6 +138,12 @@ class RosRunResult:
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    @property
+    def warnings(self) -> list[str]:
+        """What went wrong after the run and cost it nothing."""
+        return [f"{n} hung in its teardown after saying its run was over and was killed "
+                f"(exit {c}); its log has the stack" for n, c in self.hung_after_run.items()]
 
     def log_text(self, node: str) -> str:
         path = self.logs.get(node)
@@ -472,8 +482,25 @@ def _result(wiring, run_dir, mcap_path, run_id, procs, logs, exit_codes, monitor
         recorded_end=log_kind if "/tether/events" in recorded_topics else None,
         stopped_early=watch.stopped_early,
         left_early=watch.left_early if felt else {},
+        hung_after_run=_hung_after_run(exit_codes, logs, kind),
         last_step_seen=monitor.step if monitor is not None else 0,
         node_errors=list(monitor.node_errors) if monitor is not None else [])
+
+
+def _hung_after_run(exit_codes: dict, logs: dict, end_kind: str) -> dict[str, int]:
+    """The peers (not the sim, not the recorder) killed by a signal after their log said their
+    run was over, in a run that completed."""
+    if end_kind != "run_complete":
+        return {}
+    out = {}
+    for name, code in exit_codes.items():
+        if name in (SIM_NODE, RECORDER_NODE) or code is None or code >= 0:
+            continue
+        path = logs.get(name)
+        text = path.read_text(errors="replace") if path is not None and path.exists() else ""
+        if f"{name}: {RUN_OVER_SAID}" in text:
+            out[name] = code
+    return out
 
 
 def _write_exit_codes(run_dir: Path, exit_codes: dict) -> None:

@@ -24,6 +24,7 @@ from tether_base.node.hot_loop import (DEFAULT_HISTORY_DEPTH, HISTORY_DEPTH_DESC
                                        ContextShutdown, HotLoop, hot_qos)
 from tether_base.node.parameters import NodeParameterError, declare
 from tether_base.node.run_peer import RunPeer
+from tether_base.run_identity import RUN_OVER_SAID
 
 __all__ = [
     "EXIT_OK", "EXIT_BAD_PARAMETER", "EXIT_STARTUP_TIMEOUT", "EXIT_ABORTED", "EXIT_ERROR",
@@ -211,11 +212,12 @@ def run_controller_node(name: str, node_class) -> None:
                     ctl.loop.wait(0.05)
                     ctl.after_messages()
                 _linger_for_acks(ctl, 5.0)
-                sys.stderr.write(f"{name}: run over ({watch.reason}), stopping\n")
-                # once in a fresh-clone test run a controller hung after this line (in the
-                # teardown of its rclpy node and context, deaf to SIGINT and SIGTERM) until the
-                # runner's SIGKILL: should the teardown take 3 s, every thread's stack goes to
-                # the log
+                sys.stderr.write(f"{name}: {RUN_OVER_SAID}{watch.reason}), stopping\n")
+                # twice in full-suite runs a controller hung after this line, in rclpy's
+                # destroy_node (the native node teardown, holding the GIL: deaf to SIGINT and
+                # SIGTERM) until the runner's SIGKILL; the runner reads the line above and
+                # reports that as a hang after the run. Should the teardown take 3 s, every
+                # thread's stack goes to the log
                 import faulthandler
 
                 faulthandler.dump_traceback_later(3.0, exit=False)
