@@ -127,16 +127,12 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
     assert not [n for n, pid in result.pids.items() if group_alive(pid)]
 
 
-@pytest.mark.ros
-def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrated(
-        examples_on_path, tmp_path, request):
-    """Issue 19: with two answers per step (the second with half the tension) the sim
-    integrated the first, but the DataFrame and `export` paired every row with the second
-    (cmd_tension_N 139 N where 278 N was applied)."""
+def _run_with_peer(tmp_path, request, peer_file: str):
+    """The short retrieval over ROS 2, controlled by the node `pd_controller` that
+    tests/peers/<peer_file> starts; (its scenario, the run's result), the run checked ok."""
     pytest.importorskip("rclpy")
     from ros_helpers import NodeProcesses, domain_for, ros_env
 
-    from tether_sim.analysis import RunData
     from tether_sim.ros_runner import run_ros
 
     domain = domain_for(request.node.nodeid)
@@ -146,10 +142,21 @@ def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrat
     path = tmp_path / "pd.yaml"
     path.write_text(scenario.source_yaml)
     with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
-        peer = REPO / "tests" / "peers" / "double_answer_controller.py"
-        procs.start_command("double", [sys.executable, str(peer)])
+        procs.start_command("peer", [sys.executable, str(REPO / "tests" / "peers" / peer_file)])
         result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
-    assert result.ok, (result.exit_codes, result.end_detail, procs.log("double")[-1500:])
+    assert result.ok, (result.problems, procs.log("peer")[-1500:])
+    return scenario, result
+
+
+@pytest.mark.ros
+def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrated(
+        examples_on_path, tmp_path, request):
+    """Issue 19: with two answers per step (the second with half the tension) the sim
+    integrated the first, but the DataFrame and `export` paired every row with the second
+    (cmd_tension_N 139 N where 278 N was applied)."""
+    from tether_sim.analysis import RunData
+
+    scenario, result = _run_with_peer(tmp_path, request, "double_answer_controller.py")
     n_steps = int(DURATION_S / scenario.run.control_period_s)
     data = RunData.from_log(result.mcap_path)
     frame = data.to_dataframe()
@@ -179,25 +186,11 @@ def test_wrong_channels_a_short_array_and_another_node_s_commands_are_counted_an
     step 8, and a second node (rogue_commander) sends every step a command with the run's id
     first: the run is degraded with exactly those 2 fallback steps, the log reads, every
     command is in it with its publisher, and each row shows the controller's command."""
-    pytest.importorskip("rclpy")
-    from ros_helpers import NodeProcesses, domain_for, ros_env
-
     from tether_sim.analysis import RunData
     from tether_sim.cli import analyze_log
     from tether_sim.core.command_admission import UNEXPECTED_PUBLISHER
-    from tether_sim.ros_runner import run_ros
 
-    domain = domain_for(request.node.nodeid)
-    scenario = with_external_controller(
-        parse_scenario(_short_retrieval(base_controller(load_scenario(RETRIEVAL)))),
-        "pd_controller")
-    path = tmp_path / "pd.yaml"
-    path.write_text(scenario.source_yaml)
-    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
-        peer = REPO / "tests" / "peers" / "bad_command_controller.py"
-        procs.start_command("bad", [sys.executable, str(peer)])
-        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
-    assert result.ok, (result.problems, procs.log("bad")[-1500:])
+    scenario, result = _run_with_peer(tmp_path, request, "bad_command_controller.py")
     n_steps = int(DURATION_S / scenario.run.control_period_s)
     outcome = analyze_log(result.mcap_path, tmp_path / "analysis")["outcome"]
     assert outcome["outcome"] == "degraded" and outcome["fallback_steps"] == 2, outcome
