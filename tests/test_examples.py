@@ -26,6 +26,7 @@ from tether_base.scenario import load_scenario, parse_scenario, with_external_co
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
+PEERS = REPO / "tests" / "peers"
 RETRIEVAL = REPO / "config" / "scenarios" / "retrieval.yaml"
 DURATION_S = 400.0
 
@@ -73,25 +74,13 @@ def test_pd_law_in_process_retrieves_toward_its_target(examples_on_path):
 def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path, tmp_path,
                                                                 request):
     pytest.importorskip("rclpy")
-    from ros_helpers import NodeProcesses, domain_for, group_alive, ros_env
+    from ros_helpers import group_alive
 
     from tether_sim.analysis import RunData
     from tether_sim.cli import analyze_log
     from tether_sim.core.plant import Plant
-    from tether_sim.ros_runner import run_ros
 
-    domain = domain_for(request.node.nodeid)
-    base = load_scenario(RETRIEVAL)
-    scenario = with_external_controller(parse_scenario(_short_retrieval(base_controller(base))),
-                                        "pd_controller")
-    path = tmp_path / "pd.yaml"
-    path.write_text(scenario.source_yaml)
-    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
-        procs.start_command("pd_controller_user",
-                            [sys.executable, str(EXAMPLES / "pd_tension_controller.py")])
-        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
-    assert result.ok, (result.exit_codes, result.end_detail, result.log_text("sim")[-1500:],
-                       procs.log("pd_controller_user")[-1500:])
+    scenario, result, _ = _run_with_peer(tmp_path, request, EXAMPLES / "pd_tension_controller.py")
     assert set(result.exit_codes) == {"sim", "recorder"}  # the runner started no controller
     n_steps = int(DURATION_S / scenario.run.control_period_s)
     assert (result.end_kind, result.steps) == ("run_complete", n_steps)
@@ -127,25 +116,32 @@ def test_example_node_closes_the_loop_as_an_external_controller(examples_on_path
     assert not [n for n, pid in result.pids.items() if group_alive(pid)]
 
 
-def _run_with_peer(tmp_path, request, peer_file: str):
-    """The short retrieval over ROS 2, controlled by the node `pd_controller` that
-    tests/peers/<peer_file> starts; (its scenario, the run's result), the run checked ok."""
+def _short_pd_retrieval():
+    """The short retrieval, controlled by an external node named `pd_controller`."""
+    return with_external_controller(
+        parse_scenario(_short_retrieval(base_controller(load_scenario(RETRIEVAL)))),
+        "pd_controller")
+
+
+def _run_with_peer(tmp_path, request, script: Path, scenario=None):
+    """`scenario` (default: _short_pd_retrieval) over ROS 2, controlled by the node that the
+    Python script `script` starts; (the scenario, the run's result, the script's output), the
+    run checked ok."""
     pytest.importorskip("rclpy")
     from ros_helpers import NodeProcesses, domain_for, ros_env
 
     from tether_sim.ros_runner import run_ros
 
     domain = domain_for(request.node.nodeid)
-    scenario = with_external_controller(
-        parse_scenario(_short_retrieval(base_controller(load_scenario(RETRIEVAL)))),
-        "pd_controller")
-    path = tmp_path / "pd.yaml"
+    scenario = scenario or _short_pd_retrieval()
+    path = tmp_path / "scenario.yaml"
     path.write_text(scenario.source_yaml)
     with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
-        procs.start_command("peer", [sys.executable, str(REPO / "tests" / "peers" / peer_file)])
+        procs.start_command("peer", [sys.executable, str(script)])
         result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
-    assert result.ok, (result.problems, procs.log("peer")[-1500:])
-    return scenario, result
+        peer_log = procs.log("peer")
+    assert result.ok, (result.problems, result.log_text("sim")[-1500:], peer_log[-1500:])
+    return scenario, result, peer_log
 
 
 @pytest.mark.ros
@@ -156,7 +152,7 @@ def test_a_controller_answering_twice_is_paired_with_the_answer_the_sim_integrat
     (cmd_tension_N 139 N where 278 N was applied)."""
     from tether_sim.analysis import RunData
 
-    scenario, result = _run_with_peer(tmp_path, request, "double_answer_controller.py")
+    scenario, result, _ = _run_with_peer(tmp_path, request, PEERS / "double_answer_controller.py")
     n_steps = int(DURATION_S / scenario.run.control_period_s)
     data = RunData.from_log(result.mcap_path)
     frame = data.to_dataframe()
@@ -190,7 +186,7 @@ def test_wrong_channels_a_short_array_and_another_node_s_commands_are_counted_an
     from tether_sim.cli import analyze_log
     from tether_sim.core.command_admission import UNEXPECTED_PUBLISHER
 
-    scenario, result = _run_with_peer(tmp_path, request, "bad_command_controller.py")
+    scenario, result, _ = _run_with_peer(tmp_path, request, PEERS / "bad_command_controller.py")
     n_steps = int(DURATION_S / scenario.run.control_period_s)
     outcome = analyze_log(result.mcap_path, tmp_path / "analysis")["outcome"]
     assert outcome["outcome"] == "degraded" and outcome["fallback_steps"] == 2, outcome
@@ -224,27 +220,16 @@ def test_a_platform3d_controller_from_the_docs_takes_its_operating_point_from_th
     (docs/protocol.md, "ModelDescription") reads them from /tether/model and closes the loop:
     every state answered, and the first command is the PD law about the stationkeeping
     equilibrium the model computes (tether_sim.models.platform3d.model)."""
-    pytest.importorskip("rclpy")
-    from ros_helpers import NodeProcesses, domain_for, ros_env
-
     import platform3d_pd_controller as pd
     from tether_sim.analysis import RunData
-    from tether_sim.ros_runner import run_ros
 
-    domain = domain_for(request.node.nodeid)
     data = yaml.safe_load((REPO / "config" / "scenarios" / "platform_transient_lqr.yaml")
                           .read_text())
     data["run"]["duration_s"] = 2000.0
     data.pop("expect", None)
-    scenario = with_external_controller(parse_scenario(yaml.safe_dump(data)), "platform_pd")
-    path = tmp_path / "platform_pd.yaml"
-    path.write_text(scenario.source_yaml)
-    with NodeProcesses(ros_env(domain), tmp_path / "user") as procs:
-        procs.start_command("platform_pd",
-                            [sys.executable, str(EXAMPLES / "platform3d_pd_controller.py")])
-        result = run_ros(path, tmp_path / "run", domain_id=domain, timeout_s=120, progress=False)
-        user_log = procs.log("platform_pd")
-    assert result.ok, (result.exit_codes, result.end_detail, user_log[-1500:])
+    scenario, result, user_log = _run_with_peer(
+        tmp_path, request, EXAMPLES / "platform3d_pd_controller.py",
+        with_external_controller(parse_scenario(yaml.safe_dump(data)), "platform_pd"))
     run = RunData.from_log(result.mcap_path)
     n_states = int(2000.0 / scenario.run.control_period_s) + 1
     assert list(run.command_step) == list(range(n_states)), user_log[-1500:]

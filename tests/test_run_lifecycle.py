@@ -176,6 +176,15 @@ def test_recorder_stopped_mid_run_fails_the_run(tmp_path, request):
         assert "recorder" in metrics["reason"], metrics
         assert "recorder" in text and "run failed" in text, text
         assert not [p for p in nodes if _alive(p)]
+        # closed by the signal, the log still names the publisher of each command it holds
+        from tether_sim.logs import open_log
+
+        (mcap,) = list(failed.glob("*.mcap"))
+        log_file = open_log(mcap)
+        publishers = log_file.command_publishers()
+        assert publishers is not None and publishers.integrated_node == "lyapunov_controller"
+        sequences = [m.sequence for m in log_file.sequenced_messages("/tether/command")]
+        assert sequences and {publishers.of(q) for q in sequences} == {"lyapunov_controller"}
     finally:
         _stop(runner)
         _kill_left_over(nodes)

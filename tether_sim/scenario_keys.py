@@ -50,15 +50,19 @@ _SUFFIX_UNITS = (("_N_m_s", "N m s"), ("_rad_s", "rad/s"), ("_m_s", "m/s"), ("_r
                  ("_m", "m"), ("_J", "J"), ("_s", "s"))
 
 
-def _state_unit(model, state: str, initial_keys) -> str:
-    """From the model's tables: a coordinate's or rate's unit; the unit of the initial_state
-    key that sets the state (true_anomaly <- true_anomaly_rad); the name's own suffix; else
-    '-' (not stated: a quaternion component has none)."""
+def _table_units(model) -> dict[str, str]:
+    """Unit of each coordinate and rate state, from the model's tables."""
     units = dict(zip(model.coordinate_names, model.coordinate_units))
     units |= dict(zip((f"{c}_dot" for c in model.coordinate_names), model.rate_units))
-    units |= dict(zip(model.rate_names, model.rate_units))
-    if units.get(state):
-        return units[state]
+    return units | dict(zip(model.rate_names, model.rate_units))
+
+
+def _state_unit(state: str, table_units: dict[str, str], initial_keys) -> str:
+    """A coordinate's or rate's unit; else the unit of the initial_state key that sets the
+    state (true_anomaly <- true_anomaly_rad) or of the name's own suffix; else '-' (not
+    stated: a quaternion component has none)."""
+    if table_units.get(state):
+        return table_units[state]
     for suffix, unit in _SUFFIX_UNITS:
         if f"{state}{suffix}" in initial_keys or state.endswith(suffix):
             return unit
@@ -72,9 +76,9 @@ def _model_section(name: str, scenario_path: Path) -> list[str]:
     lines = [f"## `{name}` (as in `{scenario_path.name}`)", "",
              "| `initial_state` key | default |", "| --- | --- |"]
     lines += [f"| `{key}` | {default} |" for key, default in model.initial_state_keys().items()]
-    keys = model.initial_state_keys()
+    keys, units = model.initial_state_keys(), _table_units(model)
     lines += ["", "| impulse state | unit |", "| --- | --- |"]
-    lines += [f"| `{state}` | {_state_unit(model, state, keys)} |" for state in model.state_names]
+    lines += [f"| `{state}` | {_state_unit(state, units, keys)} |" for state in model.state_names]
     return lines + [""]
 
 
