@@ -47,6 +47,18 @@ def _udp_ports_of(pid: int) -> set[tuple[str, int]]:
     return found
 
 
+def _domain_below_ephemeral_ports(name: str) -> int:
+    """A domain whose RTPS ports all lie below the kernel's ephemeral range: Fast DDS's send
+    sockets are bound on 0.0.0.0 at an ephemeral port, which for a domain above about 100
+    can fall inside the domain's 250 ports and look like an RTPS port on every address (seen
+    in CI at domain 120: 0.0.0.0:37539)."""
+    low_ephemeral = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    domain = domain_in(80, name, 20)
+    if 7400 + 250 * domain + 250 > low_ephemeral:
+        pytest.skip(f"the ephemeral ports start at {low_ephemeral}: no domain of 80-99 is clear")
+    return domain
+
+
 def _rtps_ports(pid: int, domain: int) -> set[tuple[str, int]]:
     low = 7400 + 250 * domain
     return {(a, p) for a, p in _udp_ports_of(pid) if low <= p < low + 250}
@@ -54,7 +66,7 @@ def _rtps_ports(pid: int, domain: int) -> set[tuple[str, int]]:
 
 @pytest.mark.parametrize("profile", ["project", "builtin"])
 def test_rtps_ports_bind_loopback_with_the_project_profile(profile, request):
-    domain = domain_in(120, request.node.nodeid + profile)
+    domain = _domain_below_ephemeral_ports(request.node.nodeid + profile)
     base = {k: v for k, v in os.environ.items()
             if k not in ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")}
     env, _ = ros_environment(domain, base=base)
