@@ -5,6 +5,10 @@
 - `StrictLoader` (a SafeLoader) refuses anchors and aliases (no alias bombs: a scenario has no
   use for them), duplicate mapping keys (the last one would silently win) and nesting deeper
   than MAX_YAML_DEPTH (no RecursionError).
+- Numbers follow YAML 1.2 (the core schema), not PyYAML's 1.1: `1e-12` is a float (1.1 reads
+  it as text because it has no dot), `017` is seventeen (not octal fifteen), `0o17` octal,
+  `0x1f` hex; `1_000`, `1:20` (sexagesimal) and `0b101` are text, which a number field refuses
+  by name. Booleans and null keep PyYAML's rules.
 
 Every refusal is a ScenarioError naming the file (and the line for YAML errors).
 """
@@ -20,15 +24,53 @@ import yaml
 
 from tether_base.errors import ScenarioError
 
-__all__ = ["MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH", "StrictLoader", "load_yaml", "top_level",
+__all__ = ["MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH", "StrictLoader", "load_yaml", "dump_yaml",
+           "top_level",
            "read_scenario_text"]
 
 MAX_SCENARIO_BYTES = 1_000_000
 MAX_YAML_DEPTH = 50
 
 
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_INT_12 = re.compile(r"(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)\Z")
+_FLOAT_12 = re.compile(r"(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                       r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))\Z")
+
+
+def _yaml12_number_resolvers() -> dict:
+    """SafeLoader's implicit resolvers with its 1.1 int and float rules replaced by 1.2's
+    (int first: a plain integer also matches the float pattern)."""
+    table = {first: [(tag, rx) for tag, rx in entries if tag not in (_INT_TAG, _FLOAT_TAG)]
+             for first, entries in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    for tag, rx, firsts in ((_INT_TAG, _INT_12, "-+0123456789"),
+                            (_FLOAT_TAG, _FLOAT_12, "-+.0123456789")):
+        for first in firsts:
+            table.setdefault(first, []).append((tag, rx))
+    return {first: entries for first, entries in table.items() if entries}
+
+
+def _construct_int_12(loader, node) -> int:
+    text = loader.construct_scalar(node)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)  # a leading zero is decimal in 1.2
+
+
+def _construct_float_12(loader, node) -> float:
+    text = loader.construct_scalar(node).lower()
+    if text.lstrip("+-") == ".inf":
+        return float("-inf") if text.startswith("-") else float("inf")
+    if text == ".nan":
+        return float("nan")
+    return float(text)
+
+
 class StrictLoader(yaml.SafeLoader):
-    """SafeLoader without anchors/aliases or duplicate keys, and with a nesting limit."""
+    """SafeLoader without anchors/aliases or duplicate keys, with a nesting limit and YAML 1.2
+    numbers."""
+
+    yaml_implicit_resolvers = _yaml12_number_resolvers()
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
@@ -65,6 +107,27 @@ class StrictLoader(yaml.SafeLoader):
                         "while constructing a mapping", node.start_mark,
                         f"duplicate key {key!r} (each key may appear once)", key_node.start_mark)
         return super().construct_mapping(node, deep)
+
+
+StrictLoader.add_constructor(_INT_TAG, _construct_int_12)
+StrictLoader.add_constructor(_FLOAT_TAG, _construct_float_12)
+
+
+class _QuotingDumper(yaml.SafeDumper):
+    """SafeDumper that quotes a string YAML 1.1 or 1.2 would read as another type (e.g. the
+    text '1e5', which PyYAML alone writes bare), so StrictLoader reads back what was written."""
+
+
+_QuotingDumper.yaml_implicit_resolvers = {
+    first: list(yaml.SafeDumper.yaml_implicit_resolvers.get(first, [])) + entries
+    for first, entries in _yaml12_number_resolvers().items()}
+for _first, _entries in yaml.SafeDumper.yaml_implicit_resolvers.items():
+    _QuotingDumper.yaml_implicit_resolvers.setdefault(_first, list(_entries))
+
+
+def dump_yaml(data) -> str:
+    """`data` as YAML text that load_yaml reads back unchanged (keys in their order)."""
+    return yaml.dump(data, Dumper=_QuotingDumper, sort_keys=False)
 
 
 def load_yaml(text: str, where: str):

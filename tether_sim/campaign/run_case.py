@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from tether_sim.core.plant import build_plant
 from tether_base.errors import ScenarioError
+from tether_base.scenario_yaml import dump_yaml
 from tether_base.validation import field_prefix
 from tether_base.registry import build_model
 from tether_sim.campaign.cases import Case
@@ -48,7 +48,7 @@ def _base(spec: CampaignSpec):
         # the first case's values applied: the base alone may be incomplete (an override of
         # one gain of four, the others varied); each case then overwrites them
         data = scenario_data(spec, first_case_values(spec))
-        scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False), spec.base_scenario_path)
+        scenario = parse_scenario(dump_yaml(data), spec.base_scenario_path)
         hit = (scenario, dict(data.get("run") or {}))
         _BASE_CACHE.clear()  # one campaign at a time per process
         _BASE_CACHE[spec.base_hash] = hit
@@ -64,7 +64,7 @@ def case_scenario(spec: CampaignSpec, case: Case, *, full_parse: bool = False):
         from tether_base.scenario import parse_scenario
 
         data = scenario_data(spec, values, case.seed)
-        scenario = parse_scenario(yaml.safe_dump(data, sort_keys=False), spec.base_scenario_path)
+        scenario = parse_scenario(dump_yaml(data), spec.base_scenario_path)
         return scenario, scenario.build_model()
     base, run_raw = _base(spec)
     mp, ip, cp = (copy.deepcopy(base.model_params), dict(base.initial_state),

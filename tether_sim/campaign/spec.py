@@ -15,10 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from tether_base.errors import ParameterError, ScenarioError
-from tether_base.scenario_yaml import load_yaml, read_scenario_text, top_level
+from tether_base.scenario_yaml import dump_yaml, load_yaml, read_scenario_text, top_level
 
 __all__ = ["CampaignSpec", "Parameter", "ExecutorSpec", "OptimizeSpec", "CostTerm", "Variable",
            "load_campaign", "parse_campaign", "set_path", "DISTRIBUTIONS"]
@@ -598,8 +596,7 @@ def check_campaign(spec: CampaignSpec) -> None:
     from tether_sim.campaign.metrics import check_metric_names
 
     values = first_case_values(spec)
-    text = yaml.safe_dump(scenario_data(spec, values, 0 if spec.seed_path else None),
-                          sort_keys=False)
+    text = dump_yaml(scenario_data(spec, values, 0 if spec.seed_path else None))
     try:
         scenario = parse_scenario(text, spec.base_scenario_path)
     except (ScenarioError, ParameterError) as exc:
