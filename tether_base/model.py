@@ -17,6 +17,7 @@ from typing import Any, Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
+from tether_base.bounds import Bound, ModelBounds
 from tether_base.model_description import KNOWN_COORDINATE_UNITS, OperatingPoint, rate_unit
 
 __all__ = ["Model", "ModelDefaults", "ModelPlug", "StateSnapshot", "linearize", "estimate_snapshot"]
@@ -99,6 +100,10 @@ class Model(Protocol):
 
     def initial_state(self, **kwargs: float) -> np.ndarray: ...
 
+    def initial_state_bounds(self) -> Mapping[str, Bound]:
+        """initial_state key (SI name) -> its Bound (tether_base.bounds): the model's table,
+        which its initial_state, the scenario reader and the docs apply."""
+
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray: ...
 
     def observe(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -177,6 +182,11 @@ class ModelDefaults:
     def operating_point(self) -> OperatingPoint | None:
         return None  # the model has no single equilibrium its controllers are designed about
 
+    bounds: ModelBounds = ModelBounds()  # the model's table (its package's bounds.py)
+
+    def initial_state_bounds(self) -> Mapping[str, Bound]:
+        return self.bounds.initial_state
+
     def initial_state_keys(self) -> dict[str, str]:
         """The scenario's `initial_state` keys: {key: its default, 'required' if none}, read
         from the keyword-only arguments of initial_state (the names carry the units); a model
@@ -220,7 +230,9 @@ class ModelPlug:
         so);
     studies: command name -> function(subparsers) of the `tethersim` subcommands the model
         contributes: the function adds its argparse parser and sets its `func(args) -> exit
-        code` default; names are unique over all models.
+        code` default; names are unique over all models;
+    bounds: the model's tether_base.bounds.ModelBounds (initial_state keys and params), read
+        without building the model (a campaign checks its values against it); None: none.
     """
 
     name: str
@@ -229,6 +241,7 @@ class ModelPlug:
     metrics: str | None = None
     linear_analysis: str | None = None
     studies: Mapping[str, str] = field(default_factory=dict)
+    bounds: str | None = None
 
 
 def linearize(rhs: Callable[[float, np.ndarray, np.ndarray], np.ndarray], x0, u0,

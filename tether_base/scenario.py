@@ -41,9 +41,11 @@ import dataclasses
 import math
 import re
 from pathlib import Path
+from typing import Mapping
 
 import yaml
 
+from tether_base.bounds import Bound, initial_key_bound
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.measurement_spec import parse_measurement
 from tether_base.registry import build_model
@@ -51,12 +53,13 @@ from tether_base.run_identity import new_run_id
 from tether_base.run_spec import (Expectation, Impulse, IntegratorSettings, RunSettings,
                                   RunSpec)
 from tether_base.scenario_yaml import MAX_SCENARIO_BYTES, load_yaml, read_scenario_text, top_level
-from tether_base.validation import NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer, number
+from tether_base.validation import (NODE_FLOAT_MAX, NODE_INT_MAX, field_prefix, integer,
+                                   is_real, number)
 from tether_base.wiring import build_wiring
 from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, MEASUREMENT_TOPIC, TOPIC_TYPES
 
 __all__ = ["load_scenario", "parse_scenario", "with_external_controller",
-           "initial_state_kwargs"]
+           "initial_state_kwargs", "check_keys"]
 
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect", "measurement"}
@@ -66,13 +69,26 @@ _RUN_KEYS = {"duration_orbits", "duration_s", "control_period_s", "mode", "real_
 _DEFAULT_TOPICS = ["/clock", "/tether/state", "/tether/command", "/tether/events", "/tether/model"]
 DEFAULT_MAX_STEPS = 10_000_000  # control periods per run unless run.max_steps says more
 MIN_REAL_TIME_FACTOR = 1e-6  # a slower free-run pace than this is a hang, not a run
+_KEY_HINT = ("every key of a scenario is a name, text (YAML reads 5, true or null unquoted as "
+             "a number, a boolean or null)")
 
 
-def initial_state_kwargs(spec: dict) -> dict[str, float]:
-    """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad."""
+def initial_state_kwargs(spec: dict, bounds: Mapping[str, Bound] | None = None
+                         ) -> dict[str, float]:
+    """Scenario initial-state keys to model keyword arguments; *_deg keys become *_rad.
+
+    bounds: the model's initial_state_bounds(); each value is checked as written (theta_deg
+    against theta_rad's bound in degrees), so the error names the key the file has."""
     out = {}
     for key, value in spec.items():
-        value = number(f"initial_state.{key}", value)
+        field = f"initial_state.{key}"
+        if not isinstance(key, str):
+            raise ScenarioError(f"initial_state: key {key!r} is not a name: {_KEY_HINT}")
+        bound = initial_key_bound(bounds or {}, key)
+        if bound is None or not is_real(value):
+            value = number(field, value)  # text, a boolean, null: not a number, said first
+        if bound is not None:
+            value = bound.check(field, value)
         if key.endswith("_deg"):
             out[key[:-4] + "_rad"] = math.radians(value)
         elif key.endswith("_deg_s"):
@@ -80,6 +96,20 @@ def initial_state_kwargs(spec: dict) -> dict[str, float]:
         else:
             out[key] = float(value)
     return out
+
+
+def check_keys(node, section: str = "") -> None:
+    """ScenarioError naming the section and the key of the first mapping key that is not a
+    string (`initial_state: {5: 3}`, a null key): every key of a scenario names something."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if not isinstance(key, str):
+                raise ScenarioError(f"{section or 'the top level'}: key {key!r} is not a name: "
+                                    f"{_KEY_HINT}")
+            check_keys(value, f"{section}.{key}" if section else key)
+    elif isinstance(node, list):
+        for i, item in enumerate(node):
+            check_keys(item, f"{section}[{i}]")
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
@@ -188,7 +218,7 @@ def _check_node_parameters(scenario: RunSpec) -> None:
                 if isinstance(v, bool) or not isinstance(v, (int, float)):
                     continue
                 limit = NODE_INT_MAX if isinstance(v, int) else NODE_FLOAT_MAX
-                if math.isfinite(v) and -limit <= v <= limit:
+                if -limit <= v <= limit:  # False for nan and inf; exact for any int
                     continue
                 allowed = (f"a finite number of magnitude <= {limit:g} (parameter {key!r} "
                            f"of node {node.name!r} takes no more)")
@@ -250,6 +280,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
                             "characters")
     raw = load_yaml(text, where)  # no aliases, no duplicate keys, bounded nesting
     name = top_level(raw, where, "scenario", _TOP_KEYS)
+    check_keys(raw)
     model_raw = _mapping(raw.get("model"), "model")
     if "name" not in model_raw:
         raise ScenarioError("model.name is required")
@@ -260,7 +291,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     with field_prefix("model.params"):  # the params dataclasses name fields relative to it
         model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
-    initial_si = initial_state_kwargs(initial)
+    initial_si = initial_state_kwargs(initial, model.initial_state_bounds())
     known = model.initial_state_keys()  # the list docs/scenario_keys.md shows
     unknown = sorted(set(initial_si) - set(known))
     if unknown:  # named as the file has it (theta_deg, not the theta_rad it became)

@@ -26,8 +26,8 @@ import numpy as np
 from tether_base.errors import ParameterError
 
 __all__ = ["number", "integer", "choice", "boolean", "finite_vector", "check_fields",
-           "FieldChecker", "field_prefix", "describe_range", "NODE_FLOAT_MAX", "NODE_INT_MAX",
-           "MAX_MU_M3_S2"]
+           "FieldChecker", "field_prefix", "describe_range", "is_real", "is_number",
+           "NODE_FLOAT_MAX", "NODE_INT_MAX", "MAX_MU_M3_S2"]
 
 # The range of every numeric ROS node parameter without a bound of its own ("no practical
 # limit"): tether_base.node.parameters.declare gives the descriptors these bounds, and the
@@ -57,9 +57,27 @@ def describe_range(gt=None, ge=None, lt=None, le=None, unit: str = "") -> str:
     return f"{words} {unit}" if unit else words
 
 
-def _is_real(value) -> bool:
-    # numbers.Real covers int, float and numpy scalars; bool is an int subclass, excluded here
+def is_real(value) -> bool:
+    """int, float or a numpy scalar, not a bool (bool is an int subclass): maybe nan, inf or an
+    integer too large for a float (`is_number` says whether it is usable)."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+
+def _as_float(value) -> float | None:
+    """A real as a float; None for an integer beyond the float range (a 400-digit int)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return None
+
+
+def is_number(value) -> bool:
+    """A real number that is a float or fits one, not nan (inf is a number here)."""
+    if not is_real(value):
+        return False
+    x = _as_float(value)
+    return x is not None and not math.isnan(x)
 
 
 def _in_bounds(v, gt, ge, lt, le) -> bool:
@@ -68,6 +86,8 @@ def _in_bounds(v, gt, ge, lt, le) -> bool:
 
 
 def _text_hint(value) -> str:
+    if is_real(value) and _as_float(value) is None:
+        return " (an integer beyond the float range, 1.8e308)"
     if isinstance(value, str):
         try:
             float(value)
@@ -86,9 +106,9 @@ def number(field: str, value: Any, *, gt=None, ge=None, lt=None, le=None,
     allow_inf: +/-inf pass if they satisfy the bounds (inf > 0, -inf is not); nan never does.
     note: appended to the allowed range, for what the bounds mean ("on the tether").
     """
-    ok = _is_real(value) and not math.isnan(value) and (allow_inf or math.isfinite(value))
-    if ok and _in_bounds(value, gt, ge, lt, le):
-        return float(value)
+    x = _as_float(value) if is_number(value) else None
+    if x is not None and (allow_inf or math.isfinite(x)) and _in_bounds(x, gt, ge, lt, le):
+        return x
     bounds = describe_range(gt, ge, lt, le, unit)
     allowed = ("a number" if allow_inf else "a finite number") + (f" {bounds}" if bounds else "")
     if allow_inf:
@@ -173,6 +193,12 @@ class FieldChecker:
 
     def boolean(self, *names: str, optional: bool = False) -> None:
         self._apply(boolean, names, optional)
+
+    def bounded(self, table, *names: str, optional: bool = False) -> None:
+        """Each field by its bound in `table` (a model's tether_base.bounds table, keyed by the
+        field's path: prefix + name), so the model's checks and its docs share one range."""
+        for name in names:
+            self._apply(table[self.prefix + name].check, (name,), optional)
 
     def vector(self, *names: str, optional: bool = False, **rule) -> None:
         self._apply(lambda f, v, **r: tuple(finite_vector(f, v, **r).tolist()), names, optional,

@@ -18,7 +18,8 @@ def _build(params):
 
 PLUG = ModelPlug(name="dumbbell3d", build=_build,
                  figures=f"{_PACKAGE}.plots:write_dumbbell3d_figures",
-                 metrics=f"{_PACKAGE}.metrics:dumbbell3d_metrics")
+                 metrics=f"{_PACKAGE}.metrics:dumbbell3d_metrics",
+                 bounds=f"{_PACKAGE}.bounds:BOUNDS")
 
 __getattr__, __dir__, _exported = lazy_exports(_PACKAGE, {
     # the kernels too: the campaign's compiled batch reads them (tether_sim.campaign.batch_data)

@@ -60,9 +60,11 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from tether_base.bounds import check_values
 from tether_base.errors import ParameterError
-from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, number
+from tether_base.validation import check_fields
 from tether_base.model import ModelDefaults, StateSnapshot
+from tether_sim.models.dumbbell3d.bounds import BOUNDS
 
 __all__ = ["Dumbbell3D", "Dumbbell3DParams", "DragParams", "OrbitParams", "EARTH_MU_ABEL"]
 
@@ -82,10 +84,8 @@ class OrbitParams:
 
     def __post_init__(self):
         c = check_fields(self, "orbit.")
-        # upper bounds: any planet's mu (the Sun's is 1.3e20), lengths the nodes take (1e12 m)
-        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
-        c.number("earth_radius_m", "semi_major_axis_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
-        c.number("eccentricity", ge=0, lt=1)
+        c.bounded(BOUNDS.params, "gravitational_parameter_m3_s2", "earth_radius_m",
+                  "semi_major_axis_m", "eccentricity")
         e = self.eccentricity
         perigee = self.semi_major_axis_m * (1.0 - e)
         if perigee <= self.earth_radius_m:
@@ -117,11 +117,9 @@ class DragParams:
 
     def __post_init__(self):
         c = check_fields(self, "drag.")
-        c.number("reference_density_kg_m3", gt=0, unit="kg/m^3")
-        c.number("scale_height_m", "tether_diameter_m", gt=0, unit="m")
-        c.number("subsatellite_area_m2", gt=0, unit="m^2")
-        c.number("reference_altitude_m", unit="m")
-        c.number("subsatellite_drag_coefficient", "tether_drag_coefficient", ge=0)
+        c.bounded(BOUNDS.params, "reference_density_kg_m3", "scale_height_m", "tether_diameter_m",
+                  "subsatellite_area_m2", "reference_altitude_m", "subsatellite_drag_coefficient",
+                  "tether_drag_coefficient")
 
 
 @dataclass(frozen=True)
@@ -148,11 +146,9 @@ class Dumbbell3DParams:
 
     def __post_init__(self):
         c = check_fields(self)
-        c.number("subsatellite_mass_kg", gt=0, unit="kg")
-        c.number("tether_axial_stiffness_N", gt=0, unit="N")
+        c.bounded(BOUNDS.params, "subsatellite_mass_kg", "tether_axial_stiffness_N",
+                  "tension_max_N", "thrust_max_N", "reel_rate_max_m_s")
         c.choice("reel_mode", options=("tension", "rate"))
-        c.number("tension_max_N", "thrust_max_N", gt=0, unit="N")
-        c.number("reel_rate_max_m_s", gt=0, unit="m/s")
 
 
 # ---- packed parameter vector (what the compiled kernels see) ------------------------------
@@ -316,6 +312,7 @@ class Dumbbell3D(ModelDefaults):
     """The `dumbbell3d` model (see module docstring)."""
 
     name = "dumbbell3d"
+    bounds = BOUNDS
     coordinate_names = ("theta", "phi", "r")
     tether_names = ("tether",)
 
@@ -360,14 +357,16 @@ class Dumbbell3D(ModelDefaults):
                       phi_dot_rad_s=0.0, r_dot_m_s=0.0, true_anomaly_rad=0.0,
                       unstretched_length_m=None) -> np.ndarray:
         """State vector; in rate mode the unstretched length defaults to r (just taut)."""
-        r_m = number("initial_state.r_m", r_m, gt=0, unit="m")
-        if not abs(phi_rad) < math.pi / 2:
-            raise ParameterError("initial_state.phi", phi_rad, "|phi| < 90 deg (cos(phi) > 0)")
-        x = [theta_rad, phi_rad, r_m, theta_dot_rad_s, phi_dot_rad_s, r_dot_m_s, true_anomaly_rad]
+        given = check_values(self.initial_state_bounds(), {
+            "theta_rad": theta_rad, "phi_rad": phi_rad, "r_m": r_m,
+            "theta_dot_rad_s": theta_dot_rad_s, "phi_dot_rad_s": phi_dot_rad_s,
+            "r_dot_m_s": r_dot_m_s, "true_anomaly_rad": true_anomaly_rad,
+            "unstretched_length_m": unstretched_length_m})
+        x = [given[k] for k in ("theta_rad", "phi_rad", "r_m", "theta_dot_rad_s",
+                                "phi_dot_rad_s", "r_dot_m_s", "true_anomaly_rad")]
         if self.rate_mode:
-            l0 = r_m if unstretched_length_m is None else unstretched_length_m
-            l0 = number("initial_state.unstretched_length_m", l0, gt=0, unit="m")
-            x.append(l0)
+            l0 = given["unstretched_length_m"]
+            x.append(given["r_m"] if l0 is None else l0)
         x = np.array(x, dtype=float)
         if not np.all(np.isfinite(x)):
             raise ParameterError("initial_state", x.tolist(), "finite numbers")
