@@ -15,14 +15,13 @@ Every refusal is a ScenarioError naming the file (and the line for YAML errors).
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 from pathlib import Path
 
 import yaml
 
 from tether_base.errors import ScenarioError
+from tether_base.guarded_files import read_guarded_text
 
 __all__ = ["MAX_SCENARIO_BYTES", "MAX_YAML_DEPTH", "StrictLoader", "load_yaml", "dump_yaml",
            "top_level",
@@ -162,25 +161,4 @@ def top_level(raw, where: str, what: str, known) -> str:
 
 def read_scenario_text(path: str | Path) -> str:
     """The text of a scenario file: a regular file of at most MAX_SCENARIO_BYTES, UTF-8."""
-    shown = str(path) if len(str(path)) <= 200 else str(path)[:200] + "..."
-    try:
-        # O_NONBLOCK: a FIFO must not block the open; it is refused below like /dev/zero
-        with os.fdopen(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb") as f:
-            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
-                raise ScenarioError(f"cannot read scenario {shown}: not a regular file")
-            data = f.read(MAX_SCENARIO_BYTES + 1)
-    except ScenarioError:
-        raise
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {shown}: {exc.strerror or exc}") from None
-    except ValueError as exc:  # e.g. a NUL byte in the path
-        raise ScenarioError(f"cannot read scenario {shown}: {exc}") from None
-    if len(data) > MAX_SCENARIO_BYTES:
-        raise ScenarioError(f"{shown}: the file is larger than {MAX_SCENARIO_BYTES:,} bytes "
-                            "(a scenario file must be at most that)")
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[:exc.start].count(b"\n") + 1
-        raise ScenarioError(f"{shown}: not UTF-8 text (byte 0x{data[exc.start]:02x} at line "
-                            f"{line}, offset {exc.start}): save the scenario as UTF-8") from None
+    return read_guarded_text(path, "scenario", MAX_SCENARIO_BYTES)

@@ -34,6 +34,8 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()
 
 from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
+from tether_sim.cli_args import (check_environment, domain_id, output_folder,  # noqa: E402
+                                 positive_float)
 from tether_sim.cli_support import json_safe, load_scenario_naming_file  # noqa: E402
 
 __all__ = ["main", "EXIT_DEGRADED"]
@@ -366,22 +368,23 @@ def build_parser() -> argparse.ArgumentParser:
                                 help="what to do (tethersim COMMAND -h: its options)")
     run = sub.add_parser("run", help="run a scenario (over ROS 2 unless --inprocess)")
     run.add_argument("scenario", help="scenario YAML file (e.g. config/scenarios/retrieval.yaml)")
-    run.add_argument("--out", default="runs",
+    run.add_argument("--out", default="runs", type=output_folder,
                      help="folder that receives the run folder (default runs/)")
     run.add_argument("--inprocess", action="store_true", help="one process, no ROS")
     run.add_argument("--controller-node", metavar="NAME", default=None,
                      help="close the loop on your own ROS 2 node NAME instead of the scenario's "
                           "controller (controller external; the scenario's expectations are "
                           "reported as not applicable)")
-    run.add_argument("--domain-id", type=int, default=None,
+    run.add_argument("--domain-id", type=domain_id, default=None,
                      help="ROS_DOMAIN_ID (default: a private one)")
-    run.add_argument("--timeout", type=float, default=None, help="wall-time limit of the run, s")
+    run.add_argument("--timeout", type=positive_float, default=None,
+                     help="wall-time limit of the run, s")
     run.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
     run.add_argument("--quiet", action="store_true", help="no progress line while the run steps")
     run.set_defaults(func=cmd_run)
     ana = sub.add_parser("analyze", help="metrics and figures from an MCAP log")
     ana.add_argument("log", help="MCAP log of a run (runs/<run>/<scenario>.mcap)")
-    ana.add_argument("--out", default=None,
+    ana.add_argument("--out", default=None, type=output_folder,
                      help="folder for metrics.json and figures/ (default: <log name>-analysis "
                           "beside the log)")
     ana.add_argument("--check", action="store_true", help="exit 1 if an expectation is not met")
@@ -433,7 +436,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_environment(parser, args.command)
     try:
         return args.func(args)
     except (ScenarioError, ParameterError) as exc:

@@ -85,11 +85,15 @@ def wait_for_subscribers(pubs: dict, timeout_s: float, say=_say) -> list[str]:
 
 
 def _check_rate(rate) -> None:
+    """The rate of the API and the ROS parameter, by the command line's rule (cli_args)."""
     import math
 
-    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate >= 0):
-        raise ValueError(f"rate = {rate!r} is not allowed: must be a finite number >= 0 "
-                         "(0 = as fast as possible, else a real-time factor)")
+    from tether_sim.cli_args import MAX_RATE, MIN_RATE
+
+    if not (isinstance(rate, (int, float)) and not isinstance(rate, bool)
+            and math.isfinite(rate) and (rate == 0 or MIN_RATE <= rate <= MAX_RATE)):
+        raise ValueError(f"rate = {rate!r} is not allowed: must be 0 (as fast as possible) or "
+                         f"a real-time factor of {MIN_RATE:g} to {MAX_RATE:g}")
 
 
 def _open(mcap_path, topics):
@@ -247,15 +251,18 @@ def add_replay_arguments(parser, positional_required: bool = True) -> None:
     """log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait."""
     parser.add_argument("log", nargs=None if positional_required else "?", default=None,
                         help="the MCAP log to replay")
-    parser.add_argument("--rate", type=float, default=None,
+    from tether_sim.cli_args import domain_id, nonnegative_float, rate_factor
+
+    parser.add_argument("--rate", type=rate_factor, default=None,
                         help="real-time factor on the log's sim time; 0 = as fast as possible "
                              "(default 0)")
     parser.add_argument("--topics", nargs="*", default=None,
                         help="topics to replay (default: every topic of the log)")
-    parser.add_argument("--domain-id", type=int, default=None,
+    parser.add_argument("--domain-id", type=domain_id, default=None,
                         help="ROS_DOMAIN_ID (default: the environment's)")
     wait = parser.add_mutually_exclusive_group()
-    wait.add_argument("--wait-for-subscribers", type=float, default=None, metavar="S",
+    wait.add_argument("--wait-for-subscribers", type=nonnegative_float, default=None,
+                      metavar="S",
                       help="before the first message, wait up to S s for a matched subscriber "
                            f"(default: {DEFAULT_WAIT_S:g} s at --rate 0, no wait at rate > 0)")
     wait.add_argument("--no-wait", action="store_true",

@@ -1,18 +1,23 @@
 """`tethersim sweep <campaign.yaml>`: run a campaign (docs/campaigns.md).
 
     tethersim sweep config/campaigns/retrieval_montecarlo.yaml [--executor local|dask]
-        [--workers N] [--address tcp://host:8786] [--resume] [--out DIR] [--quiet]
+        [--workers N] [--address tcp://host:8786] [--resume | --overwrite] [--out DIR]
+        [--max-cases N] [--quiet]
 
 Also `python -m tether_sim.campaign.cli ...` (the same arguments). Exit codes: 0 done, 1 some
-cases did not run (a worker died: rerun with --resume), 2 a bad campaign file (nothing ran).
+cases did not run (a worker died, the disk filled up: rerun with --resume), 2 a bad campaign
+file or argument (nothing ran), 128 + n stopped by signal n (SIGINT 130, SIGTERM 143, SIGHUP
+129: the completed rows are kept and the workers ended; --resume finishes).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 from tether_base.threads import limit_math_threads
+from tether_sim.cli_args import positive_int, scheduler_address
 
 __all__ = ["add_parser", "cmd_sweep", "main"]
 
@@ -21,13 +26,21 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("campaign", help="campaign file (config/campaigns/*.yaml)")
     parser.add_argument("--executor", choices=("local", "dask"), default=None,
                         help="where the runs go (default: the file's executor.kind, else local)")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=positive_int, default=None,
                         help="worker processes (default: the file's, else every core)")
-    parser.add_argument("--address", default=None,
-                        help="a running Dask scheduler (implies --executor dask)")
-    parser.add_argument("--resume", action="store_true",
-                        help="finish a campaign whose output holds results: skip done cases")
+    parser.add_argument("--address", type=scheduler_address, default=None,
+                        help="a running Dask scheduler, tcp://host:port (implies --executor dask)")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="finish the campaign in the output folder: skip its done cases "
+                            "(refused if the folder holds another campaign)")
+    again.add_argument("--overwrite", action="store_true",
+                       help="replace the results in the output folder (of this or another "
+                            "campaign)")
     parser.add_argument("--out", default=None, help="output directory (default: the file's)")
+    parser.add_argument("--max-cases", type=positive_int, default=None, metavar="N",
+                        help="the most cases a campaign may have (default: "
+                             "tether_sim.campaign.spec.MAX_CASES)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -40,34 +53,53 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
-def cmd_sweep(args) -> int:
-    from tether_base.errors import ParameterError, ScenarioError
-    from tether_sim.campaign.runner import CampaignIncomplete, run_campaign
-    from tether_sim.campaign.spec import load_campaign
+def _raise_stopped(signum, _frame):
+    from tether_sim.campaign.runner import CampaignStopped
 
-    if args.workers is not None and args.workers < 1:
-        print(f"error: --workers = {args.workers}: must be >= 1", file=sys.stderr)
-        return 2
+    raise CampaignStopped(signum)
+
+
+def cmd_sweep(args) -> int:
+    """The sweep command (module docstring); SIGTERM and SIGHUP stop it as SIGINT does."""
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    for sig in previous:
+        signal.signal(sig, _raise_stopped)
+    try:
+        return _sweep(args)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+
+
+def _sweep(args) -> int:
+    from tether_base.errors import ParameterError, ScenarioError
+    from tether_sim.campaign.runner import CampaignIncomplete, CampaignStopped, run_campaign
+    from tether_sim.campaign.spec import MAX_CASES, load_campaign
+
     executor = "dask" if args.address else args.executor
     try:
-        spec = load_campaign(args.campaign)  # every check before anything runs
-    except (ScenarioError, ParameterError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    try:
+        spec = load_campaign(args.campaign, max_cases=args.max_cases or MAX_CASES)
         outcome = run_campaign(spec, executor=executor, workers=args.workers,
-                               address=args.address, resume=args.resume, out=args.out,
-                               progress=not args.quiet)
-    except (ScenarioError, ParameterError) as exc:
+                               address=args.address, resume=args.resume,
+                               overwrite=args.overwrite, out=args.out, progress=not args.quiet)
+    except (ScenarioError, ParameterError) as exc:  # every check before anything runs
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except CampaignIncomplete as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    except (CampaignStopped, KeyboardInterrupt) as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"tethersim sweep: {exc or 'stopped by SIGINT'}", file=sys.stderr)
+        return 128 + int(signum)
     print(f"{spec.name}: {outcome.n_cases} cases ({outcome.n_run} run now, {outcome.n_skipped} "
           f"done before), {outcome.n_failed} not ok this session, {outcome.wall_time_s:.1f} s on "
           f"{outcome.workers or 0} {outcome.executor} worker(s)")
     print(f"  table: {outcome.output / 'results.parquet'} and results.csv")
+    if outcome.logs_not_written:
+        print(f"tethersim sweep: warning: {outcome.logs_not_written} run log(s) could not be "
+              "written (their rows are in the table; column log_error says why)",
+              file=sys.stderr)
     for key, value in (outcome.analysis or {}).items():
         print(f"  {key}: {value}")
     return 0

@@ -7,7 +7,8 @@ same seeds, same numbers.
          A worker that dies (killed, out of memory) breaks the pool: the rows completed so far
          are kept and the campaign stops, to be finished with --resume. The driver also checks
          the workers every WATCH_PERIOD_S: a worker killed while it held the pool's call queue
-         can leave the pool waiting for ever.
+         can leave the pool waiting for ever. A worker ends when the driver does (killed
+         too): the kernel's parent-death signal and a thread watching the parent.
   dask   distributed.Client on a LocalCluster of `workers` single-threaded worker processes,
          or on a running scheduler (`address`). A worker that dies is replaced by its nanny and
          its tasks rerun elsewhere; a chunk that kills workers repeatedly (distributed's
@@ -16,8 +17,12 @@ same seeds, same numbers.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import os
+import signal
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Iterator
@@ -30,6 +35,8 @@ __all__ = ["make_executor", "chunked", "default_chunk_size", "LocalExecutor", "D
 
 
 WATCH_PERIOD_S = 1.0  # how often the local pool's workers are checked for a death
+PARENT_WATCH_S = 1.0  # how often a worker checks that its driver is alive
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 class WorkerLost(RuntimeError):
@@ -53,12 +60,33 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+def _end_with_driver(driver_pid: int) -> None:
+    """In a pool worker: end when the driver ends, however it ends. The kernel sends SIGKILL
+    when the parent dies (prctl PR_SET_PDEATHSIG, Linux); a thread checks the parent too,
+    where prctl is missing. SIGINT is the driver's to handle: it ends the workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the thread below alone
+        pass
+    if os.getppid() != driver_pid:  # the driver died before prctl took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == driver_pid:
+            time.sleep(PARENT_WATCH_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="driver-watch", daemon=True).start()
+
+
 class LocalExecutor:
     kind = "local"
 
     def __init__(self, workers: int | None = None):
         self.workers = workers or _cores()
-        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_end_with_driver,
+                                         initargs=(os.getpid(),))
         self._broken = False
 
     def run(self, spec, chunks: list[list], logs_dir: str | None) -> Iterator[list[dict]]:
@@ -90,13 +118,17 @@ class LocalExecutor:
     def pids(self) -> list[int]:
         return [p.pid for p in list((self._pool._processes or {}).values())]
 
-    def close(self) -> None:
-        if self._broken or self._a_worker_died():
+    def close(self, abort: bool = False) -> None:
+        """Wait for the workers to end; abort (a signal, an error): end them at once."""
+        if abort or self._broken or self._a_worker_died():
             # the survivors may be blocked on the queue a dead worker held: end them (they are
             # this process's own children) rather than wait for them
-            for proc in list((self._pool._processes or {}).values()):
+            procs = list((self._pool._processes or {}).values())
+            for proc in procs:
                 if proc.exitcode is None:
                     proc.kill()
+            for proc in procs:
+                proc.join(timeout=5.0)
             self._pool.shutdown(wait=False, cancel_futures=True)
             return
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -113,7 +145,11 @@ class DaskExecutor:
                                 "'tethersim[campaign]'") from None
         self.cluster = None
         if address:
-            self.client = Client(address, timeout="30s")
+            try:
+                self.client = Client(address, timeout="30s")
+            except (OSError, TimeoutError) as exc:  # nothing was written: a bad address
+                raise ScenarioError(f"executor dask: no scheduler answered at {address} "
+                                    f"({type(exc).__name__}: {exc})") from None
         else:
             import logging
 
@@ -143,7 +179,7 @@ class DaskExecutor:
         if lost:
             raise WorkerLost(f"{len(lost)} chunk(s) of cases did not complete ({lost[0]})")
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
         try:
             self.client.close()
         finally:

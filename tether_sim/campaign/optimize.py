@@ -42,16 +42,17 @@ def case_cost(spec, row: dict) -> float:
     return total
 
 
-def run_optimize(spec, output: Path, *, resume=False, progress=True, stream=None, analyse=True):
+def run_optimize(spec, output: Path, *, resume=False, overwrite=False, progress=True, stream=None,
+                 analyse=True):
     from scipy.optimize import minimize
 
     opt = spec.optimize
     started = time.monotonic()
     store = ResultsStore(output, batch_rows=1, batch_s=0.0)  # an evaluation is seconds of work
-    store.prepare(spec.source_text, resume)
+    store.prepare(spec, resume, overwrite)
     cache = {}
     if resume:
-        table = read_parts(store.parts)
+        table = read_parts(store.parts, spec.fingerprint)
         cache = {r["case_id"]: r for r in table.to_dict("records")} if len(table) else {}
     scale = np.array([abs(v.initial) or 1.0 for v in opt.variables])
     seed = case_seed(spec.seed, 0)
@@ -88,7 +89,8 @@ def run_optimize(spec, output: Path, *, resume=False, progress=True, stream=None
     finally:
         store.flush()
         bar.finish()
-    table = store.consolidate(column_order(spec) + ["cost"])
+    table = store.consolidate(column_order(spec) + ["cost"], spec.fingerprint)
+    store.close()
     best_cost, best_values = state["best"]
     initial = {v.path: v.initial for v in opt.variables}
     initial_row = cache.get(case_id(spec.base_hash, initial, seed), {})

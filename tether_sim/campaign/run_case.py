@@ -3,8 +3,10 @@
 The row it returns is flat: case_index, case_id, seed, one column per varied path, one per
 metric, then status ("ok", "aborted": the run ended early, or "failed": it raised, with the
 message in `error`), loop ("compiled" or "python"), wall_time_s and cpu_time_s (this
-process's CPU time: below the wall time when the core was shared). A case never raises: a
-run's exception is its row's error, so a campaign always completes.
+process's CPU time: below the wall time when the core was shared), log_file and log_error
+(keep_logs: the log's path in the output, or why it could not be written), and the
+campaign's fingerprint. A case never raises: a run's exception is its row's error, so a
+campaign always completes.
 
 Building: a case that varies only model.params, initial_state and controller.params reuses the
 base scenario parsed once per process (the YAML parser costs 4-6 ms a case, a fifth of a
@@ -113,8 +115,8 @@ def _wants_events(metrics) -> bool:
     return any(m.startswith("events_") for m in metrics)
 
 
-def _execute(spec: CampaignSpec, case: Case, logs_dir: Path | None) -> tuple[dict, str, str]:
-    """(metrics, status, loop) of one case; raises what the run raises."""
+def _execute(spec: CampaignSpec, case: Case, logs_dir: Path | None) -> tuple[dict, str, str, tuple]:
+    """(metrics, status, loop, (log_file, log_error)) of one case; raises what the run raises."""
     from tether_sim.analysis.run_data import RunData
     from tether_sim.campaign.metrics import collect_metrics
 
@@ -131,20 +133,35 @@ def _execute(spec: CampaignSpec, case: Case, logs_dir: Path | None) -> tuple[dic
         data = run_data_from_batch(scenario, model, controller, result,
                                    with_events=_wants_events(spec.metrics),
                                    with_energy="energy_relative_drift" in spec.metrics)
-        return collect_metrics(data, scenario, model, spec.metrics), STATUS_OK, loop
+        return collect_metrics(data, scenario, model, spec.metrics), STATUS_OK, loop, ("", "")
     from tether_sim.inprocess import run_inprocess
 
     record = run_inprocess(scenario, run_id=f"case-{case.case_id}")
-    if logs_dir is not None:
-        from tether_sim.recording import write_record_log
-
-        logs_dir.mkdir(parents=True, exist_ok=True)
-        tmp = logs_dir / f".{case.case_id}.mcap.part"
-        write_record_log(record, scenario, tmp)
-        tmp.replace(logs_dir / f"{case.case_id}.mcap")  # a log is there whole or not at all
     data = RunData.from_record(record, scenario.source_yaml)
     status = STATUS_ABORTED if record.aborted else STATUS_OK
-    return collect_metrics(data, scenario, model, spec.metrics), status, loop
+    metrics = collect_metrics(data, scenario, model, spec.metrics)
+    log = _keep_log(record, scenario, logs_dir, case.case_id) if logs_dir else ("", "")
+    return metrics, status, loop, log
+
+
+def _keep_log(record, scenario, logs_dir: Path, case_id: str) -> tuple[str, str]:
+    """(log_file relative to the output, log_error): a log that cannot be written (a full
+    disk) costs its own file only, never the row; no partial file is left."""
+    from tether_sim.logs import LogError
+    from tether_sim.recording import write_record_log
+
+    final = logs_dir / f"{case_id}.mcap"
+    tmp = logs_dir / f".{case_id}.mcap.part"  # the writer itself writes <tmp>.part first
+    try:
+        logs_dir.mkdir(parents=True, exist_ok=True)
+        write_record_log(record, scenario, tmp)
+        tmp.replace(final)  # a log is there whole or not at all
+        return f"{logs_dir.name}/{final.name}", ""
+    except (OSError, LogError) as exc:
+        return "", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    finally:
+        for leftover in logs_dir.glob(f".{case_id}.mcap.part*"):
+            leftover.unlink(missing_ok=True)
 
 
 def run_case(spec: CampaignSpec, case: Case, logs_dir: str | None = None) -> dict[str, Any]:
@@ -152,9 +169,9 @@ def run_case(spec: CampaignSpec, case: Case, logs_dir: str | None = None) -> dic
     started, cpu = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"case_index": case.index, "case_id": case.case_id, "seed": case.seed}
     row.update(case.values)
-    error, loop = "", ""
+    error, loop, log = "", "", ("", "")
     try:
-        metrics, status, loop = _execute(spec, case, Path(logs_dir) if logs_dir else None)
+        metrics, status, loop, log = _execute(spec, case, Path(logs_dir) if logs_dir else None)
     except Exception as exc:  # noqa: BLE001 - a case's failure is data, not the campaign's end
         metrics = {m: math.nan for m in spec.metrics}
         status = STATUS_FAILED
@@ -164,7 +181,8 @@ def run_case(spec: CampaignSpec, case: Case, logs_dir: str | None = None) -> dic
     row.update(metrics)
     # cpu_time_s against wall_time_s: how much of the core the run had (shared machines)
     row.update(status=status, error=error, loop=loop, wall_time_s=time.perf_counter() - started,
-               cpu_time_s=time.process_time() - cpu)
+               cpu_time_s=time.process_time() - cpu, log_file=log[0], log_error=log[1],
+               campaign_fingerprint=spec.fingerprint)
     return row
 
 

@@ -8,6 +8,7 @@ value applied (parse_scenario), so a path the scenario does not know fails here,
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import math
 import re
@@ -29,8 +30,12 @@ _PARAM_KEYS = {"path", "paths", "kind", "values", "start", "stop", "num", "distr
 # distribution -> its parameters (numpy.random.Generator conventions)
 DISTRIBUTIONS = {"normal": ("mean", "std"), "uniform": ("low", "high"),
                  "lognormal": ("mean", "sigma")}  # lognormal: mean, sigma of the log
-MAX_CASES = 10_000_000
+# Bounds on the work a file may ask for, checked before a case is expanded (measured: 100,000
+# cases of five random parameters take 27 s and 59 MB to draw; --max-cases raises the first)
+MAX_CASES = 200_000
 MAX_GRID_POINTS = 1_000_000
+MAX_CAMPAIGN_BYTES = 1_000_000
+_LOG_FLOAT_MAX = math.log(1.7976931348623157e308)  # 709.78: exp() of more overflows
 
 
 def _where(path: str | None) -> str:
@@ -118,6 +123,20 @@ class CampaignSpec:
         h = hashlib.sha256(self.base_text.encode())
         h.update(repr(sorted(self.overrides.items())).encode())
         return h.hexdigest()[:16]
+
+    @functools.cached_property
+    def resolved(self) -> dict:
+        """What every row depends on, as plain data (tether_sim.campaign.identity)."""
+        from tether_sim.campaign.identity import resolved_spec
+
+        return resolved_spec(self)
+
+    @functools.cached_property
+    def fingerprint(self) -> str:
+        """The digest of `resolved`: campaign.json and every row carry it."""
+        from tether_sim.campaign.identity import fingerprint_of
+
+        return fingerprint_of(self.resolved)
 
     @property
     def input_columns(self) -> tuple[str, ...]:
@@ -266,6 +285,12 @@ def _random_parameter(raw: dict, where: str, paths: tuple[str, ...]) -> Paramete
     spread = values.get("std", values.get("sigma"))
     if spread is not None and spread < 0:
         raise ScenarioError(f"{where}.params: the spread must be >= 0, got {spread}")
+    if dist == "lognormal" and values["mean"] + 8 * values["sigma"] > _LOG_FLOAT_MAX:
+        raise ScenarioError(f"{where}.params: lognormal mean = {values['mean']:g}, sigma = "
+                            f"{values['sigma']:g} (of the log): exp(mean + 8 sigma) must stay "
+                            f"below the largest float, so mean + 8 sigma <= {_LOG_FLOAT_MAX:.2f}")
+    if dist == "uniform" and not math.isfinite(values["high"] - values["low"]):
+        raise ScenarioError(f"{where}.params: high - low overflows a float: a narrower range")
     if dist == "uniform" and not values["low"] < values["high"]:
         raise ScenarioError(f"{where}.params: low = {values['low']} must be below "
                             f"high = {values['high']} (an empty range)")
@@ -315,7 +340,12 @@ def _grid_range_parameter(raw: dict, where: str, paths: tuple[str, ...]) -> Para
                             "(give num: 1 for a single value)")
     import numpy as np
 
-    return Parameter(paths, "grid", tuple(float(v) for v in np.linspace(start, stop, num)))
+    with np.errstate(over="ignore", invalid="ignore"):
+        values = np.linspace(start, stop, num)
+    if not np.all(np.isfinite(values)):
+        raise ScenarioError(f"{where}: start = {start:g} to stop = {stop:g} spans more than a "
+                            "float holds (stop - start overflows): give a narrower range")
+    return Parameter(paths, "grid", tuple(float(v) for v in values))
 
 
 def _parse_executor(raw: Any) -> ExecutorSpec:
@@ -332,9 +362,12 @@ def _parse_executor(raw: Any) -> ExecutorSpec:
         workers = _integer(workers, "executor.workers", 1, 4096, "worker processes")
     address = raw.get("address")
     if address is not None:
-        if kind != "dask" or not isinstance(address, str) or not address:
-            raise ScenarioError(f"executor.address = {address!r}: a scheduler address, with "
-                                "kind: dask")
+        from tether_sim.cli_args import SCHEDULER_ADDRESS
+
+        if kind != "dask" or not isinstance(address, str) or not SCHEDULER_ADDRESS.fullmatch(
+                address):
+            raise ScenarioError(f"executor.address = {address!r}: a scheduler address "
+                                "(scheme://host:port, e.g. tcp://127.0.0.1:8786), with kind: dask")
     chunk = raw.get("chunk_size")
     if chunk is not None:
         chunk = _integer(chunk, "executor.chunk_size", 1, 100_000, "cases per task")
@@ -410,11 +443,13 @@ def _resolve(base: Path | None, value: Any, where: str) -> Path:
     return p.resolve()
 
 
-def parse_campaign(text: str, path: str | None = None, *, check: bool = True) -> CampaignSpec:
+def parse_campaign(text: str, path: str | None = None, *, check: bool = True,
+                   max_cases: int = MAX_CASES) -> CampaignSpec:
     """Validate a campaign's YAML text; ScenarioError names the offending field.
 
     check: also build the first case's scenario (every path applied) and probe the metric
-    names, so nothing runs with a bad file (the CLI always checks)."""
+    names, so nothing runs with a bad file (the CLI always checks).
+    max_cases: the most cases the campaign may have (counted before any is expanded)."""
     where = _where(path)
     raw = load_yaml(text, where)
     name, kind = _parse_header(raw, where)
@@ -426,6 +461,7 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True) ->
         _scalar_value(value, f"overrides.{key}")
     parameters, varied = _parse_parameters(raw, overrides)
     samples = _parse_samples(raw, parameters)
+    _check_case_count(parameters, samples, max_cases)
     seed = _integer(raw.get("seed", 0), "seed", 0, 2**63 - 1, "the campaign seed")
     seed_path = raw.get("seed_path")
     if seed_path is not None:
@@ -513,6 +549,22 @@ def _parse_samples(raw: dict, parameters: tuple[Parameter, ...]) -> int | None:
     return samples
 
 
+def _check_case_count(parameters: tuple[Parameter, ...], samples: int | None,
+                      max_cases: int) -> None:
+    """The case count (grid and list points times samples) against max_cases, before the
+    cases are expanded: a file must not make the driver draw for minutes or exhaust memory."""
+    n = samples or 1
+    for p in parameters:
+        if p.kind != "random":
+            n *= len(p.values)
+    if n > max_cases:
+        points = " x ".join([str(len(p.values)) for p in parameters if p.kind != "random"]
+                            + ([f"{samples} samples"] if samples else []))
+        raise ScenarioError(f"the campaign has {n:,} cases ({points}), more than the limit of "
+                            f"{max_cases:,}: fewer points or samples, or raise the limit with "
+                            "--max-cases N (the driver holds every case: about 0.6 kB each)")
+
+
 def _parse_metrics(raw: dict) -> list[str]:
     metrics = raw.get("metrics")
     if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
@@ -528,6 +580,8 @@ def _parse_output(raw: dict, here: Path | None) -> tuple[Path, bool, str]:
     if "output" not in raw:
         raise ScenarioError("output is required (the directory of the results table)")
     output = _resolve(here, raw["output"], "output")
+    if output.exists() and not output.is_dir():
+        raise ScenarioError(f"output = {raw['output']!r}: {output} is a file, not a directory")
     keep_logs = raw.get("keep_logs", False)
     if not isinstance(keep_logs, bool):
         raise ScenarioError(f"keep_logs = {keep_logs!r}: must be true or false")
@@ -606,9 +660,10 @@ def check_campaign(spec: CampaignSpec) -> None:
     check_metric_names(spec, scenario)
 
 
-def load_campaign(path: str | Path, *, check: bool = True) -> CampaignSpec:
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"campaign {path}: cannot read it ({exc})") from None
-    return parse_campaign(text, str(path), check=check)
+def load_campaign(path: str | Path, *, check: bool = True,
+                  max_cases: int = MAX_CASES) -> CampaignSpec:
+    """A campaign file (a regular file of at most MAX_CAMPAIGN_BYTES, UTF-8) parsed."""
+    from tether_base.guarded_files import read_guarded_text
+
+    text = read_guarded_text(path, "campaign", MAX_CAMPAIGN_BYTES)
+    return parse_campaign(text, str(path), check=check, max_cases=max_cases)

@@ -1,0 +1,109 @@
+"""Argument types of the command lines: every value checked while argparse parses it.
+
+A bad value ends the command before anything starts, with argparse's usage line and exit 2,
+naming the option and what it takes ("argument --rate: 'nan' is not allowed: must be a
+finite number >= 0 ..."). The environment's ROS_DOMAIN_ID is checked as early
+(`check_environment`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+
+__all__ = ["positive_int", "nonnegative_float", "positive_float", "rate_factor", "domain_id",
+           "output_folder", "scheduler_address", "SCHEDULER_ADDRESS", "check_environment"]
+
+_MAX_SECONDS = 1e9  # about 32 years: a larger wait or timeout is a typo, not a plan
+# a Dask scheduler: scheme://host:port
+SCHEDULER_ADDRESS = re.compile(r"(tcp|tls|ucx|ws|wss)://[A-Za-z0-9_.\-\[\]:]+:[0-9]{1,5}")
+MIN_RATE, MAX_RATE = 1e-6, 1e9  # a real-time factor: slower is a hang, faster is "at once" (0)
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite number")
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    """A finite number >= 0 of at most _MAX_SECONDS (a rate, a wait in seconds)."""
+    value = _number(text)
+    if not 0 <= value <= _MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite number "
+                                         f">= 0 and <= {_MAX_SECONDS:g}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 of at most _MAX_SECONDS (a timeout in seconds)."""
+    value = _number(text)
+    if not 0 < value <= _MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite number "
+                                         f"> 0 and <= {_MAX_SECONDS:g}")
+    return value
+
+
+def rate_factor(text: str) -> float:
+    """A real-time factor: 0 (as fast as possible) or MIN_RATE..MAX_RATE."""
+    value = _number(text)
+    if value != 0 and not MIN_RATE <= value <= MAX_RATE:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be 0 (as fast as "
+                                         f"possible) or {MIN_RATE:g} to {MAX_RATE:g}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (worker counts, case limits)."""
+    try:
+        value = int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be >= 1")
+    return value
+
+
+def domain_id(text: str) -> int:
+    """A ROS_DOMAIN_ID DDS accepts here (tether_sim.domains)."""
+    from tether_base.errors import ParameterError
+    from tether_sim.domains import check_domain_id
+
+    try:
+        return check_domain_id(text, "the domain id")
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be "
+                                         f"{exc.allowed}") from None
+
+
+def output_folder(text: str) -> str:
+    """A folder to write into: absent (it is made) or a directory, never a file."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path")
+    if os.path.exists(text) and not os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is a file, not a folder")
+    return text
+
+
+def scheduler_address(text: str) -> str:
+    """A Dask scheduler address (SCHEDULER_ADDRESS), e.g. tcp://127.0.0.1:8786."""
+    if not SCHEDULER_ADDRESS.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a scheduler address "
+                                         "(scheme://host:port, e.g. tcp://127.0.0.1:8786)")
+    return text
+
+
+def check_environment(parser: argparse.ArgumentParser, command: str) -> None:
+    """ROS_DOMAIN_ID of the environment, for the commands that join a ROS graph."""
+    value = os.environ.get("ROS_DOMAIN_ID")
+    if command in ("run", "replay") and value:
+        try:
+            domain_id(value)
+        except argparse.ArgumentTypeError as exc:
+            parser.error(f"environment variable ROS_DOMAIN_ID: {exc}")
