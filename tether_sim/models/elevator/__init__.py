@@ -23,7 +23,8 @@ PLUG = ModelPlug(name="elevator", build=_build,
                  figures=f"{_PACKAGE}.plots:write_elevator_figures",
                  metrics=f"{_PACKAGE}.metrics:elevator_metrics",
                  linear_analysis=f"{_PACKAGE}.linear_report:linear_systems",
-                 studies={"poles": f"{_PACKAGE}.poles:add_poles_command"})
+                 studies={"poles": f"{_PACKAGE}.poles:add_poles_command"},
+                 bounds=f"{_PACKAGE}.bounds:BOUNDS")
 
 __getattr__, __dir__, _exported = lazy_exports(_PACKAGE, {
     "model": ("Elevator", "ElevatorParams", "ElevatorOrbitParams", "NutationDamperParams",

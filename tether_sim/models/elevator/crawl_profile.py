@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 from tether_base.errors import ParameterError
 from tether_base.validation import check_fields
+from tether_sim.models.elevator.bounds import BOUNDS
 from tether_sim.models.elevator.model import LengthProfile
 
 __all__ = ["CrawlProfile"]
@@ -39,11 +40,9 @@ class CrawlProfile:
     def __post_init__(self):
         # named as in a scenario's model.params (the elevator's length_profile: {crawl: ...})
         c = check_fields(self, "length_profile.crawl.")
-        c.number("tether_length_m", "stop_distance_m", gt=0, unit="m")
-        c.number("max_speed_m_s", gt=0, unit="m/s")
+        c.bounded(BOUNDS.params, "tether_length_m", "stop_distance_m", "max_speed_m_s",
+                  "exponential_fraction", "start_time_s")
         c.choice("direction", options=("retrieve", "deploy"))
-        c.number("exponential_fraction", gt=0, lt=0.5)
-        c.number("start_time_s", unit="s")
         if not self.stop_distance_m < self.exponential_fraction * self.tether_length_m:
             raise ParameterError("length_profile.crawl.stop_distance_m", self.stop_distance_m,
                                  f"< the exponential-phase length "

@@ -61,7 +61,9 @@ import numba
 import numpy as np
 
 from tether_base.errors import ParameterError
-from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, finite_vector
+from tether_base.bounds import check_values
+from tether_base.validation import check_fields, finite_vector
+from tether_sim.models.elevator.bounds import BOUNDS
 from tether_base.model import ModelDefaults, StateSnapshot
 from tether_sim.models.elevator.inputs import INPUT_SETS
 from tether_sim.models.elevator.generated import (
@@ -155,9 +157,8 @@ class ElevatorOrbitParams:
 
     def __post_init__(self):
         c = check_fields(self, "orbit.")
-        c.number("altitude_m", "earth_radius_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
-        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
-        c.number("eccentricity", ge=0, lt=1)
+        c.bounded(BOUNDS.params, "altitude_m", "earth_radius_m", "gravitational_parameter_m3_s2",
+                  "eccentricity")
         e = self.eccentricity
         if self.semi_major_axis_m * (1 - e) <= self.earth_radius_m:
             raise ParameterError("orbit.eccentricity", e,
@@ -190,7 +191,7 @@ class NutationDamperParams:
 
     def __post_init__(self):
         c = check_fields(self, "nutation_damper.")
-        c.number("stiffness", "damping", ge=0)
+        c.bounded(BOUNDS.params, "stiffness", "damping")
         c.choice("reference", options=("station", "orbit"))
 
 
@@ -240,15 +241,11 @@ class ElevatorParams:
 
     def __post_init__(self):
         c = check_fields(self)
-        c.number("thrust_max_N", "offset_force_max_N", gt=0, unit="N")
-        c.number("wheel_torque_max_Nm", gt=0, unit="N m")
-        c.number("station_mass_kg", "trolley_mass_kg", "elevator_mass_kg", "platform_mass_kg",
-                 gt=0, unit="kg")
-        c.number("station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
-                 gt=0, unit="kg m^2")
-        c.number("station_inertia_xy_kg_m2", unit="kg m^2")
-        c.number("attachment_distance_m", "tether_length_m", "offset_limit_m", gt=0, unit="m")
-        c.number("tether_axial_stiffness_N", gt=0, unit="N")
+        c.bounded(BOUNDS.params, "thrust_max_N", "offset_force_max_N", "wheel_torque_max_Nm",
+                  "station_mass_kg", "trolley_mass_kg", "elevator_mass_kg", "platform_mass_kg",
+                  "station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
+                  "station_inertia_xy_kg_m2", "attachment_distance_m", "tether_length_m",
+                  "offset_limit_m", "tether_axial_stiffness_N")
         c.choice("tether_mode", options=("rigid", "elastic"))
         c.choice("offset", options=("free", "locked"))
         c.choice("fx_moment", options=("station_cm", "internal"))
@@ -620,6 +617,7 @@ class Elevator(ModelDefaults):
     """The `elevator` model (module docstring)."""
 
     name = "elevator"
+    bounds = BOUNDS
     tether_names = ("l1", "l2")
     input_names = ("T_alpha_N", "T_gamma_N", "M_psi_Nm", "F_x_N")
     # the paper's actuator groups by name (inputs.py): what an LQR of this model designs for
@@ -693,6 +691,13 @@ class Elevator(ModelDefaults):
                       true_anomaly_rad=0.0, time_s=0.0, lengths_m=None, length_rates_m_s=None):
         """State vector. Lengths default to the profile at time_s (rigid: required so; elastic:
         stretched by the at-rest tensions so the tether starts near its equilibrium)."""
+        given = check_values(self.initial_state_bounds(), {
+            "psi_rad": psi_rad, "alpha_rad": alpha_rad, "gamma_rad": gamma_rad, "x_m": x_m,
+            "psi_dot_rad_s": psi_dot_rad_s, "alpha_dot_rad_s": alpha_dot_rad_s,
+            "gamma_dot_rad_s": gamma_dot_rad_s, "x_dot_m_s": x_dot_m_s,
+            "true_anomaly_rad": true_anomaly_rad, "time_s": time_s})
+        (psi_rad, alpha_rad, gamma_rad, x_m, psi_dot_rad_s, alpha_dot_rad_s, gamma_dot_rad_s,
+         x_dot_m_s, true_anomaly_rad, time_s) = given.values()
         if not self.offset_free and (x_m != 0.0 or x_dot_m_s != 0.0):
             raise ParameterError("initial_state.x_m", x_m, "0 with the offset locked")
         if abs(x_m) > self.params.offset_limit_m:

@@ -19,7 +19,8 @@ def _build(params):
 
 PLUG = ModelPlug(name="multitether", build=_build,
                  figures=f"{_PACKAGE}.plots:write_multitether_figures",
-                 metrics=f"{_PACKAGE}.metrics:multitether_metrics")
+                 metrics=f"{_PACKAGE}.metrics:multitether_metrics",
+                 bounds=f"{_PACKAGE}.bounds:BOUNDS")
 
 __getattr__, __dir__, _exported = lazy_exports(_PACKAGE, {
     "model": ("MultiTether", "MultiTetherParams", "Prescription", "parse_prescriptions", "LAWS",

@@ -41,8 +41,10 @@ import numpy as np
 
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.model import ModelDefaults, StateSnapshot
-from tether_base.validation import NODE_FLOAT_MAX, check_fields, choice, finite_vector, number
+from tether_base.bounds import check_values
+from tether_base.validation import check_fields, choice, finite_vector, number
 from tether_sim.models.multitether import dynamics as dyn
+from tether_sim.models.multitether.bounds import BOUNDS
 
 __all__ = ["MultiTether", "MultiTetherParams", "Prescription", "parse_prescriptions",
            "LAWS", "elastic_equilibrium_length"]
@@ -234,20 +236,14 @@ class MultiTetherParams:
     def __post_init__(self):
         c = check_fields(self)
         c.integer("n_tethers", ge=1, le=MAX_TETHERS)
-        c.number("hub_mass_kg", "collector_mass_kg", gt=0, le=NODE_FLOAT_MAX, unit="kg")
-        c.number("hub_radius_m", gt=0, le=1e4, unit="m")
+        c.bounded(BOUNDS.params, "hub_mass_kg", "collector_mass_kg", "hub_radius_m",
+                  "attachment_radius_m", "axial_stiffness_N", "damping_N_s_m",
+                  "unstretched_length_m", "spin_rate_rad_s", "constraint_stabilisation_rate_1_s",
+                  "tension_max_N", "collector_force_max_N", "hub_force_max_N",
+                  "reel_rate_max_m_s", "hub_torque_max_N_m")
         c.number("attachment_radius_m", gt=0, le=self.hub_radius_m, unit="m",
                  note="within hub_radius_m")
         c.choice("tether_law", options=tuple(LAWS))
-        c.number("axial_stiffness_N", gt=0, le=NODE_FLOAT_MAX, unit="N")
-        c.number("damping_N_s_m", ge=0, le=NODE_FLOAT_MAX, unit="N s/m")
-        c.number("unstretched_length_m", gt=0, le=1e7, unit="m")
-        c.number("spin_rate_rad_s", gt=0, le=100.0, unit="rad/s")
-        c.number("constraint_stabilisation_rate_1_s", gt=0, le=1e4, unit="1/s")
-        c.number("tension_max_N", "collector_force_max_N", "hub_force_max_N", gt=0,
-                 le=NODE_FLOAT_MAX, unit="N")
-        c.number("reel_rate_max_m_s", gt=0, le=1e4, unit="m/s")
-        c.number("hub_torque_max_N_m", gt=0, le=NODE_FLOAT_MAX, unit="N m")
         inertia = _inertia(self.hub_inertia_kg_m2)
         if not np.allclose(inertia, inertia.T, rtol=1e-12, atol=0.0):
             raise ParameterError("hub_inertia_kg_m2", inertia.tolist(), "a symmetric matrix")
@@ -304,17 +300,17 @@ class MultiTetherParams:
                 raise ParameterError(f"{where}.attachment_m", attach.tolist(),
                                      f"a point of the hub: 0 < |a| <= hub_radius_m = "
                                      f"{self.hub_radius_m:g} m (|a| = {radius:.6g} m)")
+            table = BOUNDS.params  # an override has the bound of the field it overrides
             out.append(Tether(
                 tuple(attach.tolist()),
-                number(f"{where}.collector_mass_kg", values["collector_mass_kg"], gt=0,
-                       le=NODE_FLOAT_MAX, unit="kg"),
+                table["collector_mass_kg"].check(f"{where}.collector_mass_kg",
+                                                 values["collector_mass_kg"]),
                 choice(f"{where}.law", values["law"], tuple(LAWS)),
-                number(f"{where}.axial_stiffness_N", values["axial_stiffness_N"], gt=0,
-                       le=NODE_FLOAT_MAX, unit="N"),
-                number(f"{where}.damping_N_s_m", values["damping_N_s_m"], ge=0,
-                       le=NODE_FLOAT_MAX, unit="N s/m"),
-                number(f"{where}.unstretched_length_m", values["unstretched_length_m"], gt=0,
-                       le=1e7, unit="m")))
+                table["axial_stiffness_N"].check(f"{where}.axial_stiffness_N",
+                                                 values["axial_stiffness_N"]),
+                table["damping_N_s_m"].check(f"{where}.damping_N_s_m", values["damping_N_s_m"]),
+                table["unstretched_length_m"].check(f"{where}.unstretched_length_m",
+                                                    values["unstretched_length_m"])))
         points = np.array([t.attachment_m for t in out])
         for i in range(n):
             for j in range(i):
@@ -347,6 +343,7 @@ class MultiTether(ModelDefaults):
     """
 
     name = "multitether"
+    bounds = BOUNDS
 
     def __init__(self, params: MultiTetherParams | None = None):
         self.params = params = params or MultiTetherParams()
@@ -527,8 +524,16 @@ class MultiTether(ModelDefaults):
         radial rate; slack_m adds to every l0 (a slack tether when > the stretch); the mass
         centre's velocity is removed, plus the given hub velocity."""
         pr = self.params
-        spin = pr.spin_rate_rad_s if spin_rate_rad_s is None else number(
-            "initial_state.spin_rate_rad_s", spin_rate_rad_s, unit="rad/s")
+        given = check_values(self.initial_state_bounds(), {
+            "spin_rate_rad_s": spin_rate_rad_s, "tether_length_m": tether_length_m,
+            "radial_offset_m": radial_offset_m, "tangential_offset_m": tangential_offset_m,
+            "normal_offset_m": normal_offset_m, "radial_rate_m_s": radial_rate_m_s,
+            "slack_m": slack_m, "hub_velocity_x_m_s": hub_velocity_x_m_s,
+            "hub_velocity_y_m_s": hub_velocity_y_m_s, "hub_velocity_z_m_s": hub_velocity_z_m_s})
+        (spin_rate_rad_s, tether_length_m, radial_offset_m, tangential_offset_m, normal_offset_m,
+         radial_rate_m_s, slack_m, hub_velocity_x_m_s, hub_velocity_y_m_s,
+         hub_velocity_z_m_s) = given.values()
+        spin = pr.spin_rate_rad_s if spin_rate_rad_s is None else spin_rate_rad_s
         for presc in self.prescriptions:
             if presc.kind == "spin" and presc.target == 2:
                 spin = presc.value(0.0)[0]

@@ -23,7 +23,8 @@ PLUG = ModelPlug(name="platform3d", build=_build,
                  figures=f"{_PACKAGE}.plots:write_platform3d_figures",
                  metrics=f"{_PACKAGE}.metrics:platform3d_metrics",
                  linear_analysis=f"{_PACKAGE}.linear_report:linear_systems",
-                 studies={"lqr-study": f"{_PACKAGE}.lqr_study:add_lqr_study_command"})
+                 studies={"lqr-study": f"{_PACKAGE}.lqr_study:add_lqr_study_command"},
+                 bounds=f"{_PACKAGE}.bounds:BOUNDS")
 
 __getattr__, __dir__, _exported = lazy_exports(_PACKAGE, {
     "model": ("Platform3D", "Platform3DParams", "Equilibrium", "stationkeeping_equilibrium",

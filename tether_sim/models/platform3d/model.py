@@ -55,10 +55,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from tether_base.bounds import check_values
 from tether_base.errors import ParameterError
 from tether_base.model import ModelDefaults, StateSnapshot
 from tether_base.model_description import OperatingPoint
-from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, number
+from tether_base.validation import check_fields, number
+from tether_sim.models.platform3d.bounds import BOUNDS
 from tether_sim.models.platform3d.generated import (
     FASTMATH, bias_vector, generalized_forces, jacobi_and_momentum, mass_matrix, solve_spd6)
 
@@ -111,19 +113,12 @@ class Platform3DParams:
 
     def __post_init__(self):
         c = check_fields(self)
-        c.number("platform_mass_kg", "subsatellite_mass_kg", gt=0, le=NODE_FLOAT_MAX, unit="kg")
-        c.number("roll_inertia_kg_m2", "pitch_inertia_kg_m2", "yaw_inertia_kg_m2", gt=0,
-                 le=NODE_FLOAT_MAX, unit="kg m^2")
-        c.number("reference_length_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
-        c.number("attachment_offset_roll_m", "attachment_offset_pitch_m", ge=-NODE_FLOAT_MAX,
-                 le=NODE_FLOAT_MAX, unit="m")
-        c.number("orbit_rate_rad_s", gt=0, le=1.0, unit="rad/s")
-        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
+        c.bounded(BOUNDS.params, "platform_mass_kg", "subsatellite_mass_kg", "roll_inertia_kg_m2",
+                  "pitch_inertia_kg_m2", "yaw_inertia_kg_m2", "reference_length_m",
+                  "attachment_offset_roll_m", "attachment_offset_pitch_m", "orbit_rate_rad_s",
+                  "gravitational_parameter_m3_s2", "tension_max_N", "torque_max_Nm",
+                  "attitude_limit_rad", "min_length_m")
         c.choice("orbit_reference", options=("platform_cm", "system_cm"))
-        c.number("tension_max_N", gt=0, le=NODE_FLOAT_MAX, unit="N")
-        c.number("torque_max_Nm", gt=0, le=NODE_FLOAT_MAX, unit="N m")
-        c.number("attitude_limit_rad", gt=0, lt=math.pi / 2, unit="rad",
-                 note="below the Euler-angle singularity at 90 deg")
         c.number("min_length_m", gt=0, lt=self.reference_length_m, unit="m",
                  note="below reference_length_m")
         # principal moments of a rigid body obey the triangle inequality (equality: a plate)
@@ -359,6 +354,7 @@ class Platform3D(ModelDefaults):
     """The `platform3d` model (module docstring)."""
 
     name = "platform3d"
+    bounds = BOUNDS
     coordinate_names = COORDINATES
     state_names = COORDINATES + tuple(f"{c}_dot" for c in COORDINATES)
     tether_names = ("tether",)
@@ -405,25 +401,26 @@ class Platform3D(ModelDefaults):
             ParameterError: an unknown keyword, both forms of one coordinate, |phi| or |gamma|
                 beyond attitude_limit_rad, a length below min_length_m, a non-finite value.
         """
-        names, units, rate_keys = _INITIAL_NAMES, _INITIAL_UNITS, _INITIAL_RATE_KEYS
+        names, rate_keys = _INITIAL_NAMES, _INITIAL_RATE_KEYS
         known = set(self.initial_state_keys())
         unknown = sorted(set(kwargs) - known)
         if unknown:
             raise ParameterError(f"initial_state.{unknown[0]}", kwargs[unknown[0]],
                                  f"one of {sorted(known)}")
+        kwargs = check_values(self.initial_state_bounds(), kwargs)
         x = self.equilibrium.state.copy()
-        for i, (n, u) in enumerate(zip(names, units)):
+        for i, (n, u) in enumerate(zip(names, _INITIAL_UNITS)):
             absolute, delta = f"{n}_{u}", f"delta_{n}_{u}"
             if absolute in kwargs and delta in kwargs:
                 raise ParameterError(f"initial_state.{delta}", kwargs[delta],
                                      f"absent when {absolute} is given (one of the two)")
             if absolute in kwargs:
-                x[i] = number(f"initial_state.{absolute}", kwargs[absolute], unit=u)
+                x[i] = kwargs[absolute]
             elif delta in kwargs:
-                x[i] += number(f"initial_state.{delta}", kwargs[delta], unit=u)
+                x[i] += kwargs[delta]
         for i, key in enumerate(rate_keys):
             if key in kwargs:
-                x[N_Q + i] = number(f"initial_state.{key}", kwargs[key])
+                x[N_Q + i] = kwargs[key]
         pr = self.params
         if not x[I_L] > pr.min_length_m:
             raise ParameterError("initial_state.length_m", float(x[I_L]),

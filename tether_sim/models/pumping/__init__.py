@@ -19,7 +19,8 @@ def _build(params):
 
 PLUG = ModelPlug(name="pumping", build=_build,
                  figures=f"{_PACKAGE}.plots:write_pumping_figures",
-                 metrics=f"{_PACKAGE}.metrics:pumping_metrics")
+                 metrics=f"{_PACKAGE}.metrics:pumping_metrics",
+                 bounds=f"{_PACKAGE}.bounds:BOUNDS")
 
 __getattr__, __dir__, _exported = lazy_exports(_PACKAGE, {
     "model": ("Pumping", "PumpingParams", "OrbitElements", "orbit_elements", "EARTH_MU_M3_S2",

@@ -64,9 +64,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from tether_base.bounds import check_values
 from tether_base.errors import ParameterError
 from tether_base.model import ModelDefaults, StateSnapshot
-from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX, check_fields, number
+from tether_base.validation import NODE_FLOAT_MAX, check_fields
+from tether_sim.models.pumping.bounds import BOUNDS
 
 __all__ = ["Pumping", "PumpingParams", "OrbitElements", "orbit_elements", "EARTH_MU_M3_S2",
            "EARTH_RADIUS_M", "STATE_NAMES"]
@@ -113,14 +115,11 @@ class PumpingParams:
 
     def __post_init__(self):
         c = check_fields(self)
-        c.number("upper_mass_kg", gt=0, le=NODE_FLOAT_MAX, unit="kg")
-        c.number("mass_factor", gt=0, le=1e6, note="m2/m1")
-        c.number("reel_time_constant_s", gt=0, le=1e6, unit="s")
-        c.number("gravitational_parameter_m3_s2", gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2")
-        c.number("earth_radius_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
-        c.number("couple_max_N_m", gt=0, unit="N m")
-        c.number("reel_rate_max_m_s", gt=0, unit="m/s")
-        c.number("min_length_m", gt=0, le=NODE_FLOAT_MAX, unit="m")
+        c.bounded(BOUNDS.params, "upper_mass_kg", "mass_factor", "reel_time_constant_s",
+                  "gravitational_parameter_m3_s2", "earth_radius_m", "couple_max_N_m",
+                  "reel_rate_max_m_s", "min_length_m")
+        # the table's static range, then the one that needs the Earth's radius
+        c.bounded(BOUNDS.params, "reference_orbit_radius_m")
         c.number("reference_orbit_radius_m", gt=self.earth_radius_m, le=NODE_FLOAT_MAX, unit="m",
                  note="above the Earth's surface")
 
@@ -246,6 +245,7 @@ class Pumping(ModelDefaults):
     """The `pumping` model (see module docstring)."""
 
     name = "pumping"
+    bounds = BOUNDS
     state_names = STATE_NAMES
     coordinate_names = ("r", "nu", "theta", "l")
     input_names = ("tether_length_rate_m_s", "libration_couple_N_m")
@@ -273,10 +273,12 @@ class Pumping(ModelDefaults):
         thesis: "an initial circular orbit"); a scenario may give theta_deg (tether_base.
         model_file converts *_deg keys). Both masses must be above the Earth's surface."""
         pr = self.params
-        r_m = number("initial_state.r_m", r_m, gt=0, le=NODE_FLOAT_MAX, unit="m")
-        l_m = number("initial_state.l_m", l_m, gt=0, le=NODE_FLOAT_MAX, unit="m")
-        theta_rad = number("initial_state.theta_rad", theta_rad, gt=-math.pi / 2, lt=math.pi / 2,
-                           unit="rad")
+        given = check_values(self.initial_state_bounds(), {
+            "r_m": r_m, "theta_rad": theta_rad, "l_m": l_m, "nu_rad": nu_rad,
+            "r_dot_m_s": r_dot_m_s, "nu_dot_rad_s": nu_dot_rad_s,
+            "theta_dot_rad_s": theta_dot_rad_s, "l_dot_m_s": l_dot_m_s})
+        r_m, theta_rad, l_m, nu_rad, r_dot_m_s, nu_dot_rad_s, theta_dot_rad_s, l_dot_m_s = (
+            given.values())
         lowest = r_m - pr.upper_mass_kg / pr.total_mass_kg * l_m * math.cos(theta_rad)
         if lowest <= pr.earth_radius_m:
             raise ParameterError("initial_state.r_m", r_m,
