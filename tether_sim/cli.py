@@ -15,7 +15,8 @@ figures/*.png (and, over ROS 2, params/ and logs/ of every node). The folder is 
 it produced, so nothing is lost and nothing half-written looks finished.
 Exit codes: 0 complete, 1 run failed or an expectation was not met (with --check), 2 bad
 input, 3 degraded (the run completed, but more steps than run.max_fallback_steps ran on the
-fallback instead of the controller's command).
+fallback instead of the controller's command), 4 (analyze, export) the log holds part of the
+run only: truncated, or fewer states than the sim published (metrics.json: complete false).
 """
 
 from __future__ import annotations
@@ -34,13 +35,14 @@ from tether_base.threads import limit_math_threads
 limit_math_threads()
 
 from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
-from tether_sim.cli_args import (check_environment, domain_id, output_folder,  # noqa: E402
-                                 positive_float)
+from tether_sim.cli_args import (CommandParser, check_environment, domain_id,  # noqa: E402
+                                 output_folder, positive_float)
 from tether_sim.cli_support import json_safe, load_scenario_naming_file  # noqa: E402
 
-__all__ = ["main", "EXIT_DEGRADED"]
+__all__ = ["main", "EXIT_DEGRADED", "EXIT_PARTIAL_LOG", "log_completeness"]
 
 EXIT_DEGRADED = 3  # complete, but steps ran without their controller's command
+EXIT_PARTIAL_LOG = 4  # analyze / export: the log holds part of the run (metrics of that part)
 
 NO_CONTROLLER_WARNING = ("no controller: the sim integrates zero commands; commands published "
                          "on /tether/command are ignored")
@@ -64,8 +66,9 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
         data.command_step.size + data.unmatched_commands + data.malformed_commands)
         if with_commands else None,
         "commands_by_node": data.logged_commands_by_node if with_commands else {}}
-    result = {"log": str(mcap_path), "outcome": run_outcome(data.events, tolerated, logged),
-              "metrics": metrics,
+    outcome = run_outcome(data.events, tolerated, logged)
+    result = {"log": str(mcap_path), **log_completeness(data, outcome, scenario),
+              "outcome": outcome, "metrics": metrics,
               "expectations": (check_expectations(metrics, scenario.expect,
                                                   scenario.controller_name)
                                if scenario else [])}
@@ -74,6 +77,26 @@ def analyze_log(mcap_path: Path, out_dir: Path, scenario=None) -> dict:
     write_figures(data, out_dir / "figures", scenario,
                   title=_figure_title(scenario, result["outcome"]) if scenario else str(mcap_path))
     return result
+
+
+def log_completeness(data, outcome: dict, scenario) -> dict:
+    """Whether the log holds the whole run: its writer closed it, and it has every state the
+    sim published (the sim's count from its end event; without one, the scenario's plan).
+    complete false marks metrics of part of a run wherever they go (metrics.json, exit 4)."""
+    in_log = int(data.step.size)
+    if scenario is not None and "/tether/state" not in scenario.record_topics:
+        expected, source = None, "not counted (the scenario does not record /tether/state)"
+    elif "steps" in outcome:
+        expected, source = outcome["steps"] + 1, "the sim's end event"
+    elif scenario is not None:
+        expected, source = scenario.run.n_steps + 1, "the scenario (the log has no end event)"
+    else:
+        expected, source = None, "unknown (no end event, no scenario)"
+    missing = None if expected is None else max(expected - in_log, 0)
+    complete = data.log_complete and not missing
+    return {"complete": complete, "log_closed": data.log_complete,
+            "states": {"in_log": in_log, "expected": expected, "missing": missing,
+                       "expected_from": source}}
 
 
 def _figure_title(scenario, outcome: dict) -> str:
@@ -251,10 +274,31 @@ def cmd_analyze(args) -> int:
             return 2
         path = logs[0]
     out = Path(args.out) if args.out else path.parent / f"{path.stem}-analysis"
+    _check_log_file(path)
     result = analyze_log(path, out)
     print(f"metrics and figures in {out}")
     ok = _print_summary(result)
+    if not result["complete"]:
+        print(f"tethersim: error: {_partial_log_line(result)}; metrics.json says complete: "
+              "false", file=sys.stderr)
+        return EXIT_PARTIAL_LOG
     return 0 if ok or not args.check else 1
+
+
+def _partial_log_line(result: dict) -> str:
+    states = result["states"]
+    closed = "" if result["log_closed"] else "the log was not closed by its writer (truncated); "
+    of = (f"of {states['expected']:,} expected ({states['expected_from']})"
+          if states["expected"] is not None else "(the expected count is unknown)")
+    return f"{closed}it holds {states['in_log']:,} states {of}"
+
+
+def _check_log_file(path) -> None:
+    """A log named on the command line: a regular file (no FIFO, device or directory)."""
+    from tether_base.guarded_files import check_guarded
+    from tether_sim.logs import LogFormatError
+
+    check_guarded(path, "log", error=LogFormatError)
 
 
 def cmd_export(args) -> int:
@@ -268,15 +312,22 @@ def cmd_export(args) -> int:
     except MissingExtraError as exc:
         print(f"tethersim: error: {exc}", file=sys.stderr)
         return 1
-    frame = RunData.from_log(args.log).to_dataframe()
+    _check_log_file(args.log)
+    data = RunData.from_log(args.log)
+    frame = data.to_dataframe()
     write_table(frame, out, fmt)
     print(f"{len(frame)} steps x {len(frame.columns)} columns in {out}")
+    if not data.log_complete:
+        print(f"tethersim: error: {args.log} was not closed by its writer (truncated): the "
+              "table holds the steps before the damage only", file=sys.stderr)
+        return EXIT_PARTIAL_LOG
     return 0
 
 
 def cmd_replay(args) -> int:
     from tether_sim.replay import replay, wait_from_args
 
+    _check_log_file(args.log)
     stats = replay(args.log, rate=args.rate or 0.0, topics=args.topics, domain_id=args.domain_id,
                    wait_for_subscribers_s=wait_from_args(args))
     print(f"replayed {stats.messages} messages in {stats.wall_time_s:.2f} s: "
@@ -363,7 +414,7 @@ def add_model_studies(subparsers) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tethersim", description=__doc__.split("\n\n")[0])
+    parser = CommandParser(prog="tethersim", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 help="what to do (tethersim COMMAND -h: its options)")
     run = sub.add_parser("run", help="run a scenario (over ROS 2 unless --inprocess)")

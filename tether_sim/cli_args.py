@@ -13,13 +13,23 @@ import math
 import os
 import re
 
-__all__ = ["positive_int", "nonnegative_float", "positive_float", "rate_factor", "domain_id",
-           "output_folder", "scheduler_address", "SCHEDULER_ADDRESS", "check_environment"]
+__all__ = ["CommandParser", "positive_int", "nonnegative_float", "positive_float", "rate_factor",
+           "domain_id", "output_folder", "scheduler_address", "SCHEDULER_ADDRESS",
+           "check_environment"]
 
 _MAX_SECONDS = 1e9  # about 32 years: a larger wait or timeout is a typo, not a plan
 # a Dask scheduler: scheme://host:port
 SCHEDULER_ADDRESS = re.compile(r"(tcp|tls|ucx|ws|wss)://[A-Za-z0-9_.\-\[\]:]+:[0-9]{1,5}")
 MIN_RATE, MAX_RATE = 1e-6, 1e9  # a real-time factor: slower is a hang, faster is "at once" (0)
+
+
+class CommandParser(argparse.ArgumentParser):
+    """argparse with the project's one-line errors: `tethersim: error: argument --rate: ...`
+    and exit 2 (the usage is one `-h` away), like every other refusal of bad input."""
+
+    def error(self, message: str):
+        command = self.prog.split()[0]
+        self.exit(2, f"{command}: error: {message} (see {self.prog} -h)\n")
 
 
 def _number(text: str) -> float:

@@ -238,9 +238,9 @@ def _node_parameters(node) -> dict:
 
 def build_parser(prog: str = "python -m tether_sim.replay"):
     """The replay's options (also those of `tethersim replay`, which adds its own)."""
-    import argparse
+    from tether_sim.cli_args import CommandParser
 
-    parser = argparse.ArgumentParser(prog=prog, description="Republish a TetherSim MCAP log on "
+    parser = CommandParser(prog=prog, description="Republish a TetherSim MCAP log on "
                                      "its topics (ROS parameters: see --ros-args in the module "
                                      "docstring)")
     add_replay_arguments(parser, positional_required=False)

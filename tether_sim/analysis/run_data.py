@@ -88,6 +88,9 @@ class RunData:
     # log does not say (in-process runs, older logs). integrated_node: the one the sim took
     command_publisher: tuple[str, ...] = ()
     integrated_node: str = ""
+    # False: the log's writer did not close it (killed, a full disk): the data is what
+    # precedes the damage (tether_sim.logs.McapLog.complete)
+    log_complete: bool = True
     # the run's commands in the log per publishing node, also those left out above (unmatched,
     # malformed): what the outcome reconciles with the sim's admissions; {} where not known
     logged_commands_by_node: dict[str, int] = field(default_factory=dict)
@@ -209,10 +212,12 @@ class RunData:
             if topic == COMMAND_TOPIC:
                 sequences.append(sequence)
         publishers = log.command_publishers() if COMMAND_TOPIC in sink else None
-        return cls.from_messages(
+        data = cls.from_messages(
             states, commands, events, log.scenario_yaml(), estimates, descriptions,
             command_publishers=([publishers.of(q) for q in sequences] if publishers else None),
             integrated_node=publishers.integrated_node if publishers else "")
+        data.log_complete = bool(log.complete)
+        return data
 
     def estimate_error(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(state index, q_hat - q, q_dot_hat - q_dot) for every estimate whose step the log

@@ -17,7 +17,7 @@ import signal
 import sys
 
 from tether_base.threads import limit_math_threads
-from tether_sim.cli_args import positive_int, scheduler_address
+from tether_sim.cli_args import CommandParser, positive_int, scheduler_address
 
 __all__ = ["add_parser", "cmd_sweep", "main"]
 
@@ -107,7 +107,7 @@ def _sweep(args) -> int:
 
 def main(argv=None) -> int:
     limit_math_threads()
-    parser = argparse.ArgumentParser(prog="tethersim sweep", description=__doc__.split("\n\n")[0])
+    parser = CommandParser(prog="tethersim sweep", description=__doc__.split("\n\n")[0])
     _arguments(parser)
     return cmd_sweep(parser.parse_args(argv))
 
