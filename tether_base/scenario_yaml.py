@@ -144,16 +144,29 @@ def load_yaml(text: str, where: str):
         raise ScenarioError(f"{where}: malformed YAML: nested too deeply") from None
 
 
+# A name is a file name: <name>.mcap (.part while written) in a run folder
+# <name>-<UTC time>[-n].partial; 100 characters leave those within NAME_MAX (255 bytes).
+MAX_NAME_CHARS = 100
+
+
 def top_level(raw, where: str, what: str, known) -> str:
     """Check a document's top level (a mapping of `known` fields with a `name` of
-    [A-Za-z0-9_-]) for a scenario or a campaign file; returns the name."""
+    [A-Za-z0-9_-], at most MAX_NAME_CHARS long) for a scenario or a campaign file; returns the
+    name."""
     if not isinstance(raw, dict):
         raise ScenarioError(f"{where}: a {what} must be a YAML mapping")
+    for key in raw:
+        if not isinstance(key, str):  # 5, true, null unquoted: sorted() below cannot mix them
+            raise ScenarioError(f"{where}: top-level key {key!r} is not a field name: a key is "
+                                f"text; known: {sorted(known)}")
     unknown = sorted(set(raw) - set(known))
     if unknown:
         raise ScenarioError(f"{where}: unknown top-level field(s) {unknown}; "
                             f"known: {sorted(known)}")
     name = raw.get("name")
+    if isinstance(name, str) and len(name) > MAX_NAME_CHARS:
+        raise ScenarioError(f"name = {name[:40]!r}... ({len(name):,} characters): must be at "
+                            f"most {MAX_NAME_CHARS} characters (it names the run's files)")
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", name):
         raise ScenarioError(f"name = {name!r}: must be a non-empty string of [A-Za-z0-9_-]")
     return name
