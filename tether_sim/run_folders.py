@@ -18,8 +18,10 @@ are left alone.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import re
 import socket
 import time
 from pathlib import Path
@@ -28,17 +30,34 @@ import yaml
 
 from tether_base.scenario_yaml import load_yaml
 
-__all__ = ["RUNNER_FILE", "FAILURE_FILE", "new_run_folder", "move_run_folder",
-           "relocate_params_files", "write_runner_file", "read_runner_file",
+__all__ = ["RUNNER_FILE", "FAILURE_FILE", "MAX_LABEL_CHARS", "folder_label", "new_run_folder",
+           "move_run_folder", "relocate_params_files", "write_runner_file", "read_runner_file",
            "process_start_ticks", "stale_reason", "mark_failed", "mark_stale_partials",
            "write_failure"]
 
 RUNNER_FILE = "runner.pid"
 FAILURE_FILE = "failure.txt"
+# the label's share of a folder name: with "-<UTC>-<n>.partial" (about 30 more) well within
+# the file systems' NAME_MAX of 255 bytes
+MAX_LABEL_CHARS = 120
+_DIGEST_CHARS = 12
+
+
+def folder_label(label: str) -> str:
+    """The part of a run folder's name a label gives: characters outside [A-Za-z0-9_-] become
+    '_' (no separator or dot makes it a path), and a label longer than MAX_LABEL_CHARS is cut
+    and ends in a digest of the whole, so two long labels stay two names."""
+    safe = re.sub(r"[^A-Za-z0-9_-]", "_", str(label)) or "run"
+    if len(safe) <= MAX_LABEL_CHARS:
+        return safe
+    digest = hashlib.sha256(str(label).encode("utf-8", "surrogatepass")).hexdigest()
+    return f"{safe[:MAX_LABEL_CHARS - _DIGEST_CHARS - 1]}-{digest[:_DIGEST_CHARS]}"
 
 
 def new_run_folder(out_root: Path, name: str) -> tuple[Path, Path]:
-    """Make `<out_root>/<name>-<UTC>.partial` (a free name); return it and its final name."""
+    """Make `<out_root>/<label>-<UTC>.partial` (a free name; the label from `name` by
+    `folder_label`, whatever its length or characters); return it and its final name."""
+    name = folder_label(name)
     stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
     final = out_root / f"{name}-{stamp}"
     i = 1
