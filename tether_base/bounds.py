@@ -37,10 +37,10 @@ RATE_MAX_RAD_S = 10.0
 # above the escape speed from the Earth's surface (11.2 km/s)
 SPEED_MAX_M_S = 1.2e4
 
-ANGLE_WHY = ("one turn either way: a larger angle is no new attitude, and its spacing grows "
-             "until theta + theta_dot dt == theta (at 1e300 rad the angle never moves)")
-RATE_WHY = ("1e4 times a low orbit's rate: a body turning faster spins rather than librates, "
-            "and its square (the centripetal terms) leaves the range the integrator resolves")
+ANGLE_WHY = ("one turn either way: beyond, the angle's spacing grows until theta + theta_dot dt "
+             "== theta (at 1e300 rad it never moves)")
+RATE_WHY = ("1e4 times a low orbit's rate: faster is a spin, not a libration, and the "
+            "centripetal terms (rate^2) outgrow what the integrator resolves")
 SPEED_WHY = "above the escape speed from the Earth's surface (11.2 km/s)"
 # the parameters' usual reasons
 MASS_WHY = "a body's mass is positive"

@@ -3,10 +3,12 @@
     python -m tether_sim.scenario_keys > docs/scenario_keys.md
 
 `initial_state` keys come from each model's `initial_state_keys()` (the keyword arguments of
-its initial_state), impulse names from its `state_names`, units from its `coordinate_units` and
-`rate_units`. Each model is built as the first shipped scenario of it (config/scenarios, by file
-name) builds it: a model whose states depend on its parameters (multitether's N) is shown at
-that size. tests/test_docs_tables.py fails when the file is not what this writes.
+its initial_state), their bounds from its `bounds` table (tether_base.bounds; the same table
+`tethersim check` and campaigns apply), impulse names from its `state_names`, units from its
+`coordinate_units` and `rate_units`. Each model is built as the first shipped scenario of it
+(config/scenarios, by file name) builds it: a model whose states depend on its parameters
+(multitether's N) is shown at that size. tests/test_docs_tables.py fails when the file is not
+what this writes.
 """
 
 from __future__ import annotations
@@ -27,6 +29,11 @@ hand: tests/test_docs_tables.py checks it). Each model as its first shipped scen
 - `initial_state:` takes the keys below; every key ending `_rad` may be given as `_deg`
   instead, and `_rad_s` as `_deg_s` (converted on reading). An unknown key is an error that
   lists these.
+- Values are bounded where the model breaks (`allowed`, with the reason): `tethersim check`
+  refuses a value outside its bound before anything runs (exit 2, naming the key, the value
+  and the range), a campaign before its first case. A bound that depends on another value
+  (the reason says "checked with it") is checked by the model as well; `-`: no bound.
+  The tables live in `tether_sim/models/<model>/bounds.py`.
 - `impulses:` (`[{time_s: ..., deltas: {<state>: <increment>}}]`) add increments to the named
   states at the first control-step boundary at or after `time_s`; an increment is in the
   state's unit (below; `-`: none stated, e.g. a quaternion component).
@@ -69,16 +76,34 @@ def _state_unit(state: str, table_units: dict[str, str], initial_keys) -> str:
     return "-"
 
 
+def _allowed(bound) -> tuple[str, str]:
+    """(range in words, why) of a Bound for a table cell; an angle's range also in degrees."""
+    if bound is None:
+        return "-", "-"
+    limits = (bound.gt, bound.ge, bound.lt, bound.le)
+    words = (bound.describe() if any(v is not None for v in limits)
+             else f"any ({bound.unit})" if bound.unit else "any")
+    if bound.unit in ("rad", "rad/s"):
+        words += f" ({bound.in_degrees().describe()})"
+    return words, (bound.why or "-").replace("|", "/")
+
+
 def _model_section(name: str, scenario_path: Path) -> list[str]:
     from tether_base.scenario import load_scenario
 
     model = load_scenario(scenario_path).build_model()
+    bounds = model.initial_state_bounds()
     lines = [f"## `{name}` (as in `{scenario_path.name}`)", "",
-             "| `initial_state` key | default |", "| --- | --- |"]
-    lines += [f"| `{key}` | {default} |" for key, default in model.initial_state_keys().items()]
+             "| `initial_state` key | default | allowed | why |", "| --- | --- | --- | --- |"]
+    lines += [f"| `{key}` | {default} | {' | '.join(_allowed(bounds.get(key)))} |"
+              for key, default in model.initial_state_keys().items()]
     keys, units = model.initial_state_keys(), _table_units(model)
     lines += ["", "| impulse state | unit |", "| --- | --- |"]
     lines += [f"| `{state}` | {_state_unit(state, units, keys)} |" for state in model.state_names]
+    if model.bounds.params:
+        lines += ["", "| `model.params` field | allowed | why |", "| --- | --- | --- |"]
+        lines += [f"| `{path}` | {' | '.join(_allowed(bound))} |"
+                  for path, bound in model.bounds.params.items()]
     return lines + [""]
 
 

@@ -27,7 +27,7 @@ BOUNDS = ModelBounds(
                            "holds the rigid tether taut", limit_rad=math.pi / 2, strict=True),
         "l_m": Bound(ge=1e-3, le=NODE_FLOAT_MAX, unit="m",
                      why="from 1 mm, where tau/l and the libration equation's 1/l stay finite "
-                         "(1e-300 m overflows), to " + NODE_WHY),
+                         "(1e-300 m overflows); " + NODE_WHY),
         "nu_rad": angle(),
         "r_dot_m_s": _SPEED,
         "nu_dot_rad_s": _RATE,
