@@ -43,6 +43,7 @@ import re
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
 import yaml
 
 from tether_base.bounds import Bound, initial_key_bound
@@ -110,6 +111,20 @@ def check_keys(node, section: str = "") -> None:
     elif isinstance(node, list):
         for i, item in enumerate(node):
             check_keys(item, f"{section}[{i}]")
+
+
+def _check_start(model, x0) -> None:
+    """Refuse a start past the model's run-ending state event (a pumping tether at or below
+    min_length_m, a mass below the Earth's surface): the plant ends a run where the event's
+    margin turns from > 0 to <= 0, so a run starting at <= 0 would integrate on past it."""
+    u0 = np.zeros(len(model.input_names))
+    if model.state_event_margin(x0, u0) > 0:
+        return
+    _, notes, stop = model.on_state_event(x0, u0)
+    if stop:  # an end stop the state rests on (the elevator's trolley) is a start like any
+        detail = "; ".join(str(n[1]) for n in notes) or "its state event"
+        raise ScenarioError(f"initial_state: the run would end where it starts ({model.name}: "
+                            f"{detail})")
 
 
 def _number(section: dict, key: str, where: str, *, default=None, minimum=None,
@@ -304,7 +319,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     if missing:
         raise ScenarioError(f"initial_state.{missing[0]} is required for {model_raw['name']}")
     try:
-        model.initial_state(**initial_si)
+        _check_start(model, model.initial_state(**initial_si))
     except TypeError as exc:
         raise ScenarioError(f"initial_state: {exc}") from None
     impulses = _parse_impulses(raw.get("impulses") or [], model.state_names)

@@ -15,8 +15,12 @@ from tether_base.validation import NODE_FLOAT_MAX
 __all__ = ["BOUNDS"]
 
 LENGTH_MAX_M = 1e7  # the longest tether the model takes
+LENGTH_MIN_M = 1e-3  # the shortest: the tension's EA (L - L0)/L0 and direction divide by it
 _SPIN_WHY = "at most 100 rad/s (16 turns a second): the integrator's steps resolve the spin"
 _LENGTH_WHY = "at most 1e7 m (the longest tether the model takes)"
+_TETHER_WHY = ("from 1 mm, where EA (L - L0)/L0 and the tether's direction stay finite "
+               "(1e-300 m divides by zero), to 1e7 m")
+_TETHER = Bound(ge=LENGTH_MIN_M, le=LENGTH_MAX_M, unit="m", why=_TETHER_WHY)
 _SPEED = Bound(ge=-SPEED_MAX_M_S, le=SPEED_MAX_M_S, unit="m/s", why=SPEED_WHY)
 _OFFSET = Bound(ge=-LENGTH_MAX_M, le=LENGTH_MAX_M, unit="m", why=_LENGTH_WHY)
 _FORCE = Bound(gt=0, le=NODE_FLOAT_MAX, unit="N", why=LIMIT_WHY)
@@ -24,7 +28,7 @@ _FORCE = Bound(gt=0, le=NODE_FLOAT_MAX, unit="N", why=LIMIT_WHY)
 BOUNDS = ModelBounds(
     initial_state={
         "spin_rate_rad_s": Bound(ge=-100.0, le=100.0, unit="rad/s", why=_SPIN_WHY),
-        "tether_length_m": Bound(gt=0, le=LENGTH_MAX_M, unit="m", why=_LENGTH_WHY),
+        "tether_length_m": _TETHER,
         "radial_offset_m": _OFFSET,
         "tangential_offset_m": _OFFSET,
         "normal_offset_m": _OFFSET,
@@ -44,7 +48,7 @@ BOUNDS = ModelBounds(
                                    why="EA > 0: the elastic tension"),
         "damping_N_s_m": Bound(ge=0, le=NODE_FLOAT_MAX, unit="N s/m",
                                why="a damper takes energy out"),
-        "unstretched_length_m": Bound(gt=0, le=LENGTH_MAX_M, unit="m", why=_LENGTH_WHY),
+        "unstretched_length_m": _TETHER,
         "spin_rate_rad_s": Bound(gt=0, le=100.0, unit="rad/s", why=_SPIN_WHY),
         "constraint_stabilisation_rate_1_s": Bound(
             gt=0, le=1e4, unit="1/s", why="Baumgarte's rate: faster costs steps, never accuracy"),

@@ -36,8 +36,8 @@ BOUNDS = ModelBounds(
     },
     params={
         "upper_mass_kg": Bound(gt=0, le=NODE_FLOAT_MAX, unit="kg", why=MASS_WHY),
-        "mass_factor": Bound(gt=0, le=1e6, why="m2/m1: a lower mass, at most a million times "
-                                             "the upper (the reduced mass stays resolved)"),
+        "mass_factor": Bound(ge=1e-6, le=1e6, why="m2/m1 within a factor of 1e6 either way: "
+                                                "the reduced mass m1 m2/M stays resolved"),
         "reel_time_constant_s": Bound(gt=0, le=1e6, unit="s",
                                       why="l_ddot = (u - l_dot)/tau divides by it"),
         "gravitational_parameter_m3_s2": Bound(gt=0, le=MAX_MU_M3_S2, unit="m^3/s^2",
