@@ -6,8 +6,10 @@
 
 Also `python -m tether_sim.campaign.cli ...` (the same arguments). Exit codes: 0 done, 1 some
 cases did not run (a worker died, the disk filled up: rerun with --resume), 2 a bad campaign
-file or argument (nothing ran), 128 + n stopped by signal n (SIGINT 130, SIGTERM 143, SIGHUP
-129: the completed rows are kept and the workers ended; --resume finishes).
+file or argument (nothing ran), 3 every case is in the table but some of the logs keep_logs
+asks for could not be written (column log_error), 128 + n stopped by signal n (SIGINT 130,
+SIGTERM 143, SIGHUP 129: the completed rows are kept and the workers ended; --resume
+finishes).
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ import sys
 from tether_base.threads import limit_math_threads
 from tether_sim.cli_args import CommandParser, positive_int, scheduler_address
 
-__all__ = ["add_parser", "cmd_sweep", "main"]
+__all__ = ["add_parser", "cmd_sweep", "main", "EXIT_LOGS_MISSING"]
+
+EXIT_LOGS_MISSING = 3
 
 
 def _arguments(parser: argparse.ArgumentParser) -> None:
@@ -96,12 +100,13 @@ def _sweep(args) -> int:
           f"done before), {outcome.n_failed} not ok this session, {outcome.wall_time_s:.1f} s on "
           f"{outcome.workers or 0} {outcome.executor} worker(s)")
     print(f"  table: {outcome.output / 'results.parquet'} and results.csv")
-    if outcome.logs_not_written:
-        print(f"tethersim sweep: warning: {outcome.logs_not_written} run log(s) could not be "
-              "written (their rows are in the table; column log_error says why)",
-              file=sys.stderr)
     for key, value in (outcome.analysis or {}).items():
         print(f"  {key}: {value}")
+    if outcome.logs_not_written:  # every row is there, but not every log keep_logs asked for
+        print(f"tethersim sweep: error: {outcome.logs_not_written} of {outcome.n_cases} run "
+              "logs could not be written (their rows are in the table; column log_error says "
+              "why)", file=sys.stderr)
+        return EXIT_LOGS_MISSING
     return 0
 
 

@@ -12,7 +12,8 @@ Resume reads the parts and skips the case ids they hold, after checking that the
 campaign is this one (the fingerprint in campaign.json and in every row). The driver keeps
 only the rows (a few hundred bytes each), never a run's time histories.
 
-A full disk: the store holds RESERVE_BYTES in `.reserve` from the start; a part that cannot
+A full disk: the store holds RESERVE_BYTES (at most a quarter of the free space) in
+`.reserve` from the start; a part that cannot
 be written releases it and is written again, and the store then says the disk is full
 (`disk_full`), so the driver stops with every completed row on disk. Only if even that fails
 are the rows of that part lost, and the error says how many. No temporary file is left.
@@ -310,8 +311,11 @@ class ResultsStore:
 
 
 def _reserve(path: Path, n_bytes: int = RESERVE_BYTES) -> None:
-    """Hold n_bytes of the output's filesystem (written, not sparse); best effort."""
+    """Hold up to n_bytes (a quarter of the free space at most) of the output's filesystem,
+    written, not sparse; best effort."""
     try:
+        fs = os.statvfs(path.parent)
+        n_bytes = min(n_bytes, fs.f_bavail * fs.f_frsize // 4)
         with open(path, "wb") as f:
             f.write(b"\0" * n_bytes)
             f.flush()

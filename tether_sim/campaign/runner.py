@@ -77,7 +77,7 @@ def run_campaign(spec: CampaignSpec, *, executor: str | None = None, workers: in
         signum = getattr(stopped, "signum", signal.SIGINT)
         raise CampaignStopped(signum, f"stopped by {signal.Signals(signum).name}: {in_table}; "
                               "rerun with --resume to finish")
-    if lost is not None or store.disk_full:
+    if lost is not None or (store.disk_full and len(table) < len(cases)):
         why = str(lost) if lost is not None else f"the disk is full ({store.disk_full})"
         raise CampaignIncomplete(f"{why}; {in_table}, {len(cases) - len(table)} are not: "
                                  "rerun with --resume to finish")

@@ -559,7 +559,7 @@ def _check_case_count(parameters: tuple[Parameter, ...], samples: int | None,
             n *= len(p.values)
     if n > max_cases:
         points = " x ".join([str(len(p.values)) for p in parameters if p.kind != "random"]
-                            + ([f"{samples} samples"] if samples else []))
+                            + ([f"{samples:,} samples"] if samples else []))
         raise ScenarioError(f"the campaign has {n:,} cases ({points}), more than the limit of "
                             f"{max_cases:,}: fewer points or samples, or raise the limit with "
                             "--max-cases N (the driver holds every case: about 0.6 kB each)")
