@@ -231,6 +231,11 @@ def test_overflowing_distributions_and_ranges_are_named(tmp_path):
     wide = base.replace("start: 0.0, stop: 9.0", "start: -1e308, stop: 1e308")
     with pytest.raises(ScenarioError, match="spans more than a float holds"):
         parse_campaign(wide, None)
+    # a grid end beyond the model's physical bound (tether_base.bounds: one turn either way)
+    far = base.replace("start: 0.0, stop: 9.0", "start: 0.0, stop: 1e300")
+    with pytest.raises(ScenarioError,
+                       match=r"initial_state.theta_deg = 1e\+300 .*\[-360, 360\] deg"):
+        parse_campaign(far, None)
 
 
 def test_an_output_that_is_a_file_and_a_bad_scheduler_are_refused_before_any_folder(tmp_path):

@@ -485,6 +485,7 @@ def parse_campaign(text: str, path: str | None = None, *, check: bool = True,
     from tether_sim.campaign.analyses import check_analysis
 
     check_analysis(spec)
+    check_physical_bounds(spec)
     if check:
         check_campaign(spec)
     return spec
@@ -610,6 +611,39 @@ def _parse_optimize_section(raw: dict, kind: str, parameters: tuple[Parameter, .
     if "optimize" in raw:
         raise ScenarioError("optimize is given but kind is not optimize")
     return None
+
+
+def _values_to_check(p: Parameter) -> list[tuple[str, Any]]:
+    """(path, value) pairs that bound every value a parameter takes: a grid's ends (its
+    points lie between), each listed value, a uniform's ends, a normal's mean."""
+    if p.kind == "random":
+        d = p.dist_params
+        ends = {"uniform": (d.get("low"), d.get("high")), "normal": (d.get("mean"),)}
+        return [(p.paths[0], v) for v in ends.get(p.distribution, ())]
+    if p.kind == "grid":
+        return [(p.paths[0], p.values[0]), (p.paths[0], p.values[-1])]
+    pairs = []
+    for v in p.values:
+        pairs.extend(zip(p.paths, v if len(p.paths) > 1 else (v,)))
+    return pairs
+
+
+def check_physical_bounds(spec: CampaignSpec) -> None:
+    """Every override and varied value inside its model's physical bound (tether_base.bounds,
+    docs/scenario_keys.md), before a case runs: the error names the path, the value and the
+    bound. Random draws beyond a bound (a normal's tail) fail their own case, named."""
+    from tether_base.bounds import check_path_value
+
+    model = (spec.overrides.get("model.name")
+             or (spec.base_data.get("model") or {}).get("name"))
+    pairs = list(spec.overrides.items())
+    for p in spec.parameters:
+        pairs.extend(_values_to_check(p))
+    for path, value in pairs:
+        try:
+            check_path_value(model, path, value)
+        except (ScenarioError, ParameterError) as exc:
+            raise ScenarioError(f"{_where(spec.path)}: {exc}") from None
 
 
 def first_case_values(spec: CampaignSpec) -> dict[str, Any]:
