@@ -83,18 +83,21 @@ parameters:
   - {{path: model.params.subsatellite_mass_kg, kind: list, values: [500.0, -1.0]}}
 metrics: [max_tension_N]
 """
-    spec = _spec(text, tmp_path)
+    from tether_base.errors import ScenarioError
+
+    # a value outside the model's bound is refused before any case runs (issue 20), naming it
+    with pytest.raises(ScenarioError, match="subsatellite_mass_kg = -1.0 .* > 0 kg"):
+        _spec(text, tmp_path)
+    spec = _spec(text.replace("values: [500.0, -1.0]", "values: [500.0, 600.0]"), tmp_path)
     outcome = run_campaign(spec, executor="local", workers=2, progress=False)
     t = pd.read_parquet(tmp_path / "results.parquet")
     assert outcome.n_cases == len(t) == 6
     status = dict(zip(zip(t["run.integrator.max_steps_per_period"],
                           t["model.params.subsatellite_mass_kg"]), zip(t["status"], t["error"])))
-    assert status[(100000, 500.0)] == ("ok", "")
+    assert status[(100000, 500.0)] == ("ok", "") and status[(100000, 600.0)] == ("ok", "")
     # an integration that fails during the run (one integrator step of <= 0.01 s per 1 s period)
-    assert status[(1, 500.0)][0] == "failed" and "SimulationError" in status[(1, 500.0)][1]
-    # a value the model refuses, when the case is built
-    assert status[(100000, -1.0)][0] == "failed"
-    assert "subsatellite_mass_kg" in status[(100000, -1.0)][1]
+    for mass in (500.0, 600.0):
+        assert status[(1, mass)][0] == "failed" and "SimulationError" in status[(1, mass)][1]
     assert t.loc[t["status"] == "failed", "max_tension_N"].isna().all()
 
 
