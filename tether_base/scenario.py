@@ -306,22 +306,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     with field_prefix("model.params"):  # the params dataclasses name fields relative to it
         model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
-    initial_si = initial_state_kwargs(initial, model.initial_state_bounds())
-    known = model.initial_state_keys()  # the list docs/scenario_keys.md shows
-    unknown = sorted(set(initial_si) - set(known))
-    if unknown:  # named as the file has it (theta_deg, not the theta_rad it became)
-        given = next(k for k in initial if k in (unknown[0], unknown[0][:-4] + "_deg",
-                                                 unknown[0][:-6] + "_deg_s"))
-        raise ParameterError(f"initial_state.{given}", initial[given],
-                             f"a key of {model_raw['name']}'s initial state: {sorted(known)} "
-                             "(_deg for _rad; docs/scenario_keys.md)")
-    missing = [k for k, default in known.items() if default == "required" and k not in initial_si]
-    if missing:
-        raise ScenarioError(f"initial_state.{missing[0]} is required for {model_raw['name']}")
-    try:
-        _check_start(model, model.initial_state(**initial_si))
-    except TypeError as exc:
-        raise ScenarioError(f"initial_state: {exc}") from None
+    initial_si = _parse_initial_state(initial, model, model_raw["name"])
     impulses = _parse_impulses(raw.get("impulses") or [], model.state_names)
     controller_raw = _mapping(raw.get("controller"), "controller")
     unknown = sorted(set(controller_raw) - {"name", "params", "node"})
@@ -374,6 +359,28 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     scenario = dataclasses.replace(scenario, wiring=build_wiring(scenario, model))
     _check_node_parameters(scenario)
     return scenario
+
+
+def _parse_initial_state(initial: dict, model, model_name: str) -> dict[str, float]:
+    """The model's initial_state keyword arguments of the section, every key known, in its
+    bound and the start before the model's run-ending event."""
+    initial_si = initial_state_kwargs(initial, model.initial_state_bounds())
+    known = model.initial_state_keys()  # the list docs/scenario_keys.md shows
+    unknown = sorted(set(initial_si) - set(known))
+    if unknown:  # named as the file has it (theta_deg, not the theta_rad it became)
+        given = next(k for k in initial if k in (unknown[0], unknown[0][:-4] + "_deg",
+                                                 unknown[0][:-6] + "_deg_s"))
+        raise ParameterError(f"initial_state.{given}", initial[given],
+                             f"a key of {model_name}'s initial state: {sorted(known)} "
+                             "(_deg for _rad; docs/scenario_keys.md)")
+    missing = [k for k, default in known.items() if default == "required" and k not in initial_si]
+    if missing:
+        raise ScenarioError(f"initial_state.{missing[0]} is required for {model_name}")
+    try:
+        _check_start(model, model.initial_state(**initial_si))
+    except TypeError as exc:
+        raise ScenarioError(f"initial_state: {exc}") from None
+    return initial_si
 
 
 def _parse_impulses(raw, state_names) -> tuple[Impulse, ...]:
