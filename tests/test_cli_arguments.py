@@ -150,3 +150,25 @@ def test_export_of_a_truncated_log_exits_4_and_says_so(tmp_path, cut_log):
     assert proc.returncode == 4, proc.stderr
     assert "not closed by its writer" in proc.stderr
     assert (tmp_path / "t.csv").stat().st_size > 0  # what precedes the damage is kept
+
+
+def test_replay_refuses_a_log_whose_state_is_not_cdr(tmp_path):
+    """A `/tether/state` channel in JSON (the right type name, the ros2 profile): replay
+    published its JSON bytes as TetherState and exited 0; analyze refused the same file."""
+    import json as json_module
+
+    from mcap.writer import Writer
+
+    path = tmp_path / "json_state.mcap"
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema("tether_msgs/msg/TetherState", "jsonschema", b"{}")
+        channel = writer.register_channel("/tether/state", "json", schema)
+        for step in range(3):
+            writer.add_message(channel, log_time=step, publish_time=step, sequence=step,
+                               data=json_module.dumps({"step": step}).encode())
+        writer.finish()
+    line = _one_line(_cli("replay", path, "--no-wait"), "/tether/state", "'json'")
+    assert "CDR" in line
+    assert _cli("analyze", path, "--out", tmp_path / "a").returncode == 2

@@ -99,7 +99,7 @@ def _check_rate(rate) -> None:
 def _open(mcap_path, topics):
     """(log, topics to replay, {topic: message class}); ValueError / LogError on bad input."""
     from tether_base.node.runtime import message_class
-    from tether_sim.logs import open_log
+    from tether_sim.logs import LogFormatError, open_log
 
     log = open_log(mcap_path)
     known = log.topics()
@@ -115,6 +115,10 @@ def _open(mcap_path, topics):
             raise ValueError(f"topic {topic}: type {known[topic].type_name!r} is not importable "
                              f"here ({exc}); replay needs its generated Python package") from None
         _check_contract_type(mcap_path, topic, known[topic].type_name)
+        if known[topic].message_encoding != "cdr":  # the bytes go out as they are: CDR only
+            raise LogFormatError(f"{mcap_path}: topic {topic} is encoded as "
+                                 f"{known[topic].message_encoding!r}, not the ROS 2 CDR the "
+                                 "replay publishes: refused")
     return log, wanted, classes
 
 

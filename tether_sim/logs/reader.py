@@ -40,6 +40,7 @@ class TopicInfo(NamedTuple):
     type_name: str
     message_count: int
     offered_qos_profiles: str = ""
+    message_encoding: str = ""  # the channel's: "cdr" in a ROS 2 log
 
 
 class LogMessage(NamedTuple):
@@ -217,6 +218,7 @@ class McapLog:
                     schema.name if schema else "",
                     counts.get(cid, 0) + (previous.message_count if previous else 0),
                     channel.metadata.get("offered_qos_profiles", ""),
+                    channel.message_encoding,
                 )
             return out
         found: dict[str, TopicInfo] = {}
@@ -233,6 +235,7 @@ class McapLog:
                         schema.name if schema else "",
                         0,
                         record.metadata.get("offered_qos_profiles", ""),
+                        record.message_encoding,
                     )
             elif isinstance(record, Message) and record.channel_id in channel_topic:
                 topic = channel_topic[record.channel_id]
