@@ -299,3 +299,16 @@ def test_a_run_folder_is_named_safely_from_any_label(tmp_path):
         assert len(partial.name.encode()) <= 255 and final.parent == tmp_path
     odd, _ = new_run_folder(tmp_path, "../a b/ü")
     assert odd.parent == tmp_path and odd.name.startswith("___a_b__-")
+
+
+@pytest.mark.parametrize("model_name", ["dumbbell3d", "elevator", "platform3d", "pumping",
+                                        "multitether"])
+def test_every_initial_state_key_has_a_bound_and_every_bound_a_key(model_name):
+    """The table and the model's keys (initial_state_keys, docs/scenario_keys.md) agree, so
+    no key a scenario may give escapes its bound and no bound is for a key that is not one."""
+    from tether_base.bounds import model_bounds
+    from tether_base.registry import build_model
+
+    model = build_model(model_name, {})
+    assert model.bounds is model_bounds(model_name)  # the class and the PLUG: one table
+    assert set(model.initial_state_bounds()) == set(model.initial_state_keys())
