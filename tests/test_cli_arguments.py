@@ -172,3 +172,32 @@ def test_replay_refuses_a_log_whose_state_is_not_cdr(tmp_path):
     line = _one_line(_cli("replay", path, "--no-wait"), "/tether/state", "'json'")
     assert "CDR" in line
     assert _cli("analyze", path, "--out", tmp_path / "a").returncode == 2
+
+
+def test_analyze_of_a_closed_log_short_of_states_is_partial(tmp_path):
+    """What the recorder's SIGTERM leaves: a log closed properly (footer, summary) with the
+    states up to the signal and no end event. Before, analyze gave metrics of 1,802 of 20,001
+    states with exit 0 and nothing in metrics.json to say so."""
+    from tether_base.scenario import load_scenario
+    from tether_msgs_py.qos import qos_for_topic, to_rosbag2_yaml
+    from tether_msgs_py.topics import TOPIC_TYPES
+    from tether_sim.inprocess import run_inprocess
+    from tether_sim.logs import McapLogWriter
+
+    scenario = load_scenario(ROOT / "config/scenarios/retrieval.yaml")
+    record = run_inprocess(scenario, n_steps=150)
+    path = tmp_path / "short.mcap"
+    with McapLogWriter(path) as writer:
+        writer.add_scenario(scenario.source_yaml)
+        for topic in ("/tether/state", "/tether/command", "/tether/events"):
+            writer.add_topic(topic, TOPIC_TYPES[topic], to_rosbag2_yaml(qos_for_topic(topic)))
+        for state in record.states[:100]:
+            stamp = state["header"]["stamp"]
+            writer.write_message("/tether/state", state, stamp["sec"] * 10**9 + stamp["nanosec"])
+    proc = _cli("analyze", path, "--out", tmp_path / "a")
+    assert proc.returncode == 4, proc.stderr
+    metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert metrics["log_closed"] is True and metrics["complete"] is False
+    expected = scenario.run.n_steps + 1  # the plan: 4 orbits of 1 s steps, plus the state at 0
+    assert metrics["states"] == {"in_log": 100, "expected": expected, "missing": expected - 100,
+                                 "expected_from": "the scenario (the log has no end event)"}

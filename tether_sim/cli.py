@@ -84,7 +84,8 @@ def log_completeness(data, outcome: dict, scenario) -> dict:
     sim published (the sim's count from its end event; without one, the scenario's plan).
     complete false marks metrics of part of a run wherever they go (metrics.json, exit 4)."""
     in_log = int(data.step.size)
-    if scenario is not None and "/tether/state" not in scenario.record_topics:
+    not_recorded = scenario is not None and "/tether/state" not in scenario.record_topics
+    if not_recorded:
         expected, source = None, "not counted (the scenario does not record /tether/state)"
     elif "steps" in outcome:
         expected, source = outcome["steps"] + 1, "the sim's end event"
@@ -93,7 +94,8 @@ def log_completeness(data, outcome: dict, scenario) -> dict:
     else:
         expected, source = None, "unknown (no end event, no scenario)"
     missing = None if expected is None else max(expected - in_log, 0)
-    complete = data.log_complete and not missing
+    # unknown is not whole: without an end event or a scenario nothing says the run is there
+    complete = data.log_complete and (missing == 0 or not_recorded)
     return {"complete": complete, "log_closed": data.log_complete,
             "states": {"in_log": in_log, "expected": expected, "missing": missing,
                        "expected_from": source}}
