@@ -312,3 +312,14 @@ def test_every_initial_state_key_has_a_bound_and_every_bound_a_key(model_name):
     model = build_model(model_name, {})
     assert model.bounds is model_bounds(model_name)  # the class and the PLUG: one table
     assert set(model.initial_state_bounds()) == set(model.initial_state_keys())
+
+
+def test_a_bound_error_crosses_processes():
+    """Pickled and back with its field, value and range (a campaign worker raises it)."""
+    import pickle
+
+    from tether_base.bounds import BoundError
+
+    back = pickle.loads(pickle.dumps(BoundError("initial_state.r_m", 1e-300, "> 0 m")))
+    assert (back.field, back.value, back.allowed) == ("initial_state.r_m", 1e-300, "> 0 m")
+    assert str(back) == "initial_state.r_m = 1e-300 is not allowed: must be > 0 m"

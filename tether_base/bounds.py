@@ -54,6 +54,9 @@ class BoundError(ParameterError, ScenarioError):
     """A value outside its model's bound: a ParameterError (field, value, allowed) that is also
     a ScenarioError, so both kinds of caller catch it."""
 
+    def __reduce__(self):  # pickled by its fields (a campaign worker's error crosses processes)
+        return type(self), (self.field, self.value, self.allowed)
+
 
 @dataclass(frozen=True)
 class Bound:
