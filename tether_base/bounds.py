@@ -40,7 +40,7 @@ SPEED_MAX_M_S = 1.2e4
 ANGLE_WHY = ("one turn either way: beyond, the angle's spacing grows until theta + theta_dot dt "
              "== theta (at 1e300 rad it never moves)")
 RATE_WHY = ("1e4 times a low orbit's rate: faster is a spin, not a libration, and the "
-            "centripetal terms (rate^2) outgrow what the integrator resolves")
+            "integrator steps a fraction of 1/rate (an orbit at 1e6 rad/s: ~1e10 steps)")
 SPEED_WHY = "above the escape speed from the Earth's surface (11.2 km/s)"
 # the parameters' usual reasons
 MASS_WHY = "a body's mass is positive"
