@@ -300,3 +300,33 @@ def test_a_killed_dask_worker_is_replaced_and_the_campaign_completes(tmp_path):
     t = pd.read_parquet(tmp_path / "results.parquet")
     assert outcome.n_cases == len(t) == 160 and t["case_id"].is_unique
     assert set(t["status"]) == {"ok"}
+
+
+def test_the_fast_path_starts_each_case_from_its_own_initial_state(tmp_path):
+    """The fast path replaced initial_state but kept the base scenario's initial_state_si,
+    which the plant starts from: every case of retrieval_montecarlo started at theta = 5 deg
+    whatever it drew (found in issue 20's review). Each case's x0 is now its own values, as
+    the full parse gives them."""
+    from tether_sim.campaign.run_case import case_scenario
+
+    text = f"""
+name: starts
+base_scenario: {RETRIEVAL}
+{SHORT}parameters:
+  - {{path: initial_state.theta_deg, kind: list, values: [0.0, 3.0, 9.0]}}
+  - {{path: initial_state.phi_dot_deg_s, kind: list, values: [0.0, 0.01]}}
+metrics: [max_abs_theta_deg]
+"""
+    spec = _spec(text, tmp_path)
+    for case in expand_cases(spec):
+        fast, model = case_scenario(spec, case)
+        full, _ = case_scenario(spec, case, full_parse=True)
+        assert fast.initial_state_si == full.initial_state_si
+        x0 = build_plant(fast, model).x
+        assert x0[0] == pytest.approx(math.radians(case.values["initial_state.theta_deg"]),
+                                      abs=1e-15)  # state 0 is theta (dumbbell3d coordinates)
+        assert x0[4] == pytest.approx(math.radians(case.values["initial_state.phi_dot_deg_s"]),
+                                      abs=1e-18)  # state 4 is phi_dot
+    table = run_campaign(spec, executor="local", workers=1, progress=False).table
+    by_theta = table.groupby("initial_state.theta_deg")["max_abs_theta_deg"].min()
+    assert by_theta[9.0] >= 9.0 - 1e-9 and by_theta[0.0] < 1.0  # the runs started there

@@ -60,7 +60,7 @@ from tether_base.wiring import build_wiring
 from tether_msgs_py.topics import COMMAND_TOPIC, ESTIMATE_TOPIC, MEASUREMENT_TOPIC, TOPIC_TYPES
 
 __all__ = ["load_scenario", "parse_scenario", "with_external_controller",
-           "initial_state_kwargs", "check_keys"]
+           "initial_state_kwargs", "parse_initial_state", "check_keys"]
 
 _TOP_KEYS = {"name", "description", "model", "initial_state", "impulses", "controller", "run",
              "record", "expect", "measurement"}
@@ -306,7 +306,7 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     with field_prefix("model.params"):  # the params dataclasses name fields relative to it
         model = build_model(model_raw["name"], model_params)  # validates the parameters
     initial = _mapping(raw.get("initial_state"), "initial_state")
-    initial_si = _parse_initial_state(initial, model, model_raw["name"])
+    initial_si = parse_initial_state(initial, model, model_raw["name"])
     impulses = _parse_impulses(raw.get("impulses") or [], model.state_names)
     controller_raw = _mapping(raw.get("controller"), "controller")
     unknown = sorted(set(controller_raw) - {"name", "params", "node"})
@@ -361,9 +361,10 @@ def _parse_scenario(text: str, path: str | None, where: str, run_id: str) -> Run
     return scenario
 
 
-def _parse_initial_state(initial: dict, model, model_name: str) -> dict[str, float]:
+def parse_initial_state(initial: dict, model, model_name: str) -> dict[str, float]:
     """The model's initial_state keyword arguments of the section, every key known, in its
-    bound and the start before the model's run-ending event."""
+    bound and the start before the model's run-ending event (also the campaign's fast path,
+    which replaces a parsed scenario's initial_state: tether_sim.campaign.run_case)."""
     initial_si = initial_state_kwargs(initial, model.initial_state_bounds())
     known = model.initial_state_keys()  # the list docs/scenario_keys.md shows
     unknown = sorted(set(initial_si) - set(known))

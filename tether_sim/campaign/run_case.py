@@ -68,6 +68,8 @@ def case_scenario(spec: CampaignSpec, case: Case, *, full_parse: bool = False):
         data = scenario_data(spec, values, case.seed)
         scenario = parse_scenario(dump_yaml(data), spec.base_scenario_path)
         return scenario, scenario.build_model()
+    from tether_base.scenario import parse_initial_state
+
     base, run_raw = _base(spec)
     mp, ip, cp = (copy.deepcopy(base.model_params), dict(base.initial_state),
                   copy.deepcopy(base.controller_params))
@@ -85,8 +87,10 @@ def case_scenario(spec: CampaignSpec, case: Case, *, full_parse: bool = False):
         if run.n_steps > run.max_steps:
             raise ScenarioError(f"run: {run.n_steps:,} steps exceed run.max_steps = "
                                 f"{run.max_steps:,}")
-    return dataclasses.replace(base, model_params=mp, initial_state=ip, controller_params=cp,
-                               run=run), model
+    # initial_state_si is what the plant and the controller start from: it must follow ip
+    initial_si = parse_initial_state(ip, model, base.model_name)
+    return dataclasses.replace(base, model_params=mp, initial_state=ip,
+                               initial_state_si=initial_si, controller_params=cp, run=run), model
 
 
 def choose_loop(spec: CampaignSpec, scenario, model, controller, x0) -> tuple[str, str]:
