@@ -18,6 +18,17 @@ Mutations (each always invalid, so a refusal is the only right answer):
                document, an empty file
   path         /dev/zero, a directory, a FIFO, a missing file, a 300-character file name, a
                path longer than PATH_MAX
+  extreme      a number of initial_state or model.params replaced by 1e300, -1e300, 1e-300 or
+               a 400-digit integer (issue 20): refused naming the field; where check accepts
+               it (a model.params value, or a tiny initial_state one) a short in-process run
+               of it must complete, so check never passes a value the model breaks on
+  key          a key that is not text (5, null, 1.5, true) in a section or at the top level:
+               refused naming the section
+  name         a scenario name of 101, 300 or 5000 characters: refused naming `name`
+And one that is valid, so acceptance is the only right answer:
+  yaml12       a float written the YAML 1.2 way (1e-9, 659E4, 5e+2, 6.59e6: text by YAML 1.1),
+               or run.integrator {rtol: 1e-12, atol: 1E-9} added: `check` exits 0 and says
+               what it says of the unchanged scenario
 """
 
 from __future__ import annotations
@@ -26,6 +37,7 @@ import math
 import os
 import re
 import random
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -67,7 +79,19 @@ SECTIONS = ("model", "model.params", "run", "controller", "initial_state", "reco
 YAML_FAULTS = ("unclosed", "deep_nesting", "alias", "alias_bomb", "duplicate_key", "not_utf8",
                "too_large", "not_a_mapping", "empty")
 PATH_FAULTS = ("dev_zero", "directory", "fifo", "missing", "long_name", "long_path")
-MUTATIONS = {"value": 5, "section": 1, "missing": 1, "unknown": 1, "yaml": 2, "path": 1}
+# magnitudes no physical value of a model takes (issue 20 item 5: bounded where it breaks)
+EXTREME = {"huge": 1e300, "minus_huge": -1e300, "tiny": 1e-300, "int400": 10 ** 399}
+_REFUSED_IN_INITIAL_STATE = ("huge", "minus_huge", "int400")  # beyond a turn, a rate, a speed
+# keys YAML reads as something other than text, and the section names the error must give
+NOT_TEXT_KEYS = {"int": 5, "null": None, "float": 1.5, "bool": True}
+KEY_SECTIONS = ("", "initial_state", "model", "model.params", "run", "controller",
+                "controller.params")
+NAME_LENGTHS = (101, 300, 5000)  # a name is at most 100 characters (it names the run's files)
+YAML12_STYLES = ("e", "E", "e+", "dot_e")
+MUTATIONS = {"value": 5, "section": 1, "missing": 1, "unknown": 1, "yaml": 2, "path": 1,
+             "extreme": 3, "key": 1, "name": 1, "yaml12": 2}
+ACCEPTED = ("yaml12",)  # mutations whose scenario is valid
+SHORT_STEPS = 20  # control periods of the in-process run of a value check accepted
 
 
 # the scenarios mutated, as a fixed list: a draw must not change when a scenario file is added
@@ -85,6 +109,13 @@ BASES = (
 
 def _base_files() -> list[str]:
     return list(BASES)
+
+
+def _float_leaves(data: Any, prefix: str = "") -> list[str]:
+    """Dotted paths of every finite float of a parsed scenario (not ints: an integer field
+    would refuse 5e2)."""
+    return [p for p in _numeric_leaves(data, prefix)
+            if isinstance(_get(data, p), float) and math.isfinite(_get(data, p))]
 
 
 def _numeric_leaves(data: Any, prefix: str = "") -> list[str]:
@@ -170,12 +201,30 @@ def draw(rng: random.Random) -> dict:
     elif mutation == "unknown":
         params["field"] = rng.choice(["run", "model", "controller", "record", "initial_state", ""])
         params["key"] = rng.choice(["control_perod_s", "durationorbits", "X", "fallbak"])
+    elif mutation in ("extreme", "key", "name", "yaml12"):
+        params.update(_draw_new_value(rng, mutation, data))
     elif mutation == "yaml":
         params["fault"] = rng.choice(YAML_FAULTS)
         params["position"] = round(rng.random(), 4)  # where in the text (not_utf8)
     else:
         params["fault"] = rng.choice(PATH_FAULTS)
     return params
+
+
+def _draw_new_value(rng: random.Random, mutation: str, data: dict) -> dict:
+    """The parameters of the issue-20 value mutations (extreme, key, name, yaml12)."""
+    if mutation == "extreme":
+        leaves = [f for f in _numeric_leaves(data)
+                  if f.startswith(("initial_state.", "model.params."))]
+        return {"field": rng.choice(leaves), "value": rng.choice(sorted(EXTREME))}
+    if mutation == "key":
+        sections = [s for s in KEY_SECTIONS
+                    if not s or (_has(data, s) and isinstance(_get(data, s), dict))]
+        return {"field": rng.choice(sections), "key": rng.choice(sorted(NOT_TEXT_KEYS))}
+    if mutation == "name":
+        return {"length": rng.choice(NAME_LENGTHS)}
+    fields = _float_leaves(data) + ([] if _has(data, "run.integrator") else ["run.integrator"])
+    return {"field": rng.choice(fields), "style": rng.choice(YAML12_STYLES)}
 
 
 # ---- building the bad input ----------------------------------------------------------------
@@ -206,7 +255,54 @@ def _mutated_text(params: dict) -> tuple[str | bytes, list[str]]:
         section = data if not params["field"] else data.setdefault(params["field"], {})
         section[params["key"]] = 1.0
         return yaml.safe_dump(data, sort_keys=False), [params["key"]]
+    if kind in ("extreme", "key", "name", "yaml12"):
+        return _new_value_text(data, params)
     return _broken_yaml(text, params)
+
+
+_SENTINEL = "__yaml12_number_{}__"
+
+
+def yaml12_text(value: float, style: str) -> str:
+    """`value` written as YAML 1.2 reads it and YAML 1.1 does not (no dot, or no exponent
+    sign): 6590000.0 -> 659e4 (e), 659E4 (E), 659e+4 (e+), 6.59e6 (dot_e)."""
+    _, digits, exponent = Decimal(repr(abs(value))).normalize().as_tuple()
+    text = "".join(map(str, digits))
+    sign = "-" if math.copysign(1.0, value) < 0 else ""
+    if style == "dot_e":
+        out = f"{sign}{text[0]}.{text[1:] or '0'}e{exponent + len(text) - 1}"
+    else:
+        mark = "E" if style == "E" else "e"
+        exp = f"{exponent:+d}" if style == "e+" else f"{exponent}"
+        out = f"{sign}{text}{mark}{exp}"
+    if float(out) != value:
+        raise ValueError(f"{out!r} does not read back as {value!r}")
+    return out
+
+
+def _new_value_text(data: dict, params: dict) -> tuple[str, list[str]]:
+    kind, field = params["mutation"], params.get("field", "")
+    if kind == "extreme":
+        _set(data, field, EXTREME[params["value"]])
+        return yaml.safe_dump(data, sort_keys=False), [re.sub(r"\[\d+\]$", "", field)]
+    if kind == "key":
+        section = _get(data, field) if field else data
+        section[NOT_TEXT_KEYS[params["key"]]] = 3.0
+        return yaml.safe_dump(data, sort_keys=False), [field or "top-level key"]
+    if kind == "name":
+        data["name"] = "n" * params["length"]
+        return yaml.safe_dump(data, sort_keys=False), ["name"]
+    numbers = {}
+    if field == "run.integrator":
+        data["run"]["integrator"] = {"rtol": _SENTINEL.format(0), "atol": _SENTINEL.format(1)}
+        numbers = {_SENTINEL.format(0): "1e-12", _SENTINEL.format(1): "1E-9"}
+    else:
+        numbers = {_SENTINEL.format(0): yaml12_text(_get(data, field), params["style"])}
+        _set(data, field, _SENTINEL.format(0))
+    text = yaml.safe_dump(data, sort_keys=False)
+    for sentinel, number in numbers.items():
+        text = text.replace(sentinel, number)
+    return text, []
 
 
 _RUN_LINE = re.compile(r"^run:[ \t]*$", re.M)  # the run: section (not "run:" in a description)
@@ -322,8 +418,12 @@ class BadScenarios:
         path, needles = build_bad_input(params, fault_dir / "input")
         out = fault_dir / "runs"
         env = fault_env(marker, domain)  # nothing may start; if something does, it is ours
+        if params["mutation"] in ACCEPTED:
+            return _check_accepted(params, ctx, path, env, fault_dir)
         outcome = Outcome("refused")
         check = run_bounded(cli_argv("check", path), env, fault_dir, "check", CLI_TIMEOUT_S)
+        if check.returncode == 0 and _may_be_accepted(params):
+            return _check_integrable(params, check, env, fault_dir)
         check_refusal(outcome, check, path, needles, "check")
         if check.returncode == 0:  # a whole run of what check accepted tells nothing more
             outcome.label = "accepted"
@@ -337,6 +437,54 @@ class BadScenarios:
         if outcome.failures:
             outcome.label = "accepted" if run.returncode == 0 else "refused badly"
         return outcome
+
+
+def _may_be_accepted(params: dict) -> bool:
+    """An extreme value check may pass: in model.params (a mass of 1e300 kg may integrate
+    well), or a tiny one in initial_state (an angle of 1e-300 deg is 0); a huge initial_state
+    value never (beyond a turn, a rate, a speed)."""
+    if params["mutation"] != "extreme":
+        return False
+    return (params["field"].startswith("model.params.")
+            or params["value"] not in _REFUSED_IN_INITIAL_STATE)
+
+
+def _check_accepted(params: dict, ctx: FaultContext, path: str, env: dict,
+                    fault_dir: Path) -> Outcome:
+    """A valid scenario (yaml12): check exits 0 and reports what it reports of the base."""
+    outcome = Outcome("accepted")
+    check = run_bounded(cli_argv("check", path), env, fault_dir, "check", CLI_TIMEOUT_S)
+    no_traceback(outcome, check, "check")
+    exit_code_in(outcome, check, {0}, "check of a valid scenario")
+    base = ctx.once(f"check stdout {params['base']}", lambda: run_bounded(
+        cli_argv("check", SCENARIO_DIR / params["base"]), env, fault_dir, "check-base",
+        CLI_TIMEOUT_S).stdout)
+    outcome.check("check: reads the numbers as the unchanged scenario's",
+                  check.stdout == base, f"{check.stdout.strip()!r} against {base.strip()!r}")
+    if outcome.failures:
+        outcome.label = "refused" if check.returncode == 2 else "failed"
+    return outcome
+
+
+def _check_integrable(params: dict, check, env: dict, fault_dir: Path) -> Outcome:
+    """check passed an extreme value: a short in-process run of it must complete (exit 0),
+    else check let through a value the model breaks on."""
+    outcome = Outcome("accepted, integrates")
+    no_traceback(outcome, check, "check")
+    data = yaml.safe_load((SCENARIO_DIR / params["base"]).read_text())
+    _set(data, params["field"], EXTREME[params["value"]])
+    data["run"].pop("duration_orbits", None)
+    data["run"]["duration_s"] = SHORT_STEPS * float(data["run"]["control_period_s"])
+    data.pop("expect", None)
+    short = fault_dir / "input" / "short.yaml"
+    short.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = fault_dir / "runs"
+    run = run_bounded(cli_argv("run", short, "--inprocess", "--quiet", "--out", out), env,
+                      fault_dir, "run-short", CLI_TIMEOUT_S)
+    no_traceback(outcome, run, "run of the accepted value")
+    if not exit_code_in(outcome, run, {0}, "check accepted it: a short run integrates it"):
+        outcome.label = f"accepted, run exit {run.returncode}"
+    return outcome
 
 
 KIND = BadScenarios()
