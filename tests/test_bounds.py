@@ -193,7 +193,8 @@ def test_a_start_past_the_run_ending_event_is_refused():
 def test_check_path_value_names_the_path_value_and_range(model_name, path, value, words):
     """The campaign spec's check of a value before a case runs (ranges from the models'
     bounds.py; the degree forms converted from the _rad bound: 10 rad/s = 572.958 deg/s)."""
-    from tether_base.bounds import BoundError, check_path_value
+    from tether_base.bounds import BoundError
+    from tether_base.path_bounds import check_path_value
     from tether_base.errors import ParameterError, ScenarioError
 
     with pytest.raises(BoundError) as err:
@@ -209,7 +210,7 @@ def test_check_path_value_is_quiet_where_it_has_no_bound_and_cheap():
     numba is not imported (a fresh interpreter, so no other test's imports count)."""
     probe = (
         "import sys\n"
-        "from tether_base.bounds import bound_of_path, check_path_value\n"
+        "from tether_base.path_bounds import bound_of_path, check_path_value\n"
         "check_path_value('dumbbell3d', 'initial_state.theta_deg', 5.0)\n"
         "check_path_value('dumbbell3d', 'run.duration_orbits', 1e300)\n"
         "check_path_value('dumbbell3d', 'initial_state.no_such_key_m', 1e300)\n"
@@ -236,7 +237,7 @@ def _leaves(node, path=()):
 
 def test_every_shipped_scenario_and_campaign_value_is_within_its_bounds():
     """No bound makes a shipped scenario or a campaign's listed or grid values invalid."""
-    from tether_base.bounds import check_path_value
+    from tether_base.path_bounds import check_path_value
 
     for path in sorted(SCENARIOS.glob("*.yaml")):
         data = yaml.safe_load(path.read_text())
@@ -306,7 +307,7 @@ def test_a_run_folder_is_named_safely_from_any_label(tmp_path):
 def test_every_initial_state_key_has_a_bound_and_every_bound_a_key(model_name):
     """The table and the model's keys (initial_state_keys, docs/scenario_keys.md) agree, so
     no key a scenario may give escapes its bound and no bound is for a key that is not one."""
-    from tether_base.bounds import model_bounds
+    from tether_base.path_bounds import model_bounds
     from tether_base.registry import build_model
 
     model = build_model(model_name, {})

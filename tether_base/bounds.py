@@ -8,7 +8,8 @@ paths below model.params: orbit.eccentricity). Its PLUG names it (ModelPlug.boun
 model class carries it (Model.initial_state_bounds), so the same table serves:
 - the model's own checks (params __post_init__, initial_state),
 - the scenario reader, before anything is built or runs (`tethersim check`),
-- a campaign's values, before a case runs (`check_path_value`: no model build, no numba),
+- a campaign's values, before a case runs (tether_base.path_bounds.check_path_value: no
+  model build, no numba),
 - docs/scenario_keys.md (tether_sim.scenario_keys).
 
 A bound that depends on another value (the trolley within offset_limit_m, a perigee above
@@ -19,15 +20,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 from typing import Any, Mapping
 
 from tether_base.errors import ParameterError, ScenarioError
 from tether_base.validation import describe_range, is_number, number
 
-__all__ = ["Bound", "BoundError", "ModelBounds", "model_bounds", "bound_of_path",
-           "check_path_value", "check_values", "initial_key_bound", "angle", "TURN_RAD",
-           "RATE_MAX_RAD_S", "SPEED_MAX_M_S", "ANGLE_WHY", "RATE_WHY", "SPEED_WHY",
+__all__ = ["Bound", "BoundError", "ModelBounds", "check_values", "initial_key_bound", "angle",
+           "TURN_RAD", "RATE_MAX_RAD_S", "SPEED_MAX_M_S", "ANGLE_WHY", "RATE_WHY", "SPEED_WHY",
            "MASS_WHY", "MU_WHY", "NODE_WHY", "LIMIT_WHY", "ECCENTRICITY_WHY"]
 
 TURN_RAD = 2.0 * math.pi
@@ -134,41 +133,3 @@ class ModelBounds:
 
     def param(self, path: str) -> Bound | None:
         return self.params.get(path)
-
-
-@lru_cache(maxsize=None)
-def model_bounds(model_name: str) -> ModelBounds | None:
-    """The table of a model by its registry name (its plug's `bounds` path), or None: an
-    unknown model, or one without a table. Imports the plug, never builds the model."""
-    from tether_base.registry import load_path, model_plug
-
-    try:
-        plug = model_plug(model_name)
-    except ScenarioError:
-        return None
-    if plug.bounds is None:
-        return None
-    table = load_path(plug.bounds, f"the bounds of model {model_name!r}")
-    return table if isinstance(table, ModelBounds) else None
-
-
-def bound_of_path(model_name: str, dotted_path: str) -> Bound | None:
-    """The bound of a scenario path (`initial_state.theta_deg`, `model.params.orbit.
-    eccentricity`) of a model, or None when the model's table has none for it."""
-    table = model_bounds(model_name) if isinstance(model_name, str) else None
-    if table is None or not isinstance(dotted_path, str):
-        return None
-    section, _, rest = dotted_path.partition(".")
-    if section == "initial_state" and rest:
-        return table.initial_key(rest)
-    if dotted_path.startswith("model.params."):
-        return table.param(dotted_path[len("model.params."):])
-    return None
-
-
-def check_path_value(model_name: str, dotted_path: str, value: Any) -> None:
-    """BoundError (a ScenarioError) naming `dotted_path`, the value and its range when the
-    value breaks the path's bound; nothing for a path without one (cheap: a table look-up)."""
-    bound = bound_of_path(model_name, dotted_path)
-    if bound is not None:
-        bound.check(dotted_path, value)

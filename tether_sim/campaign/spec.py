@@ -632,7 +632,7 @@ def check_physical_bounds(spec: CampaignSpec) -> None:
     """Every override and varied value inside its model's physical bound (tether_base.bounds,
     docs/scenario_keys.md), before a case runs: the error names the path, the value and the
     bound. Random draws beyond a bound (a normal's tail) fail their own case, named."""
-    from tether_base.bounds import check_path_value
+    from tether_base.path_bounds import check_path_value
 
     model = (spec.overrides.get("model.name")
              or (spec.base_data.get("model") or {}).get("name"))
