@@ -50,11 +50,12 @@ LEFTOVER_WAIT_S = 10.0  # a fault's processes have this long to end after the fa
 
 
 def _kinds() -> dict:
-    from bench import (faults_disk, faults_inputs, faults_logs, faults_rogue, faults_scenarios,
-                       faults_signals)
+    from bench import (faults_campaigns, faults_disk, faults_inputs, faults_logs, faults_rogue,
+                       faults_scenarios, faults_signals)
 
     return {k.KIND.name: k.KIND for k in (faults_signals, faults_scenarios, faults_logs,
-                                          faults_rogue, faults_disk, faults_inputs)}
+                                          faults_rogue, faults_disk, faults_campaigns,
+                                          faults_inputs)}
 
 
 KINDS = _kinds()
