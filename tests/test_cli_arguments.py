@@ -61,10 +61,12 @@ def test_a_bad_option_is_named_at_parse_time(tmp_path, argv, needle):
 
 
 @pytest.mark.parametrize("command", ["run", "replay"])
-def test_a_bad_ros_domain_id_in_the_environment_is_named(command):
+@pytest.mark.parametrize("variable, value", [("ROS_DOMAIN_ID", "abc"), ("ROS_DOMAIN_ID", "999"),
+                                             ("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHST")])
+def test_a_bad_environment_variable_is_named(command, variable, value):
     target = ROOT / "config/scenarios/retrieval.yaml" if command == "run" else BASELINE_LOG
-    line = _one_line(_cli(command, target, env={"ROS_DOMAIN_ID": "abc"}), "ROS_DOMAIN_ID")
-    assert "'abc'" in line
+    line = _one_line(_cli(command, target, env={variable: value}), variable)
+    assert f"'{value}'" in line
 
 
 @pytest.mark.parametrize("command", ["analyze", "export", "replay"])

@@ -109,11 +109,26 @@ def scheduler_address(text: str) -> str:
     return text
 
 
+DISCOVERY_RANGES = ("LOCALHOST", "SUBNET", "OFF", "SYSTEM_DEFAULT")  # rmw's spellings
+
+
 def check_environment(parser: argparse.ArgumentParser, command: str) -> None:
-    """ROS_DOMAIN_ID of the environment, for the commands that join a ROS graph."""
+    """The environment variables the commands that join a ROS graph read: ROS_DOMAIN_ID,
+    ROS_AUTOMATIC_DISCOVERY_RANGE (a misspelt range is not loopback) and, for run,
+    TETHERSIM_DOMAIN_LOCK_DIR (a folder)."""
+    if command not in ("run", "replay"):
+        return
     value = os.environ.get("ROS_DOMAIN_ID")
-    if command in ("run", "replay") and value:
+    if value:
         try:
             domain_id(value)
         except argparse.ArgumentTypeError as exc:
             parser.error(f"environment variable ROS_DOMAIN_ID: {exc}")
+    scope = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    if scope and scope not in DISCOVERY_RANGES:
+        parser.error(f"environment variable ROS_AUTOMATIC_DISCOVERY_RANGE: {scope!r} is not "
+                     f"allowed: must be one of {', '.join(DISCOVERY_RANGES)} (unset: LOCALHOST)")
+    locks = os.environ.get("TETHERSIM_DOMAIN_LOCK_DIR")
+    if command == "run" and locks and os.path.exists(locks) and not os.path.isdir(locks):
+        parser.error(f"environment variable TETHERSIM_DOMAIN_LOCK_DIR: {locks!r} is a file, "
+                     "not a folder")
