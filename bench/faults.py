@@ -8,10 +8,15 @@
 Kinds (one module each, bench/faults_<kind>.py; docs/reliability.md says what each does and
 what outcome is documented):
     signals    SIGINT / SIGTERM / SIGKILL to the runner or one node during a short ROS 2 run
-    scenarios  a valid scenario mutated into a bad one: check and run must refuse it (exit 2)
+    scenarios  a valid scenario mutated into a bad one: check and run must refuse it (exit 2);
+               or a float in YAML 1.2 spelling (1e-12): check must accept it
     logs       a damaged MCAP of a short run: analyze and replay refuse or recover, say so
     rogue      a process of the campaign publishing commands or states during a run
     disk       a run with --out on a 16-200 kB tmpfs (only where mount works: root)
+    campaigns  `tethersim sweep` resumed with a changed spec, signalled (driver or group),
+               on a full 100-400 kB tmpfs, over the case limit, or given a bad campaign file
+    inputs     a bad option or ROS_DOMAIN_ID value for run/replay/analyze/export/sweep, a log
+               path that is a FIFO, /dev/zero or a directory, a cut log to analyze/export
 
 Drawing: fault i (1-based) is drawn from random.Random(f"{seed}/{i}") alone: its kind by the
 weights of --mix, then its parameters. So a fault is re-run alone with the same --seed and
@@ -60,10 +65,14 @@ def _kinds() -> dict:
 
 KINDS = _kinds()
 # weights of the kinds; `ci` is cheap (mostly no ROS) and leaves out the full disk, which needs
-# root for its tmpfs and fails today below 100 kB (D10b): tests/faults/ runs it on its own
+# root for its tmpfs (tests/faults/ runs it on its own), and the campaigns (8 s a fault).
+# `default`, mean seconds a fault measured on 2 cores: signals 9.6, rogue 8.3, campaigns 7.9,
+# disk 3.2, logs 1.6, scenarios 0.7, inputs 0.4; these weights: about 5.1 s a fault, 85 min
+# for 1,000
 MIXES = {
-    "default": {"signals": 3, "scenarios": 3, "logs": 2, "rogue": 2, "disk": 1},
-    "ci": {"signals": 2, "scenarios": 5, "logs": 4, "rogue": 2},
+    "default": {"signals": 3, "scenarios": 3, "logs": 2, "rogue": 2, "disk": 1, "campaigns": 3,
+                "inputs": 2},
+    "ci": {"signals": 2, "scenarios": 5, "logs": 4, "rogue": 2, "inputs": 4},
 }
 
 

@@ -2,11 +2,13 @@
 campaign's own checks shown to fail where they must.
 
 The CI draw is `python -m bench.faults --faults 14 --seed 170 --mix ci --log
-tests/faults/baseline_retrieval.mcap` (about a minute on two cores): bad scenarios, damaged
-logs, signals to the runner and the nodes, rogue publishers. The seed was chosen by its draw
-alone (every kind, several mutations, damage ops, targets) before running it. Fault 1 ran
-into a defect the campaign found (L1: chunk CRCs not checked, a flipped chunk analysed
-silently), fixed since; KNOWN_IN_THE_CI_DRAW lists any fault expected to fail.
+tests/faults/baseline_retrieval.mcap` (about 30 s on two cores): bad scenarios, damaged
+logs, signals to the runner and the nodes, rogue publishers, bad command-line inputs. The
+seed was chosen by its draw alone (every kind, several mutations, damage ops, targets) before
+running it; the `inputs` kind (issue 20) joined the mix at weight 4, which keeps that draw at
+two signals and two rogue publishers. Fault 1 of the first draw ran into a defect the
+campaign found (L1: chunk CRCs not checked, a flipped chunk analysed silently), fixed since;
+KNOWN_IN_THE_CI_DRAW lists any fault expected to fail.
 The `ci` mix leaves out the full-disk kind (it needs root to mount a tmpfs): two tests run it
 alone, at 200 kB (issue 9 defect 10) and at 16 kB (D10b: the reason did not reach the run
 folder below ~100 kB); both fixed.
@@ -136,6 +138,54 @@ def test_a_silent_change_of_the_numbers_fails_the_damaged_log_checks():
     short = Outcome("")
     check_replay(short, _finished(0, stdout="replayed 400 messages in 0.01 s: ..."), base)
     assert [c.name for c in short.failures] == ["replay: exit 0 only when every message went out"]
+
+
+def test_a_late_or_unnamed_refusal_fails_the_bad_input_checks(tmp_path):
+    from bench.faults_inputs import _Place, check_parse_refusal
+
+    place = _Place(tmp_path)
+    good = Outcome("")
+    check_parse_refusal(good, _finished(2, stderr="tethersim: error: argument --rate: 'nan' is "
+                                                "not allowed: ... (see tethersim replay -h)\n"),
+                        "argument --rate", place)
+    assert good.checks and not good.failures
+    late = Outcome("")
+    check_parse_refusal(late, _finished(1, stderr="tethersim: run failed: TypeError: x\n"),
+                        "argument --csv", place)
+    assert {c.name for c in late.failures} == {"a bad value: exit code in [2]",
+                                               "one line 'tethersim: error: ...'"}
+    (place.cwd / "results.parquet").write_text("")  # a campaign run into the current folder
+    wrote = Outcome("")
+    check_parse_refusal(wrote, _finished(2, stderr="tethersim: error: argument --out: x\n"),
+                        "argument --out", place)
+    assert [c.name for c in wrote.failures] == ["nothing written"]
+
+
+def test_mixed_rows_and_temporaries_fail_the_campaign_checks(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from bench.faults_campaigns import _check_one_campaign, temporaries
+
+    (tmp_path / "campaign.json").write_text(json.dumps({"fingerprint": "aaa"}))
+    one = pd.DataFrame({"case_index": [0, 1, 2], "campaign_fingerprint": ["aaa"] * 3})
+    clean = Outcome("")
+    _check_one_campaign(clean, one, tmp_path, "table", 3, every=True)
+    assert clean.checks and not clean.failures
+    mixed = pd.DataFrame({"case_index": [0, 1, 1], "campaign_fingerprint": ["aaa", "aaa", "b"]})
+    bad = Outcome("")
+    _check_one_campaign(bad, mixed, tmp_path, "table", 3, every=True)
+    assert [c.name for c in bad.failures] == ["table: every case_index once",
+                                              "table: one fingerprint, campaign.json's",
+                                              "table: each of the 3 cases exactly once"]
+    (tmp_path / "parts").mkdir()
+    for name in ("parts/.part-1.parquet.tmp", "logs.mcap", ".reserve", "part-2.parquet"):
+        (tmp_path / name).write_text("")
+    (tmp_path / "logs").mkdir()
+    (tmp_path / "logs" / ".c0.mcap.part.part").write_text("")
+    assert temporaries(tmp_path) == [".reserve", "logs/.c0.mcap.part.part",
+                                     "parts/.part-1.parquet.tmp"]
 
 
 def _logged(record):
