@@ -464,6 +464,60 @@ def test_reader_errors(tmp_path, log_path):
         list(open_log(log_path).messages(["/nope"]))
 
 
+
+def _in_a_thread(fn, timeout_s: float = 10.0):
+    """fn() in a daemon thread: ('ok', value) / ('raised', exception), or ('hung', None)."""
+    import threading
+
+    out = []
+
+    def call():
+        try:
+            out.append(("ok", fn()))
+        except BaseException as exc:  # reported to the test, not handled
+            out.append(("raised", exc))
+
+    thread = threading.Thread(target=call, daemon=True)
+    thread.start()
+    thread.join(timeout_s)
+    return out[0] if out else ("hung", None)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device"])
+def test_reader_refuses_files_that_are_not_regular(tmp_path, kind):
+    """A FIFO as the log hung open_log (and analyze, export, replay) in open(); /dev/zero was
+    read as a file. Both are refused at once (found by tests/test_fuzz.py, the mcap target)."""
+    if kind == "fifo":
+        path = tmp_path / "run.mcap"
+        os.mkfifo(path)
+    else:
+        path = Path("/dev/zero")
+    outcome, value = _in_a_thread(lambda: open_log(path))
+    if outcome == "hung":  # let the hung open() return, so the thread ends
+        with open(path, "wb"):
+            pass
+    assert outcome == "raised" and isinstance(value, LogFormatError), (outcome, value)
+    assert "not a regular file" in str(value)
+
+
+def test_reader_command_publishers_record_nested_too_deep(tmp_path):
+    """A command-publishers record of JSON nested 3,000 deep raised RecursionError from
+    command_publishers(), not LogFormatError (found by the mcap fuzz target)."""
+    from mcap.writer import Writer
+
+    from tether_sim.logs.command_publishers import COMMAND_PUBLISHERS_METADATA
+
+    path = tmp_path / "deep.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start(profile="ros2", library="test")
+        writer.add_metadata(COMMAND_PUBLISHERS_METADATA,
+                            {"integrated_node": "x", "nodes": '["x"]', "runs": "[" * 3000})
+        writer.finish()
+    with pytest.raises(LogFormatError, match="does not parse"):
+        open_log(path).command_publishers()
+
+
 def test_reader_rejects_other_profile_and_missing_scenario(tmp_path):
     from mcap.writer import Writer
 

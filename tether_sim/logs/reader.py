@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import stat
 import warnings
 from pathlib import Path
 from types import SimpleNamespace
@@ -68,7 +69,9 @@ def open_log(path: os.PathLike | str) -> "McapLog":
 
     Raises:
         LogNotFoundError: no such file.
-        LogFormatError: empty, not MCAP, not the ``ros2`` profile, or header unreadable.
+        LogFormatError: not a regular file (a directory, a FIFO, a device), empty, not MCAP,
+            not the ``ros2`` profile, or header unreadable.
+        LogError: the file cannot be opened (permissions, for instance).
     Warns:
         TruncatedLogWarning: no valid footer; only the readable part will be read.
     """
@@ -90,8 +93,8 @@ class McapLog:
             raise LogNotFoundError(f"log {self.path} does not exist")
         if self.path.is_dir():
             raise LogFormatError(f"{self.path} is a directory, not an MCAP log file")
-        size = self.path.stat().st_size
-        with self.path.open("rb") as f:
+        with self._open() as f:
+            size = os.fstat(f.fileno()).st_size
             head = f.read(len(_MAGIC))
             if not head:
                 raise LogFormatError(f"{self.path} is empty (0 bytes), not an MCAP log")
@@ -100,9 +103,11 @@ class McapLog:
                     f"{self.path} is not an MCAP file: it starts with {head!r}, expected {_MAGIC!r}"
                 )
             f.seek(0)
-            reader = SeekingReader(f, validate_crcs=True)
+            reader = self._seeking_reader(f)
             try:
                 header = reader.get_header()
+            except MemoryError:  # running out of memory is not damage of the file
+                raise
             except Exception as err:
                 raise LogFormatError(
                     f"{self.path} is truncated or damaged: "
@@ -122,6 +127,8 @@ class McapLog:
                 try:
                     self._summary = reader.get_summary()  # None: valid file without a summary
                     self.complete = True
+                except MemoryError:  # running out of memory is not damage of the file
+                    raise
                 except Exception as err:
                     damage = f"its footer or summary is unreadable ({err})"
         if not self.complete:
@@ -141,18 +148,43 @@ class McapLog:
 
     # -- low level -----------------------------------------------------------------------------
 
+    def _open(self):
+        """The file for reading, if it is a regular file. O_NONBLOCK: a FIFO must not block the
+        open (it blocks until a writer comes); it is refused below, like /dev/zero."""
+        try:
+            fd = os.open(self.path, os.O_RDONLY | os.O_NONBLOCK)
+        except FileNotFoundError:
+            raise LogNotFoundError(f"log {self.path} does not exist") from None
+        except OSError as err:
+            raise LogError(f"cannot read log {self.path}: {err.strerror or err}") from None
+        f = os.fdopen(fd, "rb")
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            f.close()
+            raise LogFormatError(f"{self.path} is not a regular file (a FIFO or a device?), "
+                                 "not an MCAP log file")
+        return f
+
+    def _seeking_reader(self, f) -> SeekingReader:
+        # no record is longer than the file: a damaged length field must not make the mcap
+        # library allocate up to its own 4 GiB limit
+        return SeekingReader(f, validate_crcs=True,
+                             record_size_limit=max(os.fstat(f.fileno()).st_size, 1))
+
     def _indexed(self) -> bool:
         return self.complete and self._summary is not None
 
     def _scan(self) -> Iterator[Any]:
         """Yield records in file order; stop quietly at the damage of an incomplete file."""
-        with self.path.open("rb") as f:
-            records = StreamReader(f, validate_crcs=True).records
+        with self._open() as f:
+            size = max(os.fstat(f.fileno()).st_size, 1)
+            records = StreamReader(f, validate_crcs=True, record_size_limit=size).records
             while True:
                 try:
                     record = next(records)
                 except StopIteration:
                     return
+                except MemoryError:  # running out of memory is not damage of the file
+                    raise
                 except Exception as err:
                     if self.complete:
                         raise LogFormatError(
@@ -165,12 +197,14 @@ class McapLog:
         self, topics: set[str] | None
     ) -> Iterator[tuple[Schema | None, Channel, Message]]:
         if self._indexed():
-            with self.path.open("rb") as f:
+            with self._open() as f:
                 try:
-                    yield from SeekingReader(f, validate_crcs=True).iter_messages(
+                    yield from self._seeking_reader(f).iter_messages(
                         topics=topics, log_time_order=True
                     )
                 except LogError:
+                    raise
+                except MemoryError:  # running out of memory is not damage of the file
                     raise
                 except Exception as err:
                     raise LogFormatError(
@@ -283,6 +317,10 @@ class McapLog:
             return CommandPublishers.from_record(record)
         except ValueError as err:
             raise LogFormatError(f"{self.path}: {err}") from None
+        except RecursionError:  # json.loads of a value nested thousands deep
+            raise LogFormatError(
+                f"{self.path}: metadata {COMMAND_PUBLISHERS_METADATA!r} does not parse: "
+                "nested too deeply") from None
 
     def _decoded(self, topics) -> Iterator[tuple[str, int, int, Any]]:
         """(topic, log_time_ns, sequence, decoded message) in log-time order."""
@@ -293,6 +331,8 @@ class McapLog:
             if decoder is None:
                 try:
                     decoder = factory.decoder_for(channel.message_encoding, schema)
+                except MemoryError:  # running out of memory is not damage of the file
+                    raise
                 except Exception as err:
                     raise LogFormatError(
                         f"{self.path}: schema of {channel.topic} does not parse: {err}"
@@ -306,6 +346,8 @@ class McapLog:
                 decoders[channel.id] = decoder
             try:
                 decoded = decoder(message.data)
+            except MemoryError:  # running out of memory is not damage of the file
+                raise
             except Exception as err:
                 raise LogFormatError(
                     f"{self.path}: message on {channel.topic} at log time {message.log_time} ns "
@@ -317,10 +359,12 @@ class McapLog:
         """Return {record name: {key: value}}; a repeated name keeps the last record."""
         out: dict[str, dict[str, str]] = {}
         if self._indexed():
-            with self.path.open("rb") as f:
+            with self._open() as f:
                 try:
-                    for record in SeekingReader(f, validate_crcs=True).iter_metadata():
+                    for record in self._seeking_reader(f).iter_metadata():
                         out[record.name] = dict(record.metadata)
+                except MemoryError:  # running out of memory is not damage of the file
+                    raise
                 except Exception as err:
                     raise LogFormatError(f"{self.path}: damaged metadata ({err})") from None
             return out
