@@ -8,7 +8,8 @@ run` on it (over ROS 2 or --inprocess, drawn); both must refuse it that way and 
 
 Mutations (each always invalid, so a refusal is the only right answer):
   value        a number of the scenario replaced by nan, a string, a boolean, a list, a mapping
-               or YAML-1.1 text "1e5" (never numbers); or, for fields that must be > 0
+               or a YAML 1.1 number that is text by YAML 1.2 (1_000, 0b101, 1:20, written
+               plain; never numbers); or, for fields that must be > 0
                (FIELDS_POSITIVE), by -1, 0, 1e308 or -1e308
   section      a mapping (run, model, model.params, ...) replaced by a scalar or a list
   missing      a required field removed (FIELDS_REQUIRED)
@@ -53,7 +54,11 @@ CLI_TIMEOUT_S = 60.0
 
 # values that are never a number, whatever the field (docs/architecture.md, "Validation")
 NEVER_NUMBERS = {"nan": math.nan, "string": "abc", "boolean": True, "list": [1.0, 2.0],
-                 "mapping": {"x": 1.0}, "yaml11_text": "1e5"}
+                 "mapping": {"x": 1.0}, "yaml11_underscore": "1_000", "yaml11_binary": "0b101",
+                 "yaml11_sexagesimal": "1:20"}
+# numbers by YAML 1.1 only, written plain: text by YAML 1.2, which scenarios follow (1e5, once
+# among these, is a float by 1.2)
+PLAIN_TEXT = ("yaml11_underscore", "yaml11_binary", "yaml11_sexagesimal")
 # values out of range for a field that must be > 0
 NOT_POSITIVE = {"minus_one": -1.0, "zero": 0.0, "huge": 1e308, "minus_huge": -1e308}
 _NO_HUGE = ("minus_one", "zero", "minus_huge")  # where 1e308 is a legal (if odd) value
@@ -239,9 +244,12 @@ def _mutated_text(params: dict) -> tuple[str | bytes, list[str]]:
     kind = params["mutation"]
     if kind == "value":
         table = NOT_POSITIVE if params["value"] in NOT_POSITIVE else NEVER_NUMBERS
-        _set(data, params["field"], table[params["value"]])
+        plain = params["value"] in PLAIN_TEXT  # PyYAML would quote it: written in by hand
+        _set(data, params["field"], _SENTINEL.format(0) if plain else table[params["value"]])
+        text = yaml.safe_dump(data, sort_keys=False)
+        text = text.replace(_SENTINEL.format(0), table[params["value"]]) if plain else text
         # an item of a list of numbers is named by its list ("...constant = [...]")
-        return yaml.safe_dump(data, sort_keys=False), [re.sub(r"\[\d+\]$", "", params["field"])]
+        return text, [re.sub(r"\[\d+\]$", "", params["field"])]
     if kind == "section":
         field = params["field"]
         if field.count(".") and not _has(data, field.rsplit(".", 1)[0]):
