@@ -66,9 +66,9 @@ def _kinds() -> dict:
 KINDS = _kinds()
 # weights of the kinds; `ci` is cheap (mostly no ROS) and leaves out the full disk, which needs
 # root for its tmpfs (tests/faults/ runs it on its own), and the campaigns (8 s a fault).
-# `default`, mean seconds a fault measured on 2 cores: signals 9.6, rogue 8.3, campaigns 7.9,
-# disk 3.2, logs 1.6, scenarios 0.7, inputs 0.4; these weights: about 5.1 s a fault, 85 min
-# for 1,000
+# `default`, mean seconds a fault measured on 2 cores: signals 9.6, rogue 8.3, campaigns 8.4,
+# disk 3.2, logs 1.6, scenarios 0.7, inputs 0.4; these weights: about 5.0 s a fault, 83 min
+# for 1,000 (campaigns slow down most on a busy machine: at 12 s a fault, 90 min)
 MIXES = {
     "default": {"signals": 3, "scenarios": 3, "logs": 2, "rogue": 2, "disk": 1, "campaigns": 3,
                 "inputs": 2},

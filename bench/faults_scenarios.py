@@ -419,7 +419,9 @@ class BadScenarios:
         return ""
 
     def known_defect(self, params: dict) -> str:
-        return known_defect(params)
+        # an extreme value check accepted fails for another reason than a field's name: the
+        # refusal path names its defect itself (run)
+        return "" if params["mutation"] == "extreme" else known_defect(params)
 
     def run(self, params: dict, ctx: FaultContext, fault_dir: Path, marker: str,
             domain: int) -> Outcome:
@@ -433,6 +435,8 @@ class BadScenarios:
         if check.returncode == 0 and _may_be_accepted(params):
             return _check_integrable(params, check, env, fault_dir)
         check_refusal(outcome, check, path, needles, "check")
+        if params["mutation"] == "extreme":
+            outcome.known_defect = known_defect(params)
         if check.returncode == 0:  # a whole run of what check accepted tells nothing more
             outcome.label = "accepted"
             return outcome
