@@ -106,8 +106,6 @@ class McapLog:
             reader = self._seeking_reader(f)
             try:
                 header = reader.get_header()
-            except MemoryError:  # running out of memory is not damage of the file
-                raise
             except Exception as err:
                 raise LogFormatError(
                     f"{self.path} is truncated or damaged: "
@@ -127,8 +125,6 @@ class McapLog:
                 try:
                     self._summary = reader.get_summary()  # None: valid file without a summary
                     self.complete = True
-                except MemoryError:  # running out of memory is not damage of the file
-                    raise
                 except Exception as err:
                     damage = f"its footer or summary is unreadable ({err})"
         if not self.complete:
@@ -183,8 +179,6 @@ class McapLog:
                     record = next(records)
                 except StopIteration:
                     return
-                except MemoryError:  # running out of memory is not damage of the file
-                    raise
                 except Exception as err:
                     if self.complete:
                         raise LogFormatError(
@@ -203,8 +197,6 @@ class McapLog:
                         topics=topics, log_time_order=True
                     )
                 except LogError:
-                    raise
-                except MemoryError:  # running out of memory is not damage of the file
                     raise
                 except Exception as err:
                     raise LogFormatError(
@@ -331,8 +323,6 @@ class McapLog:
             if decoder is None:
                 try:
                     decoder = factory.decoder_for(channel.message_encoding, schema)
-                except MemoryError:  # running out of memory is not damage of the file
-                    raise
                 except Exception as err:
                     raise LogFormatError(
                         f"{self.path}: schema of {channel.topic} does not parse: {err}"
@@ -346,8 +336,6 @@ class McapLog:
                 decoders[channel.id] = decoder
             try:
                 decoded = decoder(message.data)
-            except MemoryError:  # running out of memory is not damage of the file
-                raise
             except Exception as err:
                 raise LogFormatError(
                     f"{self.path}: message on {channel.topic} at log time {message.log_time} ns "
@@ -363,8 +351,6 @@ class McapLog:
                 try:
                     for record in self._seeking_reader(f).iter_metadata():
                         out[record.name] = dict(record.metadata)
-                except MemoryError:  # running out of memory is not damage of the file
-                    raise
                 except Exception as err:
                     raise LogFormatError(f"{self.path}: damaged metadata ({err})") from None
             return out
