@@ -294,7 +294,11 @@ def _run_signal(params: dict, sweeps: _Sweeps, outcome: Outcome) -> None:
     if sent:
         expected.add(0)  # the signal may land as the driver exits: then the table is whole
     exit_code_in(outcome, finished, expected, f"sweep given {params['signal']}")
-    if sent and finished.returncode == 128 + sig:
+    after = "after the campaign completed (its table is whole)" in finished.stderr
+    if sent and finished.returncode == 128 + sig and after:  # landed after the table was whole
+        outcome.check("a signal after completion: every case in the table", len(kept) == 40,
+                      f"{len(kept)} of 40 rows")
+    elif sent and finished.returncode == 128 + sig:
         said = f"stopped by {params['signal']}: {len(kept)} of 40 cases are in"
         outcome.check(f"the driver says {said!r} and --resume", said in finished.stderr
                       and "--resume" in finished.stderr, finished.stderr.strip()[-300:])

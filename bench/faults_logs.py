@@ -75,7 +75,7 @@ def baseline(ctx: FaultContext) -> dict:
             f"logs: baseline log {path} (sha256 {digest}..., {reading.messages} messages); "
             "pass it with --log to re-run a logs fault on the same bytes")
         return {"path": Path(path), "sha256": digest, "messages": reading.messages,
-                "metrics": analysis[1]}
+                "metrics": (analysis[1] or {}).get("metrics")}
 
     return ctx.once("baseline log", build)
 
@@ -165,13 +165,14 @@ def _bad_schema(name: str, encoding: str, text: bytes, how: str) -> tuple[str, s
 # ---- running and checking ------------------------------------------------------------------
 
 def _analyze(log: Path, out: Path, marker: str) -> tuple[Finished, dict | None]:
+    """The finished analyze and its metrics.json (None when it wrote none)."""
     finished = run_bounded(cli_argv("analyze", log, "--out", out), fault_env(marker), out.parent,
                            f"analyze-{out.name}", ANALYZE_TIMEOUT_S)
     try:
-        metrics = json.loads((out / "metrics.json").read_text())["metrics"]
-    except (OSError, ValueError, KeyError):
-        metrics = None
-    return finished, metrics
+        document = json.loads((out / "metrics.json").read_text())
+    except (OSError, ValueError):
+        document = None
+    return finished, document if isinstance(document, dict) else None
 
 
 def _crc_mismatch(log: Path) -> bool:
@@ -200,10 +201,21 @@ def _error_line(finished: Finished) -> bool:
                for ln in finished.stderr.splitlines())
 
 
-def check_analyze(outcome: Outcome, finished: Finished, metrics, base: dict) -> str:
-    """Checks of `tethersim analyze` on a damaged log; returns its verdict word."""
+def check_analyze(outcome: Outcome, finished: Finished, document, base: dict) -> str:
+    """Checks of `tethersim analyze` on a damaged log; returns its verdict word. Exit 4 (a
+    partial log, issue 20): metrics.json must say complete false and why."""
     no_traceback(outcome, finished, "analyze")
-    exit_code_in(outcome, finished, {0, 1, 2}, "analyze")
+    exit_code_in(outcome, finished, {0, 1, 2, 4}, "analyze")
+    metrics = (document or {}).get("metrics")
+    if finished.returncode == 4:
+        states = (document or {}).get("states") or {}
+        marked = (document is not None and document.get("complete") is False
+                  and (document.get("log_closed") is False or (states.get("missing") or 0) > 0))
+        outcome.check("analyze: a partial log's metrics.json says complete false, and why",
+                      marked, f"metrics.json: {json.dumps(document)[:300]}")
+        outcome.check("analyze: says the log is partial", _error_line(finished),
+                      finished.stderr[-300:])
+        return "partial"
     if finished.returncode != 0:
         outcome.check("analyze: says why it failed", _error_line(finished), finished.stderr[-300:])
         return "refused"
@@ -251,8 +263,8 @@ class DamagedLogs:
         log = fault_dir / base["path"].name
         damage(base["path"], log, params)
         outcome = Outcome("")
-        analysis, metrics = _analyze(log, fault_dir / "analysis", marker)
-        verdict_a = check_analyze(outcome, analysis, metrics, base)
+        analysis, document = _analyze(log, fault_dir / "analysis", marker)
+        verdict_a = check_analyze(outcome, analysis, document, base)
         if outcome.failures and _crc_mismatch(log):  # the reader could have told
             outcome.known_defect = CRC_DEFECT
         replay = run_bounded(cli_argv("replay", log, "--no-wait", "--domain-id", domain),

@@ -203,3 +203,34 @@ def test_analyze_of_a_closed_log_short_of_states_is_partial(tmp_path):
     expected = scenario.run.n_steps + 1  # the plan: 4 orbits of 1 s steps, plus the state at 0
     assert metrics["states"] == {"in_log": 100, "expected": expected, "missing": expected - 100,
                                  "expected_from": "the scenario (the log has no end event)"}
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["replay", "{log}", "--topics", ""], "argument --topics: '' is not a ROS 2 topic name"),
+    (["replay", "{log}", "--topics", "not a topic!"], "argument --topics"),
+    (["replay", "{log}", "--topics", "/no/such/topic", "--no-wait"], "--topics = ['/no/such"),
+    (["export", "{log}", "--csv", ""], "argument --csv: an empty path"),
+    (["export", "{log}", "--csv", "{tmp}"], "is a folder, not a file"),
+    (["export", "{log}", "--parquet", "{file}/x.parquet"], "is not a folder that exists"),
+], ids=["empty topic", "bad topic", "topic not in the log", "empty csv", "csv a folder",
+        "parquet below a file"])
+def test_replay_topics_and_export_files_are_named(tmp_path, argv, needle):
+    """Found by the fault campaign's inputs kind: these ended 'run failed: ValueError' /
+    'TypeError' / 'IsADirectoryError' with exit 1."""
+    afile = tmp_path / "a_file"
+    afile.write_text("")
+    args = [a.format(log=BASELINE_LOG, tmp=tmp_path, file=afile) for a in argv]
+    _one_line(_cli(*args), needle)
+
+
+def test_sweep_out_empty_or_a_file_is_refused_at_parse_time(tmp_path):
+    afile = tmp_path / "a_file"
+    afile.write_text("")
+    campaign = ROOT / "config/campaigns/retrieval_montecarlo.yaml"
+    for out, needle in (("", "an empty path"), (str(afile), "is a file, not a folder")):
+        # in tmp_path, so that an --out '' accepted would write there, not in the checkout
+        proc = subprocess.run([sys.executable, "-m", "tether_sim.campaign.cli", str(campaign),
+                               "--out", out], capture_output=True, text=True, timeout=60,
+                              cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        _one_line(proc, "argument --out", needle)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written

@@ -36,7 +36,7 @@ limit_math_threads()
 
 from tether_base.errors import ParameterError, ScenarioError  # noqa: E402
 from tether_sim.cli_args import (CommandParser, check_environment, domain_id,  # noqa: E402
-                                 output_folder, positive_float)
+                                 output_file, output_folder, positive_float)
 from tether_sim.cli_support import json_safe, load_scenario_naming_file  # noqa: E402
 
 __all__ = ["main", "EXIT_DEGRADED", "EXIT_PARTIAL_LOG", "log_completeness"]
@@ -451,8 +451,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "pip install 'tethersim[notebook]'.")
     exp.add_argument("log", help="the run's MCAP log")
     fmt = exp.add_mutually_exclusive_group(required=True)
-    fmt.add_argument("--csv", metavar="OUT.csv", help="write CSV (no index column) to this file")
-    fmt.add_argument("--parquet", metavar="OUT.parquet",
+    fmt.add_argument("--csv", metavar="OUT.csv", type=output_file,
+                     help="write CSV (no index column) to this file")
+    fmt.add_argument("--parquet", metavar="OUT.parquet", type=output_file,
                      help="write Parquet to this file "
                           "(needs pyarrow: pip install 'tethersim[parquet]')")
     exp.set_defaults(func=cmd_export)

@@ -14,7 +14,8 @@ import os
 import re
 
 __all__ = ["CommandParser", "positive_int", "nonnegative_float", "positive_float", "rate_factor",
-           "domain_id", "output_folder", "scheduler_address", "SCHEDULER_ADDRESS",
+           "domain_id", "output_folder", "output_file", "topic_name", "scheduler_address",
+           "SCHEDULER_ADDRESS",
            "check_environment"]
 
 _MAX_SECONDS = 1e9  # about 32 years: a larger wait or timeout is a typo, not a plan
@@ -98,6 +99,28 @@ def output_folder(text: str) -> str:
         raise argparse.ArgumentTypeError("an empty path")
     if os.path.exists(text) and not os.path.isdir(text):
         raise argparse.ArgumentTypeError(f"{text!r} is a file, not a folder")
+    return text
+
+
+def output_file(text: str) -> str:
+    """A file to write: not empty, not a directory, in a folder that exists."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty path")
+    if os.path.isdir(text):
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
+    parent = os.path.dirname(text) or "."
+    if not os.path.isdir(parent):
+        raise argparse.ArgumentTypeError(f"{text!r}: {parent!r} is not a folder that exists")
+    return text
+
+
+_TOPIC = re.compile(r"/?[A-Za-z_~{][A-Za-z0-9_/{}~]*")
+
+
+def topic_name(text: str) -> str:
+    """A ROS 2 topic name (letters, digits, _ and /; not empty)."""
+    if not _TOPIC.fullmatch(text) or "//" in text or text.endswith("/"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a ROS 2 topic name")
     return text
 
 

@@ -98,6 +98,7 @@ def _check_rate(rate) -> None:
 
 def _open(mcap_path, topics):
     """(log, topics to replay, {topic: message class}); ValueError / LogError on bad input."""
+    from tether_base.errors import ParameterError
     from tether_base.node.runtime import message_class
     from tether_sim.logs import LogFormatError, open_log
 
@@ -105,8 +106,8 @@ def _open(mcap_path, topics):
     known = log.topics()
     wanted = list(known) if topics is None else list(topics)
     unknown = sorted(set(wanted) - set(known))
-    if unknown:
-        raise ValueError(f"topic(s) {unknown} are not in {mcap_path}; it has {sorted(known)}")
+    if unknown:  # a ParameterError (a ValueError): bad input, exit 2 from the command line
+        raise ParameterError("--topics", unknown, f"topics of {mcap_path}: {sorted(known)}")
     classes = {}
     for topic in wanted:
         try:
@@ -255,12 +256,12 @@ def add_replay_arguments(parser, positional_required: bool = True) -> None:
     """log, --rate, --topics, --domain-id, --wait-for-subscribers, --no-wait."""
     parser.add_argument("log", nargs=None if positional_required else "?", default=None,
                         help="the MCAP log to replay")
-    from tether_sim.cli_args import domain_id, nonnegative_float, rate_factor
+    from tether_sim.cli_args import domain_id, nonnegative_float, rate_factor, topic_name
 
     parser.add_argument("--rate", type=rate_factor, default=None,
                         help="real-time factor on the log's sim time; 0 = as fast as possible "
                              "(default 0)")
-    parser.add_argument("--topics", nargs="*", default=None,
+    parser.add_argument("--topics", nargs="*", default=None, type=topic_name,
                         help="topics to replay (default: every topic of the log)")
     parser.add_argument("--domain-id", type=domain_id, default=None,
                         help="ROS_DOMAIN_ID (default: the environment's)")

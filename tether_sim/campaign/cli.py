@@ -15,11 +15,12 @@ finishes).
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 
 from tether_base.threads import limit_math_threads
-from tether_sim.cli_args import CommandParser, positive_int, scheduler_address
+from tether_sim.cli_args import CommandParser, output_folder, positive_int, scheduler_address
 
 __all__ = ["add_parser", "cmd_sweep", "main", "EXIT_LOGS_MISSING"]
 
@@ -41,7 +42,8 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     again.add_argument("--overwrite", action="store_true",
                        help="replace the results in the output folder (of this or another "
                             "campaign)")
-    parser.add_argument("--out", default=None, help="output directory (default: the file's)")
+    parser.add_argument("--out", default=None, type=output_folder,
+                        help="output directory (default: the file's)")
     parser.add_argument("--max-cases", type=positive_int, default=None, metavar="N",
                         help="the most cases a campaign may have (default: "
                              "tether_sim.campaign.spec.MAX_CASES)")
@@ -57,22 +59,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
+_DONE = []  # set once the campaign's work is over (its table written)
+
+
 def _raise_stopped(signum, _frame):
     from tether_sim.campaign.runner import CampaignStopped
 
-    raise CampaignStopped(signum)
+    if not _DONE:
+        raise CampaignStopped(signum)
+    # the table is whole: end as the default action would, saying that nothing was lost
+    sys.stderr.write(f"tethersim sweep: stopped by {signal.Signals(signum).name} after the "
+                     "campaign completed (its table is whole)\n")
+    sys.stderr.flush()
+    os._exit(128 + signum)
 
 
 def cmd_sweep(args) -> int:
-    """The sweep command (module docstring); SIGTERM and SIGHUP stop it as SIGINT does."""
+    """The sweep command (module docstring); SIGTERM and SIGHUP stop it as SIGINT does. The
+    handlers stay (unless the caller had its own): a signal after the campaign completed
+    still ends the process, as by default, but says the table is whole."""
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    _DONE.clear()
     for sig in previous:
         signal.signal(sig, _raise_stopped)
     try:
         return _sweep(args)
     finally:
+        _DONE.append(True)
         for sig, handler in previous.items():
-            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+            if handler not in (signal.SIG_DFL, None):  # an embedding caller's own handler
+                signal.signal(sig, handler)
 
 
 def _sweep(args) -> int:
@@ -86,11 +102,12 @@ def _sweep(args) -> int:
         outcome = run_campaign(spec, executor=executor, workers=args.workers,
                                address=args.address, resume=args.resume,
                                overwrite=args.overwrite, out=args.out, progress=not args.quiet)
+        _DONE.append(True)  # the table is written: what follows is the summary
     except (ScenarioError, ParameterError) as exc:  # every check before anything runs
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"tethersim: error: {exc}", file=sys.stderr)
         return 2
     except CampaignIncomplete as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"tethersim: error: {exc}", file=sys.stderr)
         return 1
     except (CampaignStopped, KeyboardInterrupt) as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
