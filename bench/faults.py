@@ -4,6 +4,9 @@
     .venv/bin/python -m bench.faults --faults 1000 --seed 1 --only 17       # fault 17 alone
     .venv/bin/python -m bench.faults --faults 14 --seed 170 --mix ci \
         --log tests/faults/baseline_retrieval.mcap                          # the CI draw
+    .venv/bin/python -m bench.faults --faults 1000 --seed 1 --only 1,...,500 --json a.json &
+    .venv/bin/python -m bench.faults --faults 1000 --seed 1 --only 501,...,1000 --json b.json
+    .venv/bin/python -m bench.faults --merge a.json b.json --table T.md   # one draw in 2 shards
 
 Kinds (one module each, bench/faults_<kind>.py; docs/reliability.md says what each does and
 what outcome is documented):
@@ -270,6 +273,34 @@ def write_table(results: list[FaultResult], config: CampaignConfig, table: Path 
     return text
 
 
+def results_from_json(paths: list[Path]) -> tuple[list[FaultResult], dict]:
+    """The faults of one or more --json files (shards of one draw: --only ranges run at once)
+    as results, in index order, and the first file's header (seed, faults, mix)."""
+    results, header = {}, {}
+    for path in paths:
+        data = json.loads(Path(path).read_text())
+        header = header or data
+        if (data["seed"], data["faults"], data["mix"]) != (header["seed"], header["faults"],
+                                                            header["mix"]):
+            raise ValueError(f"{path}: another draw (seed, faults or mix differ)")
+        for r in data["results"]:
+            failures = [Check(line, False) for line in r["failures"]]
+            outcome = Outcome(r["outcome"], failures, r["skipped"])
+            results[r["index"]] = FaultResult(Fault(r["index"], r["kind"], r["params"]), outcome,
+                                              r["seconds"], r["known_defect"])
+    return [results[i] for i in sorted(results)], header
+
+
+def merge_shards(paths: list[Path], table: Path | None, json_path: Path | None) -> int:
+    """--merge: one table of a draw run in shards."""
+    results, header = results_from_json(paths)
+    config = CampaignConfig(header["faults"], header["seed"], header["mix"])
+    print(write_table(results, config, table, json_path), end="")
+    failed = [r.fault.index for r in results if r.failed]
+    print(f"{len(results)} faults, {len(failed)} failed" + (f": {failed}" if failed else ""))
+    return 1 if failed else 0
+
+
 def make_log(path: Path) -> int:
     """Write the log of one short run over ROS 2 to `path` (a fixed baseline for --log: the
     damaged-log faults of a draw then damage the same bytes every time)."""
@@ -305,9 +336,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="baseline MCAP for the logs kind (default: one short run, made once)")
     parser.add_argument("--make-log", type=Path, default=None, metavar="PATH",
                         help="only make a baseline MCAP (one short run over ROS 2) at PATH")
+    parser.add_argument("--merge", type=Path, nargs="+", default=None, metavar="JSON",
+                        help="only merge the --json files of shards of one draw (--only ranges "
+                             "run at the same time) into one --table / --json")
     args = parser.parse_args(argv)
     if args.make_log is not None:
         return make_log(args.make_log)
+    if args.merge:
+        return merge_shards(args.merge, args.table, args.json)
     try:
         mix = parse_mix(args.mix)
     except ValueError as exc:
