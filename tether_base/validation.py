@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 from contextlib import contextmanager
 from typing import Any, Iterable, Iterator
 
@@ -85,10 +86,41 @@ def _in_bounds(v, gt, ge, lt, le) -> bool:
             and (lt is None or v < lt) and (le is None or v <= le))
 
 
+# YAML 1.1 numbers that YAML 1.2 (tether_base.scenario_yaml) reads as text: digits with _
+# separators, sexagesimal 1:20 (= 80), binary 0b101; Python's float() takes 1_000 too, so
+# without this a plain 1_000 was told to lose quotes it never had
+_YAML11_SEXAGESIMAL = re.compile(r"[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?\Z")
+_YAML11_BINARY = re.compile(r"0b[01_]+\Z")
+_YAML11_DECIMAL = re.compile(r"(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?\Z")
+
+
+def yaml11_number(text: str) -> str | None:
+    """The number YAML 1.1 reads in `text` where YAML 1.2 reads text ('1_000' -> '1000',
+    '1:20' -> '80', '0b101' -> '5'), or None (any other text)."""
+    sign = text[:1] if text[:1] in ("+", "-") else ""
+    body = text[len(sign):]
+    if not any(c in body for c in "_:") and not body.startswith("0b"):
+        return None
+    if _YAML11_BINARY.match(body) and body.strip("0b_"):
+        return sign + str(int(body[2:].replace("_", ""), 2))
+    if _YAML11_SEXAGESIMAL.match(body):
+        value = 0.0
+        for part in body.replace("_", "").split(":"):
+            value = value * 60 + float(part)
+        return sign + (repr(value) if value % 1 or "." in body else str(int(value)))
+    digits = body.replace("_", "")
+    if _YAML11_DECIMAL.match(body) and any(c.isdigit() for c in digits):
+        return sign + digits
+    return None
+
+
 def _text_hint(value) -> str:
     if is_real(value) and _as_float(value) is None:
         return " (an integer beyond the float range, 1.8e308)"
     if isinstance(value, str):
+        yaml11 = yaml11_number(value)
+        if yaml11 is not None:
+            return f" ({value} is text in YAML 1.2, not a number: write {yaml11})"
         try:
             float(value)
         except ValueError:
