@@ -33,7 +33,7 @@ from tether_base.threads import limit_math_threads  # noqa: E402
 limit_math_threads()  # as the CLI runs: one BLAS thread (before numpy loads)
 
 import fuzz_targets  # noqa: E402
-from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
+from hypothesis import HealthCheck, Phase, given, seed, settings  # noqa: E402
 
 MAX_ROUNDS = 50  # rounds of a target (one per new failure) before it stops looking
 
@@ -95,7 +95,8 @@ def _failure(exc: BaseException) -> Failure:
                    " ".join(str(exc).split())[:300], example)
 
 
-def run_target(name: str, examples: int, first_seed: int, first_only: bool) -> Result:
+def run_target(name: str, examples: int, first_seed: int, first_only: bool,
+               shrink: bool = True) -> Result:
     make_strategy, target = fuzz_targets.TARGETS[name]
     strategy = make_strategy()
     result = Result(name)
@@ -114,9 +115,10 @@ def run_target(name: str, examples: int, first_seed: int, first_only: bool) -> R
                 if signature(exc) not in known:
                     raise  # a new failure: Hypothesis shrinks it
 
+        phases = [Phase.generate, Phase.target] + ([Phase.shrink] if shrink else [])
         test = settings(max_examples=left, database=None, deadline=timedelta(
             milliseconds=fuzz_targets.DEADLINE_MS), suppress_health_check=[HealthCheck.too_slow],
-            report_multiple_bugs=True)(given(strategy)(body))
+            report_multiple_bugs=True, phases=phases)(given(strategy)(body))
         before = result.examples
         try:
             seed(first_seed + round_)(test)()
@@ -130,6 +132,19 @@ def run_target(name: str, examples: int, first_seed: int, first_only: bool) -> R
             break
     result.wall_s = time.perf_counter() - start
     return result
+
+
+def measure(examples: int, first_seed: int = 0) -> dict:
+    """For bench/run_all.py: each target's examples, wall time and failures, stopping at a
+    target's first failure, unshrunk (a short pass; this module's main is the long run)."""
+    fuzz_targets.workspace()
+    fuzz_targets.warm_up()
+    out: dict = {}
+    for name in fuzz_targets.TARGETS:
+        r = run_target(name, examples, first_seed, first_only=True, shrink=False)
+        out.update({f"fuzz_{name}_examples": r.examples, f"fuzz_{name}_wall_s": r.wall_s,
+                    f"fuzz_{name}_failures": len(r.failures)})
+    return out
 
 
 def report(result: Result) -> None:

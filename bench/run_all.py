@@ -141,6 +141,10 @@ def main(argv=None) -> int:
     out.update(codec.measure(loops=2000 if args.quick else 20000))
     out.update(wait_set.measure(1000 if args.quick else 3000))
     out.update(mcap_writer.measure(300 if args.quick else 2000))
+    # the five parsers' fuzz targets, a short pass (python -m bench.fuzz is the long run)
+    from bench import fuzz
+
+    out.update(fuzz.measure(200 if args.quick else 1000))
     bare = 0.5 * (out["bare_rclpy_round_trips_per_s_before"]
                   + out["bare_rclpy_round_trips_per_s_after"])
     out["bare_rclpy_round_trips_per_s"] = bare

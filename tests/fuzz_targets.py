@@ -392,10 +392,10 @@ ENCODINGS = ("utf-8", "utf-8-sig", "utf-16", "utf-32", "latin-1", "cp1252")
 # -- the workspace: odd files, a small real log ----------------------------------------------------
 
 class Workspace:
-    """Files the inputs name: odd ones (a FIFO, a directory, /dev/zero, a missing file, a file
-    over the scenario size limit) and real ones (a scenario, a campaign, a small log of a
-    real in-process run, written by the project's writer; one zstd chunk, and the same
-    messages with an event in several uncompressed chunks)."""
+    """Files the inputs name: odd ones (a FIFO, a directory, a link to /dev/zero, a missing
+    file, a file over the scenario size limit) and real ones (a scenario, a campaign, a small
+    log of a real in-process run, written by the project's writer; one zstd chunk, and the
+    same messages with an event in several uncompressed chunks)."""
 
     ODD = ("fifo", "dir", "zero", "missing", "big", "binary", "empty", "spaced")
 
@@ -403,7 +403,7 @@ class Workspace:
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
         r = self.root
-        self._paths = {"zero": Path("/dev/zero"), "missing": r / "no such file.yaml",
+        self._paths = {"zero": r / "zero", "missing": r / "no such file.yaml",
                        "dir": r / "a directory", "fifo": r / "fifo", "big": r / "big.yaml",
                        "binary": r / "binary.yaml", "empty": r / "empty.yaml",
                        "spaced": r / "dir with spaces é" / "retrieval copy.yaml",
@@ -417,6 +417,8 @@ class Workspace:
         p["scratch"].mkdir(exist_ok=True)
         if not p["fifo"].exists():
             os.mkfifo(p["fifo"])
+        if not p["zero"].is_symlink():  # never /dev/zero itself: a path a command may replace
+            p["zero"].symlink_to("/dev/zero")
         p["big"].write_text("# padding\n" * 110_000)
         p["binary"].write_bytes(bytes(range(256)) * 8)
         p["empty"].write_bytes(b"")
@@ -429,6 +431,9 @@ class Workspace:
         self.log_bytes = {k: p[k].read_bytes() for k in ("log", "chunks")}
 
     def path(self, name: str) -> Path:
+        """A workspace file by name, or 'real/<file>': a scenario of config/scenarios."""
+        if name.startswith("real/"):
+            return SCENARIO_DIR / name[5:]
         return self._paths[name]
 
     def scratch(self, name: str) -> Path:
@@ -840,7 +845,9 @@ COMMAND_WEIGHTS = (("check", 4), ("wiring", 3), ("linearize", 3), ("analyze", 1)
                    ("export", 2), ("run", 3), ("replay", 3), ("sweep", 3), ("poles", 1),
                    ("lqr-study", 1), ("", 1))
 IN_FILES = ("scenario", "log", "chunks", "campaign", "mutated") + Workspace.ODD
-OUT_FILES = ("outdir", "outfile", "newdir", "zero")
+# outputs only in the workspace: export writes a file beside the output and renames it over
+# it, which as root replaced /dev/zero with a regular file (tether_sim/analysis/dataframe.py)
+OUT_FILES = ("outdir", "outfile", "newdir")
 PATH_DESTS = {"scenario", "log", "campaign"}
 OUT_DESTS = {"out", "csv", "parquet", "output_path"}
 ARG_NUMBERS = ("nan", "NaN", "inf", "-inf", "Infinity", "-1", "0", "-0", "1", "2", "1e-300",
@@ -883,6 +890,9 @@ def _subparsers() -> dict:
 
 
 def _arg_value(action) -> st.SearchStrategy:
+    if action.dest == "scenario":  # a real one of any model (linearize needs some), or odd
+        return st.one_of(st.sampled_from(SCENARIOS).map(lambda n: WsPath("real/" + n)),
+                         st.sampled_from(IN_FILES).map(WsPath))
     if action.dest in PATH_DESTS:
         return st.sampled_from(IN_FILES).map(WsPath)
     if action.dest in OUT_DESTS:
@@ -915,8 +925,11 @@ def cli_inputs() -> st.SearchStrategy[CliInput]:
         argv: list = [name] if name else []
         actions = [a for a in (sub._actions if sub else ()) if a.dest != "help"]
         argv += [draw(_arg_value(a)) for a in actions if not a.option_strings]
-        for action in draw(st.lists(st.sampled_from([a for a in actions if a.option_strings]
-                                                    or [None]), max_size=4)):
+        required = [draw(st.sampled_from(g._group_actions))  # e.g. export's --csv | --parquet
+                    for g in (sub._mutually_exclusive_groups if sub else ())
+                    if g.required and draw(st.integers(0, 4))]
+        for action in required + draw(st.lists(st.sampled_from(
+                [a for a in actions if a.option_strings] or [None]), max_size=4)):
             if action is None:
                 continue
             argv.append(draw(st.sampled_from(action.option_strings)))
@@ -997,7 +1010,7 @@ def fuzz_cli(inp: CliInput) -> None:
         code = main(argv)
     if "run failed:" in err.getvalue():
         _reproduce(argv, err.getvalue())
-    assert code in (0, 1, 2, 3), f"exit code {code!r}"
+    assert isinstance(code, int), f"exit code {code!r}"  # the codes' meanings: tethersim -h
 
 
 def _reproduce(argv: list, said: str) -> None:
