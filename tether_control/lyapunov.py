@@ -45,6 +45,8 @@ PHASE_GAINS = {
 }
 
 CHANNELS = ("tension_N", "thrust_out_of_plane_N")
+MAX_LENGTH_M = 1.0e8  # the dumbbell3d model's bound on r_m (tether_sim/models/dumbbell3d/bounds.py)
+MAX_MASS_KG = 1.0e12  # validation.NODE_FLOAT_MAX: a mass the law's gains stay finite with
 
 # packed controller parameters
 C_K1, C_K2, C_K3, C_K4, C_L, C_RF, C_M, C_TMAX, C_FMAX, C_NONDIM, C_N = range(11)
@@ -66,8 +68,11 @@ class LyapunovParams:
     def __post_init__(self):
         c = check_fields(self, "controller.params.")
         c.choice("phase", options=sorted(PHASE_GAINS))
-        c.number("target_length_m", "reference_length_m", "target_tolerance_m", gt=0, unit="m")
-        c.number("subsatellite_mass_kg", gt=0, unit="kg")
+        # lengths within the dumbbell's own bound on r_m (at most 1e8 m: a space elevator's
+        # length); the law divides by the reference length and squares r / L
+        c.number("target_length_m", "reference_length_m", "target_tolerance_m", gt=0,
+                 le=MAX_LENGTH_M, unit="m")
+        c.number("subsatellite_mass_kg", gt=0, le=MAX_MASS_KG, unit="kg")
         c.number("tension_max_N", "thrust_max_N", gt=0, allow_inf=True, unit="N")  # inf: no limit
         c.choice("form", options=("dimensional", "nondimensional"))
         c.number("mean_motion_rad_s", ge=0, unit="rad/s")
