@@ -126,7 +126,8 @@ def test_a_100_character_name_runs_to_the_end(tmp_path):
 @pytest.mark.parametrize("section, key, field, allowed", [
     ("initial_state", "r_m", "initial_state.r_m", "in [1, 1e+08] m"),
     ("initial_state", "theta_deg", "initial_state.theta_deg", "in [-360, 360] deg"),
-    ("model.params", "subsatellite_mass_kg", "model.params.subsatellite_mass_kg", "> 0 kg"),
+    ("model.params", "subsatellite_mass_kg", "model.params.subsatellite_mass_kg",
+     "in [0.001, 100000] kg"),
     ("run", "control_period_s", "run.control_period_s", "in (0, 1e+12] s"),
 ], ids=["r_m", "theta_deg", "mass", "control_period"])
 def test_an_integer_beyond_the_float_range_is_named_not_an_overflow(section, key, field, allowed):
@@ -182,7 +183,7 @@ def test_a_start_past_the_run_ending_event_is_refused():
     ("dumbbell3d", "initial_state.phi_deg", 90.0, "in (-90, 90) deg"),
     ("dumbbell3d", "initial_state.theta_dot_deg_s", 600.0, "in [-572.958, 572.958] deg/s"),
     ("dumbbell3d", "model.params.orbit.eccentricity", 1.0, "in [0, 1)"),
-    ("dumbbell3d", "model.params.subsatellite_mass_kg", -5.0, "> 0 kg"),
+    ("dumbbell3d", "model.params.subsatellite_mass_kg", -5.0, "in [0.001, 100000] kg"),
     ("pumping", "initial_state.l_m", 1e-300, "in [0.001, 1e+12] m"),
     ("pumping", "model.params.mass_factor", 1e-300, "in [1e-06, 1e+06]"),
     ("elevator", "initial_state.time_s", 1e300, "in [-1e+12, 1e+12] s"),
@@ -324,3 +325,112 @@ def test_a_bound_error_crosses_processes():
     back = pickle.loads(pickle.dumps(BoundError("initial_state.r_m", 1e-300, "> 0 m")))
     assert (back.field, back.value, back.allowed) == ("initial_state.r_m", 1e-300, "> 0 m")
     assert str(back) == "initial_state.r_m = 1e-300 is not allowed: must be > 0 m"
+
+
+# ---- the fault campaign's findings (bench/faults_scenarios.py, mutation `extreme`) -------------
+# Each failed before its fix (checked on the code before the commit that added it): check passed
+# the value and the run broke (F5, F6), or the refusal named another field (F7, multitether) or
+# gave the wrong advice (F8).
+ELEVATOR_CRAWL = SCENARIOS / "elevator_retrieval_uncontrolled_1ms.yaml"
+ELEVATOR_DAMPER = SCENARIOS / "elevator_retrieval_damper_5ms.yaml"
+ELEVATOR_LQR = SCENARIOS / "elevator_stationkeeping_thruster_500m.yaml"
+ELEVATOR_HYBRID = SCENARIOS / "elevator_retrieval_hybrid_1km.yaml"
+_MASS = "in [1, 1e+12] kg"
+
+
+def _set_path(data, dotted: str, value) -> None:
+    """data[a][b][i] = value for 'a.b[i]'."""
+    keys = [int(k) if k.isdigit() else k for k in re.findall(r"[^.\[\]]+", dotted)]
+    node = data
+    for key in keys[:-1]:
+        node = node[key]
+    node[keys[-1]] = value
+
+
+@pytest.mark.parametrize("base, path, value, words", [
+    (ELEVATOR_CRAWL, "model.params.length_profile.crawl.max_speed_m_s", 1e300, "in (0, 20] m/s"),
+    (ELEVATOR_DAMPER, "model.params.nutation_damper.damping", 1e300, "in [0, 10000]"),
+    (ELEVATOR_DAMPER, "model.params.nutation_damper.stiffness", 1e300, "in [0, 1e+08]"),
+    (ELEVATOR_LQR, "model.params.elevator_mass_kg", 1e-300, _MASS),
+    (ELEVATOR_LQR, "model.params.elevator_mass_kg", 1e300, _MASS),
+    (ELEVATOR_LQR, "model.params.platform_mass_kg", 1e-300, _MASS),
+    (ELEVATOR_LQR, "model.params.platform_mass_kg", 1e300, _MASS),
+    (ELEVATOR_LQR, "model.params.length_profile.constant[0]", 1e-300, "in [1, 100000] m"),
+    (ELEVATOR_HYBRID, "model.params.tether_length_m", 1e300, "in [2, 100000] m"),
+], ids=["crawl-speed", "damping", "stiffness", "elevator-tiny", "elevator-huge",
+        "platform-tiny", "platform-huge", "constant-tiny", "hybrid-tether-length"])
+def test_f5_an_elevator_value_the_model_breaks_on_is_refused_by_check(tmp_path, base, path,
+                                                                      value, words):
+    """F5. Before: check passed each, and the run failed: a non-finite state at step 0 (crawl
+    speed, damper), 'Singular matrix' (a 1e-300 kg elevator), or exit 2 only at run time from
+    the LQR design ('must be a stabilisable sampled system'; the hybrid's 1e300 m tether: 'a
+    matrix with NaN or inf entries'). Now check names the field as written and its range."""
+    path_file = _edited(tmp_path, lambda d: _set_path(d, path, value), base)
+    line = _refused(_cli("check", path_file))
+    assert f"{path} = {value!r}" in line and words in line, line
+    assert "phases" not in line and "crawl.tether_length_m" not in line
+
+
+@pytest.mark.parametrize("path, value, words", [
+    ("model.params.subsatellite_mass_kg", 1e308, "in [0.001, 100000] kg"),
+    ("model.params.subsatellite_mass_kg", 1e300, "in [0.001, 100000] kg"),
+    ("model.params.tether_axial_stiffness_N", 1e300, "in (0, 1e+10] N"),
+], ids=["mass-1e308", "mass-1e300", "stiffness-1e300"])
+def test_f6_a_dumbbell_mass_or_stiffness_past_its_ceiling_is_refused(tmp_path, path, value,
+                                                                     words):
+    """F6, F11. Before: the dumbbell's mass and EA were bounded below only (gt=0): a 1e308 kg
+    subsatellite passed check and over ROS 2 the controller's commands were non-finite."""
+    base = SCENARIOS / "deployment.yaml"
+    line = _refused(_cli("check", _edited(tmp_path, lambda d: _set_path(d, path, value), base)))
+    assert f"{path} = {value!r}" in line and words in line, line
+
+
+def test_f7_a_constant_length_profile_is_named_as_written(tmp_path):
+    """F7. Before: 'model.params.length_profile.phases[0] = (1e+300, 500.0) ... l1 + l2 <=
+    tether_length_m', a field not in the file."""
+    path = _edited(tmp_path, lambda d: _set_path(d, "model.params.length_profile.constant[0]",
+                                                 1e300), ELEVATOR_LQR)
+    line = _refused(_cli("check", path))
+    assert "model.params.length_profile.constant[0] = 1e+300" in line, line
+    assert "in [1, 100000] m" in line and "phases" not in line
+
+
+def test_f7_lengths_past_the_tether_are_named_as_written():
+    """Within the bound of each length but longer than the tether together: the model's own
+    check (l1 + l2 <= tether_length_m), named as the scenario writes it."""
+    from tether_base.errors import ParameterError
+
+    with pytest.raises(ParameterError) as err:
+        _parse(lambda d: _set_path(d, "model.params.length_profile.constant[0]", 900.0),
+               ELEVATOR_LQR)
+    assert err.value.field == "model.params.length_profile.constant"
+    assert err.value.value == [900.0, 500.0]
+    assert "l1 + l2 <= tether_length_m = 1000.0" in err.value.allowed
+
+
+def test_f8_a_plain_yaml11_number_is_not_told_to_lose_quotes(tmp_path):
+    """F8. Before: `target_length_m: 1_000` (plain: YAML 1.2 reads it as text) was told
+    '(text, not a number: write it without quotes)'. A quoted number keeps that advice."""
+    text = RETRIEVAL.read_text()
+    for plain, number in (("1_000", "1000"), ("0b101", "5"), ("1:20", "80")):
+        path = tmp_path / f"plain_{number}.yaml"
+        path.write_text(text.replace("target_length_m: 1000.0", f"target_length_m: {plain}"))
+        line = _refused(_cli("check", path))
+        assert f"controller.params.target_length_m = '{plain}'" in line, line
+        assert f"({plain} is text in YAML 1.2, not a number: write {number})" in line, line
+        assert "quotes" not in line
+    quoted = tmp_path / "quoted.yaml"
+    quoted.write_text(text.replace("target_length_m: 1000.0", "target_length_m: '1000'"))
+    assert "write it without quotes" in _refused(_cli("check", quoted))
+
+
+@pytest.mark.parametrize("value", [1e-300, 1e300, 0.0, -5.0], ids=["tiny", "huge", "zero",
+                                                                   "negative"])
+def test_multitether_a_prescribed_length_outside_its_bound_is_named(tmp_path, value):
+    """Before: 'invalid scenario: ZeroDivisionError' (1e-300, 0) or 'LinAlgError: SVD did not
+    converge' (1e300), no field named; -5 m passed check and the run failed."""
+    base = SCENARIOS / "multitether_reel_in.yaml"
+    field = "model.params.prescription[0].profile.start_value"
+    line = _refused(_cli("check", _edited(tmp_path, lambda d: _set_path(d, field, value), base)))
+    assert f"{field} = {value!r}" in line and "in [0.001, 1e+07] m" in line, line
+    assert "Error:" not in line

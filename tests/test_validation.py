@@ -144,7 +144,7 @@ def _parse(edit):
 
 @pytest.mark.parametrize("edit, field, allowed", [
     (lambda d: d["model"]["params"].update(subsatellite_mass_kg=True),
-     "model.params.subsatellite_mass_kg", "a finite number > 0 kg"),
+     "model.params.subsatellite_mass_kg", "a finite number in [0.001, 100000] kg"),
     (lambda d: d["model"]["params"]["orbit"].update(eccentricity=NAN),
      "model.params.orbit.eccentricity", "a finite number in [0, 1)"),
     (lambda d: d["controller"]["params"].update(

@@ -27,7 +27,7 @@ from tether_base.validation import describe_range, is_number, number
 
 __all__ = ["Bound", "BoundError", "ModelBounds", "check_values", "initial_key_bound", "angle",
            "TURN_RAD", "RATE_MAX_RAD_S", "SPEED_MAX_M_S", "ANGLE_WHY", "RATE_WHY", "SPEED_WHY",
-           "MASS_WHY", "MU_WHY", "NODE_WHY", "LIMIT_WHY", "ECCENTRICITY_WHY"]
+           "MASS_WHY", "MU_WHY", "NODE_WHY", "LIMIT_WHY", "ECCENTRICITY_WHY", "EA_MAX_N", "EA_WHY"]
 
 TURN_RAD = 2.0 * math.pi
 # libration and attitude rates: 1e4 times a low orbit's rate (1.2e-3 rad/s), and 10 times the
@@ -47,6 +47,11 @@ MU_WHY = "any body's mu up to the Sun's (1.327e20 m^3/s^2)"
 NODE_WHY = "at most what a node parameter takes (validation.NODE_FLOAT_MAX)"
 LIMIT_WHY = "an actuator's limit (the command gate's range) is positive"
 ECCENTRICITY_WHY = "a closed orbit (e = 1 has no period)"
+# a tether's EA: E = 1 TPa (a carbon nanotube's, the stiffest material known) over 1e-2 m^2
+# (a cable 11 cm across) is 1e10 N; the shipped tethers are 6.3e5 N (steel, 2 mm) and 2.4e6 N
+EA_MAX_N = 1e10
+EA_WHY = ("EA > 0: the taut tether's tension EA (r - l)/l; at most 1e10 N, E = 1 TPa (carbon "
+          "nanotubes, the stiffest material known) over a cable 11 cm across")
 
 
 class BoundError(ParameterError, ScenarioError):

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import math
 
-from tether_base.bounds import (ECCENTRICITY_WHY, LIMIT_WHY, MASS_WHY, MU_WHY, NODE_WHY,
-                                RATE_MAX_RAD_S, RATE_WHY, SPEED_MAX_M_S, SPEED_WHY, Bound,
-                                ModelBounds, angle)
+from tether_base.bounds import (EA_MAX_N, EA_WHY, ECCENTRICITY_WHY, LIMIT_WHY, MU_WHY,
+                                NODE_WHY, RATE_MAX_RAD_S, RATE_WHY, SPEED_MAX_M_S, SPEED_WHY,
+                                Bound, ModelBounds, angle)
 from tether_base.validation import MAX_MU_M3_S2, NODE_FLOAT_MAX
 
 __all__ = ["BOUNDS"]
@@ -21,6 +21,10 @@ _LENGTH = Bound(ge=1.0, le=1.0e8, unit="m",
                 why="from about the subsatellite's own size, where 1/r and 1/r^2 of the "
                     "equations stay finite (1e-300 m divides by zero), to a space elevator's "
                     "length: the gravity gradient is expanded for r << the orbit radius")
+_MASS_WHY = ("from 1 g (the equations divide the forces by m: the 1 kN tension_max_N on "
+             "1e-300 kg is 1e303 m/s^2) to 100 t: the base, which is not modelled, follows its "
+             "Keplerian orbit whatever the tether pulls, so it must be far heavier than the "
+             "subsatellite (the ISS: 420 t; at 1e308 kg the controller's commands overflowed)")
 _RATE = Bound(ge=-RATE_MAX_RAD_S, le=RATE_MAX_RAD_S, unit="rad/s", why=RATE_WHY)
 
 BOUNDS = ModelBounds(
@@ -37,9 +41,8 @@ BOUNDS = ModelBounds(
                                       why="as r_m: the tension EA (r - l)/l divides by l"),
     },
     params={
-        "subsatellite_mass_kg": Bound(gt=0, unit="kg", why=MASS_WHY),
-        "tether_axial_stiffness_N": Bound(gt=0, unit="N",
-                                          why="EA > 0: the taut tether's tension EA (r - l)/l"),
+        "subsatellite_mass_kg": Bound(ge=1e-3, le=1e5, unit="kg", why=_MASS_WHY),
+        "tether_axial_stiffness_N": Bound(gt=0, le=EA_MAX_N, unit="N", why=EA_WHY),
         "tension_max_N": Bound(gt=0, unit="N", why=LIMIT_WHY),
         "thrust_max_N": Bound(gt=0, unit="N", why=LIMIT_WHY),
         "reel_rate_max_m_s": Bound(gt=0, unit="m/s", why=LIMIT_WHY),

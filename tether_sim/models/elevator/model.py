@@ -96,6 +96,9 @@ class LengthProfile:
     """Segment lengths (l1, l2) as a function of time; `packed` is what the kernels read."""
 
     phases: tuple = ((0.0, 5e3, 0.0, 0.0, 0.0, 5e3, 0.0, 0.0, 0.0),)
+    # the model.params field a one-phase profile was written as ("length_profile.constant"):
+    # its errors name that field and (l1, l2), not phases[0] ('': named as phases)
+    written_as: str = field(default="", compare=False)
 
     def __post_init__(self):
         if len(self.phases) < 1:
@@ -111,12 +114,17 @@ class LengthProfile:
             last = rec[0]
             l1, _, _, l2, _, _ = _profile_eval(self.packed, rec[0])
             if not (l1 > 0 and l2 > 0):
-                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2),
-                                     "l1, l2 > 0 at the phase start")
+                raise ParameterError(*self.phase_field(k, l1, l2), "l1, l2 > 0 at the phase start")
 
     @classmethod
-    def constant(cls, l1_m: float, l2_m: float) -> "LengthProfile":
-        return cls(((0.0, float(l1_m), 0.0, 0.0, 0.0, float(l2_m), 0.0, 0.0, 0.0),))
+    def constant(cls, l1_m: float, l2_m: float, written_as: str = "") -> "LengthProfile":
+        return cls(((0.0, float(l1_m), 0.0, 0.0, 0.0, float(l2_m), 0.0, 0.0, 0.0),), written_as)
+
+    def phase_field(self, k: int, l1_m: float, l2_m: float) -> tuple[str, object]:
+        """(field, value) naming phase k's lengths as the scenario wrote them."""
+        if self.written_as:
+            return self.written_as, [l1_m, l2_m]
+        return f"length_profile.phases[{k}]", (l1_m, l2_m)
 
     @property
     def packed(self) -> np.ndarray:
@@ -246,6 +254,12 @@ class ElevatorParams:
                   "station_inertia_x_kg_m2", "station_inertia_y_kg_m2", "station_inertia_z_kg_m2",
                   "station_inertia_xy_kg_m2", "attachment_distance_m", "tether_length_m",
                   "offset_limit_m", "tether_axial_stiffness_N")
+        ixy, ixx, iyy = (self.station_inertia_xy_kg_m2, self.station_inertia_x_kg_m2,
+                         self.station_inertia_y_kg_m2)
+        if not ixy * ixy < ixx * iyy:
+            raise ParameterError("station_inertia_xy_kg_m2", ixy,
+                                 f"|Ixy| < sqrt(Ix Iy) = {math.sqrt(ixx * iyy):g} kg m^2: a "
+                                 "positive definite inertia")
         c.choice("tether_mode", options=("rigid", "elastic"))
         c.choice("offset", options=("free", "locked"))
         c.choice("fx_moment", options=("station_cm", "internal"))
@@ -254,7 +268,7 @@ class ElevatorParams:
         for k, rec in enumerate(prof.phases):
             l1, _, _, l2, _, _ = prof.evaluate(rec[0])
             if l1 + l2 > self.tether_length_m * (1 + 1e-9):
-                raise ParameterError(f"length_profile.phases[{k}]", (l1, l2),
+                raise ParameterError(*prof.phase_field(k, l1, l2),
                                      f"l1 + l2 <= tether_length_m = {self.tether_length_m}")
 
     @property

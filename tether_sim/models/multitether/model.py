@@ -44,7 +44,8 @@ from tether_base.model import ModelDefaults, StateSnapshot
 from tether_base.bounds import check_values
 from tether_base.validation import check_fields, choice, finite_vector, number
 from tether_sim.models.multitether import dynamics as dyn
-from tether_sim.models.multitether.bounds import BOUNDS
+from tether_sim.models.multitether.bounds import (BOUNDS, PRESCRIBED, PRESCRIBED_RATE,
+                                                  PROFILE_PARAMS)
 
 __all__ = ["MultiTether", "MultiTetherParams", "Prescription", "parse_prescriptions",
            "LAWS", "elastic_equilibrium_length"]
@@ -55,6 +56,9 @@ PROFILES = ("constant", "polynomial", "sinusoid", "smoothstep")
 TETHER_KEYS = ("attachment_m", "collector_mass_kg", "law", "axial_stiffness_N", "damping_N_s_m",
                "unstretched_length_m")
 MAX_TETHERS = 10_000
+# a profile's bounds by their field ('start_s, end_s', 'phase_rad', ...)
+_PROFILE_BOUND = {key.split("profile.", 1)[1]: bound for key, bound in PROFILE_PARAMS.items()
+                  if "profile." in key}
 
 
 @dataclass(frozen=True)
@@ -96,40 +100,66 @@ class Prescription:
         return f"constraint_{self.coordinate}_{unit}"
 
 
-def _profile(spec: Any, where: str) -> tuple[int, tuple[float, ...]]:
+def _profile(spec: Any, where: str, kind: str) -> tuple[int, tuple[float, ...]]:
+    """The packed code and coefficients of a profile of a `kind` coordinate (length, radius,
+    spin), its values and rate within that coordinate's bounds (bounds.PRESCRIBED)."""
     if not isinstance(spec, dict):
         raise ParameterError(where, spec, "a mapping with 'kind' and its fields")
-    kind = choice(f"{where}.kind", spec.get("kind"), PROFILES)
+    profile = choice(f"{where}.kind", spec.get("kind"), PROFILES)
     fields = {"constant": ("value",), "polynomial": ("coefficients",),
               "sinusoid": ("offset", "amplitude", "angular_frequency_rad_s", "phase_rad"),
-              "smoothstep": ("start_value", "end_value", "start_s", "end_s")}[kind]
+              "smoothstep": ("start_value", "end_value", "start_s", "end_s")}[profile]
     unknown = sorted(set(spec) - set(fields) - {"kind"})
     if unknown:
         raise ParameterError(f"{where}.{unknown[0]}", spec[unknown[0]],
-                             f"one of {list(fields)} for a {kind} profile")
+                             f"one of {list(fields)} for a {profile} profile")
+    value, rate = PRESCRIBED[kind], PRESCRIBED_RATE[kind]
     coef = [0.0] * 6
-    if kind == "constant":
-        coef[0] = number(f"{where}.value", spec.get("value"))
+    if profile == "constant":
+        coef[0] = value.check(f"{where}.value", spec.get("value"))
         return dyn.PROFILE_POLYNOMIAL, tuple(coef)
-    if kind == "polynomial":
+    if profile == "polynomial":
         values = finite_vector(f"{where}.coefficients", spec.get("coefficients"))
         if values.size > 6:
             raise ParameterError(f"{where}.coefficients", list(values), "at most 6 (degree 5)")
-        coef[:values.size] = values.tolist()
+        for k, c in enumerate(values.tolist()):  # the value and the rate at t = 0, then the rest
+            bound = (value, rate)[k] if k < 2 else _PROFILE_BOUND["coefficients[2:]"]
+            coef[k] = bound.check(f"{where}.coefficients[{k}]", c)
         return dyn.PROFILE_POLYNOMIAL, tuple(coef)
-    if kind == "sinusoid":
-        coef[0] = number(f"{where}.offset", spec.get("offset", 0.0))
-        coef[1] = number(f"{where}.amplitude", spec.get("amplitude"))
-        coef[2] = number(f"{where}.angular_frequency_rad_s", spec.get("angular_frequency_rad_s"),
-                         ge=0, unit="rad/s")
-        coef[3] = number(f"{where}.phase_rad", spec.get("phase_rad", 0.0), unit="rad")
-        return dyn.PROFILE_SINUSOID, tuple(coef)
-    coef[0] = number(f"{where}.start_value", spec.get("start_value"))
-    coef[1] = number(f"{where}.end_value", spec.get("end_value"))
-    coef[2] = number(f"{where}.start_s", spec.get("start_s"), ge=0, unit="s")
-    coef[3] = number(f"{where}.end_s", spec.get("end_s"), gt=coef[2], unit="s",
-                     note="after start_s")
+    if profile == "sinusoid":
+        return dyn.PROFILE_SINUSOID, _sinusoid(spec, where, value, rate)
+    coef[0] = value.check(f"{where}.start_value", spec.get("start_value"))
+    coef[1] = value.check(f"{where}.end_value", spec.get("end_value"))
+    clock = _PROFILE_BOUND["start_s, end_s"]
+    coef[2] = clock.check(f"{where}.start_s", spec.get("start_s"))
+    coef[3] = clock.check(f"{where}.end_s", spec.get("end_s"))
+    # the quintic's peak rate is 1.875 span / duration: the duration it needs, at least
+    shortest_s = 1.875 * abs(coef[1] - coef[0]) / rate.le
+    if not (coef[3] > coef[2] and coef[3] - coef[2] >= shortest_s):
+        raise ParameterError(f"{where}.end_s", coef[3],
+                             f"after start_s = {coef[2]:g} s by at least {shortest_s:g} s, so "
+                             f"that the peak rate is {rate.describe()}: {rate.why}")
     return dyn.PROFILE_SMOOTHSTEP, tuple(coef)
+
+
+def _sinusoid(spec: dict, where: str, value, rate) -> tuple[float, ...]:
+    """offset + amplitude sin(w t + phase): offset +/- amplitude within `value`, |amplitude| w
+    within `rate`."""
+    offset = value.check(f"{where}.offset", spec.get("offset", 0.0))
+    amplitude = number(f"{where}.amplitude", spec.get("amplitude"))
+    room = min(offset - value.ge, value.le - offset)
+    if not abs(amplitude) <= room:
+        raise ParameterError(f"{where}.amplitude", amplitude,
+                             f"a finite number with |amplitude| <= {room:g} {value.unit}: "
+                             f"offset +/- amplitude {value.describe()}: {value.why}")
+    w = _PROFILE_BOUND["angular_frequency_rad_s"].check(
+        f"{where}.angular_frequency_rad_s", spec.get("angular_frequency_rad_s"))
+    if not abs(amplitude) * w <= rate.le:
+        raise ParameterError(f"{where}.angular_frequency_rad_s", w,
+                             f"at most {rate.le / abs(amplitude):g} rad/s, so that the peak "
+                             f"rate is {rate.describe()}: {rate.why}")
+    phase = _PROFILE_BOUND["phase_rad"].check(f"{where}.phase_rad", spec.get("phase_rad", 0.0))
+    return (offset, amplitude, w, phase, 0.0, 0.0)
 
 
 def parse_prescriptions(specs: Any, n_tethers: int, where: str = "prescription"
@@ -165,7 +195,7 @@ def parse_prescriptions(specs: Any, n_tethers: int, where: str = "prescription"
         if name in seen:
             raise ParameterError(f"{at}.coordinate", name, "prescribed once (it is given twice)")
         seen.add(name)
-        code, coef = _profile(spec["profile"], f"{at}.profile")
+        code, coef = _profile(spec["profile"], f"{at}.profile", kind)
         out.append(Prescription(name, kind, target, code, coef, "rad/s" if kind == "spin" else "m"))
     out.sort(key=lambda pr: (-1, pr.target) if pr.kind == "spin" else (pr.target, pr.kind))
     return tuple(out)
