@@ -76,8 +76,8 @@ BOUNDS = ModelBounds(
                 "left the LQR design NaN)")
            for axis in ("x", "y", "z")},
         "station_inertia_xy_kg_m2": Bound(
-            unit="kg m^2", why="|Ixy| < sqrt(Ix Iy): a positive definite inertia (checked with "
-                               "them; 1e300 integrated to a non-finite state)"),
+            unit="kg m^2", why="abs(Ixy) < sqrt(Ix Iy): a positive definite inertia (checked "
+                               "with them; 1e300 integrated to a non-finite state)"),
         "attachment_distance_m": Bound(gt=0, le=LENGTH_MAX_M, unit="m", why=_EXPANSION),
         "tether_length_m": Bound(ge=2 * SEGMENT_MIN_M, le=LENGTH_MAX_M, unit="m",
                                  why="room for both segments of at least 1 m (l1 + l2 <= "

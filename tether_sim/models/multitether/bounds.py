@@ -29,8 +29,7 @@ SPIN_MAX_RAD_S = 100.0
 
 # a prescription's profile (model.params.prescription, or the prescribed_motion controller's):
 # the values its coordinate takes, bounded as that coordinate is, and its largest rate
-# (smoothstep 1.875 |end_value - start_value| / (end_s - start_s), sinusoid |amplitude| w,
-# polynomial coefficients[1]); keyed by what they bound (no campaign path names them)
+# (_RATES); keyed by what they bound, in words (no campaign path names them)
 _VALUES = ("the values it takes (value, start_value, end_value, offset +/- amplitude, "
            "coefficients[0]) ")
 PRESCRIBED = {
@@ -42,12 +41,14 @@ PRESCRIBED = {
     "spin": Bound(ge=-SPIN_MAX_RAD_S, le=SPIN_MAX_RAD_S, unit="rad/s",
                   why=_VALUES + "as the hub's spin: " + _SPIN_WHY),
 }
-_RATES = ("its largest rate (smoothstep 1.875 |end_value - start_value| / (end_s - start_s), "
-          "sinusoid |amplitude| angular_frequency_rad_s, polynomial coefficients[1]): ")
-_SPEED = Bound(ge=-SPEED_MAX_M_S, le=SPEED_MAX_M_S, unit="m/s", why=_RATES + SPEED_WHY)
+_RATES = ("its largest rate (smoothstep 1.875 abs(end_value - start_value) / (end_s - "
+          "start_s), sinusoid abs(amplitude) angular_frequency_rad_s, polynomial "
+          "coefficients[1]): ")
+_PROFILE_SPEED = Bound(ge=-SPEED_MAX_M_S, le=SPEED_MAX_M_S, unit="m/s",
+                       why=_RATES + SPEED_WHY)
 PRESCRIBED_RATE = {
-    "length": _SPEED,
-    "radius": _SPEED,
+    "length": _PROFILE_SPEED,
+    "radius": _PROFILE_SPEED,
     "spin": Bound(ge=-SPIN_MAX_RAD_S, le=SPIN_MAX_RAD_S, unit="rad/s^2",
                   why=_RATES + "the fastest spin within a second (a faster change is an "
                                "impulse, which the integrator resolves in ever smaller steps)"),
@@ -56,7 +57,7 @@ _PROFILE = "prescription[].profile"
 PROFILE_PARAMS = {
     **{f"{_PROFILE} of a {name}": bound for name, bound in (
         ("tether_<i>_length", PRESCRIBED["length"]),
-        ("collector_<i>_radius", PRESCRIBED["radius"]), ("hub_spin_x|y|z", PRESCRIBED["spin"]))},
+        ("collector_<i>_radius", PRESCRIBED["radius"]), ("hub_spin_<axis>", PRESCRIBED["spin"]))},
     **{f"{_PROFILE} rate of a {name}": bound for name, bound in (
         ("length or radius", PRESCRIBED_RATE["length"]), ("spin", PRESCRIBED_RATE["spin"]))},
     f"{_PROFILE}.start_s, end_s": Bound(
