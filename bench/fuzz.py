@@ -1,6 +1,7 @@
 """The long fuzz run of the five parsers (issue 20, item 6): tests/fuzz_targets.py.
 
     python -m bench.fuzz [--examples 10000] [--target NAME ...] [--seed N] [--first-only]
+                         [--shrink-seconds 60]
 
 Targets: scenario (the scenario loader), campaign (the campaign spec), cdr (the CDR decoder),
 mcap (the MCAP reader and RunData.from_log), cli (the command-line parsers and the cheap
@@ -33,6 +34,7 @@ from tether_base.threads import limit_math_threads  # noqa: E402
 limit_math_threads()  # as the CLI runs: one BLAS thread (before numpy loads)
 
 import fuzz_targets  # noqa: E402
+import hypothesis.internal.conjecture.engine  # noqa: E402
 from hypothesis import HealthCheck, Phase, given, seed, settings  # noqa: E402
 
 MAX_ROUNDS = 50  # rounds of a target (one per new failure) before it stops looking
@@ -164,9 +166,14 @@ def main(argv=None) -> int:
                         help="Hypothesis seed (default: a random one, printed)")
     parser.add_argument("--first-only", action="store_true",
                         help="stop each target at its first failure")
+    parser.add_argument("--shrink-seconds", type=int, default=60,
+                        help="time spent shrinking one failure (Hypothesis's own: 300)")
     args = parser.parse_args(argv)
-    if args.examples < 1:
-        parser.error(f"--examples = {args.examples}: must be >= 1")
+    if args.examples < 1 or args.shrink_seconds < 0:
+        parser.error("--examples must be >= 1 and --shrink-seconds >= 0")
+    # an input that fails slowly (a hang, memory growing to the limit) is shrunk this long
+    # at most, not five minutes per failure (the constant the Hypothesis docs name)
+    hypothesis.internal.conjecture.engine.MAX_SHRINKING_SECONDS = args.shrink_seconds
     first_seed = random.randrange(2**32) if args.seed is None else args.seed
     print(f"seed {first_seed}, {args.examples} examples per target", flush=True)
     start = time.perf_counter()

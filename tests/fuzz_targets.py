@@ -40,8 +40,10 @@ CAMPAIGN_DIR = REPO / "config/campaigns"
 SCENARIOS = sorted(p.name for p in SCENARIO_DIR.glob("*.yaml"))
 CAMPAIGNS = sorted(p.name for p in CAMPAIGN_DIR.glob("*.yaml"))
 
-DEADLINE_MS = 4000  # Hypothesis deadline per example (the slowest, `analyze`, takes ~0.5 s)
-TIME_LIMIT_S = 6.0  # a hang is stopped here (SIGALRM) and reported
+# Hypothesis deadline per example: the slowest, `analyze` with its figures, takes 0.5 s alone
+# and several times that on a loaded 2-core machine; a generous deadline is never flaky
+DEADLINE_MS = 10_000
+TIME_LIMIT_S = 15.0  # a hang is stopped here (SIGALRM) and reported where it hung
 # address space one example may add (RLIMIT_AS), so no input can take the machine's memory:
 # the loaders may compile a model (numba: LLVM aborts the process when it gets no memory), the
 # CLI's export uses pyarrow (its allocator reserves 1 GiB at a time); the decoders need little,
@@ -308,7 +310,9 @@ def render(doc, ws: "Workspace | None" = None) -> str:
             return [swap(v) for v in value]
         return value
 
-    text = yaml.safe_dump(swap(doc), sort_keys=False, allow_unicode=True, width=1 << 20)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)  # libyaml's: 4 x faster
+    text = yaml.dump(swap(doc), Dumper=dumper, sort_keys=False, allow_unicode=True,
+                     width=1 << 20)
     for token in sorted(raws, key=len, reverse=True):  # RAWTOKEN10Q before RAWTOKEN1Q
         text = text.replace(token, raws[token])
     return text
