@@ -234,3 +234,22 @@ def test_sweep_out_empty_or_a_file_is_refused_at_parse_time(tmp_path):
                               cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
         _one_line(proc, "argument --out", needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written
+
+
+def test_a_zeroed_chunk_is_damage_not_an_empty_log(tmp_path):
+    """The 1,000-fault draw's fault 710: 4,096 zero bytes at 0.94 % of the baseline log (inside
+    its first chunk). The footer and summary are whole, so the reader used the index, which
+    read the zeroed chunk as no message: replay sent 0 of 908 messages and exited 0."""
+    from tether_sim.logs import LogFormatError, open_log
+
+    data = bytearray(BASELINE_LOG.read_bytes())
+    at = int(len(data) * 0.0094)
+    data[at:at + 4096] = bytes(4096)
+    path = tmp_path / "zeroed.mcap"
+    path.write_bytes(bytes(data))
+    log = open_log(path)
+    assert log.complete  # the summary still counts every message
+    with pytest.raises(LogFormatError, match="of the 908 messages its summary counts"):
+        list(log.raw_messages())
+    line = _one_line(_cli("replay", path, "--no-wait", "--domain-id", "209"), "damaged data")
+    assert "908" in line

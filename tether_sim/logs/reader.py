@@ -191,17 +191,21 @@ class McapLog:
         self, topics: set[str] | None
     ) -> Iterator[tuple[Schema | None, Channel, Message]]:
         if self._indexed():
+            yielded = 0
             with self._open() as f:
                 try:
-                    yield from self._seeking_reader(f).iter_messages(
+                    for item in self._seeking_reader(f).iter_messages(
                         topics=topics, log_time_order=True
-                    )
+                    ):
+                        yielded += 1
+                        yield item
                 except LogError:
                     raise
                 except Exception as err:
                     raise LogFormatError(
                         f"{self.path}: damaged data ({type(err).__name__}: {err})"
                     ) from None
+            self._check_count(topics, yielded)
             return
         schemas: dict[int, Schema] = {}
         channels: dict[int, Channel] = {}
@@ -218,6 +222,19 @@ class McapLog:
                     )
                 if topics is None or channel.topic in topics:
                     yield schemas.get(channel.schema_id), channel, record
+
+    def _check_count(self, topics: set[str] | None, yielded: int) -> None:
+        """A complete log's summary counts its messages: fewer read means damaged chunks
+        the index still points at (zeroed bytes read as no message, not as an error)."""
+        stats = self._summary.statistics if self._summary is not None else None
+        if stats is None:
+            return
+        channels = self._summary.channels
+        expected = sum(n for cid, n in stats.channel_message_counts.items()
+                       if topics is None or (cid in channels and channels[cid].topic in topics))
+        if yielded < expected:
+            raise LogFormatError(f"{self.path}: damaged data: {yielded} of the {expected} "
+                                 "messages its summary counts are readable")
 
     def _check_topics(self, topics: Iterable[str] | str | None) -> set[str] | None:
         if topics is None:
