@@ -354,7 +354,7 @@ def edits(folder: Path, name: str, values: st.SearchStrategy, max_edits: int = 3
 @dataclass(frozen=True)
 class TextEdit:
     """Raw text surgery at `at` (taken modulo the length): 'delete' `n` characters, 'insert'
-    `text`, 'indent' the line by `n` spaces, 'line' (the line repeated)."""
+    `text`, 'indent' the line by `n` spaces, 'line' (the line repeated), 'dropline'."""
 
     op: str
     at: int
@@ -373,6 +373,9 @@ def apply_text_edits(text: str, ops: tuple[TextEdit, ...]) -> str:
             start = text.rfind("\n", 0, at) + 1
             end = text.find("\n", at)
             end = len(text) if end < 0 else end + 1
+            if e.op == "dropline":
+                text = text[:start] + text[end:]
+                continue
             extra = " " * (e.n % 9) if e.op == "indent" else text[start:end]
             text = text[:start] + extra + text[start:]
     return text
@@ -741,15 +744,18 @@ PUBLISHER_JSON = ('["lyapunov"]', '[[0, 3, 0]]', '[[0, 1000000000000, 0]]', '[[0
 class McapInput:
     """base 'log' (the writer's zstd log) or 'chunks' (uncompressed, several chunks, an event
     and the command-publishers record) with byte `edits`; or base 'built': a valid MCAP file
-    written here, holding `messages` (topic, real message number, CDR edits, log time) and
-    `metadata` records, so damage the CRCs would catch reaches the decoders and RunData;
-    or an odd file of the workspace by name (`odd_file`, a FIFO for instance)."""
+    written here, holding `messages` (topic number or None for the message's own topic, real
+    message number, CDR edits, log time), `metadata` records and the real schemas with
+    `schemas` edits (topic number, text edits: a field dropped, say), so damage the CRCs
+    would catch reaches the decoders and RunData; or an odd file of the workspace by name
+    (`odd_file`, a FIFO for instance)."""
 
     base: str = "log"
     edits: tuple[ByteEdit, ...] = ()
     messages: tuple = ()
     metadata: tuple = ()
     odd_file: str | None = None
+    schemas: tuple = ()
 
     def path(self) -> Path:
         """The file to read: the odd file, or the log written to the workspace's scratch."""
@@ -760,11 +766,11 @@ class McapInput:
         if self.base != "built":
             path.write_bytes(apply_byte_edits(ws.log_bytes[self.base], self.edits))
         else:
-            _write_built(path, ws, self.messages, self.metadata)
+            _write_built(path, ws, self)
         return path
 
 
-def _write_built(path: Path, ws: Workspace, messages: tuple, metadata: tuple) -> None:
+def _write_built(path: Path, ws: Workspace, inp: McapInput) -> None:
     from mcap.writer import Writer
 
     from tether_msgs_py.msg_definitions import build_ros2msg_schema
@@ -775,16 +781,18 @@ def _write_built(path: Path, ws: Workspace, messages: tuple, metadata: tuple) ->
         w = Writer(f)
         w.start(profile="ros2", library="fuzz")
         channels = {}
-        for topic, type_name in topics:
+        for i, (topic, type_name) in enumerate(topics):
             text = (build_ros2msg_schema(type_name) if type_name in TOPIC_TYPES.values()
                     else "int32 x\nNoSuchType y\n")
+            for j, ops in inp.schemas:
+                text = apply_text_edits(text, ops) if j % len(topics) == i else text
             sid = w.register_schema(type_name, "ros2msg", text.encode())
             channels[topic] = w.register_channel(topic, "cdr", sid)
-        for topic_index, number, edits_, log_time in messages:
-            topic = topics[topic_index % len(topics)][0]
-            data = apply_byte_edits(ws.raw_messages[number % len(ws.raw_messages)][2], edits_)
-            w.add_message(channels[topic], log_time, data, log_time)
-        for name, record in metadata:
+        for topic_index, number, edits_, log_time in inp.messages:
+            own, _, data = ws.raw_messages[number % len(ws.raw_messages)]
+            topic = own if topic_index is None else topics[topic_index % len(topics)][0]
+            w.add_message(channels[topic], log_time, apply_byte_edits(data, edits_), log_time)
+        for name, record in inp.metadata:
             w.add_metadata(name, record)
         w.finish()
 
@@ -795,7 +803,7 @@ def mcap_inputs() -> st.SearchStrategy[McapInput]:
                         byte_edits(at, 3).map(lambda es: tuple(
                             ByteEdit(e.op, e.at - at // 2 if e.at > at // 2 else e.at, e.n,
                                      e.data) for e in es)))  # at < 0: from the end
-    message = st.tuples(st.integers(0, 16), st.integers(0, 1 << 10),
+    message = st.tuples(st.one_of(st.none(), st.integers(0, 16)), st.integers(0, 1 << 10),
                         st.one_of(st.just(()), byte_edits(1 << 9, 2)),
                         st.sampled_from((0, 1, 10**9, 2**63, 2**64 - 1)))
     record = st.one_of(
@@ -806,9 +814,13 @@ def mcap_inputs() -> st.SearchStrategy[McapInput]:
             {"yaml": st.sampled_from(("model: x\n", "", "[", "name: retrieval\n"))})),
         st.tuples(st.text(max_size=8), st.dictionaries(st.text(max_size=4),
                                                        st.text(max_size=4), max_size=2)))
+    schema_edits = st.lists(st.builds(TextEdit, st.sampled_from(("dropline", "line")),
+                                      st.integers(0, 1 << 12)), min_size=1, max_size=3)
     built = st.builds(McapInput, st.just("built"), st.just(()),
                       st.lists(message, max_size=12).map(tuple),
-                      st.lists(record, max_size=3).map(tuple))
+                      st.lists(record, max_size=3).map(tuple),
+                      schemas=st.lists(st.tuples(st.integers(0, 8), schema_edits.map(tuple)),
+                                       max_size=2).map(tuple))
     odd = st.builds(McapInput, odd_file=st.sampled_from(Workspace.ODD + ("scenario",)))
     return st.one_of(damaged, damaged, damaged, built, odd)
 
