@@ -348,7 +348,9 @@ def _set_path(data, dotted: str, value) -> None:
 
 
 @pytest.mark.parametrize("base, path, value, words", [
-    (ELEVATOR_CRAWL, "model.params.length_profile.crawl.max_speed_m_s", 1e300, "in (0, 20] m/s"),
+    (ELEVATOR_HYBRID, "model.params.length_profile.crawl.max_speed_m_s", 1e-300,
+     "in [0.01, 20] m/s"),
+    (ELEVATOR_CRAWL, "model.params.length_profile.crawl.max_speed_m_s", 1e300, "in [0.01, 20] m/s"),
     (ELEVATOR_DAMPER, "model.params.nutation_damper.damping", 1e300, "in [0, 10000]"),
     (ELEVATOR_DAMPER, "model.params.nutation_damper.stiffness", 1e300, "in [0, 1e+08]"),
     (ELEVATOR_LQR, "model.params.elevator_mass_kg", 1e-300, _MASS),
@@ -357,18 +359,19 @@ def _set_path(data, dotted: str, value) -> None:
     (ELEVATOR_LQR, "model.params.platform_mass_kg", 1e300, _MASS),
     (ELEVATOR_LQR, "model.params.length_profile.constant[0]", 1e-300, "in [1, 100000] m"),
     (ELEVATOR_HYBRID, "model.params.tether_length_m", 1e300, "in [2, 100000] m"),
-], ids=["crawl-speed", "damping", "stiffness", "elevator-tiny", "elevator-huge",
+], ids=["crawl-speed-tiny", "crawl-speed", "damping", "stiffness", "elevator-tiny", "elevator-huge",
         "platform-tiny", "platform-huge", "constant-tiny", "hybrid-tether-length"])
 def test_f5_an_elevator_value_the_model_breaks_on_is_refused_by_check(tmp_path, base, path,
                                                                       value, words):
     """F5. Before: check passed each, and the run failed: a non-finite state at step 0 (crawl
-    speed, damper), 'Singular matrix' (a 1e-300 kg elevator), or exit 2 only at run time from
+    speed, damper), no first step after 10 minutes (the hybrid's LQR schedule over a crawl at
+    1e-300 m/s), 'Singular matrix' (a 1e-300 kg elevator), or exit 2 only at run time from
     the LQR design ('must be a stabilisable sampled system'; the hybrid's 1e300 m tether: 'a
     matrix with NaN or inf entries'). Now check names the field as written and its range."""
     path_file = _edited(tmp_path, lambda d: _set_path(d, path, value), base)
     line = _refused(_cli("check", path_file))
     assert f"{path} = {value!r}" in line and words in line, line
-    assert "phases" not in line and "crawl.tether_length_m" not in line
+    assert "length_profile.phases" not in line and "crawl.tether_length_m" not in line
 
 
 @pytest.mark.parametrize("path, value, words", [
@@ -392,7 +395,7 @@ def test_f7_a_constant_length_profile_is_named_as_written(tmp_path):
                                                  1e300), ELEVATOR_LQR)
     line = _refused(_cli("check", path))
     assert "model.params.length_profile.constant[0] = 1e+300" in line, line
-    assert "in [1, 100000] m" in line and "phases" not in line
+    assert "in [1, 100000] m" in line and "length_profile.phases" not in line
 
 
 def test_f7_lengths_past_the_tether_are_named_as_written():

@@ -40,13 +40,15 @@ _DAMPER_RATE_WHY = ("C thetadot is the damper's rate: at most 1e4 times the orbi
 _DAMPER_SPRING_WHY = ("sqrt(K) thetadot is the damper spring's frequency: at most 1e4 times the "
                       "orbit rate (K <= 1e8), 11 rad/s in the paper's orbit, the rate bound of a "
                       "libration (RATE_MAX_RAD_S), which the integrator's steps resolve")
-CRAWL_SPEED_MAX_M_S = 20.0
-_CRAWL_SPEED_WHY = ("the crawl moves (its rate divides by it), at most 20 m/s: a faster crawl "
-                    "ends at the station with its segment spun up (the elevator's angular "
-                    "momentum kept while l1 falls 100-fold, faster than the gravity gradient "
-                    "takes it out: at 100 m/s alpha_dot reached 675 rad/s, past what the "
-                    "integrator steps; 20 m/s runs every shipped crawl to its end, twice the "
-                    "speed campaign's fastest)")
+CRAWL_SPEED_MIN_M_S, CRAWL_SPEED_MAX_M_S = 0.01, 20.0
+_CRAWL_SPEED_WHY = ("from 1 cm/s (a 10 km crawl in 1e6 s, 180 orbits): slower, the phases "
+                    "outlast any run and the LQR gain schedule built over them costs minutes "
+                    "before the first step (1e-6 m/s: over 10 minutes); to 20 m/s: a faster "
+                    "crawl ends at the station with its segment spun up (the elevator's "
+                    "angular momentum kept while l1 falls 100-fold, faster than the gravity "
+                    "gradient takes it out: at 100 m/s alpha_dot reached 675 rad/s, past what "
+                    "the integrator steps; 20 m/s runs every shipped crawl to its end, twice "
+                    "the speed campaign's fastest)")
 _CLOCK = Bound(ge=-NODE_FLOAT_MAX, le=NODE_FLOAT_MAX, unit="s",
                why="the manoeuvre clock is integrated: its spacing must stay far below a "
                    "control period (1.2e-4 s at 1e12 s; at 1e300 s, t + dt == t)")
@@ -105,7 +107,8 @@ BOUNDS = ModelBounds(
         "length_profile.crawl.stop_distance_m": Bound(
             ge=SEGMENT_MIN_M, le=LENGTH_MAX_M, unit="m",
             why="the shortest segment, as length_profile.constant: at least 1 m"),
-        "length_profile.crawl.max_speed_m_s": Bound(gt=0, le=CRAWL_SPEED_MAX_M_S, unit="m/s",
+        "length_profile.crawl.max_speed_m_s": Bound(ge=CRAWL_SPEED_MIN_M_S,
+                                                    le=CRAWL_SPEED_MAX_M_S, unit="m/s",
                                                     why=_CRAWL_SPEED_WHY),
         "length_profile.crawl.exponential_fraction": Bound(
             gt=0, lt=0.5, why="the exponential phases at both ends fit in the tether"),
