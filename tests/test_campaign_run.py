@@ -86,7 +86,8 @@ metrics: [max_tension_N]
     from tether_base.errors import ScenarioError
 
     # a value outside the model's bound is refused before any case runs (issue 20), naming it
-    with pytest.raises(ScenarioError, match="subsatellite_mass_kg = -1.0 .* > 0 kg"):
+    with pytest.raises(ScenarioError,
+                       match=r"subsatellite_mass_kg = -1.0 .* \[0.001, 100000\] kg"):
         _spec(text, tmp_path)
     spec = _spec(text.replace("values: [500.0, -1.0]", "values: [500.0, 600.0]"), tmp_path)
     outcome = run_campaign(spec, executor="local", workers=2, progress=False)

@@ -32,7 +32,8 @@ def set_in(path, value):
 
 CASES = [
     ("negative mass", set_in(["model", "params", "subsatellite_mass_kg"], -5.0),
-     r"model\.params\.subsatellite_mass_kg = -5\.0 .*must be a finite number > 0 kg"),
+     r"model\.params\.subsatellite_mass_kg = -5\.0 .*must be a finite number in "
+     r"\[0\.001, 100000\] kg"),
     ("EA zero", set_in(["model", "params", "tether_axial_stiffness_N"], 0.0),
      r"tether_axial_stiffness_N = 0\.0 .*> 0"),
     ("control period zero", set_in(["run", "control_period_s"], 0.0),
@@ -140,7 +141,8 @@ FILE_CASES = [
      r"run\.control_period_s = 1e\+308 is not allowed: must be a finite number in \(0, 1e\+12\] s"),
     # (a law or model value no longer travels as a node parameter, so only its own range applies)
     ("mass negative", lambda: _base_with(set_in(["model", "params", "subsatellite_mass_kg"], -5.0)),
-     r"model\.params\.subsatellite_mass_kg = -5\.0 is not allowed: must be a finite number > 0"),
+     r"model\.params\.subsatellite_mass_kg = -5\.0 is not allowed: must be a finite number in "
+     r"\[0\.001, 100000\] kg"),
     ("timeout 1e308", lambda: _base_with(set_in(["run", "command_timeout_s"], 1e308)),
      r"run\.command_timeout_s = 1e\+308 .*\(0, 1e\+12\] s"),
     ("topics a string", lambda: _base_with(set_in(["record"], {"topics": "/tether/state"})),

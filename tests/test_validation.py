@@ -151,7 +151,7 @@ def _parse(edit):
         gains={"k1": 0.93, "k2": 2e-4, "k3": NAN, "k4": 1.8}),
      "controller.params.gains.k3", "a finite number >= 0"),
     (lambda d: d["controller"]["params"].update(target_length_m=INF),
-     "controller.params.target_length_m", "a finite number > 0 m"),
+     "controller.params.target_length_m", "a finite number in (0, 1e+08] m"),
     (lambda d: d["run"].update(control_period_s=True), "run.control_period_s",
      "a finite number in (0, 1e+12] s"),
     (lambda d: d["run"].update(integrator={"max_steps_per_period": 10.5}),

@@ -13,7 +13,8 @@ import math
 import os
 import re
 
-__all__ = ["CommandParser", "positive_int", "nonnegative_float", "positive_float", "rate_factor",
+__all__ = ["CommandParser", "positive_int", "nonnegative_float", "positive_float",
+           "positive_number", "rate_factor",
            "domain_id", "output_folder", "output_file", "topic_name", "scheduler_address",
            "SCHEDULER_ADDRESS",
            "check_environment"]
@@ -58,6 +59,14 @@ def positive_float(text: str) -> float:
     if not 0 < value <= _MAX_SECONDS:
         raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite number "
                                          f"> 0 and <= {_MAX_SECONDS:g}")
+    return value
+
+
+def positive_number(text: str) -> float:
+    """A finite number > 0 (a weight, a length, a mass: the model's bounds check the rest)."""
+    value = _number(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: must be a finite number > 0")
     return value
 
 

@@ -197,7 +197,7 @@ class RunData:
 
     @classmethod
     def from_log(cls, path) -> "RunData":
-        from tether_sim.logs import open_log
+        from tether_sim.logs import LogFormatError, open_log
 
         log = open_log(path)
         states, commands, events, estimates = [], [], [], []
@@ -212,6 +212,8 @@ class RunData:
             if topic == COMMAND_TOPIC:
                 sequences.append(sequence)
         publishers = log.command_publishers() if COMMAND_TOPIC in sink else None
+        if not states:  # a log, not a run: its error is the log's
+            raise LogFormatError(f"{path}: the log holds no /tether/state message")
         data = cls.from_messages(
             states, commands, events, log.scenario_yaml(), estimates, descriptions,
             command_publishers=([publishers.of(q) for q in sequences] if publishers else None),

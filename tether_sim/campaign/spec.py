@@ -193,8 +193,16 @@ def set_path(data: dict, path: str, value: Any) -> None:
 
 
 # ---- field parsers ---------------------------------------------------------------------------
+def _finite(value: int | float) -> bool:
+    """A number a float holds: a Python int beyond 1.8e308 overflows float()."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
         raise ScenarioError(f"{where} = {value!r}: must be a finite number")
     return float(value)
 
@@ -220,8 +228,8 @@ def _scalar_value(value: Any, where: str) -> Any:
     if isinstance(value, bool) or value is None or isinstance(value, str):
         return value
     if isinstance(value, (int, float)):
-        if not math.isfinite(value):
-            raise ScenarioError(f"{where} = {value!r}: must be finite")
+        if not _finite(value):
+            raise ScenarioError(f"{where} = {value!r}: must be finite (a float holds it)")
         return value
     if isinstance(value, (list, dict)):
         return value

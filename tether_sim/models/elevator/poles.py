@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 
 from tether_base.errors import ParameterError
+from tether_sim.cli_args import positive_number
 
 __all__ = ["add_poles_command", "format_poles", "run_poles"]
 
@@ -18,15 +19,15 @@ _SETS_WITH_OFFSET_LOCKED = ("thruster",)
 def add_poles_command(subparsers) -> argparse.ArgumentParser:
     pol = subparsers.add_parser("poles", help="elevator model: linearised poles for given lengths "
                                               "and masses")
-    pol.add_argument("--l1-m", type=float, nargs="+", default=[5000.0],
+    pol.add_argument("--l1-m", type=positive_number, nargs="+", default=[5000.0],
                      help="station-elevator segment(s), m")
-    pol.add_argument("--l2-m", type=float, nargs="+", default=[5000.0],
+    pol.add_argument("--l2-m", type=positive_number, nargs="+", default=[5000.0],
                      help="elevator-platform segment(s), m")
     pol.add_argument("--offset", choices=("locked", "free", "both"), default="both",
                      help="trolley offset x locked, free, or both (default both)")
-    pol.add_argument("--elevator-mass-kg", type=float, default=None,
+    pol.add_argument("--elevator-mass-kg", type=positive_number, default=None,
                      help="default: the paper's 5000 kg")
-    pol.add_argument("--platform-mass-kg", type=float, default=None,
+    pol.add_argument("--platform-mass-kg", type=positive_number, default=None,
                      help="default: the paper's 10000 kg")
     pol.add_argument("--input-set", choices=("thruster", "offset_thruster", "hybrid"), default=None,
                      help="also report the default LQR design's closed-loop poles")

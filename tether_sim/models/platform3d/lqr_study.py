@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 
 from tether_base.errors import ParameterError, ScenarioError
+from tether_sim.cli_args import positive_int, positive_number
 
 __all__ = ["add_lqr_study_command", "run_lqr_study"]
 
@@ -25,10 +26,13 @@ def add_lqr_study_command(subparsers) -> argparse.ArgumentParser:
                                      "LQR weights Q = q I, R = r I (the note's Figs. 2-3)")
     stu.add_argument("scenario", help="a platform3d scenario YAML file")
     stu.add_argument("--out", default=".", help="folder for the figure and the JSON table")
-    stu.add_argument("--q-min", type=float, default=1e-2, help="smallest Q scale (default 0.01)")
-    stu.add_argument("--q-max", type=float, default=1e3, help="largest Q scale (default 1000)")
-    stu.add_argument("--q-count", type=int, default=41, help="Q scales, log spaced (default 41)")
-    stu.add_argument("--r", type=float, nargs="+", default=[0.1, 1.0, 10.0],
+    stu.add_argument("--q-min", type=positive_number, default=1e-2,
+                     help="smallest Q scale (default 0.01)")
+    stu.add_argument("--q-max", type=positive_number, default=1e3,
+                     help="largest Q scale (default 1000)")
+    stu.add_argument("--q-count", type=positive_int, default=41,
+                     help="Q scales, log spaced (default 41)")
+    stu.add_argument("--r", type=positive_number, nargs="+", default=[0.1, 1.0, 10.0],
                      help="R scales, one curve each (default 0.1 1 10)")
     stu.set_defaults(func=run_lqr_study)
     return stu
