@@ -518,6 +518,26 @@ def test_reader_command_publishers_record_nested_too_deep(tmp_path):
         open_log(path).command_publishers()
 
 
+
+def test_reader_checks_the_summary_crc(tmp_path, log_path):
+    """A byte flipped in a Schema record of the summary (which the mcap library does not check
+    against the footer's CRC) changed the schema every message was decoded with: events had no
+    `source` (AttributeError in RunData; found by the mcap fuzz target). The log is now read as
+    damaged, in file order with the data section's own schemas."""
+    data = bytearray(log_path.read_bytes())
+    at = data.rindex(b"string source")  # the last: the summary's copy of the Event schema
+    data[at + len("string ")] ^= 0x01  # 'source' -> 'rource'
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(bytes(data))
+    with pytest.warns(TruncatedLogWarning, match="does not match the footer's CRC"):
+        log = open_log(damaged)
+    assert not log.complete
+    assert log.topics()[EVENTS].message_count == 1
+    events = [m for _, _, m in log.messages([EVENTS])]
+    assert [e.source for e in events] == ["sim"]
+    assert [(t, ns, message_to_dict(m)) for t, ns, m in log.messages()] == expected_messages()
+
+
 def test_reader_rejects_other_profile_and_missing_scenario(tmp_path):
     from mcap.writer import Writer
 

@@ -14,13 +14,15 @@ from __future__ import annotations
 import dataclasses
 import os
 import stat
+import struct
 import warnings
+import zlib
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Callable, Iterable, Iterator, NamedTuple
 
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, DataEnd, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -33,6 +35,7 @@ __all__ = ["open_log", "McapLog", "TopicInfo", "LogMessage", "RawLogMessage", "S
 
 _MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_AND_MAGIC = 1 + 8 + 20 + 8
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary_start, summary_offset_start, crc
 
 
 class TopicInfo(NamedTuple):
@@ -120,8 +123,11 @@ class McapLog:
             self.complete, self._summary, damage = False, None, ""
             f.seek(max(size - len(_MAGIC), 0))
             if size < 2 * len(_MAGIC) + _FOOTER_AND_MAGIC or f.read() != _MAGIC:
-                damage = "it does not end with a footer and the MCAP magic"
+                damage = ("it does not end with a footer and the MCAP magic, so the writer did "
+                          "not close it (killed?)")
             else:
+                damage = self._summary_damage(f, size)
+            if not damage:
                 try:
                     self._summary = reader.get_summary()  # None: valid file without a summary
                     self.complete = True
@@ -130,7 +136,7 @@ class McapLog:
         if not self.complete:
             warnings.warn(
                 TruncatedLogWarning(
-                    f"{self.path}: {damage}, so the writer did not close it (killed?); "
+                    f"{self.path}: {damage}; "
                     "reading records in file order up to the first incomplete one"
                 ),
                 stacklevel=3,
@@ -143,6 +149,30 @@ class McapLog:
         return None
 
     # -- low level -----------------------------------------------------------------------------
+
+    def _summary_damage(self, f, size: int) -> str:
+        """'' when the footer's summary CRC matches the summary (or none was written), else
+        what is wrong. The mcap library checks the chunks' CRCs, not this one: a byte flipped
+        in a summary Schema record changed the schema every message was decoded with."""
+        f.seek(size - _FOOTER_AND_MAGIC)
+        opcode, length, start, _, crc = _FOOTER.unpack(f.read(_FOOTER.size))
+        if opcode != 0x02 or length != _FOOTER.size - 9:
+            return "its footer record is damaged"
+        end = size - len(_MAGIC) - 4  # the CRC covers the summary and the footer up to itself
+        if crc == 0 or start == 0:
+            return ""
+        if not len(_MAGIC) < start < end:
+            return f"its footer points outside the file (summary at byte {start:,})"
+        f.seek(start)
+        value, left = 0, end - start
+        while left > 0:
+            block = f.read(min(left, 1 << 20))
+            if not block:
+                break
+            value, left = zlib.crc32(block, value), left - len(block)
+        if value != crc:
+            return "its summary section does not match the footer's CRC (damaged)"
+        return ""
 
     def _open(self):
         """The file for reading, if it is a regular file. O_NONBLOCK: a FIFO must not block the
@@ -185,6 +215,8 @@ class McapLog:
                             f"{self.path}: damaged record ({type(err).__name__}: {err})"
                         ) from None
                     return
+                if isinstance(record, DataEnd):  # the summary after it repeats the schemas and
+                    return  # channels, and is what may be damaged (_summary_damage)
                 yield record
 
     def _iter_records(
