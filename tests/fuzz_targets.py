@@ -601,7 +601,8 @@ def campaign_inputs() -> st.SearchStrategy[CampaignInput]:
         kind = draw(st.sampled_from(("edits",) * 6 + ("override",) * 3 + ("odd",)))
         if kind == "odd":
             return CampaignInput(base, odd_file=draw(st.sampled_from(Workspace.ODD)))
-        check = draw(st.integers(0, 9)) == 0  # a probe run costs ~10 ms: one in ten
+        check = draw(st.integers(0, 9)) == 9  # a probe run costs ~10 ms: one in ten (shrinks
+        # to no check: 0 is the simplest draw)
         if kind == "override":
             key = draw(st.sampled_from(_scenario_dotted_paths(base)))
             return CampaignInput(base, check=True if draw(st.booleans()) else check,
