@@ -276,5 +276,9 @@ def test_poles_command_reports_the_printed_poles_and_the_trends(capsys):
     assert main(["poles", "--offset", "free", "--elevator-mass-kg", "10000"]) == 0
     heavy = float(capsys.readouterr().out.rsplit("unstable root ", 1)[1].split(")")[0])
     assert heavy == pytest.approx(29.480, abs=1e-3) and heavy > roots[0]
-    assert main(["poles", "--l1-m", "-5"]) == 2
-    assert "length_profile" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as refused:  # a negative length: refused while parsing
+        main(["poles", "--l1-m", "-5"])
+    assert refused.value.code == 2
+    assert "argument --l1-m: '-5' is not allowed" in capsys.readouterr().err
+    assert main(["poles", "--l1-m", "1e9"]) == 2  # positive, beyond the model's bound
+    assert "tether_length_m = 1000005000.0 is not allowed" in capsys.readouterr().err

@@ -117,6 +117,8 @@ def output_file(text: str) -> str:
         raise argparse.ArgumentTypeError("an empty path")
     if os.path.isdir(text):
         raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
+    if os.path.exists(text) and not os.path.isfile(text):  # written then renamed over it
+        raise argparse.ArgumentTypeError(f"{text!r} is not a regular file (a FIFO, a device)")
     parent = os.path.dirname(text) or "."
     if not os.path.isdir(parent):
         raise argparse.ArgumentTypeError(f"{text!r}: {parent!r} is not a folder that exists")

@@ -214,10 +214,14 @@ class RunData:
         publishers = log.command_publishers() if COMMAND_TOPIC in sink else None
         if not states:  # a log, not a run: its error is the log's
             raise LogFormatError(f"{path}: the log holds no /tether/state message")
-        data = cls.from_messages(
-            states, commands, events, log.scenario_yaml(), estimates, descriptions,
-            command_publishers=([publishers.of(q) for q in sequences] if publishers else None),
-            integrated_node=publishers.integrated_node if publishers else "")
+        try:
+            data = cls.from_messages(
+                states, commands, events, log.scenario_yaml(), estimates, descriptions,
+                command_publishers=([publishers.of(q) for q in sequences] if publishers
+                                    else None),
+                integrated_node=publishers.integrated_node if publishers else "")
+        except ValueError as exc:  # states of two runs, arrays of differing lengths: the log's
+            raise LogFormatError(f"{path}: {exc}") from None
         data.log_complete = bool(log.complete)
         return data
 

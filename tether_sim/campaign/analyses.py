@@ -37,6 +37,12 @@ def check_analysis(spec) -> None:
     if not a:
         return
     kind = a.get("kind")
+    if not isinstance(kind, str):
+        raise ScenarioError(f"analysis.kind = {kind!r}: must be one of summary, threshold, "
+                            "curves, contour")
+    for key in ("metrics", "y", "z"):
+        if key in a and not isinstance(a[key], (list, str)) and a[key] is not None:
+            raise ScenarioError(f"analysis.{key} = {a[key]!r}: must be a metric name or a list")
     known = {"summary": {"kind", "metrics", "bins"}, "threshold": {"kind", "x", "regular"},
              "curves": {"kind", "x", "y"}, "contour": {"kind", "x", "y", "z"}}
     if kind not in known:
@@ -47,15 +53,17 @@ def check_analysis(spec) -> None:
     for key in ("metrics", "y", "z"):
         if kind == "contour" and key == "y":
             continue  # contour's y is an input
-        for m in a.get(key) or []:
-            if m not in spec.metrics:
+        names = a.get(key) or []
+        for m in [names] if isinstance(names, str) else names:
+            if not isinstance(m, str) or m not in spec.metrics:
                 raise ScenarioError(f"analysis.{key}: {m} is not in the campaign's metrics")
-    if kind in ("threshold", "curves") and a.get("x") not in spec.input_columns:
+    if kind in ("threshold", "curves") and not (isinstance(a.get("x"), str)
+                                                and a.get("x") in spec.input_columns):
         raise ScenarioError(f"analysis.x = {a.get('x')!r}: must be a varied path "
                             f"({list(spec.input_columns)})")
     if kind == "contour":
         for key in ("x", "y"):
-            if a.get(key) not in spec.input_columns:
+            if not (isinstance(a.get(key), str) and a.get(key) in spec.input_columns):
                 raise ScenarioError(f"analysis.{key} = {a.get(key)!r}: must be a varied path "
                                     f"({list(spec.input_columns)})")
         if a["x"] == a["y"] or not a.get("z"):

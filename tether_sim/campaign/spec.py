@@ -170,6 +170,9 @@ def set_path(data: dict, path: str, value: Any) -> None:
     for i, key in enumerate(keys[:-1]):
         nxt = keys[i + 1]
         if isinstance(node, list):
+            if not key.isdigit():
+                raise ScenarioError(f"{path}: {'.'.join(keys[:i])} is a list: {key!r} is not an "
+                                    "index")
             idx = int(key)
             if not 0 <= idx < len(node):
                 raise ScenarioError(f"{path}: index {idx} outside the list of {len(node)} entries")
@@ -182,6 +185,9 @@ def set_path(data: dict, path: str, value: Any) -> None:
         node = node[key]
     last = keys[-1]
     if isinstance(node, list):
+        if not last.isdigit():
+            raise ScenarioError(f"{path}: {'.'.join(keys[:-1])} is a list: {last!r} is not an "
+                                "index")
         idx = int(last)
         if not 0 <= idx < len(node):
             raise ScenarioError(f"{path}: index {idx} outside the list of {len(node)} entries")
@@ -216,10 +222,21 @@ def _integer(value: Any, where: str, minimum: int, maximum: int, what: str) -> i
 
 
 def _mapping(value: Any, where: str) -> dict:
+    """A mapping whose keys are text (a key 5 or null is named, not a TypeError later)."""
     if value is None:
         return {}
     if not isinstance(value, dict):
         raise ScenarioError(f"{where} must be a mapping, got {type(value).__name__}")
+    bad = [k for k in value if not isinstance(k, str)]
+    if bad:
+        raise ScenarioError(f"{where}: key {bad[0]!r} is not text (a field name)")
+    return value
+
+
+def _name(value: Any, where: str, options) -> str:
+    """One of `options`, named; a list or a mapping in its place is refused, not hashed."""
+    if not isinstance(value, str) or value not in options:
+        raise ScenarioError(f"{where} = {value!r}: must be one of {sorted(options)}")
     return value
 
 
@@ -243,9 +260,7 @@ def _parse_parameter(raw: Any, i: int) -> Parameter:
     if unknown:
         raise ScenarioError(f"{where}: unknown field(s) {unknown}; known: {sorted(_PARAM_KEYS)}")
     paths = _parameter_paths(raw, where)
-    kind = raw.get("kind")
-    if kind not in ("grid", "list", "random"):
-        raise ScenarioError(f"{where}.kind = {kind!r}: must be grid, list or random")
+    kind = _name(raw.get("kind"), f"{where}.kind", ("grid", "list", "random"))
     allowed = {"grid": {"values", "start", "stop", "num"}, "list": {"values"},
                "random": {"distribution", "params", "seed"}}[kind] | {"path", "paths", "kind"}
     extra = sorted(set(raw) - allowed)
@@ -280,10 +295,7 @@ def _parameter_paths(raw: dict, where: str) -> tuple[str, ...]:
 
 def _random_parameter(raw: dict, where: str, paths: tuple[str, ...]) -> Parameter:
     """kind: random, its distribution, the distribution's parameters and its own seed."""
-    dist = raw.get("distribution")
-    if dist not in DISTRIBUTIONS:
-        raise ScenarioError(f"{where}.distribution = {dist!r}: must be one of "
-                            f"{sorted(DISTRIBUTIONS)}")
+    dist = _name(raw.get("distribution"), f"{where}.distribution", DISTRIBUTIONS)
     params = _mapping(raw.get("params"), f"{where}.params")
     need = DISTRIBUTIONS[dist]
     if sorted(params) != sorted(need):
@@ -445,10 +457,13 @@ def _parse_optimize(raw: Any) -> OptimizeSpec:
 def _resolve(base: Path | None, value: Any, where: str) -> Path:
     if not isinstance(value, str) or not value:
         raise ScenarioError(f"{where} = {value!r}: must be a path")
-    p = Path(value).expanduser()
-    if not p.is_absolute() and base is not None:
-        p = base / p
-    return p.resolve()
+    try:
+        p = Path(value).expanduser()
+        if not p.is_absolute() and base is not None:
+            p = base / p
+        return p.resolve()
+    except (ValueError, UnicodeError, OSError) as exc:  # a NUL, a lone surrogate, a loop
+        raise ScenarioError(f"{where} = {value!r}: not a usable path ({exc})") from None
 
 
 def parse_campaign(text: str, path: str | None = None, *, check: bool = True,
@@ -699,7 +714,13 @@ def check_campaign(spec: CampaignSpec) -> None:
         varied = ", ".join(values) or "(none)"
         raise ScenarioError(f"{_where(spec.path)}: the base scenario with the campaign's values "
                             f"applied ({varied}) is not a valid scenario: {exc}") from None
-    check_metric_names(spec, scenario)
+    from tether_base.errors import SimulationError
+
+    try:
+        check_metric_names(spec, scenario)  # a two-step probe run of the first case
+    except SimulationError as exc:
+        raise ScenarioError(f"{_where(spec.path)}: the first case does not run two steps "
+                            f"({exc})") from None
 
 
 def load_campaign(path: str | Path, *, check: bool = True,

@@ -71,10 +71,16 @@ class CommandPublishers:
     by_sequence: dict[int, str]
 
     @classmethod
-    def from_record(cls, record: dict[str, str]) -> "CommandPublishers":
+    def from_record(cls, record: dict[str, str],
+                    max_commands: int | None = None) -> "CommandPublishers":
+        """max_commands: the most commands the record may name (the log's count): a damaged
+        record naming 1e12 would build a dict of that size."""
         try:
             nodes = json.loads(record["nodes"])
             runs = json.loads(record["runs"])
+            named = sum(int(count) for _, count, _ in runs)
+            if max_commands is not None and named > max_commands:
+                raise ValueError(f"it names {named:,} commands, the log holds {max_commands:,}")
             by_sequence = {first + i: str(nodes[index])
                            for first, count, index in runs for i in range(int(count))}
         except (KeyError, ValueError, TypeError, IndexError) as err:

@@ -25,6 +25,7 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, DataEnd, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+from tether_msgs_py.topics import COMMAND_TOPIC
 
 from .errors import LogError, LogFormatError, LogNotFoundError, TruncatedLogWarning
 from .command_publishers import COMMAND_PUBLISHERS_METADATA, CommandPublishers
@@ -354,8 +355,10 @@ class McapLog:
         record = self.metadata().get(COMMAND_PUBLISHERS_METADATA)
         if record is None:
             return None
+        commands = self.topics().get(COMMAND_TOPIC)
         try:
-            return CommandPublishers.from_record(record)
+            return CommandPublishers.from_record(
+                record, commands.message_count if commands is not None else 0)
         except ValueError as err:
             raise LogFormatError(f"{self.path}: {err}") from None
         except RecursionError:  # json.loads of a value nested thousands deep
