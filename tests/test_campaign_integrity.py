@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from small_disk import small_tmpfs
 
 ROOT = Path(__file__).resolve().parents[1]
 RETRIEVAL = ROOT / "config/scenarios/retrieval.yaml"
@@ -256,16 +257,8 @@ def test_an_output_that_is_a_file_and_a_bad_scheduler_are_refused_before_any_fol
 # ---- 4. a full disk with keep_logs -----------------------------------------------------------
 @pytest.fixture
 def small_disk(tmp_path):
-    mount = tmp_path / "small"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(mount)],
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.strip()}")
-    try:
+    with small_tmpfs(tmp_path / "small", 300) as mount:
         yield mount
-    finally:
-        subprocess.run(["umount", "-l", str(mount)], capture_output=True)
 
 
 def test_a_full_disk_with_keep_logs_keeps_every_completed_row_and_no_temporary(small_disk,

@@ -20,20 +20,13 @@ pytest.importorskip("rclpy")
 pytest.importorskip("tether_msgs.msg")
 
 from ros_helpers import REPO, domain_for, group_alive, ros_env, write_scenario  # noqa: E402
+from small_disk import small_tmpfs  # noqa: E402
 
 
 @pytest.fixture
 def small_disk(tmp_path):
-    mount = tmp_path / "small"
-    mount.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mount)],
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.strip()}")
-    try:
+    with small_tmpfs(tmp_path / "small", 200) as mount:
         yield mount
-    finally:
-        subprocess.run(["umount", "-l", str(mount)], capture_output=True)
 
 
 def test_a_full_disk_fails_the_run_with_the_os_error_in_the_terminal_and_the_folder(
