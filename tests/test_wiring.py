@@ -399,3 +399,15 @@ def test_no_caller_probes_a_model_with_hasattr():
                         and "model" in ast.unparse(node.args[0])):
                     offenders.append(f"{path.relative_to(REPO)}:{node.lineno}: {ast.unparse(node)}")
     assert not offenders, offenders
+
+
+def test_readers_of_a_topic_count_the_run_s_subscribers():
+    """A controller's peer_ready waits for this many matched readers of its commands (the sim
+    and the recorder): the graph showed the sim's reader before the recorder's, and a hybrid
+    chain's log lost its first 874 commands (seen in a fresh-clone CI run)."""
+    from tether_base.scenario import load_scenario
+
+    wiring = load_scenario(REPO / "config/scenarios/retrieval.yaml").wiring
+    assert wiring.readers_of("/tether/command") == 2  # sim, recorder
+    assert wiring.readers_of("/tether/state") == 2  # the controller, the recorder
+    assert wiring.readers_of("/no/such/topic") == 0

@@ -105,6 +105,11 @@ class RunWiring:
     command_node: str  # node whose /tether/command the sim accepts ('' when uncontrolled)
     state_subscribers: tuple[str, ...]  # nodes the sim waits for on /tether/state or /measurement
 
+    def readers_of(self, topic: str) -> int:
+        """How many of the run's nodes subscribe to `topic` (the sim and the recorder for
+        /tether/command): a publisher's peer_ready waits for that many matched readers."""
+        return sum(topic in n.subscribes for n in self.nodes)
+
     def node(self, name: str) -> NodeSpec:
         for spec in self.nodes:
             if spec.name == name:

@@ -24,12 +24,14 @@ class RunPeer:
     runner is gone cannot sit in the domain and serve the next run. Create it after the node's own
     subscriptions, so that peer_ready means "I am listening"; with `outputs` (publishers) it
     also means "what I publish reaches my consumers": peer_ready waits for `outputs_matched`,
-    looked at on every `done()` call (at most `output_patience_s` for the last ones).
+    looked at on every `done()` call (at most `output_patience_s` for the last ones), counting
+    at least `expected_readers` (the wiring's readers of each output) as shown.
     """
 
     def __init__(self, node, grace_s: float = 0.5, lost_s: float = 3.0,
                  check_period_s: float = 0.5, sim_node: str = "sim", state_source: str = "",
-                 outputs=(), output_patience_s: float = 10.0, executor=None):
+                 outputs=(), output_patience_s: float = 10.0, executor=None,
+                 expected_readers=()):
         from tether_base.node.hot_loop import DEFAULT_HISTORY_DEPTH, HotLoop, hot_qos
         from tether_msgs.msg import Event
         from tether_msgs_py.convert import dict_to_msg, event_to_dict
@@ -49,6 +51,10 @@ class RunPeer:
         self._seen_at = None  # when the sim was last in the graph as a state publisher
         self._next_check = 0.0
         self._outputs = tuple(outputs)
+        # per output, the readers the run's wiring has: the graph may not show them all yet
+        # (the recorder's reader discovered after the sim's: its first commands were lost)
+        self._expected = tuple(expected_readers) + (0,) * (len(self._outputs)
+                                                           - len(tuple(expected_readers)))
         self.output_patience_s = output_patience_s
         self._ready_pending: str | None = None  # the run joined, peer_ready not said yet
         self._joined_at = 0.0
@@ -114,8 +120,9 @@ class RunPeer:
     def _say_ready_when_matched(self) -> None:
         if self._ready_pending is None:
             return
-        counts = [(pub.get_subscription_count(), self._node.count_subscribers(pub.topic_name))
-                  for pub in self._outputs]
+        counts = [(pub.get_subscription_count(),
+                   max(self._node.count_subscribers(pub.topic_name), expected))
+                  for pub, expected in zip(self._outputs, self._expected)]
         if outputs_matched(counts, self._time() - self._joined_at, self.output_patience_s):
             self._say_ready(self._ready_pending)
             self._ready_pending = None

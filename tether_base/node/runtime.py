@@ -183,6 +183,7 @@ class PeerNode:
     the sim), and its hot loop; `run` is set by run_controller_node."""
 
     output_publisher = None
+    output_readers: int = 0  # the readers the run's wiring gives output_publisher's topic
     state_source: str = ""
     loop: HotLoop
     run: RunPeer
@@ -206,7 +207,7 @@ def run_controller_node(name: str, node_class) -> None:
             out = ctl.output_publisher
             watch = ctl.run = RunPeer(node, state_source=ctl.state_source,
                                       outputs=[out] if out is not None else [],
-                                      executor=executor)
+                                      executor=executor, expected_readers=[ctl.output_readers])
             try:
                 while not watch.done():
                     ctl.loop.wait(0.05)

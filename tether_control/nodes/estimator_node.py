@@ -72,6 +72,7 @@ class EstimatorNode(PeerNode):
                                                           np.zeros(len(model.input_names)))))
         self.estimate_pub = self.output_publisher = node.create_publisher(
             TetherState, ESTIMATE_TOPIC, hot_qos(STATE_QOS, depth))
+        self.output_readers = spec.wiring.readers_of(ESTIMATE_TOPIC)
         self.estimate_out = EstimateOut(self.estimate_pub, model.name, model.input_names)
         deadline = time.monotonic() + startup_timeout_s
         while self.estimate_pub.get_subscription_count() < 1:

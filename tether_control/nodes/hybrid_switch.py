@@ -111,6 +111,7 @@ class HybridSwitchNode(PeerNode):
                                                   raw=True)
         self.command_pub = self.output_publisher = node.create_publisher(
             ActuatorCommand, COMMAND_TOPIC, hot_qos(qos_for_topic(COMMAND_TOPIC), depth))
+        self.output_readers = spec.wiring.readers_of(COMMAND_TOPIC)
         self.events_pub = node.create_publisher(Event, EVENTS_TOPIC,
                                                 to_rclpy(qos_for_topic(EVENTS_TOPIC)))
         self.encoder = CommandEncoder(self.name, self.channel_names)

@@ -121,6 +121,7 @@ class ScenarioControllerNode(StateAnswerer):
             raise NodeParameterError(node.get_name(), "controller_name", self.name, "a name of "
                                      "letters, digits and '_' (not starting with a digit)")
         topic = topic.replace("{controller_name}", self.name)
+        self.output_readers = spec.wiring.readers_of(topic)
         self._Event = Event
         try:
             self.command_pub = node.create_publisher(ActuatorCommand, topic,
