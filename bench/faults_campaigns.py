@@ -46,6 +46,7 @@ from pathlib import Path
 from bench.faults_base import FaultContext, Outcome, RETRIEVAL, exit_code_in, no_traceback
 from bench.faults_procs import Finished, Spawned, cli_argv, fault_env, marked_processes
 from bench.faults_procs import run_bounded
+from bench.faults_runs import wait_for
 
 __all__ = ["KIND", "Campaigns", "campaign_text", "temporaries", "CHANGES"]
 
@@ -253,19 +254,10 @@ def _run_resume_changed(params: dict, sweeps: _Sweeps, outcome: Outcome) -> None
 
 # ---- (b) a signal to the driver ----------------------------------------------------------------
 
-def _wait_for(predicate, timeout_s: float, period_s: float = 0.1):
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = predicate()
-        if value or time.monotonic() >= deadline:
-            return value
-        time.sleep(period_s)
-
-
 def _signal_driver(params: dict, sweeps: _Sweeps, path: Path, out: Path):
     """Start the campaign, signal its driver after the delay; (its end, signalled?)."""
     with sweeps.start(path, "--workers", "2") as driver:
-        _wait_for(lambda: driver.poll() is not None or (out / "campaign.json").exists(), 120.0)
+        wait_for(lambda: driver.poll() is not None or (out / "campaign.json").exists(), 120.0)
         time.sleep(params["delay_s"])
         sent = driver.poll() is None
         if sent:  # the group is the driver's own session: only this fault's processes
@@ -282,7 +274,7 @@ def _run_signal(params: dict, sweeps: _Sweeps, outcome: Outcome) -> None:
                                                    orbits=LONG_ORBITS, loop="python"))
     finished, sent = _signal_driver(params, sweeps, path, out)
     # the workers end with their driver (parent-death signal): every marked process within 5 s
-    left = _wait_for(lambda: not marked_processes(sweeps.marker), WORKERS_GONE_S)
+    left = wait_for(lambda: not marked_processes(sweeps.marker), WORKERS_GONE_S)
     outcome.check(f"no process of the campaign alive {WORKERS_GONE_S:g} s after the driver",
                   left, "; ".join(f"{p.pid} {p.command[:60]}"
                                   for p in marked_processes(sweeps.marker)))

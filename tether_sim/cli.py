@@ -276,7 +276,6 @@ def cmd_analyze(args) -> int:
             return 2
         path = logs[0]
     out = Path(args.out) if args.out else path.parent / f"{path.stem}-analysis"
-    _check_log_file(path)
     result = analyze_log(path, out)
     print(f"metrics and figures in {out}")
     ok = _print_summary(result)
@@ -295,14 +294,6 @@ def _partial_log_line(result: dict) -> str:
     return f"{closed}it holds {states['in_log']:,} states {of}"
 
 
-def _check_log_file(path) -> None:
-    """A log named on the command line: a regular file (no FIFO, device or directory)."""
-    from tether_base.guarded_files import check_guarded
-    from tether_sim.logs import LogFormatError
-
-    check_guarded(path, "log", error=LogFormatError)
-
-
 def cmd_export(args) -> int:
     """One row per state step (tether_sim.analysis.dataframe) as CSV or Parquet."""
     from tether_sim.analysis import RunData
@@ -314,7 +305,6 @@ def cmd_export(args) -> int:
     except MissingExtraError as exc:
         print(f"tethersim: error: {exc}", file=sys.stderr)
         return 1
-    _check_log_file(args.log)
     data = RunData.from_log(args.log)
     frame = data.to_dataframe()
     write_table(frame, out, fmt)
@@ -329,7 +319,6 @@ def cmd_export(args) -> int:
 def cmd_replay(args) -> int:
     from tether_sim.replay import replay, wait_from_args
 
-    _check_log_file(args.log)
     stats = replay(args.log, rate=args.rate or 0.0, topics=args.topics, domain_id=args.domain_id,
                    wait_for_subscribers_s=wait_from_args(args))
     print(f"replayed {stats.messages} messages in {stats.wall_time_s:.2f} s: "

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import stat
 import struct
 import warnings
 import zlib
@@ -25,6 +24,7 @@ from mcap.reader import SeekingReader
 from mcap.records import Channel, DataEnd, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+from tether_base.guarded_files import open_guarded
 from tether_msgs_py.topics import COMMAND_TOPIC
 
 from .errors import LogError, LogFormatError, LogNotFoundError, TruncatedLogWarning
@@ -176,20 +176,11 @@ class McapLog:
         return ""
 
     def _open(self):
-        """The file for reading, if it is a regular file. O_NONBLOCK: a FIFO must not block the
-        open (it blocks until a writer comes); it is refused below, like /dev/zero."""
-        try:
-            fd = os.open(self.path, os.O_RDONLY | os.O_NONBLOCK)
-        except FileNotFoundError:
-            raise LogNotFoundError(f"log {self.path} does not exist") from None
-        except OSError as err:
-            raise LogError(f"cannot read log {self.path}: {err.strerror or err}") from None
-        f = os.fdopen(fd, "rb")
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            f.close()
-            raise LogFormatError(f"{self.path} is not a regular file (a FIFO or a device?), "
-                                 "not an MCAP log file")
-        return f
+        """The file for reading, if it is a regular file (tether_base.guarded_files: a FIFO
+        must not block the open, /dev/zero is refused like it)."""
+        if not self.path.exists():
+            raise LogNotFoundError(f"log {self.path} does not exist")
+        return open_guarded(self.path, "log", error=LogFormatError)
 
     def _seeking_reader(self, f) -> SeekingReader:
         # no record is longer than the file: a damaged length field must not make the mcap
